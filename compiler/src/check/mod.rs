@@ -1,0 +1,50 @@
+//! Checks on lowered IR that need the whole circuit: algebraic loops among values, cycles among
+//! parameter defaults, and the evaluation orders backends rely on.
+//!
+//! Promise: if [`check`] returns a [`Checked`], layout, the interpreter and the JIT do not fail on
+//! user-caused problems and do not panic.
+
+mod order;
+
+use spinal_grammar::Diagnostic;
+
+use crate::ir::{Circuit, ParamId, ValueId};
+
+/// IR that passed every check. Only [`check`] makes one.
+#[derive(Clone, Debug)]
+pub struct Checked {
+    ir: Circuit,
+    /// Every value, each after the values it reads.
+    pub value_order: Vec<ValueId>,
+    /// Every parameter, each after the parameters its default reads.
+    pub param_order: Vec<ParamId>,
+}
+
+impl Checked {
+    pub fn ir(&self) -> &Circuit {
+        &self.ir
+    }
+}
+
+pub fn check(ir: Circuit) -> Result<Checked, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let value_order = order::values(&ir, &mut diags);
+    let param_order = order::params(&ir, &mut diags);
+    if diags.is_empty() {
+        Ok(Checked {
+            ir,
+            value_order,
+            param_order,
+        })
+    } else {
+        Err(diags)
+    }
+}
+
+impl Checked {
+    /// The same circuit integrated with another method (the choice does not affect any check).
+    pub fn with_integrator(mut self, m: crate::ir::Integrator) -> Checked {
+        self.ir.integrator = m;
+        self
+    }
+}

@@ -1,0 +1,144 @@
+//! Topological orders of values and parameters; cycles are algebraic loops.
+
+use cranelift_entity::{EntityRef, SecondaryMap};
+use spinal_grammar::{Code, Diagnostic};
+
+use crate::ir::{Circuit, ExprId, ExprKind, ParamId, ValueId};
+
+/// Values read by the expression tree at `root`, without following values (iterative).
+/// Delay reads at a constant index of at least 1 read the buffer, not the source.
+fn value_deps(ir: &Circuit, root: ExprId, out: &mut Vec<ValueId>) {
+    let mut stack = vec![root];
+    let mut seen_delay = Vec::new();
+    while let Some(e) = stack.pop() {
+        match ir.exprs[e].kind {
+            ExprKind::Value(v) => out.push(v),
+            ExprKind::DelayRead { delay, index } => {
+                let reads_source = !matches!(ir.exprs[index].kind, ExprKind::Const(k) if k >= 1.0);
+                if reads_source && !seen_delay.contains(&delay) {
+                    seen_delay.push(delay);
+                    stack.push(ir.delays[delay].source);
+                }
+                stack.push(index);
+            }
+            _ => stack.extend(ir.operands(e)),
+        }
+    }
+}
+
+fn param_deps(ir: &Circuit, root: ExprId, out: &mut Vec<ParamId>) {
+    let mut stack = vec![root];
+    while let Some(e) = stack.pop() {
+        match ir.exprs[e].kind {
+            ExprKind::Param(p) => out.push(p),
+            _ => stack.extend(ir.operands(e)),
+        }
+    }
+}
+
+/// Iterative depth-first topological sort. `deps(n)` lists what `n` reads. On a cycle, returns
+/// the nodes on it in reading order (`a` reads `b` reads ... reads `a`).
+fn toposort<N: EntityRef>(n: usize, deps: &[Vec<N>]) -> Result<Vec<N>, Vec<N>> {
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mark {
+        New,
+        Active,
+        Done,
+    }
+    let mut mark = vec![Mark::New; n];
+    let mut order = Vec::with_capacity(n);
+    for start in 0..n {
+        if mark[start] != Mark::New {
+            continue;
+        }
+        // (node, next dependency to visit)
+        let mut stack: Vec<(usize, usize)> = vec![(start, 0)];
+        mark[start] = Mark::Active;
+        while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+            if let Some(dep) = deps[node].get(*next) {
+                *next += 1;
+                let d = dep.index();
+                match mark[d] {
+                    Mark::New => {
+                        mark[d] = Mark::Active;
+                        stack.push((d, 0));
+                    }
+                    Mark::Active => {
+                        let pos = stack.iter().position(|(x, _)| *x == d).unwrap_or(0);
+                        return Err(stack[pos..].iter().map(|(x, _)| N::new(*x)).collect());
+                    }
+                    Mark::Done => {}
+                }
+            } else {
+                mark[node] = Mark::Done;
+                order.push(N::new(node));
+                stack.pop();
+            }
+        }
+    }
+    Ok(order)
+}
+
+pub(super) fn values(ir: &Circuit, diags: &mut Vec<Diagnostic>) -> Vec<ValueId> {
+    let mut deps: Vec<Vec<ValueId>> = vec![Vec::new(); ir.values.len()];
+    for (v, val) in ir.values.iter() {
+        if let Some(e) = val.expr {
+            value_deps(ir, e, &mut deps[v.index()]);
+        }
+    }
+    match toposort(ir.values.len(), &deps) {
+        Ok(order) => order,
+        Err(cycle) => {
+            let names: Vec<&str> = cycle.iter().map(|v| ir.values[*v].path.as_str()).collect();
+            let first = cycle[0];
+            let mut d = Diagnostic::error(
+                Code::AlgebraicLoop,
+                format!("algebraic loop: {} -> {}", names.join(" -> "), names[0]),
+                ir.values[first].span,
+            )
+            .with_label_text(format!(
+                "`{}` needs its own value within the same step",
+                names[0]
+            ));
+            for w in cycle.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                d = d.with_secondary(
+                    ir.values[b].span,
+                    format!("`{}` reads `{}`", ir.values[a].path, ir.values[b].path),
+                );
+            }
+            d = d.with_hint("break the loop with a state (`x(t+1) = ...`) or a delay line, so one side reads the previous step");
+            diags.push(d);
+            Vec::new()
+        }
+    }
+}
+
+pub(super) fn params(ir: &Circuit, diags: &mut Vec<Diagnostic>) -> Vec<ParamId> {
+    let mut deps: SecondaryMap<ParamId, Vec<ParamId>> = SecondaryMap::new();
+    for (p, par) in ir.params.iter() {
+        let mut d = Vec::new();
+        param_deps(ir, par.default, &mut d);
+        deps[p] = d;
+    }
+    let flat: Vec<Vec<ParamId>> = ir.params.keys().map(|p| deps[p].clone()).collect();
+    match toposort(ir.params.len(), &flat) {
+        Ok(order) => order,
+        Err(cycle) => {
+            let names: Vec<&str> = cycle.iter().map(|p| ir.params[*p].path.as_str()).collect();
+            diags.push(
+                Diagnostic::error(
+                    Code::AlgebraicLoop,
+                    format!(
+                        "parameter defaults form a loop: {} -> {}",
+                        names.join(" -> "),
+                        names[0]
+                    ),
+                    ir.params[cycle[0]].span,
+                )
+                .with_label_text("defined in terms of itself"),
+            );
+            Vec::new()
+        }
+    }
+}

@@ -1,0 +1,313 @@
+//! The `spinal` command line. [`run`] takes the arguments and two writers and returns the exit
+//! code, so tests drive it in-process. Exit codes: 0 ok, 1 user error (a diagnostic, a circuit
+//! that produced NaN, unreadable data), 2 usage error.
+
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use spinal_runtime::Circuit as _;
+
+use crate::driver::{self, Compiled, Options};
+use crate::interp::{Interp, Program};
+use crate::ir::Integrator;
+use crate::layout::{self, Layout};
+use crate::sources::{FsLoader, Loader};
+use crate::trace::{self, InputPlan};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "spinal",
+    version,
+    about = "Neural locomotion circuits: check, run and compile .circuit files"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Check files for errors; exit 0 if all are valid.
+    Check {
+        /// .circuit files to check
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Run a circuit and write its trace as CSV: `step,t,<outputs>,<probes>`.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// The .circuit file
+    file: PathBuf,
+    /// Which circuit of the file to run (default: the last one)
+    #[arg(long)]
+    circuit: Option<String>,
+    /// Number of steps
+    #[arg(long, default_value_t = 1000)]
+    steps: u64,
+    /// Time step in seconds (overrides the file's `dt`)
+    #[arg(long)]
+    dt: Option<f64>,
+    /// Integration method (overrides the file's `integrator`)
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
+    /// Set a parameter: `--set tau=0.05`, `--set legs[2].tau=0.05`
+    #[arg(long = "set", value_name = "PARAM=VALUE")]
+    sets: Vec<String>,
+    /// Hold an input at a constant value: `--input feed_e=0.2`
+    #[arg(long = "input", value_name = "NAME=VALUE")]
+    input_values: Vec<String>,
+    /// CSV of inputs: a header naming input ports, one row per step (the last row is held)
+    #[arg(long = "inputs", value_name = "CSV")]
+    inputs_csv: Option<PathBuf>,
+    /// Also record an internal state or value: `--probe legs[0].u_e`
+    #[arg(long = "probe", value_name = "PATH")]
+    probes: Vec<String>,
+    /// Where to write the trace (`-` for standard output)
+    #[arg(long, default_value = "-")]
+    out: String,
+    /// Print an intermediate representation instead of running
+    #[arg(long, value_enum)]
+    emit: Option<Emit>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum IntegratorArg {
+    Euler,
+    Rk4,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Emit {
+    /// The checked, flattened IR
+    Ir,
+}
+
+/// Runs the CLI with `args` (including the program name).
+pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let text = e.render().to_string();
+            if code == 0 {
+                let _ = write!(stdout, "{text}");
+            } else {
+                let _ = write!(stderr, "{text}");
+            }
+            return code;
+        }
+    };
+    let mut loader = FsLoader;
+    match cli.command {
+        Command::Check { files } => check(&files, &mut loader, stdout, stderr),
+        Command::Run(a) => run_cmd(a, &mut loader, stdout, stderr),
+    }
+}
+
+fn compile_or_report(
+    path: &Path,
+    loader: &mut dyn Loader,
+    opts: &Options,
+    stderr: &mut dyn Write,
+) -> Option<Compiled> {
+    match driver::compile(path, loader, opts) {
+        Ok(c) => Some(c),
+        Err(f) => {
+            let _ = write!(
+                stderr,
+                "{}",
+                crate::render::render_all(&f.diags, &f.sources)
+            );
+            let n = f.diags.len();
+            let _ = writeln!(
+                stderr,
+                "\n{}: {n} error{} found",
+                path.display(),
+                if n == 1 { "" } else { "s" }
+            );
+            None
+        }
+    }
+}
+
+fn check(
+    files: &[PathBuf],
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    let mut failed = 0;
+    for f in files {
+        match compile_or_report(f, loader, &Options::default(), stderr) {
+            Some(c) => {
+                let ir = c.checked.ir();
+                let _ = writeln!(
+                    stdout,
+                    "ok {} (circuit {}: {} states, {} params, {} inputs, {} outputs)",
+                    f.display(),
+                    ir.name,
+                    ir.states.len(),
+                    ir.params.len(),
+                    ir.inputs.len(),
+                    ir.outputs.len()
+                );
+            }
+            None => failed += 1,
+        }
+    }
+    if failed > 0 { 1 } else { 0 }
+}
+
+/// `NAME=VALUE`
+fn split_assignment(s: &str, flag: &str) -> Result<(String, f64), String> {
+    let Some((name, value)) = s.split_once('=') else {
+        return Err(format!("`{flag} {s}`: expected NAME=VALUE"));
+    };
+    let v: f64 = match value.trim() {
+        "true" => 1.0,
+        "false" => 0.0,
+        t => t
+            .parse()
+            .map_err(|_| format!("`{flag} {s}`: `{value}` is not a number"))?,
+    };
+    if !v.is_finite() {
+        return Err(format!("`{flag} {s}`: the value must be finite"));
+    }
+    Ok((name.trim().to_string(), v))
+}
+
+fn usage(stderr: &mut dyn Write, msg: &str) -> i32 {
+    let _ = writeln!(stderr, "error: {msg}");
+    2
+}
+
+fn run_cmd(
+    a: RunArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    let opts = Options {
+        circuit: a.circuit.clone(),
+    };
+    let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
+        return 1;
+    };
+    let mut checked = compiled.checked;
+    if let Some(m) = a.integrator {
+        checked = checked.with_integrator(match m {
+            IntegratorArg::Euler => Integrator::Euler,
+            IntegratorArg::Rk4 => Integrator::Rk4,
+        });
+    }
+    if let Some(Emit::Ir) = a.emit {
+        let _ = write!(stdout, "{}", crate::ir::display::dump(&checked));
+        return 0;
+    }
+    let ir = checked.ir();
+    let mut probes = Vec::new();
+    for p in &a.probes {
+        match layout::find_probe(ir, p) {
+            Some(t) => probes.push((p.clone(), t)),
+            None => {
+                let hint =
+                    crate::suggest::hint(p, "paths", &layout::probe_names(ir)).unwrap_or_default();
+                return usage(
+                    stderr,
+                    &format!("`--probe {p}`: no state or value has that path; {hint}"),
+                );
+            }
+        }
+    }
+    let param_names: Vec<String> = ir.params.values().map(|p| p.path.clone()).collect();
+    let input_names: Vec<String> = ir.inputs.values().map(|i| i.name.clone()).collect();
+    let mut sets = Vec::new();
+    for s in &a.sets {
+        let (name, v) = match split_assignment(s, "--set") {
+            Ok(x) => x,
+            Err(e) => return usage(stderr, &e),
+        };
+        match param_names.iter().position(|p| *p == name) {
+            Some(i) => sets.push((i, v)),
+            None => {
+                let hint =
+                    crate::suggest::hint(&name, "parameters", &param_names).unwrap_or_default();
+                return usage(
+                    stderr,
+                    &format!("`--set {s}`: no parameter `{name}`; {hint}"),
+                );
+            }
+        }
+    }
+    if let Some(dt) = a.dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return usage(stderr, "`--dt` must be a positive number of seconds");
+        }
+        sets.push((0, dt));
+    }
+    let layout = Layout::new(&checked, &probes);
+    let prog = Arc::new(Program::new(checked, layout));
+    let mut circuit = Interp::new(prog);
+    for (i, v) in sets {
+        circuit.set_param(i, v);
+    }
+    circuit.reset();
+    let mut plan = InputPlan::defaults(&circuit);
+    for s in &a.input_values {
+        let (name, v) = match split_assignment(s, "--input") {
+            Ok(x) => x,
+            Err(e) => return usage(stderr, &e),
+        };
+        match input_names.iter().position(|p| *p == name) {
+            Some(i) => plan.constant[i] = v,
+            None => {
+                let hint = crate::suggest::hint(&name, "inputs", &input_names)
+                    .unwrap_or_else(|| "the circuit has no inputs".into());
+                return usage(stderr, &format!("`--input {s}`: no input `{name}`; {hint}"));
+            }
+        }
+    }
+    if let Some(csv) = &a.inputs_csv {
+        let text = match std::fs::read_to_string(csv) {
+            Ok(t) => t,
+            Err(e) => {
+                let _ = writeln!(stderr, "error: cannot read `{}`: {e}", csv.display());
+                return 1;
+            }
+        };
+        match trace::parse_inputs_csv(&text, &input_names) {
+            Ok(rows) => plan.rows = rows,
+            Err(e) => {
+                let _ = writeln!(stderr, "error: {}: {e}", csv.display());
+                return 1;
+            }
+        }
+    }
+    let result = if a.out == "-" {
+        let mut w = std::io::BufWriter::new(stdout);
+        trace::run(&mut circuit, a.steps, &plan, &mut w)
+    } else {
+        let f = match std::fs::File::create(&a.out) {
+            Ok(f) => f,
+            Err(e) => {
+                let _ = writeln!(stderr, "error: cannot create `{}`: {e}", a.out);
+                return 1;
+            }
+        };
+        let mut w = std::io::BufWriter::new(f);
+        trace::run(&mut circuit, a.steps, &plan, &mut w)
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            1
+        }
+    }
+}

@@ -1,0 +1,210 @@
+//! The pipeline from a root file to checked IR: read, parse (with imports), lower, check.
+
+use std::path::{Path, PathBuf};
+
+use spinal_grammar::{Code, Diagnostic, Span, ast};
+
+use crate::check::{self, Checked};
+use crate::lower::{self, ParsedFile};
+use crate::sources::{Loader, SourceMap, normalize, relative_to};
+
+/// Most files one compilation may read through imports.
+pub const MAX_FILES: usize = 256;
+
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// The circuit to compile; default: the last circuit of the root file.
+    pub circuit: Option<String>,
+}
+
+/// Checked IR and the sources it came from.
+#[derive(Debug)]
+pub struct Compiled {
+    pub sources: SourceMap,
+    pub checked: Checked,
+}
+
+/// Diagnostics and the sources they point into.
+#[derive(Debug)]
+pub struct Failed {
+    pub sources: SourceMap,
+    pub diags: Vec<Diagnostic>,
+}
+
+/// Reads and parses `root` and everything it imports.
+pub fn parse_all(
+    root: &Path,
+    loader: &mut dyn Loader,
+) -> (SourceMap, Vec<ParsedFile>, Vec<Diagnostic>) {
+    let mut sources = SourceMap::default();
+    let mut files: Vec<ParsedFile> = Vec::new();
+    let mut diags = Vec::new();
+    let root = normalize(root);
+    let mut queue: Vec<(PathBuf, Option<(usize, Span)>)> = vec![(root, None)];
+    let mut head = 0;
+    while head < queue.len() {
+        let (path, from) = queue[head].clone();
+        head += 1;
+        let bytes = match loader.load(&path) {
+            Ok(b) => b,
+            Err(e) => {
+                let d = match from {
+                    Some((_, span)) => Diagnostic::error(
+                        Code::MissingImport,
+                        format!("cannot import `{}`: {e}", path.display()),
+                        span,
+                    )
+                    .with_label_text("imported here")
+                    .with_hint("import paths are relative to the importing file"),
+                    None => Diagnostic::error(
+                        Code::MissingImport,
+                        format!("cannot read `{}`: {e}", path.display()),
+                        Span::default(),
+                    ),
+                };
+                diags.push(d);
+                continue;
+            }
+        };
+        let id = sources.add(path.clone(), String::new());
+        let text = match spinal_grammar::decode(id, &bytes) {
+            Ok(t) => t.to_string(),
+            Err(d) => {
+                sources.files[id as usize].text = String::from_utf8_lossy(&bytes).into_owned();
+                diags.push(d);
+                continue;
+            }
+        };
+        sources.files[id as usize].text = text;
+        let ast = match spinal_grammar::parse(id, &sources.files[id as usize].text) {
+            Ok(a) => a,
+            Err(d) => {
+                diags.push(d);
+                continue;
+            }
+        };
+        let index = files.len();
+        let mut imports = Vec::new();
+        for imp in &ast.imports {
+            let target = relative_to(&path, &imp.path);
+            // Already parsed, or queued?
+            if let Some(i) = files.iter().position(|f| f.path == target) {
+                imports.push(i);
+                continue;
+            }
+            if files.len() + queue.len() - head >= MAX_FILES {
+                diags.push(Diagnostic::error(
+                    Code::TooBig,
+                    format!("more than {MAX_FILES} imported files"),
+                    imp.span,
+                ));
+                break;
+            }
+            if !queue[head..].iter().any(|(p, _)| *p == target) && sources.find(&target).is_none() {
+                queue.push((target.clone(), Some((index, imp.span))));
+            }
+            // Resolved to an index after parsing (see below).
+            imports.push(usize::MAX);
+        }
+        files.push(ParsedFile {
+            id,
+            path: path.clone(),
+            ast,
+            imports,
+        });
+    }
+    // Resolve the imports that were queued when first seen.
+    for fi in 0..files.len() {
+        let here = files[fi].path.clone();
+        let targets: Vec<PathBuf> = files[fi]
+            .ast
+            .imports
+            .iter()
+            .map(|imp| relative_to(&here, &imp.path))
+            .collect();
+        files[fi].imports = targets
+            .iter()
+            .filter_map(|t| files.iter().position(|f| f.path == *t))
+            .collect();
+    }
+    (sources, files, diags)
+}
+
+/// Compiles the file at `root` to checked IR.
+pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<Compiled, Failed> {
+    let (sources, files, mut diags) = parse_all(root, loader);
+    if !diags.is_empty() || files.is_empty() {
+        return Err(Failed { sources, diags });
+    }
+    check_duplicate_circuits(&files, &mut diags);
+    let root_ast = &files[0].ast;
+    let circuit: Option<&ast::Circuit> = match &opts.circuit {
+        Some(name) => root_ast.circuits.iter().find(|c| c.name.name == *name),
+        None => root_ast.circuits.last(),
+    };
+    let Some(circuit) = circuit else {
+        let known: Vec<String> = root_ast
+            .circuits
+            .iter()
+            .map(|c| c.name.name.clone())
+            .collect();
+        let mut d = match &opts.circuit {
+            Some(n) => Diagnostic::error(
+                Code::NoCircuit,
+                format!("no circuit `{n}` in this file"),
+                Span::default(),
+            ),
+            None => Diagnostic::error(
+                Code::NoCircuit,
+                "this file defines no circuit",
+                Span::default(),
+            )
+            .with_hint("a file needs at least one `circuit Name { ... }`"),
+        };
+        if let Some(h) =
+            crate::suggest::hint(opts.circuit.as_deref().unwrap_or(""), "circuits", &known)
+        {
+            d = d.with_hint(h);
+        }
+        diags.push(d);
+        return Err(Failed { sources, diags });
+    };
+    if !diags.is_empty() {
+        return Err(Failed { sources, diags });
+    }
+    let ir = match lower::lower(&files, 0, circuit, loader) {
+        Ok(ir) => ir,
+        Err(d) => return Err(Failed { sources, diags: d }),
+    };
+    match check::check(ir) {
+        Ok(checked) => Ok(Compiled { sources, checked }),
+        Err(d) => Err(Failed { sources, diags: d }),
+    }
+}
+
+fn check_duplicate_circuits(files: &[ParsedFile], diags: &mut Vec<Diagnostic>) {
+    for f in files {
+        for (i, c) in f.ast.circuits.iter().enumerate() {
+            if let Some(first) = f.ast.circuits[..i]
+                .iter()
+                .find(|o| o.name.name == c.name.name)
+            {
+                diags.push(
+                    Diagnostic::error(
+                        Code::DuplicateName,
+                        format!("circuit `{}` is defined twice", c.name.name),
+                        c.name.span,
+                    )
+                    .with_label_text("second definition")
+                    .with_secondary(first.name.span, "first defined here"),
+                );
+            }
+        }
+    }
+}
+
+/// Compiles source text held in memory (tests, tools); `name` is the file name shown in messages.
+pub fn compile_str(name: &str, text: &str, opts: &Options) -> Result<Compiled, Failed> {
+    let mut loader = crate::sources::MemLoader::default().with(name, text);
+    compile(Path::new(name), &mut loader, opts)
+}

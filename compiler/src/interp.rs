@@ -1,0 +1,513 @@
+//! The reference interpreter: the oracle the JIT is compared with, bit for bit.
+//!
+//! Checked IR is compiled once into straight-line register programs (one register per
+//! expression; `Value` references alias the register of their definition). A step runs, in order:
+//! for each phase, its evaluation program, the discrete updates, the integration of its
+//! differential equations, and the commit; then the delay lines shift, the tick advances, and the
+//! output program runs. Stepping allocates nothing.
+
+use std::sync::Arc;
+
+use cranelift_entity::EntityRef;
+use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError, math};
+
+use crate::check::Checked;
+use crate::ir::{BinaryOp, Circuit, ExprId, ExprKind, Func, Integrator, UnaryOp, UpdateKind};
+use crate::layout::{Layout, Probe, TICK_SLOT};
+use crate::ops;
+
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    State(u32),
+    Input(u32),
+    Param(u32),
+    Time,
+    /// Delay read: head slot, length, index register, source register.
+    Delay {
+        head: u32,
+        len: u32,
+        index: u32,
+        source: u32,
+    },
+    Unary(UnaryOp, u32),
+    Binary(BinaryOp, u32, u32),
+    Call1(Func, u32),
+    Call2(Func, u32, u32),
+    Clamp(u32, u32, u32),
+    Select(u32, u32, u32),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Instr {
+    dst: u32,
+    op: Op,
+}
+
+/// One differential equation: state slot, right-hand-side register, coefficient register.
+#[derive(Clone, Copy, Debug)]
+struct Ode {
+    slot: u32,
+    rhs: u32,
+    coef: Option<u32>,
+}
+
+#[derive(Debug, Default)]
+struct PhaseProgram {
+    eval: Vec<Instr>,
+    /// The part of `eval` that the ODE right-hand sides need (re-run at Runge–Kutta stages).
+    deriv: Vec<Instr>,
+    discrete: Vec<(u32, u32)>,
+    odes: Vec<Ode>,
+}
+
+/// A compiled interpreter program, shareable between instances.
+#[derive(Debug)]
+pub struct Program {
+    checked: Checked,
+    layout: Layout,
+    phases: Vec<PhaseProgram>,
+    outputs: Vec<Instr>,
+    /// Register of each output port, in order.
+    output_regs: Vec<u32>,
+    /// Delay lines: (head slot, len, source register).
+    delays: Vec<(u32, u32, u32)>,
+    /// Registers holding constants, filled once.
+    consts: Vec<(u32, f64)>,
+    n_regs: usize,
+}
+
+impl Program {
+    pub fn new(checked: Checked, layout: Layout) -> Program {
+        let ir = checked.ir();
+        let mut b = Builder {
+            ir,
+            layout: &layout,
+            seen: vec![false; ir.exprs.len()],
+        };
+        let mut phases: Vec<PhaseProgram> =
+            (0..ir.n_phases).map(|_| PhaseProgram::default()).collect();
+        let mut delays = Vec::new();
+        for (p, phase) in phases.iter_mut().enumerate() {
+            let mut ode_roots = Vec::new();
+            let mut other_roots = Vec::new();
+            for (s, st) in ir.states.iter() {
+                let Some(u) = &st.update else { continue };
+                if u.phase as usize != p {
+                    continue;
+                }
+                let slot = layout.state_slot[s];
+                match u.kind {
+                    UpdateKind::Next => {
+                        other_roots.push(u.rhs);
+                        phase.discrete.push((slot, b.reg(u.rhs)));
+                    }
+                    UpdateKind::Ode { coef } => {
+                        ode_roots.push(u.rhs);
+                        if let Some(c) = coef {
+                            other_roots.push(c);
+                        }
+                        phase.odes.push(Ode {
+                            slot,
+                            rhs: b.reg(u.rhs),
+                            coef: coef.map(|c| b.reg(c)),
+                        });
+                    }
+                }
+            }
+            if p == 0 {
+                for (d, dl) in ir.delays.iter() {
+                    other_roots.push(dl.source);
+                    delays.push((layout.delay_head[d], dl.len, b.reg(dl.source)));
+                }
+            }
+            b.reset();
+            b.emit(&ode_roots, &mut phase.deriv);
+            phase.eval = phase.deriv.clone();
+            b.emit(&other_roots, &mut phase.eval);
+        }
+        let mut out_roots: Vec<ExprId> = ir
+            .outputs
+            .values()
+            .map(|o| value_root(ir, o.value))
+            .collect();
+        for p in &layout.probes {
+            if let Probe::Value(v) = p {
+                out_roots.push(value_root(ir, *v));
+            }
+        }
+        b.reset();
+        let mut outputs = Vec::new();
+        b.emit(&out_roots, &mut outputs);
+        let output_regs = ir
+            .outputs
+            .values()
+            .map(|o| b.reg(value_root(ir, o.value)))
+            .collect();
+        let consts = ir
+            .exprs
+            .iter()
+            .filter_map(|(e, x)| match x.kind {
+                ExprKind::Const(v) => Some((e.index() as u32, v)),
+                _ => None,
+            })
+            .collect();
+        let n_regs = ir.exprs.len();
+        drop(b);
+        Program {
+            checked,
+            layout,
+            phases,
+            outputs,
+            output_regs,
+            delays,
+            consts,
+            n_regs,
+        }
+    }
+
+    pub fn checked(&self) -> &Checked {
+        &self.checked
+    }
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+}
+
+fn value_root(ir: &Circuit, v: crate::ir::ValueId) -> ExprId {
+    match ir.values[v].expr {
+        Some(e) => ir.resolve(e),
+        None => ExprId::new(0),
+    }
+}
+
+struct Builder<'a> {
+    ir: &'a Circuit,
+    layout: &'a Layout,
+    seen: Vec<bool>,
+}
+
+impl Builder<'_> {
+    fn reset(&mut self) {
+        self.seen.iter_mut().for_each(|s| *s = false);
+    }
+
+    fn reg(&self, e: ExprId) -> u32 {
+        self.ir.resolve(e).index() as u32
+    }
+
+    /// Appends instructions computing `roots` (post-order, each expression once).
+    fn emit(&mut self, roots: &[ExprId], out: &mut Vec<Instr>) {
+        let ir = self.ir;
+        for &root in roots {
+            let root = ir.resolve(root);
+            let mut stack = vec![(root, false)];
+            while let Some((e, expanded)) = stack.pop() {
+                if self.seen[e.index()] {
+                    continue;
+                }
+                if !expanded {
+                    stack.push((e, true));
+                    for o in self.deps(e) {
+                        if !self.seen[o.index()] {
+                            stack.push((o, false));
+                        }
+                    }
+                    continue;
+                }
+                self.seen[e.index()] = true;
+                if let Some(op) = self.op(e) {
+                    out.push(Instr {
+                        dst: e.index() as u32,
+                        op,
+                    });
+                }
+            }
+        }
+    }
+
+    /// What must be computed before `e` (values resolved to their definitions).
+    fn deps(&self, e: ExprId) -> Vec<ExprId> {
+        let ir = self.ir;
+        let mut d: Vec<ExprId> = ir.operands(e).map(|o| ir.resolve(o)).collect();
+        if let ExprKind::DelayRead { delay, index } = ir.exprs[e].kind {
+            if !matches!(ir.exprs[index].kind, ExprKind::Const(k) if k >= 1.0) {
+                d.push(ir.resolve(ir.delays[delay].source));
+            }
+        }
+        d
+    }
+
+    fn op(&self, e: ExprId) -> Option<Op> {
+        let r = |x: ExprId| self.reg(x);
+        Some(match self.ir.exprs[e].kind {
+            ExprKind::Const(_) | ExprKind::Value(_) => return None,
+            ExprKind::State(s) => Op::State(self.layout.state_slot[s]),
+            ExprKind::Input(i) => Op::Input(i.index() as u32),
+            ExprKind::Param(p) => Op::Param(p.index() as u32),
+            ExprKind::Time => Op::Time,
+            ExprKind::DelayRead { delay, index } => Op::Delay {
+                head: self.layout.delay_head[delay],
+                len: self.ir.delays[delay].len,
+                index: r(index),
+                source: r(self.ir.delays[delay].source),
+            },
+            ExprKind::Unary { op, arg } => Op::Unary(op, r(arg)),
+            ExprKind::Binary { op, lhs, rhs } => Op::Binary(op, r(lhs), r(rhs)),
+            ExprKind::Call1 { func, arg } => Op::Call1(func, r(arg)),
+            ExprKind::Call2 { func, a, b } => Op::Call2(func, r(a), r(b)),
+            ExprKind::Clamp { x, lo, hi } => Op::Clamp(r(x), r(lo), r(hi)),
+            ExprKind::Select { cond, then, else_ } => Op::Select(r(cond), r(then), r(else_)),
+        })
+    }
+}
+
+/// One running instance of an interpreted circuit.
+pub struct Interp {
+    prog: Arc<Program>,
+    params: Vec<f64>,
+    pinned: Vec<Option<f64>>,
+    state: Vec<f64>,
+    regs: Vec<f64>,
+    pending: Vec<(u32, f64)>,
+    /// Runge–Kutta scratch: x0, k1..k4 per ODE of the current phase.
+    rk: Vec<[f64; 5]>,
+    samples: Vec<f64>,
+    inputs: Vec<f64>,
+    time: f64,
+    scratch: Vec<f64>,
+}
+
+impl Interp {
+    pub fn new(prog: Arc<Program>) -> Interp {
+        let n_params = prog.checked.ir().params.len();
+        let max_updates = prog
+            .phases
+            .iter()
+            .map(|p| p.discrete.len() + p.odes.len())
+            .max()
+            .unwrap_or(0);
+        let max_odes = prog.phases.iter().map(|p| p.odes.len()).max().unwrap_or(0);
+        let mut regs = vec![0.0; prog.n_regs];
+        for &(r, v) in &prog.consts {
+            regs[r as usize] = v;
+        }
+        let mut it = Interp {
+            params: vec![0.0; n_params],
+            pinned: vec![None; n_params],
+            state: vec![0.0; prog.layout.n_state],
+            regs,
+            pending: Vec::with_capacity(max_updates),
+            rk: vec![[0.0; 5]; max_odes],
+            samples: vec![0.0; prog.delays.len()],
+            inputs: prog.layout.inputs.iter().map(|i| i.default).collect(),
+            time: 0.0,
+            scratch: Vec::new(),
+            prog,
+        };
+        it.reset();
+        it
+    }
+
+    pub fn program(&self) -> &Arc<Program> {
+        &self.prog
+    }
+
+    pub fn state(&self) -> &[f64] {
+        &self.state
+    }
+
+    fn run(&mut self, code: &[Instr]) {
+        let regs = &mut self.regs;
+        for ins in code {
+            let r = |i: u32| regs[i as usize];
+            let v = match ins.op {
+                Op::State(s) => self.state[s as usize],
+                Op::Input(i) => self.inputs[i as usize],
+                Op::Param(p) => self.params[p as usize],
+                Op::Time => self.time,
+                Op::Delay {
+                    head,
+                    len,
+                    index,
+                    source,
+                } => {
+                    let k = math::delay_position(r(index), len as usize);
+                    if k == 0 {
+                        r(source)
+                    } else {
+                        let h = self.state[head as usize] as usize;
+                        let pos = (h + len as usize - k) % len as usize;
+                        self.state[head as usize + 1 + pos]
+                    }
+                }
+                Op::Unary(op, a) => ops::unary(op, r(a)),
+                Op::Binary(op, a, b) => ops::binary(op, r(a), r(b)),
+                Op::Call1(f, a) => ops::call1(f, r(a)),
+                Op::Call2(f, a, b) => ops::call2(f, r(a), r(b)),
+                Op::Clamp(x, lo, hi) => math::clamp(r(x), r(lo), r(hi)),
+                Op::Select(c, a, b) => ops::select(r(c), r(a), r(b)),
+            };
+            regs[ins.dst as usize] = v;
+        }
+    }
+
+    fn step_phase(&mut self, p: usize) {
+        let prog = Arc::clone(&self.prog);
+        let phase = &prog.phases[p];
+        self.run(&phase.eval);
+        if p == 0 {
+            for (i, &(_, _, src)) in prog.delays.iter().enumerate() {
+                self.samples[i] = self.regs[src as usize];
+            }
+        }
+        self.pending.clear();
+        for &(slot, reg) in &phase.discrete {
+            self.pending.push((slot, self.regs[reg as usize]));
+        }
+        if !phase.odes.is_empty() {
+            let dt = self.params[0];
+            let deriv = |it: &Self, o: &Ode| {
+                let r = it.regs[o.rhs as usize];
+                match o.coef {
+                    Some(c) => r / it.regs[c as usize],
+                    None => r,
+                }
+            };
+            match prog.checked.ir().integrator {
+                Integrator::Euler => {
+                    for o in &phase.odes {
+                        let x = self.state[o.slot as usize];
+                        let r = self.regs[o.rhs as usize];
+                        let new = match o.coef {
+                            Some(c) => x + (dt / self.regs[c as usize]) * r,
+                            None => x + dt * r,
+                        };
+                        self.pending.push((o.slot, new));
+                    }
+                }
+                Integrator::Rk4 => {
+                    let t0 = self.time;
+                    let half = dt / 2.0;
+                    for (i, o) in phase.odes.iter().enumerate() {
+                        self.rk[i][0] = self.state[o.slot as usize];
+                        self.rk[i][1] = deriv(self, o);
+                    }
+                    for stage in 2..=4 {
+                        let (h, c) = if stage == 4 { (dt, 1.0) } else { (half, 0.5) };
+                        for (i, o) in phase.odes.iter().enumerate() {
+                            self.state[o.slot as usize] = self.rk[i][0] + h * self.rk[i][stage - 1];
+                        }
+                        self.time = t0 + c * dt;
+                        self.run(&phase.deriv);
+                        for (i, o) in phase.odes.iter().enumerate() {
+                            self.rk[i][stage] = deriv(self, o);
+                        }
+                    }
+                    self.time = t0;
+                    let sixth = dt / 6.0;
+                    for (i, o) in phase.odes.iter().enumerate() {
+                        let [x0, k1, k2, k3, k4] = self.rk[i];
+                        self.state[o.slot as usize] = x0;
+                        self.pending
+                            .push((o.slot, x0 + sixth * (((k1 + 2.0 * k2) + 2.0 * k3) + k4)));
+                    }
+                }
+            }
+        }
+        for &(slot, v) in &self.pending {
+            self.state[slot as usize] = v;
+        }
+    }
+}
+
+impl CircuitTrait for Interp {
+    fn inputs(&self) -> &[PortInfo] {
+        &self.prog.layout.inputs
+    }
+    fn outputs(&self) -> &[PortInfo] {
+        &self.prog.layout.outputs
+    }
+    fn params(&self) -> &[PortInfo] {
+        &self.prog.layout.params
+    }
+    fn param_values(&self) -> &[f64] {
+        &self.params
+    }
+    fn set_param(&mut self, index: usize, value: f64) {
+        if let Some(p) = self.pinned.get_mut(index) {
+            *p = Some(value);
+        }
+        crate::params::compute(
+            &self.prog.checked,
+            &self.pinned,
+            &mut self.params,
+            &mut self.scratch,
+        );
+    }
+    fn reset(&mut self) {
+        let prog = Arc::clone(&self.prog);
+        let ir = prog.checked.ir();
+        crate::params::compute(
+            &prog.checked,
+            &self.pinned,
+            &mut self.params,
+            &mut self.scratch,
+        );
+        self.state.iter_mut().for_each(|s| *s = 0.0);
+        for (s, st) in ir.states.iter() {
+            self.state[prog.layout.state_slot[s] as usize] =
+                crate::params::eval_static(ir, st.init, &self.params, &mut self.scratch);
+        }
+        for (d, dl) in ir.delays.iter() {
+            let v = crate::params::eval_static(ir, dl.init, &self.params, &mut self.scratch);
+            let h = prog.layout.delay_head[d] as usize;
+            self.state[h] = 0.0;
+            self.state[h + 1..h + 1 + dl.len as usize]
+                .iter_mut()
+                .for_each(|x| *x = v);
+        }
+        self.time = 0.0;
+    }
+    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        let n = self.inputs.len().min(inputs.len());
+        self.inputs[..n].copy_from_slice(&inputs[..n]);
+        let dt = self.params[0];
+        self.time = self.state[TICK_SLOT] * dt;
+        for p in 0..self.prog.phases.len() {
+            self.step_phase(p);
+        }
+        let prog = Arc::clone(&self.prog);
+        for (i, &(head, len, _)) in prog.delays.iter().enumerate() {
+            let h = self.state[head as usize] as usize;
+            self.state[head as usize + 1 + h] = self.samples[i];
+            self.state[head as usize] = ((h + 1) % len as usize) as f64;
+        }
+        self.state[TICK_SLOT] += 1.0;
+        self.time = self.state[TICK_SLOT] * dt;
+        self.run(&prog.outputs);
+        for (o, &r) in outputs.iter_mut().zip(&prog.output_regs) {
+            *o = self.regs[r as usize];
+        }
+        let ir = prog.checked.ir();
+        for (k, p) in prog.layout.probes.iter().enumerate() {
+            let v = match *p {
+                Probe::State(s) => self.state[prog.layout.state_slot[s] as usize],
+                Probe::Value(v) => self.regs[value_root(ir, v).index()],
+                Probe::Input(i) => self.inputs[i.index()],
+                Probe::Param(p) => self.params[p.index()],
+            };
+            if let Some(o) = outputs.get_mut(prog.layout.n_ports + k) {
+                *o = v;
+            }
+        }
+    }
+    fn check_finite(&self) -> Result<(), StepError> {
+        match self.state.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(StepError {
+                variable: self.prog.layout.slot_names[i].clone(),
+                value: self.state[i],
+            }),
+        }
+    }
+}

@@ -1,0 +1,383 @@
+//! The flattened circuit IR: what `check` accepts and every backend consumes.
+//!
+//! A [`Circuit`] is one root circuit with every node instance inlined. Entities live in arenas
+//! (`PrimaryMap`) with typed ids that print as `p3`, `s12`, `v7`, `e42`, `in0`, `out1`, `dl0`.
+//!
+//! # Invariants (established by `lower`, verified by `check`)
+//! * **Post-order expressions.** Every expression's operands have smaller [`ExprId`]s than the
+//!   expression itself, so a single forward pass over any subtree evaluates it.
+//! * **Static sub-language.** Parameter defaults, state and delay initial values are *static*:
+//!   built only from constants and parameters ([`Expr::is_static`]).
+//! * **Values are acyclic.** A [`Value`] (a `let`, a node input or an output) may read other
+//!   values; `check` orders them topologically and rejects algebraic loops.
+//! * **Synchronous phases.** Each state has at most one [`Update`], tagged with a phase. Within a
+//!   phase every right-hand side reads the values as they were when the phase began; phase `k+1`
+//!   sees what phase `k` committed. Delay lines are sampled at the start of the step and shifted
+//!   at its end.
+//! * **Parameter 0 is `dt`.** Parameters are constant during a run and live in a buffer, so a
+//!   sweep changes them without recompiling.
+
+pub mod display;
+
+use cranelift_entity::{PrimaryMap, entity_impl};
+use spinal_grammar::Span;
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ParamId(u32);
+entity_impl!(ParamId, "p");
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct InputId(u32);
+entity_impl!(InputId, "in");
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct OutputId(u32);
+entity_impl!(OutputId, "out");
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct StateId(u32);
+entity_impl!(StateId, "s");
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ValueId(u32);
+entity_impl!(ValueId, "v");
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct DelayId(u32);
+entity_impl!(DelayId, "dl");
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ExprId(u32);
+entity_impl!(ExprId, "e");
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ty {
+    Num,
+    Bool,
+}
+
+impl Ty {
+    pub fn name(self) -> &'static str {
+        match self {
+            Ty::Num => "number",
+            Ty::Bool => "boolean",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// `x + (dt/c) * rhs` for `c * d(x)/dt = rhs`.
+    Euler,
+    /// Classic fourth-order Runge–Kutta (see `docs/language.md` for the exact operation order).
+    Rk4,
+}
+
+impl Integrator {
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Rk4 => "rk4",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Integrator> {
+        match s {
+            "euler" => Some(Integrator::Euler),
+            "rk4" => Some(Integrator::Rk4),
+            _ => None,
+        }
+    }
+}
+
+/// A circuit with every node inlined.
+#[derive(Clone, Debug)]
+pub struct Circuit {
+    pub name: String,
+    pub docs: Vec<String>,
+    pub integrator: Integrator,
+    pub params: PrimaryMap<ParamId, Param>,
+    pub inputs: PrimaryMap<InputId, Input>,
+    pub outputs: PrimaryMap<OutputId, Output>,
+    pub states: PrimaryMap<StateId, State>,
+    pub values: PrimaryMap<ValueId, Value>,
+    pub delays: PrimaryMap<DelayId, Delay>,
+    pub exprs: PrimaryMap<ExprId, Expr>,
+    /// Number of phases (at least 1).
+    pub n_phases: u32,
+}
+
+/// A run-time constant. `default` is static; it is overridden by `--set` / `set_param`.
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub path: String,
+    pub default: ExprId,
+    pub span: Span,
+}
+
+/// A root-circuit input port.
+#[derive(Clone, Debug)]
+pub struct Input {
+    pub name: String,
+    pub ty: Ty,
+    pub default: f64,
+    pub span: Span,
+}
+
+/// A root-circuit output port, evaluated after the step's last phase.
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub name: String,
+    pub value: ValueId,
+}
+
+#[derive(Clone, Debug)]
+pub struct State {
+    pub path: String,
+    pub ty: Ty,
+    /// Static initial value.
+    pub init: ExprId,
+    pub update: Option<Update>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Update {
+    pub phase: u32,
+    pub kind: UpdateKind,
+    pub rhs: ExprId,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum UpdateKind {
+    /// `x(t+1) = rhs`
+    Next,
+    /// `coef * d(x)/dt = rhs` (`coef` is static; `None` means 1).
+    Ode { coef: Option<ExprId> },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueKind {
+    Let,
+    NodeInput,
+    Output,
+}
+
+/// A named algebraic definition. `expr` is `None` only while lowering is in progress.
+#[derive(Clone, Debug)]
+pub struct Value {
+    pub path: String,
+    pub ty: Ty,
+    pub kind: ValueKind,
+    pub expr: Option<ExprId>,
+    pub span: Span,
+}
+
+/// A ring buffer of the last `len` values of `source`.
+#[derive(Clone, Debug)]
+pub struct Delay {
+    pub path: String,
+    pub len: u32,
+    pub source: ExprId,
+    /// Static value that fills the buffer at reset.
+    pub init: ExprId,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub ty: Ty,
+    pub span: Span,
+    /// Built only from constants and parameters.
+    pub is_static: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ExprKind {
+    Const(f64),
+    Param(ParamId),
+    Input(InputId),
+    State(StateId),
+    Value(ValueId),
+    /// Time at the start of the step (or of the Runge–Kutta stage): `tick * dt + c * dt`.
+    Time,
+    /// `delay[index]`: the source's value `index` steps ago.
+    DelayRead {
+        delay: DelayId,
+        index: ExprId,
+    },
+    Unary {
+        op: UnaryOp,
+        arg: ExprId,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: ExprId,
+        rhs: ExprId,
+    },
+    Call1 {
+        func: Func,
+        arg: ExprId,
+    },
+    Call2 {
+        func: Func,
+        a: ExprId,
+        b: ExprId,
+    },
+    /// `clamp(x, lo, hi)`, the only three-argument function.
+    Clamp {
+        x: ExprId,
+        lo: ExprId,
+        hi: ExprId,
+    },
+    Select {
+        cond: ExprId,
+        then: ExprId,
+        else_: ExprId,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnaryOp {
+    Neg,
+    Not,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinaryOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Rem,
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    And,
+    Or,
+}
+
+impl BinaryOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinaryOp::Add => "+",
+            BinaryOp::Sub => "-",
+            BinaryOp::Mul => "*",
+            BinaryOp::Div => "/",
+            BinaryOp::Rem => "%",
+            BinaryOp::Eq => "==",
+            BinaryOp::Ne => "!=",
+            BinaryOp::Lt => "<",
+            BinaryOp::Le => "<=",
+            BinaryOp::Gt => ">",
+            BinaryOp::Ge => ">=",
+            BinaryOp::And => "and",
+            BinaryOp::Or => "or",
+        }
+    }
+}
+
+/// Built-in functions. Their implementations are in `spinal_runtime::math` (see [`crate::ops`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Func {
+    Tanh,
+    Exp,
+    Log,
+    Sqrt,
+    Abs,
+    Sin,
+    Cos,
+    Sigmoid,
+    Floor,
+    Ceil,
+    Round,
+    Min,
+    Max,
+    Pow,
+}
+
+impl Func {
+    pub const ALL: &'static [Func] = &[
+        Func::Tanh,
+        Func::Exp,
+        Func::Log,
+        Func::Sqrt,
+        Func::Abs,
+        Func::Sin,
+        Func::Cos,
+        Func::Sigmoid,
+        Func::Floor,
+        Func::Ceil,
+        Func::Round,
+        Func::Min,
+        Func::Max,
+        Func::Pow,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Tanh => "tanh",
+            Func::Exp => "exp",
+            Func::Log => "log",
+            Func::Sqrt => "sqrt",
+            Func::Abs => "abs",
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Sigmoid => "sigmoid",
+            Func::Floor => "floor",
+            Func::Ceil => "ceil",
+            Func::Round => "round",
+            Func::Min => "min",
+            Func::Max => "max",
+            Func::Pow => "pow",
+        }
+    }
+    pub fn arity(self) -> usize {
+        match self {
+            Func::Min | Func::Max | Func::Pow => 2,
+            _ => 1,
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Func> {
+        Func::ALL.iter().copied().find(|f| f.name() == s)
+    }
+}
+
+impl Circuit {
+    /// The operands of an expression, in evaluation order.
+    pub fn operands(&self, e: ExprId) -> impl Iterator<Item = ExprId> {
+        let ops: [Option<ExprId>; 3] = match self.exprs[e].kind {
+            ExprKind::Const(_)
+            | ExprKind::Param(_)
+            | ExprKind::Input(_)
+            | ExprKind::State(_)
+            | ExprKind::Value(_)
+            | ExprKind::Time => [None, None, None],
+            ExprKind::DelayRead { index, .. } => [Some(index), None, None],
+            ExprKind::Unary { arg, .. } | ExprKind::Call1 { arg, .. } => [Some(arg), None, None],
+            ExprKind::Binary { lhs, rhs, .. } => [Some(lhs), Some(rhs), None],
+            ExprKind::Call2 { a, b, .. } => [Some(a), Some(b), None],
+            ExprKind::Clamp { x, lo, hi } => [Some(x), Some(lo), Some(hi)],
+            ExprKind::Select { cond, then, else_ } => [Some(cond), Some(then), Some(else_)],
+        };
+        ops.into_iter().flatten()
+    }
+
+    /// Follows `Value` references to the expression that defines the value.
+    pub fn resolve(&self, mut e: ExprId) -> ExprId {
+        // Bounded: check has verified values are acyclic; the bound guards unchecked IR.
+        for _ in 0..=self.values.len() {
+            match self.exprs[e].kind {
+                ExprKind::Value(v) => match self.values[v].expr {
+                    Some(x) => e = x,
+                    None => return e,
+                },
+                _ => return e,
+            }
+        }
+        e
+    }
+
+    pub fn dt_param(&self) -> ParamId {
+        ParamId::from_u32(0)
+    }
+}
+
+pub use cranelift_entity::EntityRef;

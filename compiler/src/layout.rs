@@ -1,0 +1,144 @@
+//! Where every run-time quantity lives in the flat buffers shared by the interpreter and the JIT.
+//!
+//! * `params[i]`   parameter `ParamId(i)`; `params[0]` is `dt`.
+//! * `inputs[i]`   root input `InputId(i)`.
+//! * `outputs[i]`  root output `OutputId(i)`, then one slot per probe.
+//! * `state[0]`    the tick counter (steps taken, as an exact integer in f64);
+//!   then one slot per state in `StateId` order; then, per delay line, a head slot (next write
+//!   position) followed by `len` buffer slots.
+
+use cranelift_entity::SecondaryMap;
+use spinal_runtime::{PortInfo, PortKind};
+
+use crate::check::Checked;
+use crate::ir::{Circuit, DelayId, InputId, ParamId, StateId, Ty, ValueId};
+
+pub const TICK_SLOT: usize = 0;
+
+/// Something a trace can record besides the outputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Probe {
+    State(StateId),
+    Value(ValueId),
+    Input(InputId),
+    Param(ParamId),
+}
+
+#[derive(Clone, Debug)]
+pub struct Layout {
+    pub n_state: usize,
+    pub state_slot: SecondaryMap<StateId, u32>,
+    /// Slot of each delay line's head; its buffer follows.
+    pub delay_head: SecondaryMap<DelayId, u32>,
+    /// Name of every state slot (for non-finite reports).
+    pub slot_names: Vec<String>,
+    pub inputs: Vec<PortInfo>,
+    /// Output ports, then probes.
+    pub outputs: Vec<PortInfo>,
+    pub n_ports: usize,
+    pub probes: Vec<Probe>,
+    pub params: Vec<PortInfo>,
+}
+
+fn kind(t: Ty) -> PortKind {
+    match t {
+        Ty::Num => PortKind::Num,
+        Ty::Bool => PortKind::Bool,
+    }
+}
+
+impl Layout {
+    pub fn new(checked: &Checked, probes: &[(String, Probe)]) -> Layout {
+        let ir = checked.ir();
+        let mut slot_names = vec!["<tick>".to_string()];
+        let mut state_slot = SecondaryMap::new();
+        for (s, st) in ir.states.iter() {
+            state_slot[s] = slot_names.len() as u32;
+            slot_names.push(st.path.clone());
+        }
+        let mut delay_head = SecondaryMap::new();
+        for (d, dl) in ir.delays.iter() {
+            delay_head[d] = slot_names.len() as u32;
+            slot_names.push(format!("{}<head>", dl.path));
+            for k in 0..dl.len {
+                slot_names.push(format!("{}<buf{k}>", dl.path));
+            }
+        }
+        let inputs = ir
+            .inputs
+            .values()
+            .map(|i| PortInfo {
+                name: i.name.clone(),
+                kind: kind(i.ty),
+                default: i.default,
+            })
+            .collect();
+        let mut outputs: Vec<PortInfo> = ir
+            .outputs
+            .values()
+            .map(|o| PortInfo {
+                name: o.name.clone(),
+                kind: kind(ir.values[o.value].ty),
+                default: 0.0,
+            })
+            .collect();
+        let n_ports = outputs.len();
+        for (name, p) in probes {
+            let k = match p {
+                Probe::State(s) => kind(ir.states[*s].ty),
+                Probe::Value(v) => kind(ir.values[*v].ty),
+                Probe::Input(i) => kind(ir.inputs[*i].ty),
+                Probe::Param(_) => PortKind::Num,
+            };
+            outputs.push(PortInfo {
+                name: name.clone(),
+                kind: k,
+                default: 0.0,
+            });
+        }
+        let params = ir
+            .params
+            .values()
+            .map(|p| PortInfo {
+                name: p.path.clone(),
+                kind: PortKind::Num,
+                default: 0.0,
+            })
+            .collect();
+        Layout {
+            n_state: slot_names.len(),
+            state_slot,
+            delay_head,
+            slot_names,
+            inputs,
+            outputs,
+            n_ports,
+            probes: probes.iter().map(|(_, p)| *p).collect(),
+            params,
+        }
+    }
+}
+
+/// Finds what a dotted path names, for `--probe`.
+pub fn find_probe(ir: &Circuit, path: &str) -> Option<Probe> {
+    if let Some((s, _)) = ir.states.iter().find(|(_, s)| s.path == path) {
+        return Some(Probe::State(s));
+    }
+    if let Some((v, _)) = ir.values.iter().find(|(_, v)| v.path == path) {
+        return Some(Probe::Value(v));
+    }
+    if let Some((i, _)) = ir.inputs.iter().find(|(_, i)| i.name == path) {
+        return Some(Probe::Input(i));
+    }
+    ir.params
+        .iter()
+        .find(|(_, p)| p.path == path)
+        .map(|(p, _)| Probe::Param(p))
+}
+
+/// Every probe-able path (for "valid names are ..." errors).
+pub fn probe_names(ir: &Circuit) -> Vec<String> {
+    let mut v: Vec<String> = ir.states.values().map(|s| s.path.clone()).collect();
+    v.extend(ir.values.values().map(|x| x.path.clone()));
+    v
+}

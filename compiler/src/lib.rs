@@ -1,0 +1,28 @@
+//! `spinal-compiler`: `.circuit` source to checked IR to running code.
+//!
+//! | stage     | function                 | in → out                                  | errors                         |
+//! |-----------|--------------------------|-------------------------------------------|--------------------------------|
+//! | read      | [`driver::parse_all`]    | paths → [`sources::SourceMap`] + ASTs     | missing imports, not UTF-8     |
+//! | parse     | `spinal_grammar::parse`  | `&str` → `ast::File`                      | first syntax error             |
+//! | lower     | [`lower::lower`]         | ASTs → [`ir::Circuit`]                    | all name, type, shape errors   |
+//! | check     | [`check::check`]         | `ir::Circuit` → [`check::Checked`]        | algebraic loops, param cycles  |
+//! | layout    | [`layout::Layout::new`]  | `&Checked` → slot assignment              | none                           |
+//! | interpret | [`interp::Program::new`] | `Checked` + `Layout` → [`interp::Interp`] | none                           |
+//!
+//! The library does no IO of its own: files come through a [`sources::Loader`]; printing and
+//! argument parsing live in [`cli`].
+
+pub mod check;
+pub mod cli;
+pub mod driver;
+pub mod fold;
+pub mod interp;
+pub mod ir;
+pub mod layout;
+pub mod lower;
+pub mod ops;
+pub mod params;
+pub mod render;
+pub mod sources;
+pub mod suggest;
+pub mod trace;

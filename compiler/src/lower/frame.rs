@@ -1,0 +1,120 @@
+//! The scope of one circuit instance during lowering.
+
+use std::collections::HashMap;
+
+use spinal_grammar::{Span, ast};
+
+use crate::ir::{DelayId, InputId, ParamId, StateId, Ty, ValueId};
+
+/// What a name in a circuit body refers to.
+#[derive(Clone, Debug)]
+pub(crate) enum Sym {
+    /// A (possibly multi-dimensional) parameter array; `shape` is empty for a scalar.
+    Param {
+        shape: Vec<usize>,
+        ids: Vec<ParamId>,
+    },
+    /// Index into `Frame::consts`.
+    Const(usize),
+    RootInput(InputId, Ty),
+    State {
+        len: Option<usize>,
+        ids: Vec<StateId>,
+        ty: Ty,
+    },
+    /// A `let` (array when `len` is `Some`), a node input seen from inside, or an output.
+    Value {
+        len: Option<usize>,
+        ids: Vec<ValueId>,
+        ty: Ty,
+        is_let: bool,
+    },
+    /// Child instances (indices into `Lowerer::instances`).
+    Node {
+        len: Option<usize>,
+        insts: Vec<usize>,
+    },
+    Delay(DelayId),
+}
+
+impl Sym {
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Sym::Param { .. } => "a parameter",
+            Sym::Const(_) => "a constant",
+            Sym::RootInput(..) => "an input",
+            Sym::State { .. } => "a state",
+            Sym::Value { is_let: true, .. } => "a `let` definition",
+            Sym::Value { .. } => "an input or output",
+            Sym::Node { .. } => "a node",
+            Sym::Delay(_) => "a delay line",
+        }
+    }
+}
+
+pub(crate) enum ConstState {
+    Pending,
+    Busy,
+    Done(f64, Ty),
+    Failed,
+}
+
+pub(crate) struct ConstEntry<'a> {
+    pub name: String,
+    pub expr: &'a ast::Expr,
+    pub state: ConstState,
+}
+
+pub(crate) struct Frame<'a> {
+    /// Index of the file that defines the circuit (for circuit lookup and `load` paths).
+    pub file: usize,
+    /// Path prefix of every entity of this instance, e.g. `legs[2].`.
+    pub prefix: String,
+    pub is_root: bool,
+    pub syms: HashMap<String, (Sym, Span)>,
+    pub consts: Vec<ConstEntry<'a>>,
+    /// Loop and array-index variables in scope, innermost last.
+    pub loops: Vec<(String, f64)>,
+    pub in_loop: u32,
+    /// Number of `then` blocks seen so far.
+    pub phase_count: u32,
+}
+
+impl<'a> Frame<'a> {
+    pub fn new(file: usize, prefix: String, is_root: bool) -> Frame<'a> {
+        Frame {
+            file,
+            prefix,
+            is_root,
+            syms: HashMap::new(),
+            consts: Vec::new(),
+            loops: Vec::new(),
+            in_loop: 0,
+            phase_count: 0,
+        }
+    }
+
+    pub fn loop_var(&self, name: &str) -> Option<f64> {
+        self.loops
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+    }
+
+    pub fn names_where(&self, pred: impl Fn(&Sym) -> bool) -> Vec<String> {
+        self.syms
+            .iter()
+            .filter(|(_, (s, _))| pred(s))
+            .map(|(n, _)| n.clone())
+            .collect()
+    }
+
+    /// Every name visible in expressions, for "did you mean" hints.
+    pub fn all_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = self.syms.keys().cloned().collect();
+        v.extend(self.loops.iter().map(|(n, _)| n.clone()));
+        v.extend(["t", "dt", "pi"].map(String::from));
+        v
+    }
+}

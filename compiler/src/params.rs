@@ -1,0 +1,57 @@
+//! Parameter values: defaults evaluated in dependency order, with user-pinned overrides; and the
+//! static evaluator used for defaults and initial values.
+
+use cranelift_entity::EntityRef;
+
+use crate::check::Checked;
+use crate::ir::{Circuit, ExprId, ExprKind};
+use crate::ops;
+
+/// Evaluates a static expression (constants and parameters only) without recursion.
+/// `scratch` must have one slot per expression; it is reused between calls.
+pub fn eval_static(ir: &Circuit, root: ExprId, params: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    if scratch.len() < ir.exprs.len() {
+        scratch.resize(ir.exprs.len(), 0.0);
+    }
+    // Collect the subtree, then evaluate it in id order (operands have smaller ids).
+    let mut nodes = Vec::new();
+    let mut stack = vec![root];
+    while let Some(e) = stack.pop() {
+        nodes.push(e);
+        stack.extend(ir.operands(e));
+    }
+    nodes.sort_unstable();
+    nodes.dedup();
+    for &e in &nodes {
+        let r = |x: ExprId| scratch[x.index()];
+        let v = match ir.exprs[e].kind {
+            ExprKind::Const(v) => v,
+            ExprKind::Param(p) => params.get(p.index()).copied().unwrap_or(f64::NAN),
+            ExprKind::Unary { op, arg } => ops::unary(op, r(arg)),
+            ExprKind::Binary { op, lhs, rhs } => ops::binary(op, r(lhs), r(rhs)),
+            ExprKind::Call1 { func, arg } => ops::call1(func, r(arg)),
+            ExprKind::Call2 { func, a, b } => ops::call2(func, r(a), r(b)),
+            ExprKind::Clamp { x, lo, hi } => spinal_runtime::math::clamp(r(x), r(lo), r(hi)),
+            ExprKind::Select { cond, then, else_ } => ops::select(r(cond), r(then), r(else_)),
+            // Not static; check guarantees these never occur here.
+            ExprKind::Input(_)
+            | ExprKind::State(_)
+            | ExprKind::Value(_)
+            | ExprKind::Time
+            | ExprKind::DelayRead { .. } => f64::NAN,
+        };
+        scratch[e.index()] = v;
+    }
+    scratch[root.index()]
+}
+
+/// Computes every parameter: pinned ones keep their value, the others follow their defaults.
+pub fn compute(checked: &Checked, pinned: &[Option<f64>], out: &mut [f64], scratch: &mut Vec<f64>) {
+    let ir = checked.ir();
+    for &p in &checked.param_order {
+        out[p.index()] = match pinned.get(p.index()).copied().flatten() {
+            Some(v) => v,
+            None => eval_static(ir, ir.params[p].default, out, scratch),
+        };
+    }
+}

@@ -1,0 +1,181 @@
+//! Running a circuit for a number of steps and writing its trace as CSV.
+
+use std::io::Write;
+
+use spinal_runtime::{Circuit, PortKind};
+
+/// Inputs for each step: constants, optionally overridden per step by CSV rows.
+#[derive(Clone, Debug, Default)]
+pub struct InputPlan {
+    /// One value per input port.
+    pub constant: Vec<f64>,
+    /// Per-step assignments `(input index, value)`; the last row is held.
+    pub rows: Vec<Vec<(usize, f64)>>,
+}
+
+impl InputPlan {
+    pub fn defaults(c: &dyn Circuit) -> InputPlan {
+        InputPlan {
+            constant: c.inputs().iter().map(|i| i.default).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Fills `buf` with the inputs of 1-based step `step`.
+    pub fn fill(&self, step: u64, buf: &mut [f64]) {
+        buf.copy_from_slice(&self.constant);
+        if self.rows.is_empty() {
+            return;
+        }
+        let i = ((step as usize).saturating_sub(1)).min(self.rows.len() - 1);
+        for &(k, v) in &self.rows[i] {
+            buf[k] = v;
+        }
+    }
+}
+
+/// Parses an input CSV: a header naming input ports, then one row of numbers per step.
+pub fn parse_inputs_csv(text: &str, inputs: &[String]) -> Result<Vec<Vec<(usize, f64)>>, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let Some((_, header)) = lines.next() else {
+        return Err("the input CSV is empty".into());
+    };
+    let mut cols = Vec::new();
+    for name in header.split(',').map(str::trim) {
+        if matches!(name, "step" | "t") {
+            cols.push(None);
+            continue;
+        }
+        match inputs.iter().position(|i| i == name) {
+            Some(k) => cols.push(Some(k)),
+            None => {
+                let hint = crate::suggest::hint(name, "inputs", inputs)
+                    .unwrap_or_else(|| "the circuit has no inputs".into());
+                return Err(format!(
+                    "the input CSV names `{name}`, which is not an input of the circuit; {hint}"
+                ));
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    for (n, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != cols.len() {
+            return Err(format!(
+                "input CSV line {}: {} fields, the header has {}",
+                n + 1,
+                fields.len(),
+                cols.len()
+            ));
+        }
+        let mut row = Vec::new();
+        for (f, c) in fields.iter().zip(&cols) {
+            let Some(k) = c else { continue };
+            let v: f64 = match *f {
+                "true" => 1.0,
+                "false" => 0.0,
+                _ => f
+                    .parse()
+                    .map_err(|_| format!("input CSV line {}: `{f}` is not a number", n + 1))?,
+            };
+            if !v.is_finite() {
+                return Err(format!("input CSV line {}: `{f}` is not finite", n + 1));
+            }
+            row.push((*k, v));
+        }
+        rows.push(row);
+    }
+    if rows.is_empty() {
+        return Err("the input CSV has a header but no rows".into());
+    }
+    Ok(rows)
+}
+
+/// Why a trace stopped early.
+#[derive(Debug)]
+pub enum TraceError {
+    NonFinite {
+        step: u64,
+        variable: String,
+        value: f64,
+    },
+    Io(std::io::Error),
+}
+
+impl std::fmt::Display for TraceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TraceError::NonFinite {
+                step,
+                variable,
+                value,
+            } => {
+                write!(
+                    f,
+                    "`{variable}` became {value} at step {step}; the run was stopped"
+                )
+            }
+            TraceError::Io(e) => write!(f, "cannot write the trace: {e}"),
+        }
+    }
+}
+
+/// Formats a value with full round-trip precision.
+pub fn fmt_value(v: f64, kind: PortKind) -> String {
+    match kind {
+        PortKind::Bool => if v != 0.0 { "1" } else { "0" }.to_string(),
+        PortKind::Num => format!("{v:?}"),
+    }
+}
+
+/// Steps `c` `steps` times, writing `step,t,<outputs...>` rows (step 1 is the state after the
+/// first update).
+pub fn run(
+    c: &mut dyn Circuit,
+    steps: u64,
+    plan: &InputPlan,
+    out: &mut dyn Write,
+) -> Result<(), TraceError> {
+    let dt = c.param_values().first().copied().unwrap_or(0.0);
+    let kinds: Vec<PortKind> = c.outputs().iter().map(|o| o.kind).collect();
+    let names: Vec<String> = c.outputs().iter().map(|o| o.name.clone()).collect();
+    let mut header = String::from("step,t");
+    for n in &names {
+        header.push(',');
+        header.push_str(n);
+    }
+    writeln!(out, "{header}").map_err(TraceError::Io)?;
+    let mut inputs = vec![0.0; c.inputs().len()];
+    let mut outputs = vec![0.0; kinds.len()];
+    let mut line = String::new();
+    for step in 1..=steps {
+        plan.fill(step, &mut inputs);
+        c.step(&inputs, &mut outputs);
+        if let Err(e) = c.check_finite() {
+            return Err(TraceError::NonFinite {
+                step,
+                variable: e.variable,
+                value: e.value,
+            });
+        }
+        if let Some(k) = outputs.iter().position(|v| !v.is_finite()) {
+            return Err(TraceError::NonFinite {
+                step,
+                variable: names[k].clone(),
+                value: outputs[k],
+            });
+        }
+        line.clear();
+        use std::fmt::Write as _;
+        let _ = write!(line, "{step},{:?}", step as f64 * dt);
+        for (v, k) in outputs.iter().zip(&kinds) {
+            line.push(',');
+            line.push_str(&fmt_value(*v, *k));
+        }
+        writeln!(out, "{line}").map_err(TraceError::Io)?;
+    }
+    out.flush().map_err(TraceError::Io)
+}

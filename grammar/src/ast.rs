@@ -1,0 +1,267 @@
+//! The syntax tree of a `.circuit` file. Every node carries a byte [`Span`]; no pest types appear here.
+
+use crate::span::Span;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct File {
+    pub imports: Vec<Import>,
+    pub circuits: Vec<Circuit>,
+}
+
+/// `import "relative/path.circuit"`: brings every circuit of that file into scope.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Import {
+    pub docs: Vec<String>,
+    pub path: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Circuit {
+    pub docs: Vec<String>,
+    pub name: Ident,
+    pub body: Vec<Stmt>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stmt {
+    pub docs: Vec<String>,
+    pub kind: StmtKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ty {
+    Num,
+    Bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum StmtKind {
+    /// `param name[d0][d1] = init`
+    Param {
+        name: Ident,
+        dims: Vec<Expr>,
+        init: ParamInit,
+    },
+    Const {
+        name: Ident,
+        value: Expr,
+    },
+    Input {
+        name: Ident,
+        ty: Option<Ty>,
+        default: Option<Expr>,
+    },
+    Output {
+        name: Ident,
+        value: Expr,
+    },
+    State {
+        name: Ident,
+        index: Option<IndexDim>,
+        ty: Option<Ty>,
+        init: Expr,
+    },
+    Let {
+        name: Ident,
+        index: Option<IndexDim>,
+        ty: Option<Ty>,
+        value: Expr,
+    },
+    Node {
+        name: Ident,
+        index: Option<IndexDim>,
+        circuit: Ident,
+        args: Vec<Arg>,
+    },
+    Delay {
+        name: Ident,
+        len: Expr,
+        source: Expr,
+        init: Option<Expr>,
+    },
+    Dt(Expr),
+    Integrator(Ident),
+    For {
+        var: Ident,
+        range: Range,
+        body: Vec<Stmt>,
+    },
+    /// A later phase of the step: it sees the values committed by earlier phases.
+    Then(Vec<Stmt>),
+    /// `coef * d(target)/dt = rhs`
+    Ode {
+        coef: Option<Expr>,
+        target: Path,
+        rhs: Expr,
+    },
+    /// `target(t+1) = rhs`
+    Next {
+        target: Path,
+        rhs: Expr,
+    },
+    /// `node.port = value`
+    Wire {
+        target: Path,
+        value: Expr,
+    },
+}
+
+/// `[N]` or `[i in 0..N]` after an array declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IndexDim {
+    Size(Expr),
+    Named { var: Ident, range: Range },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arg {
+    pub name: Ident,
+    pub value: Expr,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamInit {
+    Expr(Expr),
+    Array(ArrayLit),
+    Load { path: String, span: Span },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArrayLit {
+    pub elems: Vec<ArrayElem>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArrayElem {
+    Array(ArrayLit),
+    Expr(Expr),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Range {
+    pub start: Expr,
+    pub end: Expr,
+    pub span: Span,
+}
+
+/// `a[1].b[i][j]`: segments separated by dots, each with zero or more indices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Path {
+    pub segments: Vec<Segment>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    pub name: Ident,
+    pub indices: Vec<Expr>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    Number(f64),
+    Bool(bool),
+    Path(Path),
+    Call {
+        func: Ident,
+        args: Vec<Expr>,
+    },
+    /// `sum(var in range: body)`, unrolled left to right at lowering.
+    Sum {
+        var: Ident,
+        range: Box<Range>,
+        body: Box<Expr>,
+    },
+    Unary {
+        op: UnaryOp,
+        operand: Box<Expr>,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
+    If {
+        cond: Box<Expr>,
+        then: Box<Expr>,
+        else_: Box<Expr>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnaryOp {
+    Neg,
+    Not,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinaryOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Rem,
+    Pow,
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    And,
+    Or,
+}
+
+impl BinaryOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinaryOp::Add => "+",
+            BinaryOp::Sub => "-",
+            BinaryOp::Mul => "*",
+            BinaryOp::Div => "/",
+            BinaryOp::Rem => "%",
+            BinaryOp::Pow => "^",
+            BinaryOp::Eq => "==",
+            BinaryOp::Ne => "!=",
+            BinaryOp::Lt => "<",
+            BinaryOp::Le => "<=",
+            BinaryOp::Gt => ">",
+            BinaryOp::Ge => ">=",
+            BinaryOp::And => "and",
+            BinaryOp::Or => "or",
+        }
+    }
+}
+
+impl Path {
+    /// The path as written, indices shown as `[..]` (for messages).
+    pub fn display(&self) -> String {
+        let mut s = String::new();
+        for (i, seg) in self.segments.iter().enumerate() {
+            if i > 0 {
+                s.push('.');
+            }
+            s.push_str(&seg.name.name);
+            for _ in &seg.indices {
+                s.push_str("[..]");
+            }
+        }
+        s
+    }
+}

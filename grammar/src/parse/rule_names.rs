@@ -1,0 +1,204 @@
+//! Human wording for grammar rules, so that "expected ..." lists never show rule identifiers.
+
+use super::Rule;
+
+/// Rules that can begin an expression; several of them together read as "an expression".
+fn starts_expression(r: Rule) -> bool {
+    matches!(
+        r,
+        Rule::expr
+            | Rule::cond_expr
+            | Rule::or_expr
+            | Rule::and_expr
+            | Rule::not_expr
+            | Rule::not_op
+            | Rule::cmp_expr
+            | Rule::sum
+            | Rule::product
+            | Rule::unary
+            | Rule::neg_op
+            | Rule::power
+            | Rule::paren
+            | Rule::call
+            | Rule::sum_call
+            | Rule::bool_lit
+            | Rule::number
+            | Rule::path
+            | Rule::kw_if
+            | Rule::kw_not
+            | Rule::kw_true
+            | Rule::kw_false
+            | Rule::kw_sum
+    )
+}
+
+/// Rules that can begin a statement inside a circuit body.
+fn starts_statement(r: Rule) -> bool {
+    matches!(
+        r,
+        Rule::stmt
+            | Rule::doc
+            | Rule::param_decl
+            | Rule::const_decl
+            | Rule::input_decl
+            | Rule::output_decl
+            | Rule::state_decl
+            | Rule::let_decl
+            | Rule::node_decl
+            | Rule::delay_decl
+            | Rule::dt_setting
+            | Rule::integrator_setting
+            | Rule::for_stmt
+            | Rule::then_block
+            | Rule::ode_eq
+            | Rule::ode_coef
+            | Rule::next_eq
+            | Rule::wire_stmt
+            | Rule::kw_param
+            | Rule::kw_const
+            | Rule::kw_input
+            | Rule::kw_output
+            | Rule::kw_state
+            | Rule::kw_let
+            | Rule::kw_node
+            | Rule::kw_delay
+            | Rule::kw_dt
+            | Rule::kw_d
+            | Rule::kw_integrator
+            | Rule::kw_for
+            | Rule::kw_then
+    )
+}
+
+pub(super) fn is_keyword(r: Rule) -> bool {
+    keyword_text(r).is_some()
+}
+
+fn keyword_text(r: Rule) -> Option<&'static str> {
+    Some(match r {
+        Rule::kw_import => "import",
+        Rule::kw_circuit => "circuit",
+        Rule::kw_param => "param",
+        Rule::kw_const => "const",
+        Rule::kw_input => "input",
+        Rule::kw_output => "output",
+        Rule::kw_state => "state",
+        Rule::kw_let => "let",
+        Rule::kw_node => "node",
+        Rule::kw_delay => "delay",
+        Rule::kw_init => "init",
+        Rule::kw_dt => "dt",
+        Rule::kw_d => "d",
+        Rule::kw_t => "t",
+        Rule::kw_integrator => "integrator",
+        Rule::kw_for => "for",
+        Rule::kw_in => "in",
+        Rule::kw_then => "then",
+        Rule::kw_if => "if",
+        Rule::kw_else => "else",
+        Rule::kw_and => "and",
+        Rule::kw_or => "or",
+        Rule::kw_not => "not",
+        Rule::kw_true => "true",
+        Rule::kw_false => "false",
+        Rule::kw_load => "load",
+        Rule::kw_bool => "bool",
+        Rule::kw_num => "num",
+        Rule::kw_sum => "sum",
+        _ => return None,
+    })
+}
+
+fn words(r: Rule) -> String {
+    if let Some(k) = keyword_text(r) {
+        return format!("`{k}`");
+    }
+    match r {
+        Rule::EOI => "end of file",
+        Rule::ident => "a name",
+        Rule::number => "a number",
+        Rule::string | Rule::string_inner => "a file path in double quotes",
+        Rule::import | Rule::circuit => "`circuit` or `import`",
+        Rule::lbrace => "`{`",
+        Rule::rbrace => "`}`",
+        Rule::lparen => "`(`",
+        Rule::rparen => "`)`",
+        Rule::lbracket => "`[`",
+        Rule::rbracket => "`]`",
+        Rule::comma => "`,`",
+        Rule::dotdot => "`..` (a range)",
+        Rule::dot => "`.`",
+        Rule::colon => "`:`",
+        Rule::semicolon => "`;`",
+        Rule::assign => "`=`",
+        Rule::cmp_op => "a comparison",
+        Rule::add_op => "`+` or `-`",
+        Rule::mul_op => "`*`, `/` or `%`",
+        Rule::ty | Rule::ty_annot => "a type (`num` or `bool`)",
+        Rule::index | Rule::index_dim | Rule::index_dims | Rule::dims => "an index in `[...]`",
+        Rule::arg => "a parameter override `name = value`",
+        Rule::range => "a range `start..end`",
+        Rule::array_lit => "an array `[...]`",
+        Rule::load_call => "`load(\"file.csv\")`",
+        r if starts_expression(r) => "an expression",
+        r if starts_statement(r) => "a declaration or an equation",
+        _ => "something else",
+    }
+    .to_string()
+}
+
+/// "a, b or c", deduplicated, in a stable order.
+pub(super) fn expected_list(rules: &[Rule]) -> String {
+    let mut items: Vec<String> = Vec::new();
+    let n_stmt = rules.iter().filter(|r| starts_statement(**r)).count();
+    for &r in rules {
+        let w = if n_stmt >= 2 && starts_statement(r) {
+            "a declaration or an equation".to_string()
+        } else {
+            words(r)
+        };
+        if !items.contains(&w) {
+            items.push(w);
+        }
+    }
+    match items.len() {
+        0 => String::new(),
+        1 => items.remove(0),
+        n => format!("{} or {}", items[..n - 1].join(", "), items[n - 1]),
+    }
+}
+
+/// A hint for common mistakes, looking at what was expected and what is written there.
+pub(super) fn hint_for(rules: &[Rule], text: &str, at: usize) -> Option<String> {
+    let rest = text.get(at..).unwrap_or("");
+    if rules.iter().any(|r| starts_statement(*r)) && rest.starts_with("//") {
+        return None;
+    }
+    if rest.starts_with("**") {
+        return Some("write powers as `x^2` or `pow(x, 2)`".into());
+    }
+    if rest.starts_with("&&")
+        || rest.starts_with("||")
+        || rest.starts_with('!') && !rest.starts_with("!=")
+    {
+        return Some("logical operators are the words `and`, `or` and `not`".into());
+    }
+    if rest.starts_with('?') {
+        return Some("conditionals are written `if c then a else b`".into());
+    }
+    if rules.iter().any(|r| starts_statement(*r)) {
+        let word: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        if matches!(
+            word.as_str(),
+            "var" | "parameter" | "fn" | "def" | "neuron" | "module"
+        ) {
+            return Some(
+                "a circuit body holds `param`, `const`, `input`, `output`, `state`, `let`, `node`, `delay`, `for`, `then`, equations `d(x)/dt = ...` / `x(t+1) = ...` and wirings `node.input = ...`".into(),
+            );
+        }
+    }
+    None
+}

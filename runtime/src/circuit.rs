@@ -1,0 +1,46 @@
+//! The `Circuit` contract: named ports, reset, and a step over flat `f64` buffers.
+
+/// The value type of a port. Booleans travel as `1.0` / `0.0`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PortKind {
+    Num,
+    Bool,
+}
+
+/// One input, output or parameter, at a fixed index of its flat buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortInfo {
+    /// Dotted path, e.g. `torque` or `legs[2].tau`.
+    pub name: String,
+    pub kind: PortKind,
+    /// Default value (inputs, parameters) or 0 (outputs).
+    pub default: f64,
+}
+
+/// A non-finite value appeared inside the circuit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepError {
+    /// Path of the state or output that became non-finite.
+    pub variable: String,
+    pub value: f64,
+}
+
+/// A compiled (or interpreted) circuit instance: owns its state and parameter buffers.
+///
+/// `step` reads `inputs` (one value per input port, in `inputs()` order) and writes `outputs`
+/// (one per output port). It must not allocate.
+pub trait Circuit {
+    fn inputs(&self) -> &[PortInfo];
+    fn outputs(&self) -> &[PortInfo];
+    fn params(&self) -> &[PortInfo];
+    /// Current parameter values, in `params()` order.
+    fn param_values(&self) -> &[f64];
+    /// Sets a parameter; takes effect for derived parameters and initial states at the next reset.
+    fn set_param(&mut self, index: usize, value: f64);
+    /// Recomputes derived parameters and returns every state to its initial value.
+    fn reset(&mut self);
+    /// Advances one step.
+    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]);
+    /// The first non-finite state, if any (checked by runners after a step, not inside it).
+    fn check_finite(&self) -> Result<(), StepError>;
+}

@@ -1,0 +1,93 @@
+//! The pinned math library. The interpreter, the constant folder and the JIT (as registered
+//! symbols) all call exactly these functions, so traces are bit-identical across backends and
+//! machines: transcendental functions come from the pure-Rust `libm` crate, never the system libm.
+//!
+//! Every function is `extern "C"` so that generated code can call it directly.
+
+/// `tanh(x)`
+pub extern "C" fn tanh(x: f64) -> f64 {
+    libm::tanh(x)
+}
+/// `exp(x)`
+pub extern "C" fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+/// Natural logarithm.
+pub extern "C" fn log(x: f64) -> f64 {
+    libm::log(x)
+}
+/// `sqrt(x)` (IEEE correctly rounded).
+pub extern "C" fn sqrt(x: f64) -> f64 {
+    libm::sqrt(x)
+}
+pub extern "C" fn sin(x: f64) -> f64 {
+    libm::sin(x)
+}
+pub extern "C" fn cos(x: f64) -> f64 {
+    libm::cos(x)
+}
+pub extern "C" fn pow(x: f64, y: f64) -> f64 {
+    libm::pow(x, y)
+}
+pub extern "C" fn floor(x: f64) -> f64 {
+    libm::floor(x)
+}
+pub extern "C" fn ceil(x: f64) -> f64 {
+    libm::ceil(x)
+}
+/// Rounds half away from zero.
+pub extern "C" fn round(x: f64) -> f64 {
+    libm::round(x)
+}
+/// `a % b`: the IEEE remainder with the sign of `a` (C `fmod`), exact.
+pub extern "C" fn fmod(a: f64, b: f64) -> f64 {
+    libm::fmod(a, b)
+}
+/// Logistic sigmoid `1 / (1 + exp(-x))`, evaluated in exactly that order.
+pub extern "C" fn sigmoid(x: f64) -> f64 {
+    1.0 / (1.0 + libm::exp(-x))
+}
+
+/// `max(a, b) = if a > b then a else b` (one `maxsd`-shaped select; NaN in `a` yields `b`).
+#[inline]
+pub fn max(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+/// `min(a, b) = if a < b then a else b`.
+#[inline]
+pub fn min(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+/// `clamp(x, lo, hi) = min(max(x, lo), hi)`.
+#[inline]
+pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    min(max(x, lo), hi)
+}
+/// Absolute value (clears the sign bit).
+#[inline]
+pub fn abs(x: f64) -> f64 {
+    x.abs()
+}
+
+/// Truth of a boolean stored as f64 (`0.0` is false, anything else true).
+#[inline]
+pub fn truth(x: f64) -> bool {
+    x != 0.0
+}
+/// Boolean to its f64 encoding (`1.0` / `0.0`).
+#[inline]
+pub fn from_bool(b: bool) -> f64 {
+    if b { 1.0 } else { 0.0 }
+}
+
+/// Run-time delay-line read position: `floor(k)` clamped to `0..=len`, NaN reads position 0.
+#[inline]
+pub fn delay_position(k: f64, len: usize) -> usize {
+    if !(k >= 1.0) {
+        0
+    } else if k >= len as f64 {
+        len
+    } else {
+        k as usize
+    }
+}
