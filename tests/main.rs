@@ -1,1 +1,14 @@
+//! The Spinal test suite: one binary, one module per concern.
+//!
+//! Snapshots live in `tests/snapshots/`; review changes with `cargo insta review` (or run with
+//! `INSTA_UPDATE=always` and read the diff) before accepting them.
 
+mod adversarial;
+mod bench_checkpoints;
+mod cli;
+mod diagnostics;
+mod ir;
+mod parse;
+mod semantics;
+mod support;
+mod traces;

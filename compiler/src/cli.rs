@@ -90,6 +90,16 @@ enum Emit {
 
 /// Runs the CLI with `args` (including the program name).
 pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
+    run_with(args, &mut FsLoader::default(), stdout, stderr)
+}
+
+/// [`run`] with an explicit loader for `.circuit` files (tests use a rooted one).
+pub fn run_with(
+    args: Vec<OsString>,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
@@ -103,10 +113,9 @@ pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) 
             return code;
         }
     };
-    let mut loader = FsLoader;
     match cli.command {
-        Command::Check { files } => check(&files, &mut loader, stdout, stderr),
-        Command::Run(a) => run_cmd(a, &mut loader, stdout, stderr),
+        Command::Check { files } => check(&files, loader, stdout, stderr),
+        Command::Run(a) => run_cmd(a, loader, stdout, stderr),
     }
 }
 

@@ -50,11 +50,30 @@ pub trait Loader {
     fn load(&mut self, path: &Path) -> std::io::Result<Vec<u8>>;
 }
 
-/// Reads from the file system.
-pub struct FsLoader;
+/// Reads from the file system; relative paths are taken from `base` when it is set.
+#[derive(Default)]
+pub struct FsLoader {
+    pub base: Option<PathBuf>,
+}
+
+impl FsLoader {
+    pub fn rooted(base: impl Into<PathBuf>) -> FsLoader {
+        FsLoader {
+            base: Some(base.into()),
+        }
+    }
+}
 
 impl Loader for FsLoader {
     fn load(&mut self, path: &Path) -> std::io::Result<Vec<u8>> {
+        let full;
+        let path = match &self.base {
+            Some(b) if path.is_relative() => {
+                full = b.join(path);
+                full.as_path()
+            }
+            _ => path,
+        };
         let meta = std::fs::metadata(path)?;
         if meta.is_dir() {
             return Err(std::io::Error::other("is a directory"));

@@ -112,6 +112,12 @@ type Overrides = BTreeMap<String, (Typed, Span)>;
 
 impl<'a> Lowerer<'a> {
     pub(crate) fn error(&mut self, d: Diagnostic) {
+        // Loop unrolling and array elements would repeat the same mistake once per element.
+        if self.diags.iter().any(|x| {
+            x.code == d.code && x.message == d.message && x.primary_span() == d.primary_span()
+        }) {
+            return;
+        }
         if self.diags.len() < 500 {
             self.diags.push(d);
         }

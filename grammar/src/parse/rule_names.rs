@@ -147,13 +147,36 @@ fn words(r: Rule) -> String {
     .to_string()
 }
 
+/// Rules that continue an expression after an operand.
+fn continues_expression(r: Rule) -> bool {
+    matches!(
+        r,
+        Rule::cmp_op
+            | Rule::add_op
+            | Rule::mul_op
+            | Rule::kw_and
+            | Rule::kw_or
+            | Rule::kw_then
+            | Rule::kw_else
+    )
+}
+
 /// "a, b or c", deduplicated, in a stable order.
 pub(super) fn expected_list(rules: &[Rule]) -> String {
     let mut items: Vec<String> = Vec::new();
     let n_stmt = rules.iter().filter(|r| starts_statement(**r)).count();
+    let operators = rules
+        .iter()
+        .any(|r| matches!(r, Rule::cmp_op | Rule::add_op | Rule::mul_op));
     for &r in rules {
         let w = if n_stmt >= 2 && starts_statement(r) {
-            "a declaration or an equation".to_string()
+            "a new statement".to_string()
+        } else if operators
+            && (continues_expression(r) || matches!(r, Rule::lparen | Rule::lbracket | Rule::dot))
+        {
+            "an operator".to_string()
+        } else if operators && r == Rule::semicolon {
+            continue;
         } else {
             words(r)
         };
@@ -171,34 +194,44 @@ pub(super) fn expected_list(rules: &[Rule]) -> String {
 /// A hint for common mistakes, looking at what was expected and what is written there.
 pub(super) fn hint_for(rules: &[Rule], text: &str, at: usize) -> Option<String> {
     let rest = text.get(at..).unwrap_or("");
-    if rules.iter().any(|r| starts_statement(*r)) && rest.starts_with("//") {
-        return None;
-    }
     if rest.starts_with("**") {
         return Some("write powers as `x^2` or `pow(x, 2)`".into());
     }
     if rest.starts_with("&&")
         || rest.starts_with("||")
-        || rest.starts_with('!') && !rest.starts_with("!=")
+        || (rest.starts_with('!') && !rest.starts_with("!="))
     {
         return Some("logical operators are the words `and`, `or` and `not`".into());
     }
     if rest.starts_with('?') {
         return Some("conditionals are written `if c then a else b`".into());
     }
-    if rules.iter().any(|r| starts_statement(*r)) {
-        let word: String = rest
+    if rest.trim().is_empty() && rules.contains(&Rule::rbrace) {
+        return Some("a `{` is not closed: check that every `{` has its `}`".into());
+    }
+    let word_at: String = rest
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect();
+    let before = text.get(..at).unwrap_or("").trim_end();
+    let word_before: String = {
+        let rev: String = before
             .chars()
+            .rev()
             .take_while(|c| c.is_alphanumeric() || *c == '_')
             .collect();
-        if matches!(
-            word.as_str(),
-            "var" | "parameter" | "fn" | "def" | "neuron" | "module"
-        ) {
-            return Some(
-                "a circuit body holds `param`, `const`, `input`, `output`, `state`, `let`, `node`, `delay`, `for`, `then`, equations `d(x)/dt = ...` / `x(t+1) = ...` and wirings `node.input = ...`".into(),
-            );
-        }
+        rev.chars().rev().collect()
+    };
+    let foreign = |w: &str| {
+        matches!(
+            w,
+            "var" | "val" | "parameter" | "fn" | "def" | "neuron" | "module" | "float" | "double"
+        )
+    };
+    if foreign(&word_at) || foreign(&word_before) {
+        return Some(
+            "a circuit body holds `param`, `const`, `input`, `output`, `state`, `let`, `node`, `delay`, `for`, `then`, equations `d(x)/dt = ...` / `x(t+1) = ...` and wirings `node.input = ...`".into(),
+        );
     }
     None
 }

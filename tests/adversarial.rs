@@ -1,0 +1,209 @@
+//! Malformed and hostile input: every stage must answer with diagnostics, never a panic or a
+//! stack overflow. Runs on the test harness's small (2 MiB) thread stacks on purpose.
+
+use proptest::prelude::*;
+use spinal_compiler::driver::{Options, compile_str};
+
+fn must_fail(src: &str) -> Vec<String> {
+    match compile_str("bad.circuit", src, &Options::default()) {
+        Ok(_) => panic!("accepted: {:.200}", src),
+        Err(f) => {
+            assert!(!f.diags.is_empty());
+            f.diags
+                .iter()
+                .map(|d| d.code.as_str().to_string())
+                .collect()
+        }
+    }
+}
+
+#[test]
+fn empty_and_blank_files() {
+    assert_eq!(must_fail(""), vec!["E0212"]);
+    assert_eq!(must_fail("   \n// only a comment\n"), vec!["E0212"]);
+}
+
+#[test]
+fn binary_garbage() {
+    let bytes: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
+    let mut loader = spinal_compiler::sources::MemLoader::default();
+    loader.files.insert("bin.circuit".into(), bytes);
+    let r = spinal_compiler::driver::compile(
+        std::path::Path::new("bin.circuit"),
+        &mut loader,
+        &Options::default(),
+    );
+    let f = r.expect_err("binary input accepted");
+    assert_eq!(f.diags[0].code.as_str(), "E0104");
+    // Valid UTF-8 with control characters is a syntax error.
+    assert_eq!(must_fail("circuit \u{1}\u{2} {}"), vec!["E0101"]);
+}
+
+#[test]
+fn megabytes_of_nested_brackets() {
+    let deep = format!(
+        "circuit A {{ output o = {}1{} }}",
+        "(".repeat(1 << 20),
+        ")".repeat(1 << 20)
+    );
+    assert_eq!(must_fail(&deep), vec!["E0102"]);
+    let braces = "{".repeat(3 << 20);
+    assert_eq!(must_fail(&braces), vec!["E0102"]);
+    let arrays = format!(
+        "circuit A {{ param w[1] = {}1{} }}",
+        "[".repeat(100_000),
+        "]".repeat(100_000)
+    );
+    assert_eq!(must_fail(&arrays), vec!["E0102"]);
+}
+
+#[test]
+fn deep_nesting_without_brackets() {
+    let ifs = format!(
+        "circuit A {{ output o = {} 1 {} }}",
+        "if true then ".repeat(50_000),
+        "else 0 ".repeat(50_000)
+    );
+    assert_eq!(must_fail(&ifs), vec!["E0102"]);
+    let negs = format!("circuit A {{ output o = {}1 }}", "- ".repeat(500_000));
+    assert_eq!(must_fail(&negs), vec!["E0102"]);
+    let nots = format!("circuit A {{ output o = {}true }}", "not ".repeat(200_000));
+    assert_eq!(must_fail(&nots), vec!["E0102"]);
+    let pows = format!("circuit A {{ output o = 1{} }}", "^1".repeat(200_000));
+    assert_eq!(must_fail(&pows), vec!["E0102"]);
+    let chain = format!("circuit A {{ output o = 1{} }}", " + 1".repeat(300_000));
+    assert_eq!(must_fail(&chain), vec!["E0102"]);
+}
+
+#[test]
+fn huge_files() {
+    let big = "// padding\n".repeat(600_000);
+    assert_eq!(must_fail(&big), vec!["E0103"]);
+    // Just under the limit: many valid statements still compile.
+    let mut src = String::from("circuit A {\n");
+    for i in 0..20_000 {
+        src.push_str(&format!("  param p{i} = {i}\n"));
+    }
+    src.push_str("  output o = p19999\n}\n");
+    assert!(compile_str("big.circuit", &src, &Options::default()).is_ok());
+}
+
+#[test]
+fn huge_arrays_and_loops_are_bounded() {
+    assert!(must_fail("circuit A { param w[100000][100000] = 0 }").contains(&"E0313".to_string()));
+    assert!(
+        must_fail("circuit A { state x = 0  for i in 0..1000000000 { x(t+1) = i } }")
+            .contains(&"E0305".to_string())
+    );
+    assert!(
+        must_fail("circuit G { output y = 1 } circuit A { node g[2000000] = G() }")
+            .contains(&"E0305".to_string())
+    );
+    assert!(must_fail("circuit A { delay h[1e12] = 0 }").contains(&"E0305".to_string()));
+}
+
+#[test]
+fn long_sums_do_not_overflow_later_stages() {
+    // sum() unrolls into a long chain; lowering, checking, printing and running are iterative.
+    let src = "circuit A { param w[20000] = 1  output o = sum(j in 0..20000: w[j]) }";
+    let c = compile_str("s.circuit", src, &Options::default()).expect("compiles");
+    let dump = spinal_compiler::ir::display::dump(&c.checked);
+    assert!(
+        dump.contains("<e"),
+        "deep expressions are printed up to a depth limit"
+    );
+    let mut i = crate::support::interp(c, &[]);
+    assert_eq!(crate::support::run_rows(&mut i, 1)[0], vec![20000.0]);
+}
+
+const TOKENS: &[&str] = &[
+    "circuit",
+    "A",
+    "{",
+    "}",
+    "(",
+    ")",
+    "[",
+    "]",
+    "param",
+    "state",
+    "let",
+    "node",
+    "input",
+    "output",
+    "delay",
+    "for",
+    "in",
+    "then",
+    "if",
+    "else",
+    "and",
+    "or",
+    "not",
+    "x",
+    "y",
+    "=",
+    "==",
+    "+",
+    "-",
+    "*",
+    "/",
+    "%",
+    "^",
+    "1",
+    "0.5",
+    "1e3",
+    "..",
+    ",",
+    ":",
+    ";",
+    ".",
+    "d",
+    "dt",
+    "t",
+    "(t+1)",
+    "tanh",
+    "sum",
+    "true",
+    "import",
+    "\"f.circuit\"",
+    "///",
+    "//",
+    "\n",
+    "0..3",
+    "x(t+1)",
+    "d(x)/dt",
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, .. ProptestConfig::default() })]
+
+    #[test]
+    fn random_text_never_panics(s in "\\PC{0,300}") {
+        let _ = compile_str("r.circuit", &s, &Options::default());
+    }
+
+    #[test]
+    fn random_token_soup_never_panics(toks in proptest::collection::vec(0..TOKENS.len(), 0..80)) {
+        let src: Vec<&str> = toks.iter().map(|&i| TOKENS[i]).collect();
+        let _ = compile_str("r.circuit", &src.join(" "), &Options::default());
+    }
+
+    #[test]
+    fn mutated_valid_circuits_never_panic(pos in 0usize..1000, del in 0usize..8, ins in 0..TOKENS.len()) {
+        let base = include_str!("../circuits/bench/quad4.circuit").replace("import \"../neurons/matsuoka.circuit\"", "")
+            + include_str!("../circuits/neurons/matsuoka.circuit");
+        let p = pos.min(base.len());
+        let p = (0..=p).rev().find(|&i| base.is_char_boundary(i)).unwrap_or(0);
+        let e = (p + del).min(base.len());
+        let e = (e..=base.len()).find(|&i| base.is_char_boundary(i)).unwrap_or(base.len());
+        let src = format!("{}{}{}", &base[..p], TOKENS[ins], &base[e..]);
+        if let Ok(c) = compile_str("m.circuit", &src, &Options::default()) {
+            // Whatever compiles also runs a few steps without panicking.
+            let mut i = crate::support::interp(c, &[]);
+            let _ = crate::support::run_rows(&mut i, 3);
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! The `spinal` command line, driven in-process with paths relative to the repository root.
+
+use crate::support::{cli, root};
+
+#[test]
+fn check_accepts_the_library() {
+    let files: Vec<String> = crate::support::library()
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let mut args = vec!["check"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, out, err) = cli(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("ok ")).count(),
+        files.len()
+    );
+}
+
+#[test]
+fn check_reports_errors_with_exit_1() {
+    let (code, _, err) = cli(&[
+        "check",
+        "circuits/bench/so2.circuit",
+        "tests/fixtures/err/unknown_name.circuit",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(
+            "tests/fixtures/err/unknown_name.circuit:4:20: error[E0201]: unknown name `tua`"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("4 |     d(x)/dt = -x / tua"), "{err}");
+}
+
+#[test]
+fn run_writes_a_csv_trace() {
+    let (code, out, err) = cli(&["run", "circuits/bench/so2.circuit", "--steps", "3"]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "step,t,out1");
+    assert_eq!(lines.len(), 4);
+    assert_eq!(lines[1], "1,0.001,0.09576235953608331");
+}
+
+#[test]
+fn run_with_set_dt_integrator_and_probes() {
+    let (code, out, err) = cli(&[
+        "run",
+        "circuits/bench/quad4.circuit",
+        "--steps",
+        "2",
+        "--set",
+        "legs[0].tau=0.08",
+        "--dt",
+        "0.002",
+        "--integrator",
+        "rk4",
+        "--probe",
+        "legs[0].u_e",
+        "--probe",
+        "legs[1].y_e",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(
+        lines[0],
+        "step,t,torque_lf,torque_rf,torque_rh,torque_lh,legs[0].u_e,legs[1].y_e"
+    );
+    assert!(lines[1].starts_with("1,0.002,"), "{}", lines[1]);
+    // The default run differs: the flags took effect.
+    let (_, default, _) = cli(&["run", "circuits/bench/quad4.circuit", "--steps", "2"]);
+    assert_ne!(default.lines().nth(1), lines.get(1).copied());
+}
+
+#[test]
+fn inputs_from_flags_and_csv() {
+    let dir = std::env::temp_dir().join(format!("spinal-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("in.csv");
+    std::fs::write(&csv, "feed_e\n1.0\n2.0\n").unwrap();
+    let m = "circuits/neurons/matsuoka.circuit";
+    let (code, a, err) = cli(&[
+        "run",
+        m,
+        "--steps",
+        "4",
+        "--inputs",
+        csv.to_str().unwrap(),
+        "--probe",
+        "feed_e",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let fe: Vec<&str> = a
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap())
+        .collect();
+    assert_eq!(fe, vec!["1.0", "2.0", "2.0", "2.0"], "the last row is held");
+    let (code, b, _) = cli(&[
+        "run",
+        m,
+        "--steps",
+        "2",
+        "--input",
+        "feed_e=0.5",
+        "--probe",
+        "feed_e",
+    ]);
+    assert_eq!(code, 0);
+    assert!(b.lines().nth(1).unwrap().ends_with(",0.5"));
+    let out = dir.join("trace.csv");
+    let (code, stdout, _) = cli(&["run", m, "--steps", "3", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 4);
+}
+
+#[test]
+fn unknown_names_list_the_valid_ones() {
+    let (code, _, err) = cli(&["run", "circuits/neurons/matsuoka.circuit", "--set", "tua=1"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("no parameter `tua`") && err.contains("did you mean `tau`?"),
+        "{err}"
+    );
+    let (code, _, err) = cli(&[
+        "run",
+        "circuits/neurons/matsuoka.circuit",
+        "--input",
+        "feed=1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("valid inputs: feed_e, feed_f"), "{err}");
+    let (code, _, err) = cli(&[
+        "run",
+        "circuits/neurons/matsuoka.circuit",
+        "--probe",
+        "u_ee",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("did you mean `u_e`?"), "{err}");
+    let (code, _, err) = cli(&["run", "circuits/neurons/matsuoka.circuit", "--set", "tau"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("expected NAME=VALUE"), "{err}");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let (code, _, err) = cli(&["frobnicate"]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, _) = cli(&["run", "circuits/bench/so2.circuit", "--steps", "many"]);
+    assert_eq!(code, 2);
+    let (code, out, _) = cli(&["--help"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("check") && out.contains("run"));
+}
+
+#[test]
+fn missing_file_is_a_user_error() {
+    let (code, _, err) = cli(&["check", "no/such/file.circuit"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("error[E0209]: cannot read `no/such/file.circuit`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn nan_stops_the_run_with_exit_1() {
+    let dir = std::env::temp_dir().join(format!("spinal-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("blow.circuit");
+    std::fs::write(
+        &f,
+        "circuit Blow { state x = 2  x(t+1) = x * x  output o = log(x - 4) }",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["run", f.to_str().unwrap(), "--steps", "5"]);
+    assert_eq!(code, 1);
+    // Step 1: x = 4, o = log(0) = -inf.
+    assert!(err.contains("`o` became -inf at step 1"), "{err}");
+    assert_eq!(out.lines().count(), 1, "only the header was written");
+}
+
+#[test]
+fn emit_ir_prints_the_dump() {
+    let (code, out, _) = cli(&["run", "circuits/bench/so2.circuit", "--emit", "ir"]);
+    assert_eq!(code, 0);
+    assert!(out.starts_with("circuit So2Bench\n"));
+    assert!(
+        out.contains("o1(t+1) = tanh(((0.9605670814581051 * o1) + (0.3121071643186969 * o2)))"),
+        "{out}"
+    );
+    let _ = root();
+}

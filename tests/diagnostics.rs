@@ -1,0 +1,58 @@
+//! Rendered diagnostics for a folder of bad inputs: every file must fail, and the full rendered
+//! text (code, message, spans, hints) is snapshotted.
+
+use std::path::Path;
+
+use spinal_compiler::driver::{self, Options};
+use spinal_compiler::sources::FsLoader;
+
+use crate::support::{rel, root};
+
+pub fn render_file(path: &Path) -> (usize, String) {
+    let rel = rel(path);
+    match driver::compile(&rel, &mut FsLoader::rooted(root()), &Options::default()) {
+        Ok(_) => panic!("{} compiled, but it is in the error folder", rel.display()),
+        Err(f) => (
+            f.diags.len(),
+            spinal_compiler::render::render_all(&f.diags, &f.sources),
+        ),
+    }
+}
+
+#[test]
+fn bad_inputs() {
+    insta::glob!("fixtures/err/*.circuit", |path| {
+        let (n, text) = render_file(path);
+        assert!(n > 0);
+        // Every diagnostic has a code and a located header.
+        assert_eq!(text.matches("error[E0").count(), n, "{text}");
+        assert!(
+            !text.contains("Rule::") && !text.contains("kw_"),
+            "rule names leaked: {text}"
+        );
+        insta::assert_snapshot!(text);
+    });
+}
+
+#[test]
+fn checking_reports_all_errors_of_a_file() {
+    let (n, _) = render_file(&root().join("tests/fixtures/err/type_errors.circuit"));
+    assert_eq!(n, 4);
+    let (n, _) = render_file(&root().join("tests/fixtures/err/bad_index.circuit"));
+    assert_eq!(n, 5);
+}
+
+#[test]
+fn codes_are_unique_and_documented() {
+    let mut seen = std::collections::HashSet::new();
+    let doc =
+        std::fs::read_to_string(root().join("docs/diagnostics.md")).expect("docs/diagnostics.md");
+    for c in spinal_grammar::Code::ALL {
+        assert!(seen.insert(c.as_str()), "duplicate code {}", c.as_str());
+        assert!(
+            doc.contains(c.as_str()),
+            "{} is not documented in docs/diagnostics.md",
+            c.as_str()
+        );
+    }
+}

@@ -1,0 +1,234 @@
+//! The language's run-time semantics, one property per test: update order, phases, integrators,
+//! delays, parameters, composition, types.
+
+use spinal_runtime::Circuit;
+
+use crate::support::{compile_src, interp, run_rows};
+
+fn rows(src: &str, steps: usize) -> Vec<Vec<f64>> {
+    let c = compile_src(src).unwrap_or_else(|e| panic!("{e}"));
+    let mut i = interp(c, &[]);
+    run_rows(&mut i, steps)
+}
+
+#[test]
+fn updates_are_synchronous_by_default() {
+    // a and b swap every step: both right-hand sides read step-t values.
+    let r = rows(
+        "circuit A { state a = 1  state b = 0  a(t+1) = b  b(t+1) = a  output oa = a  output ob = b }",
+        3,
+    );
+    assert_eq!(r, vec![vec![0.0, 1.0], vec![1.0, 0.0], vec![0.0, 1.0]]);
+}
+
+#[test]
+fn then_blocks_see_earlier_phases() {
+    // Phase 1 reads the a committed by phase 0; a synchronous copy would lag one step.
+    let r = rows(
+        "circuit A { state a = 0  state lag = 0  state seq = 0
+           a(t+1) = a + 1  lag(t+1) = a
+           then { seq(t+1) = a }
+           output l = lag  output s = seq }",
+        3,
+    );
+    assert_eq!(r, vec![vec![0.0, 1.0], vec![1.0, 2.0], vec![2.0, 3.0]]);
+}
+
+#[test]
+fn euler_follows_the_reference_operation_order() {
+    // x + (dt/tau) * rhs, exactly.
+    let r = rows(
+        "circuit A { dt = 0.1  param tau = 0.3  state x = 1  tau * d(x)/dt = -x + 2  output o = x }",
+        2,
+    );
+    let k = 0.1f64 / 0.3;
+    let x1 = 1.0 + k * (-1.0 + 2.0);
+    let x2 = x1 + k * (-x1 + 2.0);
+    assert_eq!(r[0][0].to_bits(), x1.to_bits());
+    assert_eq!(r[1][0].to_bits(), x2.to_bits());
+}
+
+#[test]
+fn rk4_is_fourth_order() {
+    // dx/dt = -x, x(0) = 1, integrated to t = 1: error shrinks ~16x when dt halves.
+    let err = |dt: f64, steps: usize| {
+        let src = format!(
+            "circuit A {{ dt = {dt}  integrator = rk4  state x = 1  d(x)/dt = -x  output o = x }}"
+        );
+        let r = rows(&src, steps);
+        (r[steps - 1][0] - (-1.0f64).exp()).abs()
+    };
+    let (e1, e2) = (err(0.1, 10), err(0.05, 20));
+    assert!(e1 < 1e-6, "rk4 error {e1}");
+    let ratio = e1 / e2;
+    assert!((14.0..18.0).contains(&ratio), "convergence ratio {ratio}");
+    // Euler is first order.
+    let src =
+        |dt: f64| format!("circuit A {{ dt = {dt}  state x = 1  d(x)/dt = -x  output o = x }}");
+    let eu1 = (rows(&src(0.01), 100)[99][0] - (-1.0f64).exp()).abs();
+    let eu2 = (rows(&src(0.005), 200)[199][0] - (-1.0f64).exp()).abs();
+    assert!(
+        (1.8..2.2).contains(&(eu1 / eu2)),
+        "euler ratio {}",
+        eu1 / eu2
+    );
+}
+
+#[test]
+fn rk4_stages_see_time_and_held_inputs() {
+    // dx/dt = t integrates exactly with RK4: x(1) = 1/2.
+    let r = rows(
+        "circuit A { dt = 0.25  integrator = rk4  state x = 0  d(x)/dt = t  output o = x }",
+        4,
+    );
+    assert!((r[3][0] - 0.5).abs() < 1e-15, "{}", r[3][0]);
+}
+
+#[test]
+fn delay_lines_read_past_values() {
+    // x counts 0,1,2,...; h[k] is x k steps ago; h[0] is x now; reads before the start give init.
+    let r = rows(
+        "circuit A { state x = 0  x(t+1) = x + 1
+           delay h[3] = x init -1
+           output now = h[0]  output one = h[1]  output three = h[3]  output rt = h[x % 2 + 1] }",
+        5,
+    );
+    // After step n, x = n.
+    assert_eq!(r[0], vec![1.0, 0.0, -1.0, -1.0]);
+    assert_eq!(r[3], vec![4.0, 3.0, 1.0, 3.0]);
+    assert_eq!(r[4], vec![5.0, 4.0, 2.0, 3.0]);
+}
+
+#[test]
+fn run_time_delay_position_is_clamped() {
+    let r = rows(
+        "circuit A { state x = 0  x(t+1) = x + 1  delay h[2] = x
+           output big = h[x + 10]  output neg = h[-3 - x] }",
+        4,
+    );
+    assert_eq!(r[3], vec![2.0, 4.0]);
+}
+
+#[test]
+fn parameters_are_buffers_with_derived_defaults() {
+    let c = compile_src(
+        "circuit A { param a = 2  param b = a * 3  state x = b  x(t+1) = x + a  output o = x }",
+    )
+    .unwrap();
+    let mut i = interp(c, &[]);
+    assert_eq!(run_rows(&mut i, 1)[0], vec![8.0]);
+    // Changing `a` re-derives `b` and the initial state, without recompiling.
+    let a = i.params().iter().position(|p| p.name == "a").unwrap();
+    i.set_param(a, 10.0);
+    i.reset();
+    assert_eq!(run_rows(&mut i, 1)[0], vec![40.0]);
+    // Pinning `b` overrides its default.
+    let b = i.params().iter().position(|p| p.name == "b").unwrap();
+    i.set_param(b, 1.0);
+    i.reset();
+    assert_eq!(run_rows(&mut i, 1)[0], vec![11.0]);
+}
+
+#[test]
+fn nodes_arrays_and_wiring() {
+    let r = rows(
+        "circuit Gain { param k = 1  input x = 0  output y = k * x }
+         circuit Top {
+           input u = 2
+           node g[i in 0..3] = Gain(k = i + 1)
+           for i in 0..3 { g[i].x = u + i }
+           node chain = Gain(k = 10)
+           chain.x = g[2].y
+           output s = g[0].y + g[1].y + g[2].y
+           output c = chain.y
+         }",
+        1,
+    );
+    // (2+0)*1 + (2+1)*2 + (2+2)*3 = 20; chain = 10 * 12.
+    assert_eq!(r[0], vec![20.0, 120.0]);
+}
+
+#[test]
+fn unwired_inputs_use_their_defaults() {
+    let r = rows(
+        "circuit G { input x = 7  output y = x }  circuit T { node g = G()  output o = g.y }",
+        1,
+    );
+    assert_eq!(r[0], vec![7.0]);
+}
+
+#[test]
+fn booleans_select_and_latches() {
+    let r = rows(
+        "circuit A { state n = 0  n(t+1) = n + 1
+           state latched: bool = false
+           latched(t+1) = latched or n == 2
+           output l = latched  output pick = if n > 2 and not (n == 4) then 1 else 0 }",
+        5,
+    );
+    let l: Vec<f64> = r.iter().map(|x| x[0]).collect();
+    let p: Vec<f64> = r.iter().map(|x| x[1]).collect();
+    assert_eq!(l, vec![0.0, 0.0, 1.0, 1.0, 1.0]);
+    assert_eq!(p, vec![0.0, 0.0, 1.0, 0.0, 1.0]);
+}
+
+#[test]
+fn arrays_sums_and_matrices() {
+    let r = rows(
+        "circuit A { param w[2][3] = [[1, 2, 3], [4, 5, 6]]
+           let x[j in 0..3] = j + 1
+           let y[i in 0..2] = sum(j in 0..3: w[i][j] * x[j])
+           output y0 = y[0]  output y1 = y[1] }",
+        1,
+    );
+    assert_eq!(r[0], vec![14.0, 32.0]);
+}
+
+#[test]
+fn time_and_builtins() {
+    let r = rows(
+        "circuit A { dt = 0.5  output time = t  output step = dt  output p = pi }",
+        2,
+    );
+    assert_eq!(r[0], vec![0.5, 0.5, std::f64::consts::PI]);
+    assert_eq!(r[1][0], 1.0);
+}
+
+#[test]
+fn math_uses_the_pinned_library() {
+    let r = rows(
+        "circuit A { output a = tanh(0.3)  output b = exp(1.5)  output c = sigmoid(-2)  output d = 7 % -3 }",
+        1,
+    );
+    assert_eq!(r[0][0].to_bits(), libm::tanh(0.3).to_bits());
+    assert_eq!(r[0][1].to_bits(), libm::exp(1.5).to_bits());
+    assert_eq!(r[0][2].to_bits(), (1.0 / (1.0 + libm::exp(2.0))).to_bits());
+    assert_eq!(r[0][3], 1.0);
+}
+
+#[test]
+fn non_finite_values_stop_the_run_naming_the_variable() {
+    let c = compile_src("circuit A { state x = 1  x(t+1) = x * 1e200  output o = x }").unwrap();
+    let mut i = interp(c, &[]);
+    let plan = spinal_compiler::trace::InputPlan::defaults(&i);
+    let mut buf = Vec::new();
+    let err = spinal_compiler::trace::run(&mut i, 10, &plan, &mut buf).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "`x` became inf at step 2; the run was stopped"
+    );
+    // The rows before the fault were written.
+    assert_eq!(String::from_utf8(buf).unwrap().lines().count(), 2);
+}
+
+#[test]
+fn reset_restores_initial_state() {
+    let c = compile_src(
+        "circuit A { state x = 0  x(t+1) = x + 1  delay h[2] = x  output o = x + h[2] }",
+    )
+    .unwrap();
+    let mut i = interp(c, &[]);
+    let first = run_rows(&mut i, 5);
+    i.reset();
+    assert_eq!(run_rows(&mut i, 5), first);
+}

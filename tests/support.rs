@@ -1,0 +1,113 @@
+//! Shared helpers: repository paths, compiling, running the interpreter into a trace.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use spinal_compiler::driver::{self, Compiled, Options};
+use spinal_compiler::interp::{Interp, Program};
+use spinal_compiler::layout::{Layout, Probe};
+use spinal_compiler::sources::FsLoader;
+use spinal_compiler::trace::{self, InputPlan};
+use spinal_runtime::Circuit;
+
+/// The repository root (tests run with the package directory `tests/` as cwd).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
+}
+
+/// A path relative to the repository root, as users write it.
+pub fn rel(p: &Path) -> PathBuf {
+    p.strip_prefix(root()).unwrap_or(p).to_path_buf()
+}
+
+/// Compiles a file given relative to the repository root; panics with rendered diagnostics.
+pub fn compile(path: &str) -> Compiled {
+    match driver::compile(
+        Path::new(path),
+        &mut FsLoader::rooted(root()),
+        &Options::default(),
+    ) {
+        Ok(c) => c,
+        Err(f) => panic!(
+            "{path} did not compile:\n{}",
+            spinal_compiler::render::render_all(&f.diags, &f.sources)
+        ),
+    }
+}
+
+/// Compiles in-memory source; returns rendered diagnostics on failure.
+pub fn compile_src(src: &str) -> Result<Compiled, String> {
+    driver::compile_str("test.circuit", src, &Options::default())
+        .map_err(|f| spinal_compiler::render::render_all(&f.diags, &f.sources))
+}
+
+pub fn interp(c: Compiled, probes: &[&str]) -> Interp {
+    let ir = c.checked.ir();
+    let probes: Vec<(String, Probe)> = probes
+        .iter()
+        .map(|p| {
+            (
+                p.to_string(),
+                spinal_compiler::layout::find_probe(ir, p)
+                    .unwrap_or_else(|| panic!("no probe {p}")),
+            )
+        })
+        .collect();
+    let layout = Layout::new(&c.checked, &probes);
+    Interp::new(Arc::new(Program::new(c.checked, layout)))
+}
+
+/// Runs `steps` steps with default inputs; returns rows of outputs (and probes).
+pub fn run_rows(c: &mut dyn Circuit, steps: usize) -> Vec<Vec<f64>> {
+    let inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
+    let mut out = vec![0.0; c.outputs().len()];
+    let mut rows = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        c.step(&inputs, &mut out);
+        rows.push(out.clone());
+    }
+    rows
+}
+
+/// The CSV trace of `steps` steps, as `spinal run` prints it.
+pub fn csv_trace(c: &mut dyn Circuit, steps: u64) -> String {
+    let plan = InputPlan::defaults(c);
+    let mut buf = Vec::new();
+    trace::run(c, steps, &plan, &mut buf).expect("trace");
+    String::from_utf8(buf).expect("utf8")
+}
+
+/// Every library circuit, sorted, relative to the repository root.
+pub fn library() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root().join("circuits")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("circuits dir").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "circuit") {
+                out.push(rel(&p));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Runs the CLI in-process with paths relative to the repository root.
+pub fn cli(args: &[&str]) -> (i32, String, String) {
+    let mut argv: Vec<std::ffi::OsString> = vec!["spinal".into()];
+    argv.extend(args.iter().map(|a| std::ffi::OsString::from(*a)));
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let code =
+        spinal_compiler::cli::run_with(argv, &mut FsLoader::rooted(root()), &mut out, &mut err);
+    (
+        code,
+        String::from_utf8_lossy(&out).into_owned(),
+        String::from_utf8_lossy(&err).into_owned(),
+    )
+}
