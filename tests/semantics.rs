@@ -232,3 +232,30 @@ fn reset_restores_initial_state() {
     i.reset();
     assert_eq!(run_rows(&mut i, 5), first);
 }
+
+#[test]
+fn enums_name_the_modes_of_a_state_machine() {
+    // Normal -> Hold after a contact, Hold -> Descend after 2 steps, Descend -> Normal.
+    let r = rows(
+        "circuit Leg {
+           enum Mode { Normal, Hold, Descend }
+           input contact: bool = true
+           state mode = Mode.Normal
+           state timer = 0
+           mode(t+1) = if mode == Mode.Normal and contact then Mode.Hold
+                       else if mode == Mode.Hold and timer >= 2 then Mode.Descend
+                       else if mode == Mode.Descend then Mode.Normal
+                       else mode
+           timer(t+1) = if mode == Mode.Hold then timer + 1 else 0
+           output m = mode
+         }",
+        6,
+    );
+    let m: Vec<f64> = r.iter().map(|x| x[0]).collect();
+    assert_eq!(m, vec![1.0, 1.0, 1.0, 2.0, 0.0, 1.0]);
+    let e = compile_src("circuit A { enum Mode { A, B }  output o = Mode.C }").unwrap_err();
+    assert!(
+        e.contains("enum `Mode` has no variant `C`") && e.contains("valid variants: A, B"),
+        "{e}"
+    );
+}

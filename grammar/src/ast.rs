@@ -88,6 +88,11 @@ pub enum StmtKind {
         source: Expr,
         init: Option<Expr>,
     },
+    /// `enum Name { A, B, C }`: `Name.A` is 0, `Name.B` is 1, ...
+    Enum {
+        name: Ident,
+        variants: Vec<Ident>,
+    },
     Dt(Expr),
     Integrator(Ident),
     For {

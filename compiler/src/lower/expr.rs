@@ -318,6 +318,42 @@ impl<'a> Lowerer<'a> {
             return self.poison(span);
         };
         match sym {
+            Sym::Enum(variants) => {
+                let (Some(v), 2, true) =
+                    (p.segments.get(1), p.segments.len(), seg.indices.is_empty())
+                else {
+                    self.error(
+                        Diagnostic::error(
+                            Code::NotIndexable,
+                            format!(
+                                "`{name}` is an enum; name a variant, e.g. `{name}.{}`",
+                                variants.first().map(String::as_str).unwrap_or("A")
+                            ),
+                            span,
+                        )
+                        .with_label_text("an enum, not a value"),
+                    );
+                    return self.poison(span);
+                };
+                match variants.iter().position(|x| *x == v.name.name) {
+                    Some(i) if v.indices.is_empty() => {
+                        self.typed(ExprKind::Const(i as f64), Ty::Num, span)
+                    }
+                    _ => {
+                        let mut d = Diagnostic::error(
+                            Code::UnknownName,
+                            format!("enum `{name}` has no variant `{}`", v.name.name),
+                            v.name.span,
+                        )
+                        .with_label_text("no such variant");
+                        if let Some(h) = crate::suggest::hint(&v.name.name, "variants", &variants) {
+                            d = d.with_hint(h);
+                        }
+                        self.error(d);
+                        self.poison(span)
+                    }
+                }
+            }
             Sym::Const(i) => {
                 if !seg.indices.is_empty() || !no_more(self, "a constant") {
                     return self.poison(span);

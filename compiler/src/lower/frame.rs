@@ -35,6 +35,8 @@ pub(crate) enum Sym {
         insts: Vec<usize>,
     },
     Delay(DelayId),
+    /// Variant names; `E.V` is the index of `V`.
+    Enum(Vec<String>),
 }
 
 impl Sym {
@@ -48,6 +50,7 @@ impl Sym {
             Sym::Value { .. } => "an input or output",
             Sym::Node { .. } => "a node",
             Sym::Delay(_) => "a delay line",
+            Sym::Enum(_) => "an enum",
         }
     }
 }

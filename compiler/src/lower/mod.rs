@@ -487,6 +487,23 @@ impl<'a> Lowerer<'a> {
                 });
                 self.declare_name(fr, name, Sym::Delay(id));
             }
+            K::Enum { name, variants } => {
+                let mut names: Vec<String> = Vec::new();
+                for v in variants {
+                    if names.contains(&v.name) {
+                        self.error(
+                            Diagnostic::error(
+                                Code::DuplicateName,
+                                format!("variant `{}` is listed twice", v.name),
+                                v.span,
+                            )
+                            .with_label_text("duplicate variant"),
+                        );
+                    }
+                    names.push(v.name.clone());
+                }
+                self.declare_name(fr, name, Sym::Enum(names));
+            }
             K::Dt(e) => {
                 let t = self.expr(fr, e);
                 if fr.is_root {
@@ -799,7 +816,7 @@ impl<'a> Lowerer<'a> {
                     self.ir.delays[id].init = t.id;
                 }
             }
-            K::Node { .. } | K::Dt(_) | K::Integrator(_) => {}
+            K::Node { .. } | K::Dt(_) | K::Integrator(_) | K::Enum { .. } => {}
             K::For { var, range, body } => {
                 let Some((lo, hi)) = self.const_range(fr, range) else {
                     return;

@@ -400,6 +400,11 @@ impl Builder {
                     init,
                 }
             }
+            Rule::enum_decl => {
+                let name = self.ident(next()?);
+                let variants = k.by_ref().map(|v| self.ident(v)).collect();
+                StmtKind::Enum { name, variants }
+            }
             Rule::dt_setting => StmtKind::Dt(self.expr(next()?)?),
             Rule::integrator_setting => StmtKind::Integrator(self.ident(next()?)),
             Rule::for_stmt => {

@@ -46,6 +46,8 @@ fn starts_statement(r: Rule) -> bool {
             | Rule::let_decl
             | Rule::node_decl
             | Rule::delay_decl
+            | Rule::enum_decl
+            | Rule::kw_enum
             | Rule::dt_setting
             | Rule::integrator_setting
             | Rule::for_stmt
@@ -105,6 +107,7 @@ fn keyword_text(r: Rule) -> Option<&'static str> {
         Rule::kw_bool => "bool",
         Rule::kw_num => "num",
         Rule::kw_sum => "sum",
+        Rule::kw_enum => "enum",
         _ => return None,
     })
 }
