@@ -5,13 +5,12 @@
 use std::ffi::OsString;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use spinal_runtime::Circuit as _;
 
+use crate::codegen::{JitOptions, OptLevel};
 use crate::driver::{self, Compiled, Options};
-use crate::interp::{Interp, Program};
+use crate::instance::{Backend, instantiate};
 use crate::ir::Integrator;
 use crate::layout::{self, Layout};
 use crate::sources::{FsLoader, Loader};
@@ -74,6 +73,40 @@ struct RunArgs {
     /// Print an intermediate representation instead of running
     #[arg(long, value_enum)]
     emit: Option<Emit>,
+    /// Execution backend
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    backend: BackendArg,
+    /// Cranelift optimisation level (JIT only)
+    #[arg(long, value_enum, default_value_t = OptArg::None)]
+    opt_level: OptArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum BackendArg {
+    /// Cranelift JIT: native code
+    Jit,
+    /// The reference interpreter
+    Interp,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum OptArg {
+    None,
+    Speed,
+    SpeedAndSize,
+}
+
+fn backend_of(b: BackendArg, o: OptArg) -> Backend {
+    match b {
+        BackendArg::Interp => Backend::Interp,
+        BackendArg::Jit => Backend::Jit(JitOptions {
+            opt_level: match o {
+                OptArg::None => OptLevel::None,
+                OptArg::Speed => OptLevel::Speed,
+                OptArg::SpeedAndSize => OptLevel::SpeedAndSize,
+            },
+        }),
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -86,6 +119,8 @@ enum IntegratorArg {
 enum Emit {
     /// The checked, flattened IR
     Ir,
+    /// The generated Cranelift IR, annotated with source names
+    Clif,
 }
 
 /// Runs the CLI with `args` (including the program name).
@@ -260,14 +295,40 @@ fn run_cmd(
         }
         sets.push((0, dt));
     }
-    let layout = Layout::new(&checked, &probes);
-    let prog = Arc::new(Program::new(checked, layout));
-    let mut circuit = Interp::new(prog);
+    if let Some(Emit::Clif) = a.emit {
+        let layout = Layout::new(&checked, &probes);
+        let opts = match backend_of(BackendArg::Jit, a.opt_level) {
+            Backend::Jit(o) => o,
+            Backend::Interp => JitOptions::default(),
+        };
+        return match crate::codegen::compile(&checked, &layout, &opts) {
+            Ok(code) => {
+                let _ = write!(stdout, "{}", code.clif);
+                0
+            }
+            Err(e) => {
+                let _ = writeln!(stderr, "error: {e}");
+                1
+            }
+        };
+    }
+    let mut circuit = match instantiate(
+        &compiled.sources,
+        &checked,
+        &probes,
+        backend_of(a.backend, a.opt_level),
+    ) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
     for (i, v) in sets {
         circuit.set_param(i, v);
     }
     circuit.reset();
-    let mut plan = InputPlan::defaults(&circuit);
+    let mut plan = InputPlan::defaults(circuit.as_ref());
     for s in &a.input_values {
         let (name, v) = match split_assignment(s, "--input") {
             Ok(x) => x,
@@ -300,7 +361,7 @@ fn run_cmd(
     }
     let result = if a.out == "-" {
         let mut w = std::io::BufWriter::new(stdout);
-        trace::run(&mut circuit, a.steps, &plan, &mut w)
+        trace::run(circuit.as_mut(), a.steps, &plan, &mut w)
     } else {
         let f = match std::fs::File::create(&a.out) {
             Ok(f) => f,
@@ -310,7 +371,7 @@ fn run_cmd(
             }
         };
         let mut w = std::io::BufWriter::new(f);
-        trace::run(&mut circuit, a.steps, &plan, &mut w)
+        trace::run(circuit.as_mut(), a.steps, &plan, &mut w)
     };
     match result {
         Ok(()) => 0,

@@ -14,8 +14,10 @@
 
 pub mod check;
 pub mod cli;
+pub mod codegen;
 pub mod driver;
 pub mod fold;
+pub mod instance;
 pub mod interp;
 pub mod ir;
 pub mod layout;

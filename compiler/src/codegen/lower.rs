@@ -1,0 +1,692 @@
+//! Checked IR to Cranelift IR. Two functions per circuit, both `extern "C"` over flat buffers:
+//!
+//! * `prepare(params)` computes every *hoisted* expression — a static subexpression such as
+//!   `cos(phi)`, or an integration factor such as `dt / tau` — once per parameter change and
+//!   stores it after the parameters, in `params[n_params..]`.
+//! * `step(state, inputs, outputs, params)` advances one step.
+//!
+//! The step is emitted in exactly the interpreter's order (phase by phase, the same depth-first
+//! evaluation order, the same Euler and RK4 formulas), with the same IEEE operations and calls to
+//! the same `spinal_runtime::math` functions, so traces are bit-identical. Hoisting does not
+//! change results: a hoisted value is computed by the same instructions, just earlier.
+
+use std::collections::HashMap;
+
+use cranelift_codegen::ir::condcodes::FloatCC;
+use cranelift_codegen::ir::{self, AbiParam, InstBuilder, MemFlagsData, Value, types};
+use cranelift_entity::EntityRef;
+use cranelift_frontend::FunctionBuilder;
+
+use crate::check::Checked;
+use crate::ir::{BinaryOp, Circuit, ExprId, ExprKind, Func, Integrator, UnaryOp, UpdateKind};
+use crate::layout::{Layout, Probe, TICK_SLOT};
+
+/// Imported math functions, in the order of [`MATH_IMPORTS`].
+pub(super) struct MathRefs {
+    pub refs: HashMap<&'static str, ir::FuncRef>,
+}
+
+/// Symbol name, arity and address of every pinned math function the generated code may call.
+pub(super) const MATH_IMPORTS: &[(&str, usize)] = &[
+    ("spinal_tanh", 1),
+    ("spinal_exp", 1),
+    ("spinal_log", 1),
+    ("spinal_sin", 1),
+    ("spinal_cos", 1),
+    ("spinal_sigmoid", 1),
+    ("spinal_round", 1),
+    ("spinal_pow", 2),
+    ("spinal_fmod", 2),
+];
+
+pub(super) fn math_address(name: &str) -> *const u8 {
+    use spinal_runtime::math as m;
+    match name {
+        "spinal_tanh" => m::tanh as *const u8,
+        "spinal_exp" => m::exp as *const u8,
+        "spinal_log" => m::log as *const u8,
+        "spinal_sin" => m::sin as *const u8,
+        "spinal_cos" => m::cos as *const u8,
+        "spinal_sigmoid" => m::sigmoid as *const u8,
+        "spinal_round" => m::round as *const u8,
+        "spinal_pow" => m::pow as *const u8,
+        _ => m::fmod as *const u8,
+    }
+}
+
+/// What the step function reads from the hoisted region of `params`.
+#[derive(Default)]
+pub(super) struct Hoisted {
+    /// Static expressions computed by `prepare`, by slot.
+    pub exprs: Vec<ExprId>,
+    pub slot_of: HashMap<ExprId, u32>,
+    /// `dt / coef` for each Euler coefficient expression (or `dt` alone: key `None`).
+    pub euler: HashMap<Option<ExprId>, u32>,
+    /// Slots of `dt / 2` and `dt / 6` (RK4).
+    pub rk_half: Option<u32>,
+    pub rk_sixth: Option<u32>,
+    /// Number of hoisted slots.
+    pub n: u32,
+}
+
+impl Hoisted {
+    /// Decides what to hoist for `checked`.
+    pub fn plan(checked: &Checked, layout: &Layout) -> Hoisted {
+        let ir = checked.ir();
+        let mut h = Hoisted::default();
+        let mut roots: Vec<ExprId> = Vec::new();
+        for st in ir.states.values() {
+            if let Some(u) = &st.update {
+                roots.push(u.rhs);
+                if let UpdateKind::Ode { coef } = u.kind {
+                    if ir.integrator == Integrator::Euler {
+                        if !h.euler.contains_key(&coef) {
+                            h.euler.insert(coef, h.n);
+                            h.n += 1;
+                        }
+                    } else if let Some(c) = coef {
+                        roots.push(c);
+                    }
+                }
+            }
+        }
+        if ir.integrator == Integrator::Rk4
+            && ir.states.values().any(|s| {
+                matches!(
+                    s.update.as_ref().map(|u| u.kind),
+                    Some(UpdateKind::Ode { .. })
+                )
+            })
+        {
+            h.rk_half = Some(h.n);
+            h.rk_sixth = Some(h.n + 1);
+            h.n += 2;
+        }
+        for d in ir.delays.values() {
+            roots.push(d.source);
+        }
+        for o in ir.outputs.values() {
+            if let Some(e) = ir.values[o.value].expr {
+                roots.push(e);
+            }
+        }
+        for p in &layout.probes {
+            if let Probe::Value(v) = p {
+                if let Some(e) = ir.values[*v].expr {
+                    roots.push(e);
+                }
+            }
+        }
+        for v in ir.values.values() {
+            if let Some(e) = v.expr {
+                roots.push(e);
+            }
+        }
+        // Maximal static subtrees that do real work.
+        let mut seen = vec![false; ir.exprs.len()];
+        let mut stack = roots;
+        while let Some(e) = stack.pop() {
+            if seen[e.index()] {
+                continue;
+            }
+            seen[e.index()] = true;
+            let x = &ir.exprs[e];
+            if x.is_static && !matches!(x.kind, ExprKind::Const(_) | ExprKind::Param(_)) {
+                if !h.slot_of.contains_key(&e) {
+                    h.slot_of.insert(e, h.n);
+                    h.exprs.push(e);
+                    h.n += 1;
+                }
+                continue;
+            }
+            match x.kind {
+                ExprKind::Value(v) => stack.extend(ir.values[v].expr),
+                ExprKind::DelayRead { delay, index } => {
+                    stack.push(index);
+                    stack.push(ir.delays[delay].source);
+                }
+                _ => stack.extend(ir.operands(e)),
+            }
+        }
+        h
+    }
+}
+
+/// Emits instructions for expressions of one evaluation context (a phase, a Runge–Kutta stage,
+/// the outputs, or `prepare`).
+pub(super) struct Emitter<'a, 'b> {
+    pub b: &'a mut FunctionBuilder<'b>,
+    pub ir: &'a Circuit,
+    pub layout: &'a Layout,
+    pub hoisted: &'a Hoisted,
+    pub math: &'a MathRefs,
+    pub state: Value,
+    pub inputs: Value,
+    pub outputs: Value,
+    pub params: Value,
+    pub mem: MemFlagsData,
+    pub mem_ro: MemFlagsData,
+    /// Current time value.
+    pub time: Value,
+    /// Values of ODE states during Runge–Kutta stages 2..4 (by state slot).
+    pub overrides: HashMap<u32, Value>,
+    /// Evaluated expressions of the current context.
+    pub cache: HashMap<ExprId, Value>,
+    /// When false (inside `prepare`), hoisted expressions are computed, not loaded.
+    pub use_hoisted: bool,
+    /// Source names of values, for `--emit clif`.
+    pub names: &'a mut Vec<(Value, String)>,
+}
+
+impl Emitter<'_, '_> {
+    pub fn load(&mut self, base: Value, slot: u32, ro: bool) -> Value {
+        let flags = if ro { self.mem_ro } else { self.mem };
+        self.b
+            .ins()
+            .load(types::F64, flags, base, (slot as i32) * 8)
+    }
+
+    pub fn store(&mut self, base: Value, slot: u32, v: Value) {
+        let flags = self.mem;
+        self.b.ins().store(flags, v, base, (slot as i32) * 8);
+    }
+
+    fn f(&mut self, x: f64) -> Value {
+        self.b.ins().f64const(x)
+    }
+
+    fn call(&mut self, name: &str, args: &[Value]) -> Value {
+        let r = self.math.refs[name];
+        let c = self.b.ins().call(r, args);
+        self.b.inst_results(c)[0]
+    }
+
+    /// 1.0 if `c` else 0.0.
+    fn bool_of(&mut self, c: Value) -> Value {
+        let one = self.f(1.0);
+        let zero = self.f(0.0);
+        self.b.ins().select(c, one, zero)
+    }
+
+    fn truth(&mut self, x: Value) -> Value {
+        let zero = self.f(0.0);
+        self.b.ins().fcmp(FloatCC::NotEqual, x, zero)
+    }
+
+    /// What must be evaluated before `e` (values resolved to their definitions).
+    fn deps(&self, e: ExprId) -> Vec<ExprId> {
+        let ir = self.ir;
+        if self.use_hoisted && self.hoisted.slot_of.contains_key(&e) {
+            return Vec::new();
+        }
+        let mut d: Vec<ExprId> = ir.operands(e).map(|o| ir.resolve(o)).collect();
+        if let ExprKind::DelayRead { delay, index } = ir.exprs[e].kind {
+            if !matches!(ir.exprs[index].kind, ExprKind::Const(k) if k >= 1.0) {
+                d.push(ir.resolve(ir.delays[delay].source));
+            }
+        }
+        d
+    }
+
+    /// Evaluates `roots` in the interpreter's order (post-order DFS, each expression once).
+    pub fn eval_roots(&mut self, roots: &[ExprId]) {
+        for &root in roots {
+            let root = self.ir.resolve(root);
+            let mut stack = vec![(root, false)];
+            while let Some((e, expanded)) = stack.pop() {
+                if self.cache.contains_key(&e) {
+                    continue;
+                }
+                if !expanded {
+                    stack.push((e, true));
+                    for o in self.deps(e) {
+                        if !self.cache.contains_key(&o) {
+                            stack.push((o, false));
+                        }
+                    }
+                    continue;
+                }
+                let v = self.emit_one(e);
+                self.cache.insert(e, v);
+            }
+        }
+    }
+
+    pub fn value(&mut self, e: ExprId) -> Value {
+        let e = self.ir.resolve(e);
+        if let Some(v) = self.cache.get(&e) {
+            return *v;
+        }
+        self.eval_roots(&[e]);
+        self.cache[&e]
+    }
+
+    fn get(&self, e: ExprId) -> Value {
+        self.cache[&self.ir.resolve(e)]
+    }
+
+    fn emit_one(&mut self, e: ExprId) -> Value {
+        let ir = self.ir;
+        if self.use_hoisted {
+            if let Some(&slot) = self.hoisted.slot_of.get(&e) {
+                let params = self.params;
+                let n = ir.params.len() as u32;
+                return self.load(params, n + slot, true);
+            }
+        }
+        let v = match ir.exprs[e].kind {
+            ExprKind::Const(x) => self.f(x),
+            ExprKind::Value(_) => unreachable!("values are resolved before emission"),
+            ExprKind::Param(p) => {
+                let params = self.params;
+                self.load(params, p.index() as u32, true)
+            }
+            ExprKind::Input(i) => {
+                let inputs = self.inputs;
+                self.load(inputs, i.index() as u32, true)
+            }
+            ExprKind::State(s) => {
+                let slot = self.layout.state_slot[s];
+                match self.overrides.get(&slot) {
+                    Some(v) => *v,
+                    None => {
+                        let state = self.state;
+                        self.load(state, slot, false)
+                    }
+                }
+            }
+            ExprKind::Time => self.time,
+            ExprKind::DelayRead { delay, index } => self.delay_read(delay, index),
+            ExprKind::Unary { op, arg } => {
+                let a = self.get(arg);
+                match op {
+                    UnaryOp::Neg => self.b.ins().fneg(a),
+                    UnaryOp::Not => {
+                        let zero = self.f(0.0);
+                        let c = self.b.ins().fcmp(FloatCC::Equal, a, zero);
+                        self.bool_of(c)
+                    }
+                }
+            }
+            ExprKind::Binary { op, lhs, rhs } => {
+                let (a, b) = (self.get(lhs), self.get(rhs));
+                self.binary(op, a, b)
+            }
+            ExprKind::Call1 { func, arg } => {
+                let a = self.get(arg);
+                match func {
+                    Func::Abs => self.b.ins().fabs(a),
+                    Func::Sqrt => self.b.ins().sqrt(a),
+                    Func::Floor => self.b.ins().floor(a),
+                    Func::Ceil => self.b.ins().ceil(a),
+                    Func::Tanh => self.call("spinal_tanh", &[a]),
+                    Func::Exp => self.call("spinal_exp", &[a]),
+                    Func::Log => self.call("spinal_log", &[a]),
+                    Func::Sin => self.call("spinal_sin", &[a]),
+                    Func::Cos => self.call("spinal_cos", &[a]),
+                    Func::Sigmoid => self.call("spinal_sigmoid", &[a]),
+                    Func::Round => self.call("spinal_round", &[a]),
+                    Func::Min | Func::Max | Func::Pow => self.f(f64::NAN),
+                }
+            }
+            ExprKind::Call2 { func, a, b } => {
+                let (x, y) = (self.get(a), self.get(b));
+                match func {
+                    Func::Max => self.max(x, y),
+                    Func::Min => self.min(x, y),
+                    Func::Pow => self.call("spinal_pow", &[x, y]),
+                    _ => self.f(f64::NAN),
+                }
+            }
+            ExprKind::Clamp { x, lo, hi } => {
+                let (x, lo, hi) = (self.get(x), self.get(lo), self.get(hi));
+                let m = self.max(x, lo);
+                self.min(m, hi)
+            }
+            ExprKind::Select { cond, then, else_ } => {
+                let (c, a, b) = (self.get(cond), self.get(then), self.get(else_));
+                let t = self.truth(c);
+                self.b.ins().select(t, a, b)
+            }
+        };
+        v
+    }
+
+    /// `if a > b then a else b` (lowers to one `maxsd`).
+    fn max(&mut self, a: Value, b: Value) -> Value {
+        let c = self.b.ins().fcmp(FloatCC::GreaterThan, a, b);
+        self.b.ins().select(c, a, b)
+    }
+
+    fn min(&mut self, a: Value, b: Value) -> Value {
+        let c = self.b.ins().fcmp(FloatCC::LessThan, a, b);
+        self.b.ins().select(c, a, b)
+    }
+
+    fn binary(&mut self, op: BinaryOp, a: Value, b: Value) -> Value {
+        let cmp = |s: &mut Self, cc: FloatCC| {
+            let c = s.b.ins().fcmp(cc, a, b);
+            s.bool_of(c)
+        };
+        match op {
+            BinaryOp::Add => self.b.ins().fadd(a, b),
+            BinaryOp::Sub => self.b.ins().fsub(a, b),
+            BinaryOp::Mul => self.b.ins().fmul(a, b),
+            BinaryOp::Div => self.b.ins().fdiv(a, b),
+            BinaryOp::Rem => self.call("spinal_fmod", &[a, b]),
+            BinaryOp::Eq => cmp(self, FloatCC::Equal),
+            BinaryOp::Ne => cmp(self, FloatCC::NotEqual),
+            BinaryOp::Lt => cmp(self, FloatCC::LessThan),
+            BinaryOp::Le => cmp(self, FloatCC::LessThanOrEqual),
+            BinaryOp::Gt => cmp(self, FloatCC::GreaterThan),
+            BinaryOp::Ge => cmp(self, FloatCC::GreaterThanOrEqual),
+            BinaryOp::And | BinaryOp::Or => {
+                let (x, y) = (self.truth(a), self.truth(b));
+                let c = if op == BinaryOp::And {
+                    self.b.ins().band(x, y)
+                } else {
+                    self.b.ins().bor(x, y)
+                };
+                self.bool_of(c)
+            }
+        }
+    }
+
+    /// Delay read with the interpreter's clamping: `k < 1` or NaN reads the source now, `k >= len`
+    /// reads the oldest value, otherwise `trunc(k)` steps ago.
+    fn delay_read(&mut self, delay: crate::ir::DelayId, index: ExprId) -> Value {
+        let ir = self.ir;
+        let len = ir.delays[delay].len as i64;
+        let head_slot = self.layout.delay_head[delay];
+        let k = self.get(index);
+        let one = self.f(1.0);
+        let lenf = self.f(len as f64);
+        let ge1 = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, k, one);
+        let gelen = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, k, lenf);
+        let kt = self.b.ins().fcvt_to_uint_sat(types::I64, k);
+        let leni = self.b.ins().iconst(types::I64, len);
+        let zero = self.b.ins().iconst(types::I64, 0);
+        let upper = self.b.ins().select(gelen, leni, kt);
+        let pos = self.b.ins().select(ge1, upper, zero);
+        let state = self.state;
+        let head_f = self.load(state, head_slot, false);
+        let head = self.b.ins().fcvt_to_uint_sat(types::I64, head_f);
+        let sum = self.b.ins().iadd(head, leni);
+        let back = self.b.ins().isub(sum, pos);
+        let idx = self.b.ins().urem(back, leni);
+        let off = self.b.ins().imul_imm_u(idx, 8);
+        let base = self.b.ins().iadd(state, off);
+        let flags = self.mem;
+        let old = self
+            .b
+            .ins()
+            .load(types::F64, flags, base, ((head_slot + 1) as i32) * 8);
+        let is_now = self.b.ins().icmp_imm_u(ir::condcodes::IntCC::Equal, pos, 0);
+        let now = if matches!(ir.exprs[index].kind, ExprKind::Const(c) if c >= 1.0) {
+            old
+        } else {
+            self.get(ir.delays[delay].source)
+        };
+        self.b.ins().select(is_now, now, old)
+    }
+}
+
+/// The signature `extern "C" fn(*mut f64, *const f64, *mut f64, *const f64)`.
+pub(super) fn step_signature(
+    ptr: ir::Type,
+    call_conv: cranelift_codegen::isa::CallConv,
+) -> ir::Signature {
+    let mut sig = ir::Signature::new(call_conv);
+    for _ in 0..4 {
+        sig.params.push(AbiParam::new(ptr));
+    }
+    sig
+}
+
+/// `extern "C" fn(*mut f64)` for `prepare(params)`.
+pub(super) fn prepare_signature(
+    ptr: ir::Type,
+    call_conv: cranelift_codegen::isa::CallConv,
+) -> ir::Signature {
+    let mut sig = ir::Signature::new(call_conv);
+    sig.params.push(AbiParam::new(ptr));
+    sig
+}
+
+pub(super) fn mem_flags() -> (MemFlagsData, MemFlagsData) {
+    (
+        MemFlagsData::trusted(),
+        MemFlagsData::trusted().with_readonly(),
+    )
+}
+
+/// Body of `prepare`: computes hoisted values into `params[n_params..]`.
+pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>) {
+    let ir = em.ir;
+    let n = ir.params.len() as u32;
+    let params = em.params;
+    let dt = em.load(params, 0, true);
+    for (&coef, &slot) in &em.hoisted.euler {
+        let v = match coef {
+            Some(c) => {
+                let c = em.value(c);
+                em.b.ins().fdiv(dt, c)
+            }
+            None => dt,
+        };
+        em.store(params, n + slot, v);
+    }
+    if let (Some(h), Some(s)) = (em.hoisted.rk_half, em.hoisted.rk_sixth) {
+        let two = em.f(2.0);
+        let six = em.f(6.0);
+        let half = em.b.ins().fdiv(dt, two);
+        let sixth = em.b.ins().fdiv(dt, six);
+        em.store(params, n + h, half);
+        em.store(params, n + s, sixth);
+    }
+    for k in 0..em.hoisted.exprs.len() {
+        let e = em.hoisted.exprs[k];
+        let slot = em.hoisted.slot_of[&e];
+        let v = em.value(e);
+        em.store(params, n + slot, v);
+    }
+}
+
+struct OdeRef {
+    slot: u32,
+    rhs: ExprId,
+    coef: Option<ExprId>,
+}
+
+/// Body of `step`.
+pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
+    let ir = em.ir;
+    let layout = em.layout;
+    let n_params = ir.params.len() as u32;
+    let (state, params) = (em.state, em.params);
+    let dt = em.load(params, 0, true);
+    let tick = em.load(state, TICK_SLOT as u32, false);
+    let t0 = em.b.ins().fmul(tick, dt);
+    let mut samples: Vec<Value> = Vec::new();
+    for p in 0..ir.n_phases {
+        em.cache.clear();
+        em.overrides.clear();
+        em.time = t0;
+        let mut discrete = Vec::new();
+        let mut odes: Vec<OdeRef> = Vec::new();
+        let mut ode_roots = Vec::new();
+        let mut other_roots = Vec::new();
+        for (s, st) in ir.states.iter() {
+            let Some(u) = &st.update else { continue };
+            if u.phase != p {
+                continue;
+            }
+            let slot = layout.state_slot[s];
+            match u.kind {
+                UpdateKind::Next => {
+                    other_roots.push(u.rhs);
+                    discrete.push((slot, u.rhs));
+                }
+                UpdateKind::Ode { coef } => {
+                    ode_roots.push(u.rhs);
+                    if let Some(c) = coef {
+                        if ir.integrator == Integrator::Rk4 {
+                            other_roots.push(c);
+                        }
+                    }
+                    odes.push(OdeRef {
+                        slot,
+                        rhs: u.rhs,
+                        coef,
+                    });
+                }
+            }
+        }
+        if p == 0 {
+            for d in ir.delays.values() {
+                other_roots.push(d.source);
+            }
+        }
+        em.eval_roots(&ode_roots);
+        em.eval_roots(&other_roots);
+        if p == 0 {
+            samples = ir.delays.values().map(|d| em.value(d.source)).collect();
+        }
+        let mut pending: Vec<(u32, Value)> = discrete
+            .iter()
+            .map(|&(slot, rhs)| (slot, em.value(rhs)))
+            .collect();
+        if !odes.is_empty() {
+            match ir.integrator {
+                Integrator::Euler => {
+                    for o in &odes {
+                        let x = em.load(state, o.slot, false);
+                        let r = em.value(o.rhs);
+                        let k = em.load(params, n_params + em.hoisted.euler[&o.coef], true);
+                        let inc = em.b.ins().fmul(k, r);
+                        let new = em.b.ins().fadd(x, inc);
+                        em.names
+                            .push((new, format!("{} (euler)", slot_name(layout, o.slot))));
+                        pending.push((o.slot, new));
+                    }
+                }
+                Integrator::Rk4 => {
+                    let half = em.load(params, n_params + em.hoisted.rk_half.unwrap_or(0), true);
+                    let sixth = em.load(params, n_params + em.hoisted.rk_sixth.unwrap_or(0), true);
+                    let x0: Vec<Value> =
+                        odes.iter().map(|o| em.load(state, o.slot, false)).collect();
+                    let coefs: Vec<Option<Value>> =
+                        odes.iter().map(|o| o.coef.map(|c| em.value(c))).collect();
+                    let deriv = |em: &mut Emitter<'_, '_>, i: usize, o: &OdeRef| {
+                        let r = em.value(o.rhs);
+                        match coefs[i] {
+                            Some(c) => em.b.ins().fdiv(r, c),
+                            None => r,
+                        }
+                    };
+                    let mut ks: Vec<[Value; 4]> = Vec::new();
+                    let k1: Vec<Value> = odes
+                        .iter()
+                        .enumerate()
+                        .map(|(i, o)| deriv(em, i, o))
+                        .collect();
+                    for &k in &k1 {
+                        ks.push([k, k, k, k]);
+                    }
+                    for stage in 1..4 {
+                        let (h, c) = if stage == 3 { (dt, 1.0) } else { (half, 0.5) };
+                        let mut ov = HashMap::new();
+                        for (i, o) in odes.iter().enumerate() {
+                            let inc = em.b.ins().fmul(h, ks[i][stage - 1]);
+                            ov.insert(o.slot, em.b.ins().fadd(x0[i], inc));
+                        }
+                        em.cache.clear();
+                        em.overrides = ov;
+                        let cst = em.f(c);
+                        let cdt = em.b.ins().fmul(cst, dt);
+                        em.time = em.b.ins().fadd(t0, cdt);
+                        em.eval_roots(&ode_roots);
+                        for (i, o) in odes.iter().enumerate() {
+                            ks[i][stage] = deriv(em, i, o);
+                        }
+                    }
+                    em.overrides.clear();
+                    em.time = t0;
+                    for (i, o) in odes.iter().enumerate() {
+                        let [k1, k2, k3, k4] = ks[i];
+                        let two = em.f(2.0);
+                        let a = em.b.ins().fmul(two, k2);
+                        let s1 = em.b.ins().fadd(k1, a);
+                        let b3 = em.b.ins().fmul(two, k3);
+                        let s2 = em.b.ins().fadd(s1, b3);
+                        let s3 = em.b.ins().fadd(s2, k4);
+                        let inc = em.b.ins().fmul(sixth, s3);
+                        let new = em.b.ins().fadd(x0[i], inc);
+                        em.names
+                            .push((new, format!("{} (rk4)", slot_name(layout, o.slot))));
+                        pending.push((o.slot, new));
+                    }
+                }
+            }
+        }
+        for (slot, v) in pending {
+            em.store(state, slot, v);
+        }
+    }
+    // Shift the delay lines.
+    for ((d, dl), sample) in ir.delays.iter().zip(samples) {
+        let head_slot = layout.delay_head[d];
+        let len = dl.len as i64;
+        let head_f = em.load(state, head_slot, false);
+        let head = em.b.ins().fcvt_to_uint_sat(types::I64, head_f);
+        let off = em.b.ins().imul_imm_u(head, 8);
+        let base = em.b.ins().iadd(state, off);
+        let flags = em.mem;
+        em.b.ins()
+            .store(flags, sample, base, ((head_slot + 1) as i32) * 8);
+        let next = em.b.ins().iadd_imm_u(head, 1);
+        let leni = em.b.ins().iconst(types::I64, len);
+        let wrapped = em.b.ins().urem(next, leni);
+        let nf = em.b.ins().fcvt_from_uint(types::F64, wrapped);
+        em.store(state, head_slot, nf);
+    }
+    let one = em.f(1.0);
+    let tick1 = em.b.ins().fadd(tick, one);
+    em.store(state, TICK_SLOT as u32, tick1);
+    // Outputs and probes, from the new state.
+    em.cache.clear();
+    em.overrides.clear();
+    em.time = em.b.ins().fmul(tick1, dt);
+    let outputs_ptr = em.outputs;
+    for (k, o) in ir.outputs.values().enumerate() {
+        let e = ir.values[o.value].expr;
+        if let Some(e) = e {
+            let v = em.value(e);
+            em.names.push((v, format!("output {}", o.name)));
+            em.store(outputs_ptr, k as u32, v);
+        }
+    }
+    for (k, p) in layout.probes.iter().enumerate() {
+        let v = match *p {
+            Probe::State(s) => em.load(state, layout.state_slot[s], false),
+            Probe::Value(v) => match ir.values[v].expr {
+                Some(e) => em.value(e),
+                None => em.f(0.0),
+            },
+            Probe::Input(i) => {
+                let inputs = em.inputs;
+                em.load(inputs, i.index() as u32, true)
+            }
+            Probe::Param(p) => em.load(params, p.index() as u32, true),
+        };
+        em.store(outputs_ptr, (layout.n_ports + k) as u32, v);
+    }
+}
+
+fn slot_name(layout: &Layout, slot: u32) -> &str {
+    layout
+        .slot_names
+        .get(slot as usize)
+        .map(String::as_str)
+        .unwrap_or("?")
+}

@@ -1,0 +1,428 @@
+//! The Cranelift JIT backend. **The only module that imports Cranelift code generation**, and
+//! (with `spinal_runtime`'s ABI) the only one with `unsafe`.
+//!
+//! [`compile`] turns a [`Checked`] circuit and its [`Layout`] into a [`JitCode`]: two native
+//! functions (`prepare`, `step`) in a `JITModule` that the `JitCode` owns and frees on drop.
+//! [`JitCircuit`] is a running instance implementing `spinal_runtime::Circuit`.
+//! [`compile_cached`] reuses code compiled earlier in the process for the same content hash.
+
+mod lower;
+
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Instant;
+
+use cranelift_codegen::ir;
+use cranelift_codegen::ir::{InstBuilder, UserFuncName};
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
+use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError};
+
+use crate::check::Checked;
+use crate::layout::Layout;
+use lower::{Emitter, Hoisted, MATH_IMPORTS, MathRefs};
+
+/// Cranelift's optimisation level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum OptLevel {
+    /// No mid-end optimisation (measured faster on dense unrolled steps; see spec/stack.md).
+    #[default]
+    None,
+    Speed,
+    SpeedAndSize,
+}
+
+impl OptLevel {
+    fn setting(self) -> &'static str {
+        match self {
+            OptLevel::None => "none",
+            OptLevel::Speed => "speed",
+            OptLevel::SpeedAndSize => "speed_and_size",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct JitOptions {
+    pub opt_level: OptLevel,
+}
+
+/// Time spent in each part of code generation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CodegenTimes {
+    /// Building Cranelift IR from the circuit IR.
+    pub build_ir_s: f64,
+    /// Cranelift: optimisation, instruction selection, register allocation, emission, linking.
+    pub cranelift_s: f64,
+    pub n_clif_insts: usize,
+}
+
+/// A JIT-compiled circuit: the module holding the code and the two entry points.
+pub struct JitCode {
+    module: Option<JITModule>,
+    step: StepFn,
+    prepare: PrepareFn,
+    n_hoisted: usize,
+    /// The generated Cranelift IR, annotated with source names.
+    pub clif: String,
+    pub times: CodegenTimes,
+}
+
+type StepFn = unsafe extern "C" fn(*mut f64, *const f64, *mut f64, *const f64);
+type PrepareFn = unsafe extern "C" fn(*mut f64);
+
+// SAFETY: the code pointers refer to immutable, finalized machine code owned by `module`, which
+// is only touched again in `drop`; the functions themselves keep no global state.
+unsafe impl Send for JitCode {}
+// SAFETY: as above; calling the functions concurrently on distinct buffers is sound.
+unsafe impl Sync for JitCode {}
+
+impl Drop for JitCode {
+    fn drop(&mut self) {
+        if let Some(m) = self.module.take() {
+            // SAFETY: `JitCode` is the only owner of the module; every `JitCircuit` holds an
+            // `Arc<JitCode>`, so no instance can still call into this code once we are dropped.
+            unsafe { m.free_memory() };
+        }
+    }
+}
+
+/// Why code generation failed (an internal error: checked IR always compiles).
+#[derive(Debug)]
+pub struct CodegenError(pub String);
+
+impl std::fmt::Display for CodegenError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "internal code generation error: {}", self.0)
+    }
+}
+
+fn isa(opts: &JitOptions) -> Result<Arc<dyn cranelift_codegen::isa::TargetIsa>, CodegenError> {
+    let mut fb = settings::builder();
+    let set = |fb: &mut settings::Builder, k: &str, v: &str| {
+        fb.set(k, v)
+            .map_err(|e| CodegenError(format!("{k}={v}: {e}")))
+    };
+    set(&mut fb, "opt_level", opts.opt_level.setting())?;
+    set(&mut fb, "is_pic", "false")?;
+    set(&mut fb, "use_colocated_libcalls", "false")?;
+    let builder = cranelift_native::builder()
+        .map_err(|e| CodegenError(format!("host not supported: {e}")))?;
+    builder
+        .finish(settings::Flags::new(fb))
+        .map_err(|e| CodegenError(e.to_string()))
+}
+
+/// Compiles a checked circuit to native code.
+pub fn compile(
+    checked: &Checked,
+    layout: &Layout,
+    opts: &JitOptions,
+) -> Result<JitCode, CodegenError> {
+    let isa = isa(opts)?;
+    let mut jb = JITBuilder::with_isa(isa, default_libcall_names());
+    for (name, _) in MATH_IMPORTS {
+        jb.symbol(*name, lower::math_address(name));
+    }
+    let mut module = JITModule::new(jb);
+    let ptr = module.target_config().pointer_type();
+    let cc = module.target_config().default_call_conv;
+    let mut math_ids: Vec<(&'static str, FuncId)> = Vec::new();
+    for (name, arity) in MATH_IMPORTS {
+        let mut sig = ir::Signature::new(cc);
+        for _ in 0..*arity {
+            sig.params.push(ir::AbiParam::new(ir::types::F64));
+        }
+        sig.returns.push(ir::AbiParam::new(ir::types::F64));
+        let id = module
+            .declare_function(name, Linkage::Import, &sig)
+            .map_err(|e| CodegenError(e.to_string()))?;
+        math_ids.push((name, id));
+    }
+    let hoisted = Hoisted::plan(checked, layout);
+    let ir = checked.ir();
+    let mut fctx = FunctionBuilderContext::new();
+    let mut ctx = module.make_context();
+    let mut times = CodegenTimes::default();
+    let mut clif = String::new();
+    let mut ids = Vec::new();
+    for which in ["prepare", "step"] {
+        let t0 = Instant::now();
+        let sig = if which == "step" {
+            lower::step_signature(ptr, cc)
+        } else {
+            lower::prepare_signature(ptr, cc)
+        };
+        let id = module
+            .declare_function(&format!("spinal_{which}"), Linkage::Local, &sig)
+            .map_err(|e| CodegenError(e.to_string()))?;
+        ctx.func.signature = sig;
+        ctx.func.name = UserFuncName::user(0, id.as_u32());
+        let mut names = Vec::new();
+        {
+            let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+            let block = b.create_block();
+            b.append_block_params_for_function_params(block);
+            b.switch_to_block(block);
+            b.seal_block(block);
+            let params: Vec<ir::Value> = b.block_params(block).to_vec();
+            let mut refs = HashMap::new();
+            for (name, id) in &math_ids {
+                refs.insert(*name, module.declare_func_in_func(*id, b.func));
+            }
+            let math = MathRefs { refs };
+            let (mem, mem_ro) = lower::mem_flags();
+            let (state, inputs, outputs, pbuf) = if which == "step" {
+                (params[0], params[1], params[2], params[3])
+            } else {
+                (params[0], params[0], params[0], params[0])
+            };
+            let zero = b.ins().f64const(0.0);
+            let mut em = Emitter {
+                b: &mut b,
+                ir,
+                layout,
+                hoisted: &hoisted,
+                math: &math,
+                state,
+                inputs,
+                outputs,
+                params: pbuf,
+                mem,
+                mem_ro,
+                time: zero,
+                overrides: HashMap::new(),
+                cache: HashMap::new(),
+                use_hoisted: which == "step",
+                names: &mut names,
+            };
+            if which == "step" {
+                lower::emit_step(&mut em);
+            } else {
+                lower::emit_prepare(&mut em);
+            }
+            b.ins().return_(&[]);
+            b.finalize(module.target_config());
+        }
+        times.build_ir_s += t0.elapsed().as_secs_f64();
+        times.n_clif_insts += ctx.func.dfg.num_insts();
+        clif.push_str(&annotate(&ctx.func.display().to_string(), &names, which));
+        let t1 = Instant::now();
+        module
+            .define_function(id, &mut ctx)
+            .map_err(|e| CodegenError(format!("{e:?}")))?;
+        module.clear_context(&mut ctx);
+        times.cranelift_s += t1.elapsed().as_secs_f64();
+        ids.push(id);
+    }
+    let t2 = Instant::now();
+    module
+        .finalize_definitions()
+        .map_err(|e| CodegenError(e.to_string()))?;
+    times.cranelift_s += t2.elapsed().as_secs_f64();
+    let prepare_ptr = module.get_finalized_function(ids[0]);
+    let step_ptr = module.get_finalized_function(ids[1]);
+    // SAFETY: both pointers are finalized functions of `module` with exactly these signatures
+    // (`prepare_signature`, `step_signature`, the platform's default C calling convention).
+    let (prepare, step) = unsafe {
+        (
+            std::mem::transmute::<*const u8, PrepareFn>(prepare_ptr),
+            std::mem::transmute::<*const u8, StepFn>(step_ptr),
+        )
+    };
+    Ok(JitCode {
+        module: Some(module),
+        step,
+        prepare,
+        n_hoisted: hoisted.n as usize,
+        clif,
+        times,
+    })
+}
+
+/// Appends `; name` to the lines that define named values.
+fn annotate(text: &str, names: &[(ir::Value, String)], which: &str) -> String {
+    let map: HashMap<String, &str> = names
+        .iter()
+        .map(|(v, n)| (v.to_string(), n.as_str()))
+        .collect();
+    let mut out = format!("; spinal_{which}\n");
+    for line in text.lines() {
+        let def = line.trim_start().split(" = ").next().unwrap_or("");
+        match map.get(def) {
+            Some(n) => out.push_str(&format!("{line}  ; {n}\n")),
+            None => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
+
+/// Content hash of what determines the generated code.
+pub fn content_key(
+    sources: &crate::sources::SourceMap,
+    circuit: &str,
+    layout_probes: &[String],
+    extra: &str,
+    opts: &JitOptions,
+) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for f in &sources.files {
+        f.path.hash(&mut h);
+        f.text.hash(&mut h);
+    }
+    circuit.hash(&mut h);
+    layout_probes.hash(&mut h);
+    extra.hash(&mut h);
+    opts.hash(&mut h);
+    h.finish()
+}
+
+fn cache() -> &'static Mutex<HashMap<u64, Arc<JitCode>>> {
+    static CACHE: OnceLock<Mutex<HashMap<u64, Arc<JitCode>>>> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+/// [`compile`], reusing code already compiled in this process under the same `key`.
+/// Returns the code and whether it came from the cache.
+pub fn compile_cached(
+    key: u64,
+    checked: &Checked,
+    layout: &Layout,
+    opts: &JitOptions,
+) -> Result<(Arc<JitCode>, bool), CodegenError> {
+    if let Some(c) = cache().lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return Ok((Arc::clone(c), true));
+    }
+    let code = Arc::new(compile(checked, layout, opts)?);
+    cache()
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, Arc::clone(&code));
+    Ok((code, false))
+}
+
+/// A running instance of JIT-compiled code.
+pub struct JitCircuit {
+    code: Arc<JitCode>,
+    checked: Arc<Checked>,
+    layout: Arc<Layout>,
+    /// Parameters, then the hoisted values `prepare` computes.
+    params: Vec<f64>,
+    pinned: Vec<Option<f64>>,
+    state: Vec<f64>,
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl JitCircuit {
+    pub fn new(code: Arc<JitCode>, checked: Arc<Checked>, layout: Arc<Layout>) -> JitCircuit {
+        let n_params = checked.ir().params.len();
+        let mut c = JitCircuit {
+            params: vec![0.0; n_params + code.n_hoisted],
+            pinned: vec![None; n_params],
+            state: vec![0.0; layout.n_state],
+            inputs: layout.inputs.iter().map(|i| i.default).collect(),
+            outputs: vec![0.0; layout.outputs.len()],
+            scratch: Vec::new(),
+            code,
+            checked,
+            layout,
+        };
+        c.reset();
+        c
+    }
+
+    pub fn code(&self) -> &Arc<JitCode> {
+        &self.code
+    }
+
+    pub fn state(&self) -> &[f64] {
+        &self.state
+    }
+
+    fn recompute_params(&mut self) {
+        let n = self.pinned.len();
+        crate::params::compute(
+            &self.checked,
+            &self.pinned,
+            &mut self.params[..n],
+            &mut self.scratch,
+        );
+        // SAFETY: `prepare` reads `params[..n_params]` and writes `params[n_params..]`; the buffer
+        // has exactly `n_params + n_hoisted` elements, the layout `prepare` was compiled for.
+        unsafe { (self.code.prepare)(self.params.as_mut_ptr()) };
+    }
+}
+
+impl CircuitTrait for JitCircuit {
+    fn inputs(&self) -> &[PortInfo] {
+        &self.layout.inputs
+    }
+    fn outputs(&self) -> &[PortInfo] {
+        &self.layout.outputs
+    }
+    fn params(&self) -> &[PortInfo] {
+        &self.layout.params
+    }
+    fn param_values(&self) -> &[f64] {
+        &self.params[..self.pinned.len()]
+    }
+    fn set_param(&mut self, index: usize, value: f64) {
+        if let Some(p) = self.pinned.get_mut(index) {
+            *p = Some(value);
+        }
+        self.recompute_params();
+    }
+    fn reset(&mut self) {
+        self.recompute_params();
+        let ir = self.checked.ir();
+        let n = self.pinned.len();
+        self.state.iter_mut().for_each(|s| *s = 0.0);
+        for (s, st) in ir.states.iter() {
+            self.state[self.layout.state_slot[s] as usize] =
+                crate::params::eval_static(ir, st.init, &self.params[..n], &mut self.scratch);
+        }
+        for (d, dl) in ir.delays.iter() {
+            let v = crate::params::eval_static(ir, dl.init, &self.params[..n], &mut self.scratch);
+            let h = self.layout.delay_head[d] as usize;
+            self.state[h] = 0.0;
+            self.state[h + 1..h + 1 + dl.len as usize]
+                .iter_mut()
+                .for_each(|x| *x = v);
+        }
+    }
+    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        let n_in = self.inputs.len().min(inputs.len());
+        self.inputs[..n_in].copy_from_slice(&inputs[..n_in]);
+        // SAFETY: every buffer has the length the code was compiled for: `state` has
+        // `layout.n_state` slots, `inputs` one per input, `outputs` one per output and probe,
+        // `params` the parameters plus the hoisted slots. The code only indexes within these
+        // (delay positions are clamped to the buffer), and does not retain the pointers.
+        unsafe {
+            (self.code.step)(
+                self.state.as_mut_ptr(),
+                self.inputs.as_ptr(),
+                self.outputs.as_mut_ptr(),
+                self.params.as_ptr(),
+            );
+        }
+        let n_out = outputs.len().min(self.outputs.len());
+        outputs[..n_out].copy_from_slice(&self.outputs[..n_out]);
+    }
+    fn check_finite(&self) -> Result<(), StepError> {
+        match self.state.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(StepError {
+                variable: self.layout.slot_names[i].clone(),
+                value: self.state[i],
+            }),
+        }
+    }
+}
