@@ -207,3 +207,33 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn deepest_accepted_inputs_compile_and_run_on_a_small_stack() {
+    // Runs on the test harness's 2 MiB stack: every recursive stage must fit.
+    let depth = spinal_grammar::MAX_EXPR_DEPTH as usize - 2;
+    let chain = format!(
+        "circuit A {{ state x = 0  x(t+1) = x{}  output o = x }}",
+        " + 1".repeat(depth)
+    );
+    let c = compile_str("chain.circuit", &chain, &Options::default())
+        .expect("a chain just under the limit compiles");
+    let mut i = crate::support::interp(c, &[]);
+    assert_eq!(
+        crate::support::run_rows(&mut i, 2)[1],
+        vec![2.0 * depth as f64]
+    );
+    let b = spinal_grammar::MAX_BRACKET_DEPTH - 2;
+    let parens = format!(
+        "circuit A {{ output o = {}tanh(1){} }}",
+        "(-".repeat(b / 2),
+        ")".repeat(b / 2)
+    );
+    assert!(compile_str("p.circuit", &parens, &Options::default()).is_ok());
+    let ifs = format!(
+        "circuit A {{ input c: bool = true  output o = {} 1 {} }}",
+        "if c then ".repeat(60),
+        "else 0 ".repeat(60)
+    );
+    assert!(compile_str("i.circuit", &ifs, &Options::default()).is_ok());
+}

@@ -8,6 +8,7 @@ mod bench_checkpoints;
 mod cli;
 mod diagnostics;
 mod ir;
+mod jit;
 mod parse;
 mod semantics;
 mod support;

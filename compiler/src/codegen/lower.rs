@@ -54,6 +54,36 @@ pub(super) fn math_address(name: &str) -> *const u8 {
     }
 }
 
+/// The math imports the circuit's expressions call.
+pub(super) fn used_math(ir: &Circuit) -> Vec<&'static str> {
+    let mut used = Vec::new();
+    for x in ir.exprs.values() {
+        let name = match x.kind {
+            ExprKind::Call1 { func, .. } => match func {
+                Func::Tanh => "spinal_tanh",
+                Func::Exp => "spinal_exp",
+                Func::Log => "spinal_log",
+                Func::Sin => "spinal_sin",
+                Func::Cos => "spinal_cos",
+                Func::Sigmoid => "spinal_sigmoid",
+                Func::Round => "spinal_round",
+                _ => continue,
+            },
+            ExprKind::Call2 {
+                func: Func::Pow, ..
+            } => "spinal_pow",
+            ExprKind::Binary {
+                op: BinaryOp::Rem, ..
+            } => "spinal_fmod",
+            _ => continue,
+        };
+        if !used.contains(&name) {
+            used.push(name);
+        }
+    }
+    used
+}
+
 /// What the step function reads from the hoisted region of `params`.
 #[derive(Default)]
 pub(super) struct Hoisted {
@@ -172,10 +202,14 @@ pub(super) struct Emitter<'a, 'b> {
     pub overrides: HashMap<u32, Value>,
     /// Evaluated expressions of the current context.
     pub cache: HashMap<ExprId, Value>,
+    /// Loads already made in the current context: (buffer kind, slot). Cleared with `cache`.
+    pub loads: HashMap<(u8, u32), Value>,
     /// When false (inside `prepare`), hoisted expressions are computed, not loaded.
     pub use_hoisted: bool,
     /// Source names of values, for `--emit clif`.
     pub names: &'a mut Vec<(Value, String)>,
+    /// Path of the value each defining expression computes.
+    pub value_names: &'a HashMap<ExprId, String>,
 }
 
 impl Emitter<'_, '_> {
@@ -189,6 +223,27 @@ impl Emitter<'_, '_> {
     pub fn store(&mut self, base: Value, slot: u32, v: Value) {
         let flags = self.mem;
         self.b.ins().store(flags, v, base, (slot as i32) * 8);
+    }
+
+    /// A load of state (0), params (1) or inputs (2), made once per evaluation context.
+    fn load_cached(&mut self, buf: u8, slot: u32) -> Value {
+        if let Some(v) = self.loads.get(&(buf, slot)) {
+            return *v;
+        }
+        let (base, ro) = match buf {
+            0 => (self.state, false),
+            1 => (self.params, true),
+            _ => (self.inputs, true),
+        };
+        let v = self.load(base, slot, ro);
+        self.loads.insert((buf, slot), v);
+        v
+    }
+
+    /// Starts a new evaluation context (after stores, or for another Runge–Kutta stage).
+    pub fn clear(&mut self) {
+        self.cache.clear();
+        self.loads.clear();
     }
 
     fn f(&mut self, x: f64) -> Value {
@@ -247,6 +302,9 @@ impl Emitter<'_, '_> {
                     continue;
                 }
                 let v = self.emit_one(e);
+                if let Some(name) = self.name_of(e) {
+                    self.names.push((v, name));
+                }
                 self.cache.insert(e, v);
             }
         }
@@ -259,6 +317,23 @@ impl Emitter<'_, '_> {
         }
         self.eval_roots(&[e]);
         self.cache[&e]
+    }
+
+    /// A source name for the value of `e`, if it has one worth printing.
+    fn name_of(&self, e: ExprId) -> Option<String> {
+        let ir = self.ir;
+        if let Some(v) = self.value_names.get(&e) {
+            return Some(v.clone());
+        }
+        match ir.exprs[e].kind {
+            ExprKind::State(s) => Some(ir.states[s].path.clone()),
+            ExprKind::Param(p) => Some(format!("${}", ir.params[p].path)),
+            ExprKind::Input(i) => Some(format!("@{}", ir.inputs[i].name)),
+            _ if self.use_hoisted && self.hoisted.slot_of.contains_key(&e) => {
+                Some("hoisted".into())
+            }
+            _ => None,
+        }
     }
 
     fn get(&self, e: ExprId) -> Value {
@@ -277,22 +352,13 @@ impl Emitter<'_, '_> {
         let v = match ir.exprs[e].kind {
             ExprKind::Const(x) => self.f(x),
             ExprKind::Value(_) => unreachable!("values are resolved before emission"),
-            ExprKind::Param(p) => {
-                let params = self.params;
-                self.load(params, p.index() as u32, true)
-            }
-            ExprKind::Input(i) => {
-                let inputs = self.inputs;
-                self.load(inputs, i.index() as u32, true)
-            }
+            ExprKind::Param(p) => self.load_cached(1, p.index() as u32),
+            ExprKind::Input(i) => self.load_cached(2, i.index() as u32),
             ExprKind::State(s) => {
                 let slot = self.layout.state_slot[s];
                 match self.overrides.get(&slot) {
                     Some(v) => *v,
-                    None => {
-                        let state = self.state;
-                        self.load(state, slot, false)
-                    }
+                    None => self.load_cached(0, slot),
                 }
             }
             ExprKind::Time => self.time,
@@ -509,7 +575,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
     let t0 = em.b.ins().fmul(tick, dt);
     let mut samples: Vec<Value> = Vec::new();
     for p in 0..ir.n_phases {
-        em.cache.clear();
+        em.clear();
         em.overrides.clear();
         em.time = t0;
         let mut discrete = Vec::new();
@@ -600,7 +666,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
                             let inc = em.b.ins().fmul(h, ks[i][stage - 1]);
                             ov.insert(o.slot, em.b.ins().fadd(x0[i], inc));
                         }
-                        em.cache.clear();
+                        em.clear();
                         em.overrides = ov;
                         let cst = em.f(c);
                         let cdt = em.b.ins().fmul(cst, dt);
@@ -654,7 +720,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
     let tick1 = em.b.ins().fadd(tick, one);
     em.store(state, TICK_SLOT as u32, tick1);
     // Outputs and probes, from the new state.
-    em.cache.clear();
+    em.clear();
     em.overrides.clear();
     em.time = em.b.ins().fmul(tick1, dt);
     let outputs_ptr = em.outputs;

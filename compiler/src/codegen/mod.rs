@@ -144,6 +144,11 @@ pub fn compile(
     }
     let hoisted = Hoisted::plan(checked, layout);
     let ir = checked.ir();
+    let value_names: HashMap<crate::ir::ExprId, String> = ir
+        .values
+        .values()
+        .filter_map(|v| v.expr.map(|e| (ir.resolve(e), v.path.clone())))
+        .collect();
     let mut fctx = FunctionBuilderContext::new();
     let mut ctx = module.make_context();
     let mut times = CodegenTimes::default();
@@ -169,9 +174,12 @@ pub fn compile(
             b.switch_to_block(block);
             b.seal_block(block);
             let params: Vec<ir::Value> = b.block_params(block).to_vec();
+            let used = lower::used_math(ir);
             let mut refs = HashMap::new();
             for (name, id) in &math_ids {
-                refs.insert(*name, module.declare_func_in_func(*id, b.func));
+                if used.contains(name) {
+                    refs.insert(*name, module.declare_func_in_func(*id, b.func));
+                }
             }
             let math = MathRefs { refs };
             let (mem, mem_ro) = lower::mem_flags();
@@ -196,8 +204,10 @@ pub fn compile(
                 time: zero,
                 overrides: HashMap::new(),
                 cache: HashMap::new(),
+                loads: HashMap::new(),
                 use_hoisted: which == "step",
                 names: &mut names,
+                value_names: &value_names,
             };
             if which == "step" {
                 lower::emit_step(&mut em);

@@ -510,7 +510,27 @@ impl Builder {
     }
 
     /// Builds an expression from any expression-level rule.
-    fn expr(&mut self, p: Pair<'_, Rule>) -> R<Expr> {
+    fn expr(&mut self, mut p: Pair<'_, Rule>) -> R<Expr> {
+        // Skip wrapper levels with a single child (an `or_expr` without `or`, a `sum` without
+        // `+`, ...) in a loop: recursion then follows the expression's real nesting only.
+        while matches!(
+            p.as_rule(),
+            Rule::expr
+                | Rule::or_expr
+                | Rule::and_expr
+                | Rule::not_expr
+                | Rule::cmp_expr
+                | Rule::sum
+                | Rule::product
+                | Rule::unary
+                | Rule::power
+        ) {
+            let mut inner = p.clone().into_inner();
+            match (inner.next(), inner.next()) {
+                (Some(only), None) => p = only,
+                _ => break,
+            }
+        }
         let span = self.span(&p);
         self.enter(span)?;
         let e = self.expr_inner(p, span)?;
@@ -630,7 +650,12 @@ impl Builder {
             }),
             Rule::call => {
                 let mut it = kids(p).into_iter();
-                let func = self.ident(it.next().ok_or_else(|| internal(span))?);
+                let name_pair = it.next().ok_or_else(|| internal(span))?;
+                let ident = kids(name_pair)
+                    .into_iter()
+                    .next()
+                    .ok_or_else(|| internal(span))?;
+                let func = self.ident(ident);
                 let args = it.map(|a| self.expr(a)).collect::<R<Vec<_>>>()?;
                 Ok(Expr {
                     kind: ExprKind::Call { func, args },

@@ -20,6 +20,7 @@ fn starts_expression(r: Rule) -> bool {
             | Rule::power
             | Rule::paren
             | Rule::call
+            | Rule::call_name
             | Rule::sum_call
             | Rule::bool_lit
             | Rule::number

@@ -1,0 +1,394 @@
+//! The determinism contract: the JIT and the interpreter produce bit-identical traces (outputs
+//! and every state slot) on every library circuit, every fixture, and on random circuits.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use spinal_compiler::codegen::{JitOptions, OptLevel};
+use spinal_compiler::driver::{Compiled, Options, compile_str};
+use spinal_compiler::instance::{Backend, instantiate};
+use spinal_runtime::Circuit;
+
+use crate::support::{compile, rel};
+
+fn same_bits(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+/// Runs both backends side by side; returns the first difference.
+fn compare(c: &Compiled, steps: usize, opt: OptLevel) -> Result<(), String> {
+    let mut i =
+        instantiate(&c.sources, &c.checked, &[], Backend::Interp).map_err(|e| e.to_string())?;
+    let mut j = instantiate(
+        &c.sources,
+        &c.checked,
+        &[],
+        Backend::Jit(JitOptions { opt_level: opt }),
+    )
+    .map_err(|e| e.to_string())?;
+    let inputs: Vec<f64> = i
+        .inputs()
+        .iter()
+        .enumerate()
+        .map(|(k, p)| p.default + 0.25 * k as f64)
+        .collect();
+    let n = i.outputs().len();
+    let (mut oi, mut oj) = (vec![0.0; n], vec![0.0; n]);
+    for step in 1..=steps {
+        i.step(&inputs, &mut oi);
+        j.step(&inputs, &mut oj);
+        for k in 0..n {
+            if !same_bits(oi[k], oj[k]) {
+                return Err(format!(
+                    "step {step} output {k}: interp {:?}, jit {:?}",
+                    oi[k], oj[k]
+                ));
+            }
+        }
+        let (fi, fj) = (i.check_finite().err(), j.check_finite().err());
+        if fi.as_ref().map(|e| &e.variable) != fj.as_ref().map(|e| &e.variable) {
+            return Err(format!(
+                "step {step}: non-finite state differs: {fi:?} vs {fj:?}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn states_equal(c: &Compiled, steps: usize) {
+    use spinal_compiler::interp::{Interp, Program};
+    use spinal_compiler::layout::Layout;
+    use std::sync::Arc;
+    let layout = Layout::new(&c.checked, &[]);
+    let mut i = Interp::new(Arc::new(Program::new(c.checked.clone(), layout.clone())));
+    let code = Arc::new(
+        spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default())
+            .expect("jit"),
+    );
+    let mut j = spinal_compiler::codegen::JitCircuit::new(
+        code,
+        Arc::new(c.checked.clone()),
+        Arc::new(layout),
+    );
+    let inputs: Vec<f64> = i.inputs().iter().map(|p| p.default).collect();
+    let mut o = vec![0.0; i.outputs().len()];
+    for step in 1..=steps {
+        i.step(&inputs, &mut o);
+        j.step(&inputs, &mut o);
+        for (k, (a, b)) in i.state().iter().zip(j.state()).enumerate() {
+            assert!(
+                same_bits(*a, *b),
+                "step {step} state slot {k}: {a:?} vs {b:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn library_and_fixtures_are_bit_identical() {
+    let mut files = crate::support::library();
+    files.push(rel(
+        &crate::support::root().join("tests/fixtures/ok/tour.circuit")
+    ));
+    for f in &files {
+        let c = compile(f.to_str().expect("utf8"));
+        let steps = if c.checked.ir().states.len() > 1000 {
+            300
+        } else {
+            3000
+        };
+        for opt in [OptLevel::None, OptLevel::Speed] {
+            if let Err(e) = compare(&c, steps, opt) {
+                panic!("{} ({opt:?}): {e}", f.display());
+            }
+        }
+        states_equal(&c, steps.min(500));
+        // The other integrator too.
+        let other = match c.checked.ir().integrator {
+            spinal_compiler::ir::Integrator::Euler => spinal_compiler::ir::Integrator::Rk4,
+            spinal_compiler::ir::Integrator::Rk4 => spinal_compiler::ir::Integrator::Euler,
+        };
+        let c2 = Compiled {
+            sources: c.sources.clone(),
+            checked: c.checked.clone().with_integrator(other),
+        };
+        if let Err(e) = compare(&c2, steps.min(1000), OptLevel::None) {
+            panic!("{} ({other:?}): {e}", f.display());
+        }
+    }
+    let _ = Path::new("");
+}
+
+#[test]
+fn benchmark_circuits_reproduce_the_checkpoints_through_the_jit() {
+    let text =
+        std::fs::read_to_string(crate::support::root().join("tests/data/bench_checkpoints.json"))
+            .unwrap();
+    let ck: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for (name, file, steps) in [
+        ("quad4", "circuits/bench/quad4.circuit", 10_000),
+        ("ring1000", "circuits/bench/ring1000.circuit", 10_000),
+        ("so2", "circuits/bench/so2.circuit", 1_000_000),
+    ] {
+        let c = compile(file);
+        let mut j = instantiate(
+            &c.sources,
+            &c.checked,
+            &[],
+            Backend::Jit(JitOptions::default()),
+        )
+        .unwrap();
+        let mut out = vec![0.0; j.outputs().len()];
+        let points = ck[name].as_object().unwrap();
+        for step in 1..=steps {
+            j.step(&[], &mut out);
+            if let Some(vals) = points.get(&step.to_string()) {
+                for (k, v) in vals.as_array().unwrap().iter().enumerate() {
+                    let want: f64 = v.as_str().unwrap().parse().unwrap();
+                    assert!(
+                        (out[k] - want).abs() <= 1e-9,
+                        "{name} step {step}: {} vs {want}",
+                        out[k]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn compile_cache_reuses_code() {
+    let src = "circuit CacheMe { state x = 0.5  x(t+1) = tanh(1.1 * x + 0.01)  output o = x }";
+    let c = compile_str("cache.circuit", src, &Options::default()).unwrap();
+    let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
+    let key = spinal_compiler::codegen::content_key(
+        &c.sources,
+        "CacheMe",
+        &[],
+        "t",
+        &JitOptions::default(),
+    );
+    let (a, hit_a) =
+        spinal_compiler::codegen::compile_cached(key, &c.checked, &layout, &JitOptions::default())
+            .unwrap();
+    let (b, hit_b) =
+        spinal_compiler::codegen::compile_cached(key, &c.checked, &layout, &JitOptions::default())
+            .unwrap();
+    assert!(!hit_a && hit_b);
+    assert!(std::sync::Arc::ptr_eq(&a, &b));
+    // A different source is a different key.
+    let other = compile_str(
+        "cache.circuit",
+        &src.replace("0.01", "0.02"),
+        &Options::default(),
+    )
+    .unwrap();
+    let key2 = spinal_compiler::codegen::content_key(
+        &other.sources,
+        "CacheMe",
+        &[],
+        "t",
+        &JitOptions::default(),
+    );
+    assert_ne!(key, key2);
+}
+
+#[test]
+fn parameters_change_without_recompiling() {
+    let c = compile("circuits/neurons/matsuoka.circuit");
+    let mut j = instantiate(
+        &c.sources,
+        &c.checked,
+        &[],
+        Backend::Jit(JitOptions::default()),
+    )
+    .unwrap();
+    let mut i = instantiate(&c.sources, &c.checked, &[], Backend::Interp).unwrap();
+    let tau = j.params().iter().position(|p| p.name == "tau").unwrap();
+    for v in [0.02, 0.08] {
+        j.set_param(tau, v);
+        i.set_param(tau, v);
+        j.reset();
+        i.reset();
+        let (mut a, mut b) = (vec![0.0; 3], vec![0.0; 3]);
+        for _ in 0..500 {
+            j.step(&[0.0, 0.0], &mut a);
+            i.step(&[0.0, 0.0], &mut b);
+        }
+        assert_eq!(a, b);
+    }
+}
+
+// ---------------------------------------------------------------- random circuits
+
+struct Gen {
+    s: u64,
+}
+
+impl Gen {
+    fn next(&mut self) -> u64 {
+        self.s ^= self.s << 13;
+        self.s ^= self.s >> 7;
+        self.s ^= self.s << 17;
+        self.s
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+    fn pick<'a>(&mut self, xs: &[&'a str]) -> &'a str {
+        xs[self.below(xs.len() as u64) as usize]
+    }
+    fn num(&mut self) -> String {
+        let v = (self.below(2001) as f64 - 1000.0) / 400.0;
+        format!("{v}")
+    }
+    /// A numeric expression over `atoms`.
+    fn expr(&mut self, atoms: &[String], depth: u32) -> String {
+        if depth == 0 || self.below(4) == 0 {
+            return if self.below(5) == 0 {
+                self.num()
+            } else {
+                atoms[self.below(atoms.len() as u64) as usize].clone()
+            };
+        }
+        let d = depth - 1;
+        match self.below(12) {
+            0..=3 => {
+                let op = self.pick(&["+", "-", "*", "/", "%"]);
+                format!("({} {op} {})", self.expr(atoms, d), self.expr(atoms, d))
+            }
+            4 => format!(
+                "{}({})",
+                self.pick(&["tanh", "sin", "cos", "abs", "sigmoid", "floor", "round"]),
+                self.expr(atoms, d)
+            ),
+            5 => format!("exp(-abs({}))", self.expr(atoms, d)),
+            6 => format!(
+                "sqrt(abs({})) + log(1 + abs({}))",
+                self.expr(atoms, d),
+                self.expr(atoms, d)
+            ),
+            7 => format!(
+                "{}({}, {})",
+                self.pick(&["max", "min"]),
+                self.expr(atoms, d),
+                self.expr(atoms, d)
+            ),
+            8 => format!("clamp({}, -1, 1)", self.expr(atoms, d)),
+            9 => {
+                let cmp = self.pick(&["<", "<=", ">", ">=", "==", "!="]);
+                let logic = self.pick(&["and", "or"]);
+                format!(
+                    "(if {} {cmp} {} {logic} not ({} > 0) then {} else {})",
+                    self.expr(atoms, d),
+                    self.expr(atoms, d),
+                    self.expr(atoms, d),
+                    self.expr(atoms, d),
+                    self.expr(atoms, d)
+                )
+            }
+            10 => format!(
+                "pow(abs({}), {})",
+                self.expr(atoms, d),
+                self.pick(&["0.5", "2", "1.5"])
+            ),
+            _ => format!("-{}", self.expr(atoms, d)),
+        }
+    }
+
+    fn circuit(&mut self) -> String {
+        let n_states = 1 + self.below(5) as usize;
+        let n_params = 1 + self.below(3) as usize;
+        let n_lets = self.below(4) as usize;
+        let n_sub = self.below(3) as usize;
+        let delay_len = 1 + self.below(6);
+        let mut src = String::from(
+            "circuit Sub { param g = 0.9  input u = 0  state s = 0.1  state c = 0\n  s(t+1) = tanh(g * s + u)\n  c(t+1) = (c + 1) % 3\n  output y = s * g + c }\n",
+        );
+        src.push_str("circuit R {\n");
+        src.push_str(&format!(
+            "  dt = {}\n  integrator = {}\n",
+            self.pick(&["0.01", "0.05", "0.001"]),
+            self.pick(&["euler", "rk4"])
+        ));
+        let mut atoms: Vec<String> = vec!["t".into(), "in0".into()];
+        src.push_str(&format!("  input in0 = {}\n", self.num()));
+        for p in 0..n_params {
+            src.push_str(&format!("  param p{p} = {}\n", self.num()));
+            atoms.push(format!("p{p}"));
+        }
+        for s in 0..n_states {
+            src.push_str(&format!("  state x{s} = {}\n", self.num()));
+            atoms.push(format!("x{s}"));
+        }
+        src.push_str(&format!(
+            "  delay h[{delay_len}] = x0 init {}\n",
+            self.num()
+        ));
+        atoms.push(format!("h[{}]", self.below(delay_len + 1)));
+        if n_sub > 0 {
+            let g = self.expr(&atoms[2..2 + n_params], 1);
+            src.push_str(&format!("  node sub[i in 0..{n_sub}] = Sub(g = {g} + i)\n"));
+            for k in 0..n_sub {
+                atoms.push(format!("sub[{k}].y"));
+            }
+        }
+        let state_atoms = atoms.clone();
+        atoms.push(format!(
+            "h[abs(floor({})) % {}]",
+            state_atoms[2 + n_params],
+            delay_len + 2
+        ));
+        for l in 0..n_lets {
+            let e = self.expr(&atoms, 3);
+            src.push_str(&format!("  let l{l} = {e}\n"));
+            atoms.push(format!("l{l}"));
+        }
+        for k in 0..n_sub {
+            let e = self.expr(&atoms, 2);
+            src.push_str(&format!("  sub[{k}].u = {e}\n"));
+        }
+        let mut later = Vec::new();
+        for s in 0..n_states {
+            let e = self.expr(&atoms, 3);
+            let line = match self.below(3) {
+                0 => format!("  d(x{s})/dt = tanh({e}) - x{s}\n"),
+                1 => format!("  (0.5 + abs(p0)) * d(x{s})/dt = tanh({e}) - x{s}\n"),
+                _ => format!("  x{s}(t+1) = tanh({e})\n"),
+            };
+            if self.below(4) == 0 {
+                later.push(line.replace("d(x", "d(x"));
+            } else {
+                src.push_str(&line);
+            }
+        }
+        if !later.is_empty() {
+            src.push_str("  then {\n");
+            for l in later {
+                src.push_str(&l);
+            }
+            src.push_str("  }\n");
+        }
+        for o in 0..2 {
+            let e = self.expr(&atoms, 3);
+            src.push_str(&format!("  output o{o} = {e}\n"));
+        }
+        src.push_str("}\n");
+        src
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
+
+    /// Random valid circuits: the JIT matches the interpreter bit for bit over 200 steps.
+    #[test]
+    fn random_circuits_are_bit_identical(seed in 1u64..u64::MAX) {
+        let src = Gen { s: seed }.circuit();
+        let c = compile_str("random.circuit", &src, &Options::default())
+            .unwrap_or_else(|f| panic!("generator produced an invalid circuit:\n{src}\n{}", spinal_compiler::render::render_all(&f.diags, &f.sources)));
+        if let Err(e) = compare(&c, 200, OptLevel::None) {
+            panic!("{e}\n{src}");
+        }
+    }
+}
