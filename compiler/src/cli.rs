@@ -37,6 +37,27 @@ enum Command {
     },
     /// Run a circuit and write its trace as CSV: `step,t,<outputs>,<probes>`.
     Run(RunArgs),
+    /// Time stepping (no I/O) on the JIT and the interpreter, against hand-written Rust for the
+    /// benchmark circuits; prints ns/step and ratios measured in this process.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct BenchArgs {
+    /// The .circuit file
+    file: PathBuf,
+    /// Steps per timed run (default: chosen per circuit)
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Timed runs per backend; the median is reported
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+    /// Print one JSON object instead of text
+    #[arg(long)]
+    json: bool,
+    /// Cranelift optimisation level
+    #[arg(long, value_enum, default_value_t = OptArg::None)]
+    opt_level: OptArg,
 }
 
 #[derive(clap::Args, Debug)]
@@ -151,6 +172,7 @@ pub fn run_with(
     match cli.command {
         Command::Check { files } => check(&files, loader, stdout, stderr),
         Command::Run(a) => run_cmd(a, loader, stdout, stderr),
+        Command::Bench(a) => bench_cmd(a, loader, stdout, stderr),
     }
 }
 
@@ -380,4 +402,92 @@ fn run_cmd(
             1
         }
     }
+}
+
+fn bench_cmd(a: BenchArgs, loader: &mut dyn Loader, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
+    use crate::bench::{Baseline, median, time_circuit};
+    let t0 = std::time::Instant::now();
+    let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else { return 1 };
+    let front_s = t0.elapsed().as_secs_f64();
+    let checked = &compiled.checked;
+    let ir = checked.ir();
+    let opts = match backend_of(BackendArg::Jit, a.opt_level) {
+        Backend::Jit(o) => o,
+        Backend::Interp => JitOptions::default(),
+    };
+    let layout = Layout::new(checked, &[]);
+    let code = match crate::codegen::compile(checked, &layout, &opts) {
+        Ok(c) => std::sync::Arc::new(c),
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let total_s = t0.elapsed().as_secs_f64();
+    let times = code.times;
+    let baseline = Baseline::for_circuit(&ir.name);
+    let steps = a.steps.unwrap_or_else(|| baseline.map_or(100_000, Baseline::default_steps)).max(1);
+    let interp_steps = (steps / 10).max(1);
+    let mut jit = crate::codegen::JitCircuit::new(code.clone(), std::sync::Arc::new(checked.clone()), std::sync::Arc::new(layout.clone()));
+    let mut interp = crate::interp::Interp::new(std::sync::Arc::new(crate::interp::Program::new(checked.clone(), layout)));
+    // Warm up each backend once, then take medians.
+    time_circuit(&mut jit, steps.min(10_000));
+    let ns_jit = median(a.runs, || time_circuit(&mut jit, steps));
+    time_circuit(&mut interp, interp_steps.min(1_000));
+    let ns_interp = median(a.runs, || time_circuit(&mut interp, interp_steps));
+    let ns_native = baseline.map(|b| {
+        b.time(steps.min(10_000));
+        median(a.runs, || b.time(steps))
+    });
+    let ms = |s: f64| s * 1e3;
+    if a.json {
+        let mut obj = serde_json::json!({
+            "circuit": ir.name,
+            "steps": steps,
+            "runs": a.runs,
+            "opt_level": format!("{:?}", opts.opt_level).to_lowercase(),
+            "ns_per_step_jit": ns_jit,
+            "ns_per_step_interp": ns_interp,
+            "ratio_interp_jit": ns_interp / ns_jit,
+            "clif_insts": times.n_clif_insts,
+            "compile_ms": {
+                "parse": ms(compiled.times.parse_s),
+                "lower": ms(compiled.times.lower_s),
+                "check": ms(compiled.times.check_s),
+                "codegen_ir": ms(times.build_ir_s),
+                "cranelift": ms(times.cranelift_s),
+                "source_to_callable": ms(total_s),
+            },
+        });
+        if let Some(n) = ns_native {
+            obj["ns_per_step_native"] = serde_json::json!(n);
+            obj["ratio_jit_native"] = serde_json::json!(ns_jit / n);
+        }
+        let _ = writeln!(stdout, "{obj}");
+        return 0;
+    }
+    let _ = writeln!(stdout, "circuit {} ({}): {} states, {} CLIF instructions, opt level {:?}", ir.name, a.file.display(), ir.states.len(), times.n_clif_insts, opts.opt_level);
+    let _ = writeln!(
+        stdout,
+        "source to callable: {:.2} ms (parse {:.2}, lower {:.2}, check {:.2}, codegen IR {:.2}, Cranelift {:.2}; front end total {:.2})",
+        ms(total_s),
+        ms(compiled.times.parse_s),
+        ms(compiled.times.lower_s),
+        ms(compiled.times.check_s),
+        ms(times.build_ir_s),
+        ms(times.cranelift_s),
+        ms(front_s)
+    );
+    let _ = writeln!(stdout, "stepping, median of {} runs ({steps} steps JIT/native, {interp_steps} interpreter):", a.runs);
+    let _ = writeln!(stdout, "  jit          {ns_jit:>12.2} ns/step");
+    let _ = writeln!(stdout, "  interpreter  {ns_interp:>12.2} ns/step   ({:.1}x the JIT)", ns_interp / ns_jit);
+    match ns_native {
+        Some(n) => {
+            let _ = writeln!(stdout, "  native Rust  {n:>12.2} ns/step   jit/native = {:.3}", ns_jit / n);
+        }
+        None => {
+            let _ = writeln!(stdout, "  (no hand-written baseline for this circuit)");
+        }
+    }
+    0
 }

@@ -22,6 +22,16 @@ pub struct Options {
 pub struct Compiled {
     pub sources: SourceMap,
     pub checked: Checked,
+    pub times: StageTimes,
+}
+
+/// Wall time of each front-end stage, in seconds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageTimes {
+    /// Reading and parsing every file.
+    pub parse_s: f64,
+    pub lower_s: f64,
+    pub check_s: f64,
 }
 
 /// Diagnostics and the sources they point into.
@@ -132,7 +142,9 @@ pub fn parse_all(
 
 /// Compiles the file at `root` to checked IR.
 pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<Compiled, Failed> {
+    let t0 = std::time::Instant::now();
     let (sources, files, mut diags) = parse_all(root, loader);
+    let mut times = StageTimes { parse_s: t0.elapsed().as_secs_f64(), ..StageTimes::default() };
     if !diags.is_empty() || files.is_empty() {
         return Err(Failed { sources, diags });
     }
@@ -172,12 +184,17 @@ pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<C
     if !diags.is_empty() {
         return Err(Failed { sources, diags });
     }
+    let t1 = std::time::Instant::now();
     let ir = match lower::lower(&files, 0, circuit, loader) {
         Ok(ir) => ir,
         Err(d) => return Err(Failed { sources, diags: d }),
     };
-    match check::check(ir) {
-        Ok(checked) => Ok(Compiled { sources, checked }),
+    times.lower_s = t1.elapsed().as_secs_f64();
+    let t2 = std::time::Instant::now();
+    let checked = check::check(ir);
+    times.check_s = t2.elapsed().as_secs_f64();
+    match checked {
+        Ok(checked) => Ok(Compiled { sources, checked, times }),
         Err(d) => Err(Failed { sources, diags: d }),
     }
 }

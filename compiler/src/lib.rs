@@ -12,6 +12,7 @@
 //! The library does no IO of its own: files come through a [`sources::Loader`]; printing and
 //! argument parsing live in [`cli`].
 
+pub mod bench;
 pub mod check;
 pub mod cli;
 pub mod codegen;
