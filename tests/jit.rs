@@ -23,7 +23,10 @@ fn compare(c: &Compiled, steps: usize, opt: OptLevel) -> Result<(), String> {
         &c.sources,
         &c.checked,
         &[],
-        Backend::Jit(JitOptions { opt_level: opt }),
+        Backend::Jit(JitOptions {
+            opt_level: opt,
+            ..JitOptions::default()
+        }),
     )
     .map_err(|e| e.to_string())?;
     let inputs: Vec<f64> = i
@@ -111,6 +114,7 @@ fn library_and_fixtures_are_bit_identical() {
         let c2 = Compiled {
             sources: c.sources.clone(),
             checked: c.checked.clone().with_integrator(other),
+            times: c.times,
         };
         if let Err(e) = compare(&c2, steps.min(1000), OptLevel::None) {
             panic!("{} ({other:?}): {e}", f.display());

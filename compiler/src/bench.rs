@@ -31,7 +31,14 @@ pub mod native {
 
     impl Quad4 {
         pub fn new() -> Quad4 {
-            Quad4 { ue: [0.01, 0.02, 0.03, 0.04], uf: [0.0; 4], ve: [0.0; 4], vf: [0.0; 4], k1: DT / TAU, k2: DT / TAU_A }
+            Quad4 {
+                ue: [0.01, 0.02, 0.03, 0.04],
+                uf: [0.0; 4],
+                ve: [0.0; 4],
+                vf: [0.0; 4],
+                k1: DT / TAU,
+                k2: DT / TAU_A,
+            }
         }
 
         #[inline(never)]

@@ -126,6 +126,7 @@ fn backend_of(b: BackendArg, o: OptArg) -> Backend {
                 OptArg::Speed => OptLevel::Speed,
                 OptArg::SpeedAndSize => OptLevel::SpeedAndSize,
             },
+            disasm: false,
         }),
     }
 }
@@ -142,6 +143,8 @@ enum Emit {
     Ir,
     /// The generated Cranelift IR, annotated with source names
     Clif,
+    /// The generated machine code
+    Asm,
 }
 
 /// Runs the CLI with `args` (including the program name).
@@ -317,15 +320,20 @@ fn run_cmd(
         }
         sets.push((0, dt));
     }
-    if let Some(Emit::Clif) = a.emit {
+    if let Some(emit @ (Emit::Clif | Emit::Asm)) = a.emit {
         let layout = Layout::new(&checked, &probes);
-        let opts = match backend_of(BackendArg::Jit, a.opt_level) {
+        let mut opts = match backend_of(BackendArg::Jit, a.opt_level) {
             Backend::Jit(o) => o,
             Backend::Interp => JitOptions::default(),
         };
+        opts.disasm = matches!(emit, Emit::Asm);
         return match crate::codegen::compile(&checked, &layout, &opts) {
             Ok(code) => {
-                let _ = write!(stdout, "{}", code.clif);
+                let _ = write!(
+                    stdout,
+                    "{}",
+                    if opts.disasm { &code.asm } else { &code.clif }
+                );
                 0
             }
             Err(e) => {
@@ -404,10 +412,17 @@ fn run_cmd(
     }
 }
 
-fn bench_cmd(a: BenchArgs, loader: &mut dyn Loader, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
+fn bench_cmd(
+    a: BenchArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
     use crate::bench::{Baseline, median, time_circuit};
     let t0 = std::time::Instant::now();
-    let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else { return 1 };
+    let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else {
+        return 1;
+    };
     let front_s = t0.elapsed().as_secs_f64();
     let checked = &compiled.checked;
     let ir = checked.ir();
@@ -426,10 +441,20 @@ fn bench_cmd(a: BenchArgs, loader: &mut dyn Loader, stdout: &mut dyn Write, stde
     let total_s = t0.elapsed().as_secs_f64();
     let times = code.times;
     let baseline = Baseline::for_circuit(&ir.name);
-    let steps = a.steps.unwrap_or_else(|| baseline.map_or(100_000, Baseline::default_steps)).max(1);
+    let steps = a
+        .steps
+        .unwrap_or_else(|| baseline.map_or(100_000, Baseline::default_steps))
+        .max(1);
     let interp_steps = (steps / 10).max(1);
-    let mut jit = crate::codegen::JitCircuit::new(code.clone(), std::sync::Arc::new(checked.clone()), std::sync::Arc::new(layout.clone()));
-    let mut interp = crate::interp::Interp::new(std::sync::Arc::new(crate::interp::Program::new(checked.clone(), layout)));
+    let mut jit = crate::codegen::JitCircuit::new(
+        code.clone(),
+        std::sync::Arc::new(checked.clone()),
+        std::sync::Arc::new(layout.clone()),
+    );
+    let mut interp = crate::interp::Interp::new(std::sync::Arc::new(crate::interp::Program::new(
+        checked.clone(),
+        layout,
+    )));
     // Warm up each backend once, then take medians.
     time_circuit(&mut jit, steps.min(10_000));
     let ns_jit = median(a.runs, || time_circuit(&mut jit, steps));
@@ -466,7 +491,15 @@ fn bench_cmd(a: BenchArgs, loader: &mut dyn Loader, stdout: &mut dyn Write, stde
         let _ = writeln!(stdout, "{obj}");
         return 0;
     }
-    let _ = writeln!(stdout, "circuit {} ({}): {} states, {} CLIF instructions, opt level {:?}", ir.name, a.file.display(), ir.states.len(), times.n_clif_insts, opts.opt_level);
+    let _ = writeln!(
+        stdout,
+        "circuit {} ({}): {} states, {} CLIF instructions, opt level {:?}",
+        ir.name,
+        a.file.display(),
+        ir.states.len(),
+        times.n_clif_insts,
+        opts.opt_level
+    );
     let _ = writeln!(
         stdout,
         "source to callable: {:.2} ms (parse {:.2}, lower {:.2}, check {:.2}, codegen IR {:.2}, Cranelift {:.2}; front end total {:.2})",
@@ -478,12 +511,24 @@ fn bench_cmd(a: BenchArgs, loader: &mut dyn Loader, stdout: &mut dyn Write, stde
         ms(times.cranelift_s),
         ms(front_s)
     );
-    let _ = writeln!(stdout, "stepping, median of {} runs ({steps} steps JIT/native, {interp_steps} interpreter):", a.runs);
+    let _ = writeln!(
+        stdout,
+        "stepping, median of {} runs ({steps} steps JIT/native, {interp_steps} interpreter):",
+        a.runs
+    );
     let _ = writeln!(stdout, "  jit          {ns_jit:>12.2} ns/step");
-    let _ = writeln!(stdout, "  interpreter  {ns_interp:>12.2} ns/step   ({:.1}x the JIT)", ns_interp / ns_jit);
+    let _ = writeln!(
+        stdout,
+        "  interpreter  {ns_interp:>12.2} ns/step   ({:.1}x the JIT)",
+        ns_interp / ns_jit
+    );
     match ns_native {
         Some(n) => {
-            let _ = writeln!(stdout, "  native Rust  {n:>12.2} ns/step   jit/native = {:.3}", ns_jit / n);
+            let _ = writeln!(
+                stdout,
+                "  native Rust  {n:>12.2} ns/step   jit/native = {:.3}",
+                ns_jit / n
+            );
         }
         None => {
             let _ = writeln!(stdout, "  (no hand-written baseline for this circuit)");

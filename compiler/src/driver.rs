@@ -144,7 +144,10 @@ pub fn parse_all(
 pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<Compiled, Failed> {
     let t0 = std::time::Instant::now();
     let (sources, files, mut diags) = parse_all(root, loader);
-    let mut times = StageTimes { parse_s: t0.elapsed().as_secs_f64(), ..StageTimes::default() };
+    let mut times = StageTimes {
+        parse_s: t0.elapsed().as_secs_f64(),
+        ..StageTimes::default()
+    };
     if !diags.is_empty() || files.is_empty() {
         return Err(Failed { sources, diags });
     }
@@ -194,7 +197,11 @@ pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<C
     let checked = check::check(ir);
     times.check_s = t2.elapsed().as_secs_f64();
     match checked {
-        Ok(checked) => Ok(Compiled { sources, checked, times }),
+        Ok(checked) => Ok(Compiled {
+            sources,
+            checked,
+            times,
+        }),
         Err(d) => Err(Failed { sources, diags: d }),
     }
 }

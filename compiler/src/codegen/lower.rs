@@ -226,7 +226,7 @@ impl Emitter<'_, '_> {
     }
 
     /// A load of state (0), params (1) or inputs (2), made once per evaluation context.
-    fn load_cached(&mut self, buf: u8, slot: u32) -> Value {
+    pub fn load_cached(&mut self, buf: u8, slot: u32) -> Value {
         if let Some(v) = self.loads.get(&(buf, slot)) {
             return *v;
         }
@@ -240,10 +240,20 @@ impl Emitter<'_, '_> {
         v
     }
 
-    /// Starts a new evaluation context (after stores, or for another Runge–Kutta stage).
+    /// Starts a new evaluation context (after a phase's commit, or for another Runge–Kutta
+    /// stage). Loads stay valid: state memory changes only through [`Self::store_state`], which
+    /// records the stored value, and parameters and inputs never change during a step.
     pub fn clear(&mut self) {
         self.cache.clear();
-        self.loads.clear();
+    }
+
+    /// Stores a new state value and forwards it to later reads of the slot.
+    pub fn store_state(&mut self, slot: u32, v: Value) {
+        let state = self.state;
+        self.store(state, slot, v);
+        // Forwarding the value would keep it live in a register until the outputs; measured
+        // slower on quad4 (more spills) than reloading it. Forget the slot instead.
+        self.loads.remove(&(0, slot));
     }
 
     fn f(&mut self, x: f64) -> Value {
@@ -375,8 +385,34 @@ impl Emitter<'_, '_> {
                 }
             }
             ExprKind::Binary { op, lhs, rhs } => {
-                let (a, b) = (self.get(lhs), self.get(rhs));
-                self.binary(op, a, b)
+                // Exact rewrites (IEEE 754 defines a - b as a + (-b), and + commutes):
+                // (-a) + b = b - a,  a + (-b) = a - b,  a - (-b) = a + b.
+                // They save an `fneg` (three instructions on x86-64) and change no bit.
+                let neg_arg = |e: ExprId| match ir.exprs[ir.resolve(e)].kind {
+                    ExprKind::Unary {
+                        op: UnaryOp::Neg,
+                        arg,
+                    } if self.cache.contains_key(&ir.resolve(arg)) => Some(arg),
+                    _ => None,
+                };
+                match (op, neg_arg(lhs), neg_arg(rhs)) {
+                    (BinaryOp::Add, Some(x), _) => {
+                        let (x, b) = (self.get(x), self.get(rhs));
+                        self.b.ins().fsub(b, x)
+                    }
+                    (BinaryOp::Add, None, Some(y)) => {
+                        let (a, y) = (self.get(lhs), self.get(y));
+                        self.b.ins().fsub(a, y)
+                    }
+                    (BinaryOp::Sub, _, Some(y)) => {
+                        let (a, y) = (self.get(lhs), self.get(y));
+                        self.b.ins().fadd(a, y)
+                    }
+                    _ => {
+                        let (a, b) = (self.get(lhs), self.get(rhs));
+                        self.binary(op, a, b)
+                    }
+                }
             }
             ExprKind::Call1 { func, arg } => {
                 let a = self.get(arg);
@@ -418,14 +454,16 @@ impl Emitter<'_, '_> {
         v
     }
 
-    /// `if a > b then a else b` (lowers to one `maxsd`).
+    /// `if a > b then a else b`, written as `select(b < a, a, b)` (identical for every input,
+    /// NaN included), the shape Cranelift lowers to a single `maxsd`.
     fn max(&mut self, a: Value, b: Value) -> Value {
-        let c = self.b.ins().fcmp(FloatCC::GreaterThan, a, b);
+        let c = self.b.ins().fcmp(FloatCC::LessThan, b, a);
         self.b.ins().select(c, a, b)
     }
 
+    /// `if a < b then a else b`, written as `select(b > a, a, b)` (`minsd` shape).
     fn min(&mut self, a: Value, b: Value) -> Value {
-        let c = self.b.ins().fcmp(FloatCC::LessThan, a, b);
+        let c = self.b.ins().fcmp(FloatCC::GreaterThan, b, a);
         self.b.ins().select(c, a, b)
     }
 
@@ -571,7 +609,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
     let n_params = ir.params.len() as u32;
     let (state, params) = (em.state, em.params);
     let dt = em.load(params, 0, true);
-    let tick = em.load(state, TICK_SLOT as u32, false);
+    let tick = em.load_cached(0, TICK_SLOT as u32);
     let t0 = em.b.ins().fmul(tick, dt);
     let mut samples: Vec<Value> = Vec::new();
     for p in 0..ir.n_phases {
@@ -626,7 +664,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
             match ir.integrator {
                 Integrator::Euler => {
                     for o in &odes {
-                        let x = em.load(state, o.slot, false);
+                        let x = em.load_cached(0, o.slot);
                         let r = em.value(o.rhs);
                         let k = em.load(params, n_params + em.hoisted.euler[&o.coef], true);
                         let inc = em.b.ins().fmul(k, r);
@@ -696,7 +734,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
             }
         }
         for (slot, v) in pending {
-            em.store(state, slot, v);
+            em.store_state(slot, v);
         }
     }
     // Shift the delay lines.
@@ -718,7 +756,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
     }
     let one = em.f(1.0);
     let tick1 = em.b.ins().fadd(tick, one);
-    em.store(state, TICK_SLOT as u32, tick1);
+    em.store_state(TICK_SLOT as u32, tick1);
     // Outputs and probes, from the new state.
     em.clear();
     em.overrides.clear();
@@ -734,7 +772,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
     }
     for (k, p) in layout.probes.iter().enumerate() {
         let v = match *p {
-            Probe::State(s) => em.load(state, layout.state_slot[s], false),
+            Probe::State(s) => em.load_cached(0, layout.state_slot[s]),
             Probe::Value(v) => match ir.values[v].expr {
                 Some(e) => em.value(e),
                 None => em.f(0.0),

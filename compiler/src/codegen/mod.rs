@@ -48,6 +48,8 @@ impl OptLevel {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct JitOptions {
     pub opt_level: OptLevel,
+    /// Keep a disassembly of the generated code (`--emit asm`).
+    pub disasm: bool,
 }
 
 /// Time spent in each part of code generation.
@@ -68,6 +70,8 @@ pub struct JitCode {
     n_hoisted: usize,
     /// The generated Cranelift IR, annotated with source names.
     pub clif: String,
+    /// The machine code as text (Cranelift's disassembly of its VCode).
+    pub asm: String,
     pub times: CodegenTimes,
 }
 
@@ -153,6 +157,7 @@ pub fn compile(
     let mut ctx = module.make_context();
     let mut times = CodegenTimes::default();
     let mut clif = String::new();
+    let mut asm = String::new();
     let mut ids = Vec::new();
     for which in ["prepare", "step"] {
         let t0 = Instant::now();
@@ -221,9 +226,13 @@ pub fn compile(
         times.n_clif_insts += ctx.func.dfg.num_insts();
         clif.push_str(&annotate(&ctx.func.display().to_string(), &names, which));
         let t1 = Instant::now();
+        ctx.set_disasm(opts.disasm);
         module
             .define_function(id, &mut ctx)
             .map_err(|e| CodegenError(format!("{e:?}")))?;
+        if let Some(v) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
+            asm.push_str(&format!("; spinal_{which}\n{v}\n"));
+        }
         module.clear_context(&mut ctx);
         times.cranelift_s += t1.elapsed().as_secs_f64();
         ids.push(id);
@@ -249,6 +258,7 @@ pub fn compile(
         prepare,
         n_hoisted: hoisted.n as usize,
         clif,
+        asm,
         times,
     })
 }
