@@ -337,6 +337,17 @@ impl Gen {
                 atoms.push(format!("sub[{k}].y"));
             }
         }
+        // A ring of 8..12 identical nodes: compiled as a loop by the JIT when the trees match.
+        let ring = 8 + self.below(5);
+        let coupling = self.pick(&["0.3", "-0.7", "p0"]);
+        src.push_str(&format!(
+            "  node ring[i in 0..{ring}] = Sub(g = 0.5 + 0.01 * p0)\n"
+        ));
+        src.push_str(&format!(
+            "  for i in 0..{ring} {{ ring[i].u = {coupling} * ring[(i + 1) % {ring}].y - ring[(i + {ring} - 1) % {ring}].y * {} }}\n",
+            atoms[2]
+        ));
+        atoms.push("ring[0].y".into());
         let state_atoms = atoms.clone();
         atoms.push(format!(
             "h[abs(floor({})) % {}]",
@@ -395,4 +406,42 @@ proptest! {
             panic!("{e}\n{src}");
         }
     }
+}
+
+#[test]
+fn node_arrays_compile_to_loops() {
+    let c = compile("circuits/bench/ring1000.circuit");
+    let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
+    let code =
+        spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default()).unwrap();
+    assert_eq!(code.loops, vec![("osc".to_string(), 1000)]);
+    assert!(
+        code.times.n_clif_insts < 1000,
+        "{} CLIF instructions: the array was unrolled",
+        code.times.n_clif_insts
+    );
+    // quad4's four legs stay unrolled (short, latency-bound).
+    let q = compile("circuits/bench/quad4.circuit");
+    let ql = spinal_compiler::layout::Layout::new(&q.checked, &[]);
+    assert!(
+        spinal_compiler::codegen::compile(&q.checked, &ql, &JitOptions::default())
+            .unwrap()
+            .loops
+            .is_empty()
+    );
+    // The random generator's rings take the loop path too.
+    let src = "circuit Sub { param g = 0.9  input u = 0  state s = 0.1  s(t+1) = tanh(g * s + u)  output y = s * g }
+               circuit R { param p0 = 0.3  node ring[i in 0..9] = Sub(g = 0.5 + 0.01 * p0)
+                 for i in 0..9 { ring[i].u = p0 * ring[(i + 1) % 9].y - ring[(i + 8) % 9].y }
+                 output o = ring[0].y }";
+    let r = compile_str("ring.circuit", src, &Options::default()).unwrap();
+    let rl = spinal_compiler::layout::Layout::new(&r.checked, &[]);
+    assert_eq!(
+        spinal_compiler::codegen::compile(&r.checked, &rl, &JitOptions::default())
+            .unwrap()
+            .loops
+            .len(),
+        1
+    );
+    compare(&r, 500, OptLevel::None).unwrap();
 }

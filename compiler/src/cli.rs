@@ -127,6 +127,7 @@ fn backend_of(b: BackendArg, o: OptArg) -> Backend {
                 OptArg::SpeedAndSize => OptLevel::SpeedAndSize,
             },
             disasm: false,
+            no_loops: false,
         }),
     }
 }

@@ -18,6 +18,7 @@ pub mod cli;
 pub mod codegen;
 pub mod driver;
 pub mod fold;
+pub mod fxhash;
 pub mod instance;
 pub mod interp;
 pub mod ir;

@@ -95,17 +95,37 @@ pub(super) struct Hoisted {
     /// Slots of `dt / 2` and `dt / 6` (RK4).
     pub rk_half: Option<u32>,
     pub rk_sixth: Option<u32>,
+    /// Per-instance integration factors `dt / coef` of each loop group, in a strided region.
+    pub group_factors: Vec<GroupFactors>,
     /// Number of hoisted slots.
     pub n: u32,
 }
 
+/// Factors of one loop group: instance `k`'s factor `f` is at hoisted slot `base + k*coefs.len() + f`.
+#[derive(Default)]
+pub(super) struct GroupFactors {
+    pub base: u32,
+    /// Instance 0's coefficient expression of each factor.
+    pub coefs: Vec<ExprId>,
+    /// Factor index of each update of the group (`None`: no coefficient, the factor is `dt`).
+    pub of_update: Vec<Option<u32>>,
+}
+
 impl Hoisted {
     /// Decides what to hoist for `checked`.
-    pub fn plan(checked: &Checked, layout: &Layout) -> Hoisted {
+    /// Updates of states in `groups` are computed inside loops and need nothing hoisted.
+    pub fn plan(
+        checked: &Checked,
+        layout: &Layout,
+        groups: &[super::reroll::LoopGroup],
+    ) -> Hoisted {
         let ir = checked.ir();
         let mut h = Hoisted::default();
         let mut roots: Vec<ExprId> = Vec::new();
-        for st in ir.states.values() {
+        for (sid, st) in ir.states.iter() {
+            if groups.iter().any(|g| g.owns_state(sid.index() as u32)) {
+                continue;
+            }
             if let Some(u) = &st.update {
                 roots.push(u.rhs);
                 if let UpdateKind::Ode { coef } = u.kind {
@@ -147,10 +167,23 @@ impl Hoisted {
                 }
             }
         }
-        for v in ir.values.values() {
-            if let Some(e) = v.expr {
-                roots.push(e);
+        for g in groups {
+            let mut gf = GroupFactors {
+                base: h.n,
+                ..GroupFactors::default()
+            };
+            for u in &g.updates {
+                let f = match u.kind {
+                    UpdateKind::Ode { coef: Some(c) } => {
+                        gf.coefs.push(c);
+                        Some(gf.coefs.len() as u32 - 1)
+                    }
+                    _ => None,
+                };
+                gf.of_update.push(f);
             }
+            h.n += g.array.n * gf.coefs.len() as u32;
+            h.group_factors.push(gf);
         }
         // Maximal static subtrees that do real work.
         let mut seen = vec![false; ir.exprs.len()];
@@ -210,6 +243,20 @@ pub(super) struct Emitter<'a, 'b> {
     pub names: &'a mut Vec<(Value, String)>,
     /// Path of the value each defining expression computes.
     pub value_names: &'a HashMap<ExprId, String>,
+    /// Set while emitting a loop body over a node array.
+    pub lane: Option<Lane>,
+}
+
+/// The loop counter and array of a loop body; leaves inside the array are addressed relative
+/// to the counter.
+pub(super) struct Lane {
+    pub k: Value,
+    pub array: crate::ir::NodeArray,
+    /// `(k + d) mod n` for each instance offset `d` used so far.
+    pub kd: HashMap<u32, Value>,
+    pub loads: HashMap<(u8, u32, u32), Value>,
+    /// Base address of instance `(k + d) mod n` in each buffer.
+    pub bases: HashMap<(u8, u32), Value>,
 }
 
 impl Emitter<'_, '_> {
@@ -237,6 +284,80 @@ impl Emitter<'_, '_> {
         };
         let v = self.load(base, slot, ro);
         self.loads.insert((buf, slot), v);
+        v
+    }
+
+    /// `(instance offset, local index)` of a state (buf 0) or parameter (buf 1) inside the
+    /// current loop's array, relative to instance 0.
+    fn lane_rel(&self, buf: u8, idx: u32) -> Option<(u32, u32)> {
+        let lane = self.lane.as_ref()?;
+        let a = &lane.array;
+        let (first, per) = if buf == 0 {
+            (a.state_first, a.states_per)
+        } else {
+            (a.param_first, a.params_per)
+        };
+        if per == 0 || idx < first || idx >= first + a.n * per {
+            return None;
+        }
+        Some(((idx - first) / per, (idx - first) % per))
+    }
+
+    /// Loads local entity `j` of instance `(k + d) mod n`.
+    fn lane_load(&mut self, buf: u8, d: u32, j: u32) -> Value {
+        let Some(lane) = self.lane.as_ref() else {
+            return self.f(f64::NAN);
+        };
+        if let Some(v) = lane.loads.get(&(buf, d, j)) {
+            return *v;
+        }
+        let (n, k) = (lane.array.n as i64, lane.k);
+        let (first_slot, per) = if buf == 0 {
+            (1 + lane.array.state_first, lane.array.states_per)
+        } else {
+            (lane.array.param_first, lane.array.params_per)
+        };
+        let idx = match lane.kd.get(&d) {
+            Some(v) => *v,
+            None => {
+                let v = if d == 0 {
+                    k
+                } else {
+                    let t = self.b.ins().iadd_imm_u(k, d as i64);
+                    let wrap = self.b.ins().icmp_imm_u(
+                        ir::condcodes::IntCC::UnsignedGreaterThanOrEqual,
+                        t,
+                        n,
+                    );
+                    let tm = self.b.ins().iadd_imm_s(t, -n);
+                    self.b.ins().select(wrap, tm, t)
+                };
+                if let Some(l) = self.lane.as_mut() {
+                    l.kd.insert(d, v);
+                }
+                v
+            }
+        };
+        let addr = match self.lane.as_ref().and_then(|l| l.bases.get(&(buf, d))) {
+            Some(a) => *a,
+            None => {
+                let base = if buf == 0 { self.state } else { self.params };
+                let off = self.b.ins().imul_imm_u(idx, (per as i64) * 8);
+                let a = self.b.ins().iadd(base, off);
+                if let Some(l) = self.lane.as_mut() {
+                    l.bases.insert((buf, d), a);
+                }
+                a
+            }
+        };
+        let flags = if buf == 0 { self.mem } else { self.mem_ro };
+        let v = self
+            .b
+            .ins()
+            .load(types::F64, flags, addr, ((first_slot + j) as i32) * 8);
+        if let Some(l) = self.lane.as_mut() {
+            l.loads.insert((buf, d, j), v);
+        }
         v
     }
 
@@ -362,8 +483,15 @@ impl Emitter<'_, '_> {
         let v = match ir.exprs[e].kind {
             ExprKind::Const(x) => self.f(x),
             ExprKind::Value(_) => unreachable!("values are resolved before emission"),
-            ExprKind::Param(p) => self.load_cached(1, p.index() as u32),
+            ExprKind::Param(p) => match self.lane_rel(1, p.index() as u32) {
+                Some((d, j)) => self.lane_load(1, d, j),
+                None => self.load_cached(1, p.index() as u32),
+            },
             ExprKind::Input(i) => self.load_cached(2, i.index() as u32),
+            ExprKind::State(s) if self.lane_rel(0, s.index() as u32).is_some() => {
+                let (d, j) = self.lane_rel(0, s.index() as u32).unwrap_or((0, 0));
+                self.lane_load(0, d, j)
+            }
             ExprKind::State(s) => {
                 let slot = self.layout.state_slot[s];
                 match self.overrides.get(&slot) {
@@ -564,8 +692,36 @@ pub(super) fn mem_flags() -> (MemFlagsData, MemFlagsData) {
     )
 }
 
+/// Emits `for k in 0..n { body(k) }`; the body runs in its own block.
+fn emit_counted_loop(
+    em: &mut Emitter<'_, '_>,
+    n: i64,
+    body_fn: impl FnOnce(&mut Emitter<'_, '_>, Value),
+) {
+    use cranelift_codegen::ir::condcodes::IntCC;
+    let header = em.b.create_block();
+    let k = em.b.append_block_param(header, types::I64);
+    let body = em.b.create_block();
+    let exit = em.b.create_block();
+    let zero = em.b.ins().iconst(types::I64, 0);
+    em.b.ins().jump(header, &[zero.into()]);
+    em.b.switch_to_block(header);
+    let more = em.b.ins().icmp_imm_u(IntCC::UnsignedLessThan, k, n);
+    em.b.ins().brif(more, body, &[], exit, &[]);
+    em.b.switch_to_block(body);
+    em.b.seal_block(body);
+    let saved = em.loads.clone();
+    body_fn(em, k);
+    em.loads = saved;
+    let k1 = em.b.ins().iadd_imm_u(k, 1);
+    em.b.ins().jump(header, &[k1.into()]);
+    em.b.seal_block(header);
+    em.b.switch_to_block(exit);
+    em.b.seal_block(exit);
+}
+
 /// Body of `prepare`: computes hoisted values into `params[n_params..]`.
-pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>) {
+pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>, groups: &[super::reroll::LoopGroup]) {
     let ir = em.ir;
     let n = ir.params.len() as u32;
     let params = em.params;
@@ -588,6 +744,34 @@ pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>) {
         em.store(params, n + h, half);
         em.store(params, n + s, sixth);
     }
+    for (gi, g) in groups.iter().enumerate() {
+        let coefs = em.hoisted.group_factors[gi].coefs.clone();
+        if coefs.is_empty() {
+            continue;
+        }
+        let base = n + em.hoisted.group_factors[gi].base;
+        emit_counted_loop(em, g.array.n as i64, |em, k| {
+            em.lane = Some(Lane {
+                k,
+                array: g.array.clone(),
+                kd: HashMap::new(),
+                loads: HashMap::new(),
+                bases: HashMap::new(),
+            });
+            em.cache.clear();
+            let off = em.b.ins().imul_imm_u(k, coefs.len() as i64 * 8);
+            let dst = em.b.ins().iadd(params, off);
+            for (f, &c) in coefs.iter().enumerate() {
+                let c = em.value(c);
+                let v = em.b.ins().fdiv(dt, c);
+                let flags = em.mem;
+                em.b.ins()
+                    .store(flags, v, dst, ((base + f as u32) as i32) * 8);
+            }
+            em.lane = None;
+            em.cache.clear();
+        });
+    }
     for k in 0..em.hoisted.exprs.len() {
         let e = em.hoisted.exprs[k];
         let slot = em.hoisted.slot_of[&e];
@@ -602,8 +786,162 @@ struct OdeRef {
     coef: Option<ExprId>,
 }
 
-/// Body of `step`.
-pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
+/// Emits the loop computing a node array's new values into its scratch region.
+fn emit_group_loop(
+    em: &mut Emitter<'_, '_>,
+    gi: usize,
+    g: &super::reroll::LoopGroup,
+    scratch_base: u32,
+    dt: Value,
+) {
+    use cranelift_codegen::ir::condcodes::IntCC;
+    let n = g.array.n as i64;
+    let header = em.b.create_block();
+    let k = em.b.append_block_param(header, types::I64);
+    let body = em.b.create_block();
+    let exit = em.b.create_block();
+    let zero = em.b.ins().iconst(types::I64, 0);
+    em.b.ins().jump(header, &[zero.into()]);
+    em.b.switch_to_block(header);
+    let more = em.b.ins().icmp_imm_u(IntCC::UnsignedLessThan, k, n);
+    em.b.ins().brif(more, body, &[], exit, &[]);
+    em.b.switch_to_block(body);
+    em.b.seal_block(body);
+    let saved_loads = em.loads.clone();
+    let saved_hoist = em.use_hoisted;
+    em.use_hoisted = false;
+    em.cache.clear();
+    em.lane = Some(Lane {
+        k,
+        array: g.array.clone(),
+        kd: HashMap::new(),
+        loads: HashMap::new(),
+        bases: HashMap::new(),
+    });
+    let n_scratch = g.updates.iter().filter(|u| !u.direct).count() as i64;
+    let off = em.b.ins().imul_imm_u(k, n_scratch * 8);
+    let dst = em.b.ins().iadd(em.state, off);
+    let own_off = em.b.ins().imul_imm_u(k, (g.array.states_per as i64) * 8);
+    let own = em.b.ins().iadd(em.state, own_off);
+    // Per-instance factors `dt / coef`, computed by `prepare` (same instructions, done once).
+    let gf = &em.hoisted.group_factors[gi];
+    let n_f = gf.coefs.len() as i64;
+    let factor_base = em.ir.params.len() as u32 + gf.base;
+    let factor_of: Vec<Option<u32>> = gf.of_update.clone();
+    let fptr = if n_f > 0 {
+        let foff = em.b.ins().imul_imm_u(k, n_f * 8);
+        Some(em.b.ins().iadd(em.params, foff))
+    } else {
+        None
+    };
+    // Every new value of the iteration is computed before anything is stored.
+    let mut news = Vec::with_capacity(g.updates.len());
+    for (ui, u) in g.updates.iter().enumerate() {
+        let r = em.value(u.rhs);
+        let new = match u.kind {
+            UpdateKind::Next => r,
+            UpdateKind::Ode { .. } => {
+                let x = em.lane_load(0, 0, u.local);
+                let factor = match (factor_of[ui], fptr) {
+                    (Some(f), Some(p)) => {
+                        let ro = em.mem_ro;
+                        em.b.ins()
+                            .load(types::F64, ro, p, ((factor_base + f) as i32) * 8)
+                    }
+                    _ => dt,
+                };
+                let inc = em.b.ins().fmul(factor, r);
+                em.b.ins().fadd(x, inc)
+            }
+        };
+        news.push(new);
+    }
+    let flags = em.mem;
+    let mut s_idx = 0u32;
+    for (u, new) in g.updates.iter().zip(news) {
+        if u.direct {
+            em.b.ins().store(
+                flags,
+                new,
+                own,
+                ((1 + g.array.state_first + u.local) as i32) * 8,
+            );
+        } else {
+            em.b.ins().store(
+                flags,
+                new,
+                dst,
+                ((scratch_base + g.scratch + s_idx) as i32) * 8,
+            );
+            s_idx += 1;
+        }
+    }
+    let k1 = em.b.ins().iadd_imm_u(k, 1);
+    em.b.ins().jump(header, &[k1.into()]);
+    em.b.seal_block(header);
+    em.b.switch_to_block(exit);
+    em.b.seal_block(exit);
+    em.lane = None;
+    em.cache.clear();
+    em.loads = saved_loads;
+    em.use_hoisted = saved_hoist;
+}
+
+/// Copies a node array's new values from its scratch region into the state.
+fn emit_group_commit(em: &mut Emitter<'_, '_>, g: &super::reroll::LoopGroup, scratch_base: u32) {
+    use cranelift_codegen::ir::condcodes::IntCC;
+    let n = g.array.n as i64;
+    let n_upd = g.updates.iter().filter(|u| !u.direct).count() as i64;
+    // Every state of the array may have changed.
+    em.loads
+        .retain(|(buf, slot), _| !(*buf == 0 && g.owns_state(slot.saturating_sub(1))));
+    if n_upd == 0 {
+        return;
+    }
+    let header = em.b.create_block();
+    let k = em.b.append_block_param(header, types::I64);
+    let body = em.b.create_block();
+    let exit = em.b.create_block();
+    let zero = em.b.ins().iconst(types::I64, 0);
+    em.b.ins().jump(header, &[zero.into()]);
+    em.b.switch_to_block(header);
+    let more = em.b.ins().icmp_imm_u(IntCC::UnsignedLessThan, k, n);
+    em.b.ins().brif(more, body, &[], exit, &[]);
+    em.b.switch_to_block(body);
+    em.b.seal_block(body);
+    let src_off = em.b.ins().imul_imm_u(k, n_upd * 8);
+    let src = em.b.ins().iadd(em.state, src_off);
+    let dst_off = em.b.ins().imul_imm_u(k, (g.array.states_per as i64) * 8);
+    let dst = em.b.ins().iadd(em.state, dst_off);
+    let flags = em.mem;
+    for (u_idx, u) in g.updates.iter().filter(|u| !u.direct).enumerate() {
+        let v = em.b.ins().load(
+            types::F64,
+            flags,
+            src,
+            ((scratch_base + g.scratch + u_idx as u32) as i32) * 8,
+        );
+        em.b.ins().store(
+            flags,
+            v,
+            dst,
+            ((1 + g.array.state_first + u.local) as i32) * 8,
+        );
+    }
+    let k1 = em.b.ins().iadd_imm_u(k, 1);
+    em.b.ins().jump(header, &[k1.into()]);
+    em.b.seal_block(header);
+    em.b.switch_to_block(exit);
+    em.b.seal_block(exit);
+}
+
+/// Body of `step`. `groups` are node arrays compiled as loops; their new values go through a
+/// scratch region that starts at state slot `scratch_base`.
+pub(super) fn emit_step(
+    em: &mut Emitter<'_, '_>,
+    groups: &[super::reroll::LoopGroup],
+    scratch_base: u32,
+) {
     let ir = em.ir;
     let layout = em.layout;
     let n_params = ir.params.len() as u32;
@@ -620,9 +958,14 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
         let mut odes: Vec<OdeRef> = Vec::new();
         let mut ode_roots = Vec::new();
         let mut other_roots = Vec::new();
+        let phase_groups: Vec<&super::reroll::LoopGroup> =
+            groups.iter().filter(|g| g.phase == p).collect();
+        for (gi, g) in groups.iter().enumerate().filter(|(_, g)| g.phase == p) {
+            emit_group_loop(em, gi, g, scratch_base, dt);
+        }
         for (s, st) in ir.states.iter() {
             let Some(u) = &st.update else { continue };
-            if u.phase != p {
+            if u.phase != p || phase_groups.iter().any(|g| g.owns_state(s.index() as u32)) {
                 continue;
             }
             let slot = layout.state_slot[s];
@@ -735,6 +1078,9 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>) {
         }
         for (slot, v) in pending {
             em.store_state(slot, v);
+        }
+        for g in &phase_groups {
+            emit_group_commit(em, g, scratch_base);
         }
     }
     // Shift the delay lines.

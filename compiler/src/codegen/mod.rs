@@ -7,6 +7,7 @@
 //! [`compile_cached`] reuses code compiled earlier in the process for the same content hash.
 
 mod lower;
+mod reroll;
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -50,6 +51,8 @@ pub struct JitOptions {
     pub opt_level: OptLevel,
     /// Keep a disassembly of the generated code (`--emit asm`).
     pub disasm: bool,
+    /// Unroll node arrays instead of compiling them as loops.
+    pub no_loops: bool,
 }
 
 /// Time spent in each part of code generation.
@@ -68,6 +71,10 @@ pub struct JitCode {
     step: StepFn,
     prepare: PrepareFn,
     n_hoisted: usize,
+    /// State slots after `layout.n_state` used as scratch by loops over node arrays.
+    n_scratch: usize,
+    /// Node arrays compiled as loops: (path, instances).
+    pub loops: Vec<(String, u32)>,
     /// The generated Cranelift IR, annotated with source names.
     pub clif: String,
     /// The machine code as text (Cranelift's disassembly of its VCode).
@@ -146,7 +153,13 @@ pub fn compile(
             .map_err(|e| CodegenError(e.to_string()))?;
         math_ids.push((name, id));
     }
-    let hoisted = Hoisted::plan(checked, layout);
+    let groups = if opts.no_loops {
+        Vec::new()
+    } else {
+        reroll::plan(checked.ir())
+    };
+    let hoisted = Hoisted::plan(checked, layout, &groups);
+    let n_scratch = reroll::scratch_len(&groups) as usize;
     let ir = checked.ir();
     let value_names: HashMap<crate::ir::ExprId, String> = ir
         .values
@@ -213,11 +226,12 @@ pub fn compile(
                 use_hoisted: which == "step",
                 names: &mut names,
                 value_names: &value_names,
+                lane: None,
             };
             if which == "step" {
-                lower::emit_step(&mut em);
+                lower::emit_step(&mut em, &groups, layout.n_state as u32);
             } else {
-                lower::emit_prepare(&mut em);
+                lower::emit_prepare(&mut em, &groups);
             }
             b.ins().return_(&[]);
             b.finalize(module.target_config());
@@ -257,6 +271,11 @@ pub fn compile(
         step,
         prepare,
         n_hoisted: hoisted.n as usize,
+        n_scratch,
+        loops: groups
+            .iter()
+            .map(|g| (g.array.path.clone(), g.array.n))
+            .collect(),
         clif,
         asm,
         times,
@@ -347,7 +366,7 @@ impl JitCircuit {
         let mut c = JitCircuit {
             params: vec![0.0; n_params + code.n_hoisted],
             pinned: vec![None; n_params],
-            state: vec![0.0; layout.n_state],
+            state: vec![0.0; layout.n_state + code.n_scratch],
             inputs: layout.inputs.iter().map(|i| i.default).collect(),
             outputs: vec![0.0; layout.outputs.len()],
             scratch: Vec::new(),
@@ -364,7 +383,7 @@ impl JitCircuit {
     }
 
     pub fn state(&self) -> &[f64] {
-        &self.state
+        &self.state[..self.layout.n_state]
     }
 
     fn recompute_params(&mut self) {

@@ -98,6 +98,22 @@ pub struct Circuit {
     pub exprs: PrimaryMap<ExprId, Expr>,
     /// Number of phases (at least 1).
     pub n_phases: u32,
+    /// Node arrays whose instances occupy regular, contiguous id ranges (a backend may compile
+    /// them as loops). Purely descriptive: the entities above are complete without it.
+    pub arrays: Vec<NodeArray>,
+}
+
+/// A node array `name[n]` whose instance `k` owns states
+/// `state_first + k*states_per .. + states_per` and parameters
+/// `param_first + k*params_per .. + params_per`.
+#[derive(Clone, Debug)]
+pub struct NodeArray {
+    pub path: String,
+    pub n: u32,
+    pub state_first: u32,
+    pub states_per: u32,
+    pub param_first: u32,
+    pub params_per: u32,
 }
 
 /// A run-time constant. `default` is static; it is overridden by `--set` / `set_param`.

@@ -76,10 +76,10 @@ impl<'a> Lowerer<'a> {
                 };
                 match operand_ty {
                     Some(want) => {
-                        let what = format!("an operand of `{}`", op.symbol());
-                        self.expect_ty(l, want, lhs.span, &what);
-                        self.expect_ty(r, want, rhs.span, &what);
                         if lt != want || rt != want {
+                            let what = format!("an operand of `{}`", op.symbol());
+                            self.expect_ty(l, want, lhs.span, &what);
+                            self.expect_ty(r, want, rhs.span, &what);
                             return self.poison(span);
                         }
                     }
@@ -238,7 +238,9 @@ impl<'a> Lowerer<'a> {
         let mut ok = true;
         for a in args {
             let t = self.expr(fr, a);
-            self.expect_ty(t, Ty::Num, a.span, &format!("an argument of `{name}`"));
+            if t.ty == Some(Ty::Bool) {
+                self.expect_ty(t, Ty::Num, a.span, &format!("an argument of `{name}`"));
+            }
             ok &= t.ty == Some(Ty::Num);
             ids.push(t.id);
         }

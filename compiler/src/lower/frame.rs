@@ -1,6 +1,8 @@
 //! The scope of one circuit instance during lowering.
 
-use std::collections::HashMap;
+use std::rc::Rc;
+
+use crate::fxhash::FxHashMap;
 
 use spinal_grammar::{Span, ast};
 
@@ -36,7 +38,7 @@ pub(crate) enum Sym {
     },
     Delay(DelayId),
     /// Variant names; `E.V` is the index of `V`.
-    Enum(Vec<String>),
+    Enum(Rc<[String]>),
 }
 
 impl Sym {
@@ -74,7 +76,7 @@ pub(crate) struct Frame<'a> {
     /// Path prefix of every entity of this instance, e.g. `legs[2].`.
     pub prefix: String,
     pub is_root: bool,
-    pub syms: HashMap<String, (Sym, Span)>,
+    pub syms: FxHashMap<String, (Sym, Span)>,
     pub consts: Vec<ConstEntry<'a>>,
     /// Loop and array-index variables in scope, innermost last.
     pub loops: Vec<(String, f64)>,
@@ -89,7 +91,7 @@ impl<'a> Frame<'a> {
             file,
             prefix,
             is_root,
-            syms: HashMap::new(),
+            syms: FxHashMap::default(),
             consts: Vec::new(),
             loops: Vec::new(),
             in_loop: 0,

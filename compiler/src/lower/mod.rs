@@ -59,6 +59,7 @@ pub fn lower(
             delays: PrimaryMap::new(),
             exprs: PrimaryMap::new(),
             n_phases: 1,
+            arrays: Vec::new(),
         },
         diags: Vec::new(),
         stack: Vec::new(),
@@ -349,7 +350,14 @@ impl<'a> Lowerer<'a> {
                         span: name.span,
                     }));
                 }
-                self.declare_name(fr, name, Sym::Param { shape, ids });
+                self.declare_name(
+                    fr,
+                    name,
+                    Sym::Param {
+                        shape: shape.into(),
+                        ids: ids.into(),
+                    },
+                );
             }
             K::Const { name, value } => {
                 let idx = fr.consts.len();
@@ -434,7 +442,15 @@ impl<'a> Lowerer<'a> {
                         span: name.span,
                     }));
                 }
-                self.declare_name(fr, name, Sym::State { len, ids, ty });
+                self.declare_name(
+                    fr,
+                    name,
+                    Sym::State {
+                        len,
+                        ids: ids.into(),
+                        ty,
+                    },
+                );
             }
             K::Let {
                 name, index, ty, ..
@@ -502,7 +518,7 @@ impl<'a> Lowerer<'a> {
                     }
                     names.push(v.name.clone());
                 }
-                self.declare_name(fr, name, Sym::Enum(names));
+                self.declare_name(fr, name, Sym::Enum(names.into()));
             }
             K::Dt(e) => {
                 let t = self.expr(fr, e);
@@ -629,6 +645,7 @@ impl<'a> Lowerer<'a> {
             },
         };
         let mut insts = Vec::new();
+        let mut starts: Vec<(u32, u32)> = Vec::new();
         for i in 0..len.unwrap_or(1) {
             if !self.budget_ok(stmt.span) {
                 return;
@@ -660,9 +677,45 @@ impl<'a> Lowerer<'a> {
                 Some(_) => format!("{}{}[{i}].", fr.prefix, name.name),
                 None => format!("{}{}.", fr.prefix, name.name),
             };
+            starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
             insts.push(self.instantiate(cfile, cdef, prefix, ov, Some(stmt.span)));
         }
-        self.declare_name(fr, name, Sym::Node { len, insts });
+        starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
+        if let Some(n) = len {
+            self.record_array(format!("{}{}", fr.prefix, name.name), n, &starts);
+        }
+        self.declare_name(
+            fr,
+            name,
+            Sym::Node {
+                len,
+                insts: insts.into(),
+            },
+        );
+    }
+
+    /// Records a node array if its instances own regular, contiguous state and parameter ranges.
+    fn record_array(&mut self, path: String, n: usize, starts: &[(u32, u32)]) {
+        if n < 2 || starts.len() != n + 1 {
+            return;
+        }
+        let (s0, p0) = starts[0];
+        let (s1, p1) = starts[1];
+        let (sp, pp) = (s1 - s0, p1 - p0);
+        let regular = starts
+            .iter()
+            .enumerate()
+            .all(|(k, &(s, p))| s == s0 + k as u32 * sp && p == p0 + k as u32 * pp);
+        if regular && sp > 0 {
+            self.ir.arrays.push(ir::NodeArray {
+                path,
+                n: n as u32,
+                state_first: s0,
+                states_per: sp,
+                param_first: p0,
+                params_per: pp,
+            });
+        }
     }
 
     /// Pass 2 for one statement. `phase` is the phase of the enclosing block.

@@ -1,0 +1,268 @@
+//! Finding node arrays that can be compiled as loops.
+//!
+//! A node array qualifies for a phase when every instance `k` updates the same local states with
+//! the same kind of equation, and each right-hand side is *the same tree as instance 0's* once
+//! every reference into the array is rewritten relative to `k`: a leaf of instance `q` in
+//! instance 0's tree is a leaf of instance `(k + q) mod n` in instance `k`'s. Then one loop body,
+//! emitted from instance 0's trees with leaves addressed relative to the loop counter, computes
+//! exactly what the unrolled code would (same operations on the same operands, bit for bit).
+
+use cranelift_entity::EntityRef;
+
+use crate::ir::{Circuit, ExprId, ExprKind, Integrator, NodeArray, UpdateKind};
+
+/// Arrays smaller than this stay unrolled (short, latency-bound steps are faster that way).
+pub const MIN_LOOP_LEN: u32 = 8;
+/// Larger trees are not compared (the unrolled path handles them).
+const MAX_TOKENS: usize = 20_000;
+
+/// One update of the loop body: local state index, kind, and instance 0's expressions.
+#[derive(Clone, Debug)]
+pub struct LoopUpdate {
+    pub local: u32,
+    pub kind: UpdateKind,
+    pub rhs: ExprId,
+    /// Written in place inside the loop: no other instance reads this state in the phase, and
+    /// nothing outside the loop reads the array before the commit.
+    pub direct: bool,
+}
+
+/// A node array compiled as a loop in one phase.
+#[derive(Clone, Debug)]
+pub struct LoopGroup {
+    pub array: NodeArray,
+    pub phase: u32,
+    pub updates: Vec<LoopUpdate>,
+    /// First slot of this group's scratch region (new values, committed after the phase).
+    pub scratch: u32,
+}
+
+impl LoopGroup {
+    pub fn owns_state(&self, s: u32) -> bool {
+        s >= self.array.state_first
+            && s < self.array.state_first + self.array.n * self.array.states_per
+    }
+}
+
+#[derive(PartialEq, Eq, Debug)]
+enum Token {
+    Kind(u64),
+    Const(u64),
+    StateRel(u32, u32),
+    StateAbs(u32),
+    ParamRel(u32, u32),
+    ParamAbs(u32),
+    Input(u32),
+    Time,
+}
+
+/// Relative form of `idx` in a range of `n` instances of `per` entities starting at `first`.
+fn relative(idx: u32, first: u32, per: u32, n: u32, k: u32) -> Option<(u32, u32)> {
+    if per == 0 || idx < first || idx >= first + n * per {
+        return None;
+    }
+    let q = (idx - first) / per;
+    let j = (idx - first) % per;
+    Some(((q + n - k) % n, j))
+}
+
+/// The tree of `root` (through values) as tokens relative to instance `k`; `None` if it holds
+/// something the loop body cannot express.
+fn signature(ir: &Circuit, a: &NodeArray, k: u32, root: ExprId) -> Option<Vec<Token>> {
+    let mut out = Vec::new();
+    let mut stack = vec![root];
+    while let Some(e) = stack.pop() {
+        if out.len() > MAX_TOKENS {
+            return None;
+        }
+        let e = ir.resolve(e);
+        let kind = ir.exprs[e].kind;
+        let t = match kind {
+            ExprKind::Const(v) => Token::Const(v.to_bits()),
+            ExprKind::State(s) => {
+                match relative(s.index() as u32, a.state_first, a.states_per, a.n, k) {
+                    Some((d, j)) => Token::StateRel(d, j),
+                    None => Token::StateAbs(s.index() as u32),
+                }
+            }
+            ExprKind::Param(p) => {
+                match relative(p.index() as u32, a.param_first, a.params_per, a.n, k) {
+                    Some((d, j)) => Token::ParamRel(d, j),
+                    None => Token::ParamAbs(p.index() as u32),
+                }
+            }
+            ExprKind::Input(i) => Token::Input(i.index() as u32),
+            ExprKind::Time => Token::Time,
+            ExprKind::DelayRead { .. } | ExprKind::Value(_) => return None,
+            _ => Token::Kind(op_code(kind)),
+        };
+        out.push(t);
+        let ops: Vec<ExprId> = ir.operands(e).collect();
+        stack.extend(ops.into_iter().rev());
+    }
+    Some(out)
+}
+
+/// Distinguishes operators (and their sub-operator) in signatures.
+fn op_code(k: ExprKind) -> u64 {
+    let (tag, sub): (u64, u64) = match k {
+        ExprKind::Unary { op, .. } => (1, op as u64),
+        ExprKind::Binary { op, .. } => (2, op as u64),
+        ExprKind::Call1 { func, .. } => (3, func as u64),
+        ExprKind::Call2 { func, .. } => (4, func as u64),
+        ExprKind::Clamp { .. } => (5, 0),
+        ExprKind::Select { .. } => (6, 0),
+        _ => (0, 0),
+    };
+    tag << 32 | sub
+}
+
+/// The loop groups of a circuit (empty for Runge–Kutta, which stays unrolled).
+pub fn plan(ir: &Circuit) -> Vec<LoopGroup> {
+    let mut groups = Vec::new();
+    let mut scratch = 0u32;
+    for a in &ir.arrays {
+        if a.n < MIN_LOOP_LEN {
+            continue;
+        }
+        let state = |k: u32, j: u32| {
+            &ir.states[crate::ir::StateId::new((a.state_first + k * a.states_per + j) as usize)]
+        };
+        // Instance 0 decides which local states are updated, how, and in which phase.
+        let mut updates = Vec::new();
+        let mut phase = None;
+        let mut ok = true;
+        for j in 0..a.states_per {
+            if let Some(u) = &state(0, j).update {
+                if matches!(u.kind, UpdateKind::Ode { .. }) && ir.integrator == Integrator::Rk4 {
+                    ok = false;
+                }
+                if *phase.get_or_insert(u.phase) != u.phase {
+                    ok = false;
+                }
+                updates.push(LoopUpdate {
+                    local: j,
+                    kind: u.kind,
+                    rhs: u.rhs,
+                    direct: false,
+                });
+            }
+        }
+        if !ok || updates.is_empty() {
+            continue;
+        }
+        let sig0: Option<Vec<(Vec<Token>, Option<Vec<Token>>)>> = updates
+            .iter()
+            .map(|u| {
+                let coef = match u.kind {
+                    UpdateKind::Ode { coef: Some(c) } => Some(signature(ir, a, 0, c)?),
+                    _ => None,
+                };
+                Some((signature(ir, a, 0, u.rhs)?, coef))
+            })
+            .collect();
+        let Some(sig0) = sig0 else { continue };
+        let same = (1..a.n).all(|k| {
+            (0..a.states_per).all(|j| {
+                let u0 = state(0, j).update.as_ref();
+                let uk = state(k, j).update.as_ref();
+                match (u0, uk) {
+                    (None, None) => true,
+                    (Some(u0), Some(uk)) => {
+                        let Some(pos) = updates.iter().position(|x| x.local == j) else {
+                            return false;
+                        };
+                        let kind_same = match (u0.kind, uk.kind) {
+                            (UpdateKind::Next, UpdateKind::Next) => true,
+                            (UpdateKind::Ode { coef: c0 }, UpdateKind::Ode { coef: ck }) => {
+                                c0.is_some() == ck.is_some()
+                            }
+                            _ => false,
+                        };
+                        if !kind_same || u0.phase != uk.phase {
+                            return false;
+                        }
+                        let rhs_same = signature(ir, a, k, uk.rhs).as_ref() == Some(&sig0[pos].0);
+                        let coef_same = match uk.kind {
+                            UpdateKind::Ode { coef: Some(c) } => {
+                                signature(ir, a, k, c).as_ref() == sig0[pos].1.as_ref()
+                            }
+                            _ => true,
+                        };
+                        rhs_same && coef_same
+                    }
+                    _ => false,
+                }
+            })
+        });
+        if !same {
+            continue;
+        }
+        let phase = phase.unwrap_or(0);
+        // States read across instances (a `StateRel(d != 0, j)` leaf) must go through scratch.
+        let mut cross = vec![false; a.states_per as usize];
+        for (rhs, coef) in &sig0 {
+            for t in rhs.iter().chain(coef.iter().flatten()) {
+                if let Token::StateRel(d, j) = t {
+                    if *d != 0 {
+                        cross[*j as usize] = true;
+                    }
+                }
+            }
+        }
+        let outside_reads = reads_array_outside(ir, a, phase);
+        for u in &mut updates {
+            u.direct = !outside_reads && !cross[u.local as usize];
+        }
+        let n_scratch = updates.iter().filter(|u| !u.direct).count() as u32;
+        groups.push(LoopGroup {
+            array: a.clone(),
+            phase,
+            updates,
+            scratch,
+        });
+        scratch += a.n * n_scratch;
+    }
+    groups
+}
+
+/// Scratch slots the groups need.
+pub fn scratch_len(groups: &[LoopGroup]) -> u32 {
+    groups
+        .iter()
+        .map(|g| g.array.n * g.updates.iter().filter(|u| !u.direct).count() as u32)
+        .sum()
+}
+
+/// Whether any update of `phase` outside the array, or any delay source, reads a state of it.
+fn reads_array_outside(ir: &Circuit, a: &NodeArray, phase: u32) -> bool {
+    let owns = |s: u32| s >= a.state_first && s < a.state_first + a.n * a.states_per;
+    let mut roots: Vec<ExprId> = ir.delays.values().map(|d| d.source).collect();
+    for (sid, st) in ir.states.iter() {
+        if owns(sid.index() as u32) {
+            continue;
+        }
+        if let Some(u) = &st.update {
+            if u.phase == phase {
+                roots.push(u.rhs);
+                if let UpdateKind::Ode { coef: Some(c) } = u.kind {
+                    roots.push(c);
+                }
+            }
+        }
+    }
+    let mut seen = vec![false; ir.exprs.len()];
+    while let Some(e) = roots.pop() {
+        let e = ir.resolve(e);
+        if std::mem::replace(&mut seen[e.index()], true) {
+            continue;
+        }
+        match ir.exprs[e].kind {
+            ExprKind::State(s) if owns(s.index() as u32) => return true,
+            ExprKind::DelayRead { delay, .. } => roots.push(ir.delays[delay].source),
+            _ => {}
+        }
+        roots.extend(ir.operands(e));
+    }
+    false
+}
