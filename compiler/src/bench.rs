@@ -222,6 +222,17 @@ pub fn time_circuit(c: &mut dyn Circuit, steps: u64) -> f64 {
     t.elapsed().as_nanos() as f64 / steps as f64
 }
 
+/// Times `steps` in-place steps of a JIT instance (no buffer copies, no dynamic dispatch).
+pub fn time_jit_in_place(c: &mut crate::codegen::JitCircuit, steps: u64) -> f64 {
+    c.reset();
+    let t = Instant::now();
+    for _ in 0..steps {
+        black_box(&mut *c).step_in_place();
+    }
+    black_box(c.outputs_buf());
+    t.elapsed().as_nanos() as f64 / steps as f64
+}
+
 /// The median of `runs` calls.
 pub fn median(runs: usize, mut f: impl FnMut() -> f64) -> f64 {
     let mut v: Vec<f64> = (0..runs.max(1)).map(|_| f()).collect();

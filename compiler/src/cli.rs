@@ -459,6 +459,7 @@ fn bench_cmd(
     // Warm up each backend once, then take medians.
     time_circuit(&mut jit, steps.min(10_000));
     let ns_jit = median(a.runs, || time_circuit(&mut jit, steps));
+    let ns_jit_raw = median(a.runs, || crate::bench::time_jit_in_place(&mut jit, steps));
     time_circuit(&mut interp, interp_steps.min(1_000));
     let ns_interp = median(a.runs, || time_circuit(&mut interp, interp_steps));
     let ns_native = baseline.map(|b| {
@@ -473,6 +474,7 @@ fn bench_cmd(
             "runs": a.runs,
             "opt_level": format!("{:?}", opts.opt_level).to_lowercase(),
             "ns_per_step_jit": ns_jit,
+            "ns_per_step_jit_in_place": ns_jit_raw,
             "ns_per_step_interp": ns_interp,
             "ratio_interp_jit": ns_interp / ns_jit,
             "clif_insts": times.n_clif_insts,
@@ -488,6 +490,7 @@ fn bench_cmd(
         if let Some(n) = ns_native {
             obj["ns_per_step_native"] = serde_json::json!(n);
             obj["ratio_jit_native"] = serde_json::json!(ns_jit / n);
+            obj["ratio_jit_in_place_native"] = serde_json::json!(ns_jit_raw / n);
         }
         let _ = writeln!(stdout, "{obj}");
         return 0;
@@ -517,7 +520,14 @@ fn bench_cmd(
         "stepping, median of {} runs ({steps} steps JIT/native, {interp_steps} interpreter):",
         a.runs
     );
-    let _ = writeln!(stdout, "  jit          {ns_jit:>12.2} ns/step");
+    let _ = writeln!(
+        stdout,
+        "  jit          {ns_jit:>12.2} ns/step   (through the Circuit trait object)"
+    );
+    let _ = writeln!(
+        stdout,
+        "  jit in place {ns_jit_raw:>12.2} ns/step   (step_in_place on the instance's own buffers)"
+    );
     let _ = writeln!(
         stdout,
         "  interpreter  {ns_interp:>12.2} ns/step   ({:.1}x the JIT)",

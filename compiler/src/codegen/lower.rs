@@ -994,6 +994,40 @@ pub(super) fn emit_step(
                 other_roots.push(d.source);
             }
         }
+        if ir.integrator == Integrator::Euler || odes.is_empty() {
+            // Store each new value as soon as it is computed (short live ranges, fewer spills).
+            // Sound because a slot's old value is put in the load cache before the slot is
+            // stored, so every later read in this phase still sees the old value; delay sources
+            // are sampled before any store.
+            if p == 0 {
+                samples = ir.delays.values().map(|d| em.value(d.source)).collect();
+            }
+            let mut stored = Vec::new();
+            for &(slot, rhs) in &discrete {
+                let _old = em.load_cached(0, slot);
+                let v = em.value(rhs);
+                em.store(state, slot, v);
+                stored.push(slot);
+            }
+            for o in &odes {
+                let x = em.load_cached(0, o.slot);
+                let r = em.value(o.rhs);
+                let k = em.load(params, n_params + em.hoisted.euler[&o.coef], true);
+                let inc = em.b.ins().fmul(k, r);
+                let new = em.b.ins().fadd(x, inc);
+                em.names
+                    .push((new, format!("{} (euler)", slot_name(layout, o.slot))));
+                em.store(state, o.slot, new);
+                stored.push(o.slot);
+            }
+            for slot in stored {
+                em.loads.remove(&(0, slot));
+            }
+            for g in &phase_groups {
+                emit_group_commit(em, g, scratch_base);
+            }
+            continue;
+        }
         em.eval_roots(&ode_roots);
         em.eval_roots(&other_roots);
         if p == 0 {

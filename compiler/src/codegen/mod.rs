@@ -386,6 +386,30 @@ impl JitCircuit {
         &self.state[..self.layout.n_state]
     }
 
+    /// One step on the instance's own input and output buffers (no copies), for runners and
+    /// benchmarks that keep their data in the instance: set inputs with [`Self::inputs_mut`],
+    /// read results with [`Self::outputs_buf`].
+    #[inline]
+    pub fn step_in_place(&mut self) {
+        // SAFETY: as in `Circuit::step`: all four buffers have the compiled-for lengths.
+        unsafe {
+            (self.code.step)(
+                self.state.as_mut_ptr(),
+                self.inputs.as_ptr(),
+                self.outputs.as_mut_ptr(),
+                self.params.as_ptr(),
+            );
+        }
+    }
+
+    pub fn inputs_mut(&mut self) -> &mut [f64] {
+        &mut self.inputs
+    }
+
+    pub fn outputs_buf(&self) -> &[f64] {
+        &self.outputs
+    }
+
     fn recompute_params(&mut self) {
         let n = self.pinned.len();
         crate::params::compute(
@@ -438,6 +462,19 @@ impl CircuitTrait for JitCircuit {
         }
     }
     fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        if inputs.len() == self.inputs.len() && outputs.len() == self.outputs.len() {
+            // SAFETY: the caller's buffers have exactly the compiled-for lengths (checked just
+            // above); `state` and `params` are the instance's own, sized as in `new`.
+            unsafe {
+                (self.code.step)(
+                    self.state.as_mut_ptr(),
+                    inputs.as_ptr(),
+                    outputs.as_mut_ptr(),
+                    self.params.as_ptr(),
+                );
+            }
+            return;
+        }
         let n_in = self.inputs.len().min(inputs.len());
         self.inputs[..n_in].copy_from_slice(&inputs[..n_in]);
         // SAFETY: every buffer has the length the code was compiled for: `state` has

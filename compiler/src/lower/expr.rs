@@ -148,7 +148,7 @@ impl<'a> Lowerer<'a> {
                 };
                 let mut acc: Option<Typed> = None;
                 for i in lo..hi {
-                    fr.loops.push((var.name.clone(), i as f64));
+                    fr.loops.push((var.name.as_str(), i as f64));
                     let t = self.expr(fr, body);
                     fr.loops.pop();
                     self.expect_ty(t, Ty::Num, body.span, "the body of `sum`");

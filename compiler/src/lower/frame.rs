@@ -76,10 +76,10 @@ pub(crate) struct Frame<'a> {
     /// Path prefix of every entity of this instance, e.g. `legs[2].`.
     pub prefix: String,
     pub is_root: bool,
-    pub syms: FxHashMap<String, (Sym, Span)>,
+    pub syms: FxHashMap<&'a str, (Sym, Span)>,
     pub consts: Vec<ConstEntry<'a>>,
     /// Loop and array-index variables in scope, innermost last.
-    pub loops: Vec<(String, f64)>,
+    pub loops: Vec<(&'a str, f64)>,
     pub in_loop: u32,
     /// Number of `then` blocks seen so far.
     pub phase_count: u32,
@@ -103,23 +103,49 @@ impl<'a> Frame<'a> {
         self.loops
             .iter()
             .rev()
-            .find(|(n, _)| n == name)
+            .find(|(n, _)| *n == name)
             .map(|(_, v)| *v)
+    }
+
+    /// `prefix` + `name` (+ `[i]`), built without the formatting machinery.
+    pub fn path(&self, name: &str, index: Option<usize>) -> String {
+        let mut s = String::with_capacity(self.prefix.len() + name.len() + 8);
+        s.push_str(&self.prefix);
+        s.push_str(name);
+        if let Some(i) = index {
+            s.push('[');
+            s.push_str(&itoa(i));
+            s.push(']');
+        }
+        s
     }
 
     pub fn names_where(&self, pred: impl Fn(&Sym) -> bool) -> Vec<String> {
         self.syms
             .iter()
             .filter(|(_, (s, _))| pred(s))
-            .map(|(n, _)| n.clone())
+            .map(|(n, _)| n.to_string())
             .collect()
     }
 
     /// Every name visible in expressions, for "did you mean" hints.
     pub fn all_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = self.syms.keys().cloned().collect();
-        v.extend(self.loops.iter().map(|(n, _)| n.clone()));
+        let mut v: Vec<String> = self.syms.keys().map(|k| k.to_string()).collect();
+        v.extend(self.loops.iter().map(|(n, _)| n.to_string()));
         v.extend(["t", "dt", "pi"].map(String::from));
         v
     }
+}
+
+fn itoa(mut i: usize) -> String {
+    if i == 0 {
+        return "0".into();
+    }
+    let mut b = Vec::with_capacity(8);
+    while i > 0 {
+        b.push(b'0' + (i % 10) as u8);
+        i /= 10;
+    }
+    b.reverse();
+    String::from_utf8(b).unwrap_or_default()
 }

@@ -259,7 +259,7 @@ impl<'a> Lowerer<'a> {
         }
         // Overrides for parameters the child does not declare.
         for (name, (_, span)) in &overrides {
-            if !matches!(fr.syms.get(name), Some((Sym::Param { .. }, _))) {
+            if !matches!(fr.syms.get(name.as_str()), Some((Sym::Param { .. }, _))) {
                 let params = fr.names_where(|s| matches!(s, Sym::Param { .. }));
                 let mut d = Diagnostic::error(
                     Code::UnknownParam,
@@ -290,7 +290,7 @@ impl<'a> Lowerer<'a> {
         info
     }
 
-    fn declare_name(&mut self, fr: &mut Frame<'a>, name: &ast::Ident, sym: Sym) -> bool {
+    fn declare_name(&mut self, fr: &mut Frame<'a>, name: &'a ast::Ident, sym: Sym) -> bool {
         if matches!(name.name.as_str(), "t" | "dt" | "pi") {
             self.error(
                 Diagnostic::error(Code::ReservedName, format!("`{}` is a built-in name", name.name), name.span)
@@ -299,7 +299,7 @@ impl<'a> Lowerer<'a> {
             );
             return false;
         }
-        if let Some((_, first)) = fr.syms.get(&name.name) {
+        if let Some((_, first)) = fr.syms.get(name.name.as_str()) {
             let first = *first;
             self.error(
                 Diagnostic::error(
@@ -312,7 +312,7 @@ impl<'a> Lowerer<'a> {
             );
             return false;
         }
-        fr.syms.insert(name.name.clone(), (sym, name.span));
+        fr.syms.insert(name.name.as_str(), (sym, name.span));
         true
     }
 
@@ -342,7 +342,10 @@ impl<'a> Lowerer<'a> {
                 }
                 let mut ids = Vec::with_capacity(total);
                 for flat in 0..total {
-                    let path = format!("{}{}{}", fr.prefix, name.name, index_suffix(&shape, flat));
+                    let mut path = fr.path(&name.name, None);
+                    if !shape.is_empty() {
+                        path.push_str(&index_suffix(&shape, flat));
+                    }
                     let placeholder = self.push(ExprKind::Const(0.0), Ty::Num, name.span);
                     ids.push(self.ir.params.push(ir::Param {
                         path,
@@ -429,10 +432,7 @@ impl<'a> Lowerer<'a> {
                 };
                 let mut ids = Vec::new();
                 for i in 0..len.unwrap_or(1) {
-                    let path = match len {
-                        Some(_) => format!("{}{}[{i}]", fr.prefix, name.name),
-                        None => format!("{}{}", fr.prefix, name.name),
-                    };
+                    let path = fr.path(&name.name, len.map(|_| i));
                     let init = self.push(ExprKind::Const(0.0), ty, name.span);
                     ids.push(self.ir.states.push(ir::State {
                         path,
@@ -461,11 +461,14 @@ impl<'a> Lowerer<'a> {
                 };
                 let mut ids = Vec::new();
                 for i in 0..len.unwrap_or(1) {
-                    let local = match len {
-                        Some(_) => format!("{}[{i}]", name.name),
-                        None => name.name.clone(),
-                    };
-                    ids.push(self.new_value(fr, &local, ty, ValueKind::Let, name.span));
+                    let path = fr.path(&name.name, len.map(|_| i));
+                    ids.push(self.ir.values.push(ir::Value {
+                        path,
+                        ty,
+                        kind: ValueKind::Let,
+                        expr: None,
+                        span: name.span,
+                    }));
                 }
                 self.declare_name(
                     fr,
@@ -576,7 +579,7 @@ impl<'a> Lowerer<'a> {
         span: Span,
     ) -> ValueId {
         self.ir.values.push(ir::Value {
-            path: format!("{}{}", fr.prefix, local),
+            path: fr.path(local, None),
             ty,
             kind,
             expr: None,
@@ -651,7 +654,7 @@ impl<'a> Lowerer<'a> {
                 return;
             }
             if let Some(v) = var {
-                fr.loops.push((v.name.clone(), i as f64));
+                fr.loops.push((v.name.as_str(), i as f64));
             }
             let mut ov = Overrides::new();
             for a in args {
@@ -673,10 +676,8 @@ impl<'a> Lowerer<'a> {
             if var.is_some() {
                 fr.loops.pop();
             }
-            let prefix = match len {
-                Some(_) => format!("{}{}[{i}].", fr.prefix, name.name),
-                None => format!("{}{}.", fr.prefix, name.name),
-            };
+            let mut prefix = fr.path(&name.name, len.map(|_| i));
+            prefix.push('.');
             starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
             insts.push(self.instantiate(cfile, cdef, prefix, ov, Some(stmt.span)));
         }
@@ -762,7 +763,7 @@ impl<'a> Lowerer<'a> {
                     }
                     None => self.push(ExprKind::Const(0.0), ty, name.span),
                 };
-                match fr.syms.get(&name.name).map(|s| s.0.clone()) {
+                match fr.syms.get(name.name.as_str()).map(|s| s.0.clone()) {
                     Some(Sym::RootInput(id, _)) => match self.ir.exprs[d].kind {
                         ExprKind::Const(v) => self.ir.inputs[id].default = v,
                         _ => {
@@ -785,7 +786,8 @@ impl<'a> Lowerer<'a> {
             }
             K::Output { name, value } => {
                 let t = self.expr(fr, value);
-                if let Some((Sym::Value { ids, .. }, _)) = fr.syms.get(&name.name).cloned() {
+                if let Some((Sym::Value { ids, .. }, _)) = fr.syms.get(name.name.as_str()).cloned()
+                {
                     let ty = t.ty.unwrap_or(Ty::Num);
                     self.ir.values[ids[0]].expr = Some(t.id);
                     self.ir.values[ids[0]].ty = ty;
@@ -793,7 +795,7 @@ impl<'a> Lowerer<'a> {
                         o.1 = ty;
                     }
                     if let Some(Sym::Value { ty: sty, .. }) =
-                        fr.syms.get_mut(&name.name).map(|s| &mut s.0)
+                        fr.syms.get_mut(name.name.as_str()).map(|s| &mut s.0)
                     {
                         *sty = ty;
                     }
@@ -810,10 +812,10 @@ impl<'a> Lowerer<'a> {
             } => {
                 let is_state = matches!(stmt.kind, K::State { .. });
                 let var = match index {
-                    Some(ast::IndexDim::Named { var, .. }) => Some(var.name.clone()),
+                    Some(ast::IndexDim::Named { var, .. }) => Some(var.name.as_str()),
                     _ => None,
                 };
-                let Some((sym, _)) = fr.syms.get(&name.name).cloned() else {
+                let Some((sym, _)) = fr.syms.get(name.name.as_str()).cloned() else {
                     return;
                 };
                 let (ids_len, ty) = match &sym {
@@ -822,8 +824,8 @@ impl<'a> Lowerer<'a> {
                     _ => return,
                 };
                 for i in 0..ids_len {
-                    if let Some(v) = &var {
-                        fr.loops.push((v.clone(), i as f64));
+                    if let Some(v) = var {
+                        fr.loops.push((v, i as f64));
                     }
                     let t = self.expr(fr, init);
                     if var.is_some() {
@@ -854,7 +856,7 @@ impl<'a> Lowerer<'a> {
             K::Delay {
                 name, source, init, ..
             } => {
-                let Some((Sym::Delay(id), _)) = fr.syms.get(&name.name).cloned() else {
+                let Some((Sym::Delay(id), _)) = fr.syms.get(name.name.as_str()).cloned() else {
                     return;
                 };
                 let s = self.expr(fr, source);
@@ -876,7 +878,7 @@ impl<'a> Lowerer<'a> {
                 };
                 fr.in_loop += 1;
                 for i in lo..hi {
-                    fr.loops.push((var.name.clone(), i as f64));
+                    fr.loops.push((var.name.as_str(), i as f64));
                     for s in body {
                         self.define(fr, s, overrides, info, phase);
                     }
@@ -926,7 +928,7 @@ impl<'a> Lowerer<'a> {
         init: &'a ast::ParamInit,
         overrides: &Overrides,
     ) {
-        let Some((Sym::Param { shape, ids }, _)) = fr.syms.get(&name.name).cloned() else {
+        let Some((Sym::Param { shape, ids }, _)) = fr.syms.get(name.name.as_str()).cloned() else {
             return;
         };
         if let Some((t, span)) = overrides.get(&name.name) {
@@ -1192,7 +1194,7 @@ impl<'a> Lowerer<'a> {
         target: &'a ast::Path,
     ) -> Option<ir::StateId> {
         let seg = &target.segments[0];
-        let sym = fr.syms.get(&seg.name.name).map(|s| s.0.clone());
+        let sym = fr.syms.get(seg.name.name.as_str()).map(|s| s.0.clone());
         let Some(Sym::State { len, ids, .. }) = sym else {
             let what = match sym {
                 None => "is not declared".to_string(),
@@ -1227,7 +1229,7 @@ impl<'a> Lowerer<'a> {
 
     fn define_wire(&mut self, fr: &mut Frame<'a>, target: &'a ast::Path, value: &'a ast::Expr) {
         let seg0 = &target.segments[0];
-        let sym = fr.syms.get(&seg0.name.name).map(|s| s.0.clone());
+        let sym = fr.syms.get(seg0.name.name.as_str()).map(|s| s.0.clone());
         let Some(Sym::Node { len, insts }) = sym else {
             let msg = match &sym {
                 Some(Sym::State { .. }) => format!(
