@@ -424,9 +424,9 @@ impl<'a> Lowerer<'a> {
                 }
             }
             K::State {
-                name, index, ty, ..
+                name, index, ty, init,
             } => {
-                let ty = ty_of(*ty);
+                let ty = ty.map_or_else(|| infer_ty(fr, init), |t| ty_of(Some(t)));
                 let Some(len) = self.index_len(fr, index.as_ref()) else {
                     return;
                 };
@@ -453,9 +453,9 @@ impl<'a> Lowerer<'a> {
                 );
             }
             K::Let {
-                name, index, ty, ..
+                name, index, ty, value,
             } => {
-                let ty = ty_of(*ty);
+                let ty = ty.map_or_else(|| infer_ty(fr, value), |t| ty_of(Some(t)));
                 let Some(len) = self.index_len(fr, index.as_ref()) else {
                     return;
                 };
@@ -1558,6 +1558,33 @@ impl<'a> Lowerer<'a> {
     }
 }
 
+/// The type of an un-annotated `let` or `state`, read from the shape of its expression:
+/// comparisons, `and`/`or`/`not` and `true`/`false` are booleans, `if` takes its branches' type,
+/// a name takes the type of what it names (if declared before). Anything else is a number; a
+/// wrong guess surfaces as a type error whose hint says to annotate.
+fn infer_ty(fr: &Frame<'_>, mut e: &ast::Expr) -> Ty {
+    use ast::BinaryOp as B;
+    loop {
+        return match &e.kind {
+            ast::ExprKind::Bool(_) => Ty::Bool,
+            ast::ExprKind::Unary { op: ast::UnaryOp::Not, .. } => Ty::Bool,
+            ast::ExprKind::Binary { op, .. } => match op {
+                B::Eq | B::Ne | B::Lt | B::Le | B::Gt | B::Ge | B::And | B::Or => Ty::Bool,
+                _ => Ty::Num,
+            },
+            ast::ExprKind::If { then, .. } => {
+                e = then;
+                continue;
+            }
+            ast::ExprKind::Path(p) if p.segments.len() == 1 => match fr.syms.get(p.segments[0].name.name.as_str()) {
+                Some((Sym::State { ty, .. }, _)) | Some((Sym::Value { ty, .. }, _)) | Some((Sym::RootInput(_, ty), _)) => *ty,
+                _ => Ty::Num,
+            },
+            _ => Ty::Num,
+        };
+    }
+}
+
 fn ty_of(t: Option<ast::Ty>) -> Ty {
     match t {
         Some(ast::Ty::Bool) => Ty::Bool,
@@ -1576,6 +1603,12 @@ fn index_suffix(shape: &[usize], mut flat: usize) -> String {
 }
 
 pub(crate) fn type_error(span: Span, want: Ty, got: Ty, what: &str) -> Diagnostic {
+    if what == "the definition" || what == "the initial value" {
+        let annot = if got == Ty::Bool { "bool" } else { "num" };
+        return Diagnostic::error(Code::TypeMismatch, format!("{what} is a {}, but the declaration is a {}", got.name(), want.name()), span)
+            .with_label_text(format!("this is a {}", got.name()))
+            .with_hint(format!("annotate the declaration with `: {annot}`"));
+    }
     let hint = match (want, got) {
         (Ty::Num, Ty::Bool) => "turn a condition into a number with `if c then 1 else 0`",
         (Ty::Bool, Ty::Num) => "compare the number to get a condition, e.g. `x > 0`",
