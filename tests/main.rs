@@ -5,6 +5,7 @@
 
 mod adversarial;
 mod bench_checkpoints;
+mod claims;
 mod cli;
 mod diagnostics;
 mod ir;

@@ -24,6 +24,7 @@ pub mod interp;
 pub mod ir;
 pub mod layout;
 pub mod lower;
+pub mod measure;
 pub mod ops;
 pub mod params;
 pub mod render;

@@ -424,7 +424,10 @@ impl<'a> Lowerer<'a> {
                 }
             }
             K::State {
-                name, index, ty, init,
+                name,
+                index,
+                ty,
+                init,
             } => {
                 let ty = ty.map_or_else(|| infer_ty(fr, init), |t| ty_of(Some(t)));
                 let Some(len) = self.index_len(fr, index.as_ref()) else {
@@ -453,7 +456,10 @@ impl<'a> Lowerer<'a> {
                 );
             }
             K::Let {
-                name, index, ty, value,
+                name,
+                index,
+                ty,
+                value,
             } => {
                 let ty = ty.map_or_else(|| infer_ty(fr, value), |t| ty_of(Some(t)));
                 let Some(len) = self.index_len(fr, index.as_ref()) else {
@@ -1567,7 +1573,10 @@ fn infer_ty(fr: &Frame<'_>, mut e: &ast::Expr) -> Ty {
     loop {
         return match &e.kind {
             ast::ExprKind::Bool(_) => Ty::Bool,
-            ast::ExprKind::Unary { op: ast::UnaryOp::Not, .. } => Ty::Bool,
+            ast::ExprKind::Unary {
+                op: ast::UnaryOp::Not,
+                ..
+            } => Ty::Bool,
             ast::ExprKind::Binary { op, .. } => match op {
                 B::Eq | B::Ne | B::Lt | B::Le | B::Gt | B::Ge | B::And | B::Or => Ty::Bool,
                 _ => Ty::Num,
@@ -1576,10 +1585,14 @@ fn infer_ty(fr: &Frame<'_>, mut e: &ast::Expr) -> Ty {
                 e = then;
                 continue;
             }
-            ast::ExprKind::Path(p) if p.segments.len() == 1 => match fr.syms.get(p.segments[0].name.name.as_str()) {
-                Some((Sym::State { ty, .. }, _)) | Some((Sym::Value { ty, .. }, _)) | Some((Sym::RootInput(_, ty), _)) => *ty,
-                _ => Ty::Num,
-            },
+            ast::ExprKind::Path(p) if p.segments.len() == 1 => {
+                match fr.syms.get(p.segments[0].name.name.as_str()) {
+                    Some((Sym::State { ty, .. }, _))
+                    | Some((Sym::Value { ty, .. }, _))
+                    | Some((Sym::RootInput(_, ty), _)) => *ty,
+                    _ => Ty::Num,
+                }
+            }
             _ => Ty::Num,
         };
     }
@@ -1605,9 +1618,17 @@ fn index_suffix(shape: &[usize], mut flat: usize) -> String {
 pub(crate) fn type_error(span: Span, want: Ty, got: Ty, what: &str) -> Diagnostic {
     if what == "the definition" || what == "the initial value" {
         let annot = if got == Ty::Bool { "bool" } else { "num" };
-        return Diagnostic::error(Code::TypeMismatch, format!("{what} is a {}, but the declaration is a {}", got.name(), want.name()), span)
-            .with_label_text(format!("this is a {}", got.name()))
-            .with_hint(format!("annotate the declaration with `: {annot}`"));
+        return Diagnostic::error(
+            Code::TypeMismatch,
+            format!(
+                "{what} is a {}, but the declaration is a {}",
+                got.name(),
+                want.name()
+            ),
+            span,
+        )
+        .with_label_text(format!("this is a {}", got.name()))
+        .with_hint(format!("annotate the declaration with `: {annot}`"));
     }
     let hint = match (want, got) {
         (Ty::Num, Ty::Bool) => "turn a condition into a number with `if c then 1 else 0`",

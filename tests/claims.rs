@@ -1,0 +1,481 @@
+//! The papers' claims and the exact properties of `shared/spec/models.md`, measured on the
+//! library circuits (JIT backend). Each test names the section it checks.
+
+use spinal_compiler::codegen::JitOptions;
+use spinal_compiler::instance::{Backend, instantiate};
+use spinal_compiler::measure;
+use spinal_runtime::Circuit;
+
+use crate::support::compile;
+
+/// A run of a library circuit: columns by output name.
+struct Run {
+    names: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Run {
+    fn col(&self, name: &str) -> Vec<f64> {
+        let k = self
+            .names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("no output {name}"));
+        self.rows.iter().map(|r| r[k]).collect()
+    }
+    fn tail(&self, name: &str, n: usize) -> Vec<f64> {
+        let c = self.col(name);
+        c[c.len().saturating_sub(n)..].to_vec()
+    }
+}
+
+/// Runs `file` with parameter overrides for `steps` steps; `inputs(step, buf)` sets inputs
+/// (buffers start at the defaults; `step` counts from 1).
+fn run(
+    file: &str,
+    sets: &[(&str, f64)],
+    steps: usize,
+    mut inputs: impl FnMut(usize, &mut [f64]),
+) -> Run {
+    let c = compile(file);
+    let mut circ = instantiate(
+        &c.sources,
+        &c.checked,
+        &[],
+        Backend::Jit(JitOptions::default()),
+    )
+    .expect("jit");
+    for (name, v) in sets {
+        let i = circ
+            .params()
+            .iter()
+            .position(|p| p.name == *name)
+            .unwrap_or_else(|| panic!("no param {name}"));
+        circ.set_param(i, *v);
+    }
+    circ.reset();
+    let names: Vec<String> = circ.outputs().iter().map(|o| o.name.clone()).collect();
+    let mut inp: Vec<f64> = circ.inputs().iter().map(|i| i.default).collect();
+    let defaults = inp.clone();
+    let mut out = vec![0.0; names.len()];
+    let mut rows = Vec::with_capacity(steps);
+    for step in 1..=steps {
+        inp.copy_from_slice(&defaults);
+        inputs(step, &mut inp);
+        circ.step(&inp, &mut out);
+        rows.push(out.clone());
+    }
+    Run { names, rows }
+}
+
+fn no_inputs(_: usize, _: &mut [f64]) {}
+
+// ------------------------------------------------------------------ Matsuoka (§1.6, §1.7)
+
+const MATSUOKA: &str = "circuits/neurons/matsuoka.circuit";
+
+fn matsuoka_diff(sets: &[(&str, f64)], seconds: f64) -> Vec<f64> {
+    let steps = (seconds / 0.0005) as usize;
+    let r = run(MATSUOKA, sets, steps, no_inputs);
+    let (ye, yf) = (r.col("y_e"), r.col("y_f"));
+    ye.iter().zip(&yf).map(|(a, b)| a - b).collect()
+}
+
+#[test]
+fn matsuoka_reference_period_and_peak() {
+    // §1.6 table, row 1: tau 0.04, tau' 0.6, beta 3, a 2 -> 0.914 s, peak of y_e - y_f 0.516.
+    let d = matsuoka_diff(&[], 30.0);
+    let tail = &d[d.len() / 2..];
+    let period = measure::period(tail).unwrap() * 0.0005;
+    let peak = tail.iter().copied().fold(f64::MIN, f64::max);
+    assert!((period - 0.914).abs() < 0.005, "period {period}");
+    assert!((peak - 0.516).abs() < 0.005, "peak {peak}");
+}
+
+#[test]
+fn matsuoka_oscillation_window() {
+    // §1.7: sustained oscillation iff 1 + tau/tau' < |w_fe| < 1 + beta (here 1.067 < a < 4).
+    let osc = |a: f64, tau_a: f64| {
+        let d = matsuoka_diff(&[("w_fe", -a), ("tau_a", tau_a)], 40.0);
+        measure::amplitude(&d[d.len() * 3 / 4..])
+    };
+    for a in [1.1, 2.1, 3.9] {
+        assert!(osc(a, 0.6) > 0.05, "a = {a} should oscillate");
+    }
+    // Below the lower bound (1 + 0.04/0.6 = 1.067; with tau' = 0.3, 1.133) the oscillation decays.
+    assert!(osc(1.05, 0.6) < 1e-3, "a = 1.05 should decay");
+    assert!(osc(1.1, 0.3) < 1e-3, "a = 1.1 with tau' = 0.3 should decay");
+    // Above 1 + beta = 4 one neuron wins and stays.
+    assert!(osc(4.5, 0.6) < 1e-3, "a = 4.5 should lock");
+}
+
+#[test]
+fn matsuoka_time_scaling_is_exact() {
+    // §1.7: multiplying tau and tau' by s multiplies the period by s (SIM 0.9136 -> 1.8269).
+    let p1 = measure::period(&matsuoka_diff(&[], 30.0)[30_000..]).unwrap();
+    let p2 =
+        measure::period(&matsuoka_diff(&[("tau", 0.08), ("tau_a", 1.2)], 60.0)[60_000..]).unwrap();
+    let ratio = p2 / p1;
+    assert!((ratio - 2.0).abs() < 2e-3, "period ratio {ratio}");
+    // With dt scaled too, the discrete map is the same: the trace is identical step for step.
+    let c = compile(MATSUOKA);
+    let mut a = instantiate(&c.sources, &c.checked, &[], Backend::Interp).unwrap();
+    let mut b = instantiate(&c.sources, &c.checked, &[], Backend::Interp).unwrap();
+    for (name, v) in [("tau", 0.08), ("tau_a", 1.2), ("dt", 0.001)] {
+        let i = b.params().iter().position(|p| p.name == name).unwrap();
+        b.set_param(i, v);
+    }
+    b.reset();
+    let (mut oa, mut ob) = (vec![0.0; 3], vec![0.0; 3]);
+    for _ in 0..5000 {
+        a.step(&[0.0, 0.0], &mut oa);
+        b.step(&[0.0, 0.0], &mut ob);
+        assert_eq!(oa, ob);
+    }
+}
+
+#[test]
+fn matsuoka_amplitude_scaling_is_exact() {
+    // §1.7: with zero feedback u, v, y scale linearly with u0. Doubling is exact in IEEE
+    // arithmetic, so the doubled run is bit-for-bit twice the original.
+    let base = run(MATSUOKA, &[], 20_000, no_inputs);
+    let twice = run(MATSUOKA, &[("u0", 2.0), ("u_e0", 0.2)], 20_000, no_inputs);
+    for (a, b) in base.rows.iter().zip(&twice.rows) {
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!((2.0 * x).to_bits(), y.to_bits());
+        }
+    }
+    let peak = |r: &Run| r.tail("y_e", 10_000).into_iter().fold(f64::MIN, f64::max);
+    assert!((peak(&twice) / peak(&base) - 2.0).abs() < 1e-12);
+}
+
+// ------------------------------------------------------------------ Hopf (§2.1, §2.6)
+
+#[test]
+fn hopf_period_and_duty_factor() {
+    // T = T_sw / (1 - beta) with T_sw = pi / omega_sw = 0.5 s; duty factor (stance, y > 0) = beta.
+    for (beta, want) in [(0.5, 1.0), (2.0 / 3.0, 1.5), (0.75, 2.0)] {
+        let r = run(
+            "circuits/neurons/hopf.circuit",
+            &[("beta", beta)],
+            12_000,
+            no_inputs,
+        );
+        let y = r.tail("y", 8_000);
+        let period = measure::period(&y).unwrap() * 0.001;
+        let duty = measure::fraction_above(&y[..(want * 4000.0) as usize], 0.0);
+        assert!(
+            (period - want).abs() / want < 0.01,
+            "beta {beta}: period {period}, want {want}"
+        );
+        assert!((duty - beta).abs() < 0.02, "beta {beta}: duty {duty}");
+        // The swing half-cycle stays T_sw whatever beta is.
+        let swing = (1.0 - duty) * period;
+        assert!((swing - 0.5).abs() < 0.02, "beta {beta}: swing {swing}");
+    }
+}
+
+// ------------------------------------------------------------------ SO(2) (§3.1)
+
+#[test]
+fn so2_frequency_is_phi_over_two_pi() {
+    // alpha = 1.01: phi = 0.2513 -> 0.0400 cycles/step; phi = 0.3 -> 0.04774 (phi/2pi 0.04775).
+    for phi in [0.2513, 0.3, 0.1 * std::f64::consts::PI] {
+        let r = run(
+            "circuits/neurons/so2.circuit",
+            &[("phi", phi)],
+            20_000,
+            no_inputs,
+        );
+        let f = measure::frequency(&r.tail("o1", 10_000)).unwrap();
+        let want = phi / std::f64::consts::TAU;
+        assert!(
+            (f - want).abs() / want < 0.005,
+            "phi {phi}: f {f}, want {want}"
+        );
+    }
+    // alpha = 1.5, phi = 0.25: the linear approximation no longer holds (SIM f = 0.0309).
+    let r = run(
+        "circuits/neurons/so2.circuit",
+        &[("alpha", 1.5), ("phi", 0.25)],
+        20_000,
+        no_inputs,
+    );
+    let f = measure::frequency(&r.tail("o1", 10_000)).unwrap();
+    assert!((f - 0.0309).abs() < 0.0005, "f {f}");
+}
+
+// ------------------------------------------------------------------ adaptive SO(2) (§3.2, §3.7)
+
+#[test]
+fn adaptive_so2_locks_to_the_input_and_keeps_it() {
+    // DACBOT set: F = 0.2 sin(2 pi f t), removed at step 20000; frequency error < 3 % before
+    // and after removal, across 0.01..0.08 cycles/step.
+    for f in [0.01, 0.02, 0.03, 0.05, 0.08] {
+        let r = run(
+            "circuits/neurons/adaptive_so2.circuit",
+            &[],
+            30_000,
+            |step, inp| {
+                if step <= 20_000 {
+                    inp[0] = 0.2 * (std::f64::consts::TAU * f * step as f64).sin();
+                }
+            },
+        );
+        let freq = r.col("freq");
+        let adapted = freq[19_999];
+        let kept = freq[29_999];
+        assert!(
+            (adapted - f).abs() / f < 0.03,
+            "target {f}: adapted {adapted}"
+        );
+        assert!(
+            (kept - f).abs() / f < 0.03,
+            "target {f}: after removal {kept}"
+        );
+        // The oscillation itself runs at the read-out frequency after the input is gone.
+        let measured = measure::frequency(&r.tail("o1", 5_000)).unwrap();
+        assert!(
+            (measured - f).abs() / f < 0.03,
+            "target {f}: o1 oscillates at {measured}"
+        );
+    }
+}
+
+// ------------------------------------------------------------------ chaos control (§4.1–4.3, §4.10)
+
+const CHAOS: &str = "circuits/neurons/chaos.circuit";
+
+#[test]
+fn uncontrolled_module_is_chaotic() {
+    // §4.10 claim 1: positive largest Lyapunov exponent (SIM ~ +0.30 per step), measured from
+    // the trace: the tangent map J = diag(x'(1 - x')) W applied along the orbit.
+    let r = run(CHAOS, &[("lambda", 0.0)], 20_000, no_inputs);
+    let (x1, x2) = (r.col("x1"), r.col("x2"));
+    let (w11, w12, w21) = (-22.0, 5.9, -6.6);
+    let (mut v1, mut v2, mut sum) = (1.0f64, 0.0f64, 0.0);
+    for t in 1000..x1.len() {
+        let (d1, d2) = (x1[t] * (1.0 - x1[t]), x2[t] * (1.0 - x2[t]));
+        let n1 = d1 * (w11 * v1 + w12 * v2);
+        let n2 = d2 * (w21 * v1);
+        let norm = (n1 * n1 + n2 * n2).sqrt();
+        sum += norm.ln();
+        v1 = n1 / norm;
+        v2 = n2 / norm;
+    }
+    let lyap = sum / (x1.len() - 1000) as f64;
+    assert!((0.2..0.4).contains(&lyap), "Lyapunov exponent {lyap}");
+    assert!(
+        measure::exact_period(&x1, 40, 500, 1e-6).is_none(),
+        "uncontrolled orbit is periodic"
+    );
+}
+
+#[test]
+fn chaos_control_stabilises_period_p() {
+    // §4.2: from the code's start (1, 1), p = 1, 2, 4, 5, 9 reach period-p orbits.
+    for p in [1usize, 2, 4, 5, 9] {
+        let r = run(CHAOS, &[("p", p as f64)], 20_000, no_inputs);
+        let x1 = r.col("x1");
+        assert_eq!(
+            measure::exact_period(&x1, 40, 500, 1e-9),
+            Some(p),
+            "p = {p}"
+        );
+    }
+    // §4.2: the p = 4 orbit of x1 is (0.000, 0.233, 0.059, 0.653) up to a cyclic shift.
+    let r = run(CHAOS, &[("p", 4.0)], 20_000, no_inputs);
+    let mut orbit: Vec<f64> = r
+        .tail("x1", 4)
+        .iter()
+        .map(|v| (v * 1000.0).round() / 1000.0)
+        .collect();
+    orbit.sort_by(f64::total_cmp);
+    assert_eq!(orbit, vec![0.0, 0.059, 0.233, 0.653]);
+}
+
+#[test]
+fn post_processed_outputs_have_period_p_times_2p_plus_1() {
+    // §4.3 / §4.10 claim 4: periods 36, 55, 171 for p = 4, 5, 9; the rise lasts one window
+    // (2p+1 steps, 1/p of the cycle).
+    for p in [4usize, 5, 9] {
+        let r = run(CHAOS, &[("p", p as f64)], 30_000, no_inputs);
+        let m1 = r.col("m1");
+        let want = p * (2 * p + 1);
+        assert_eq!(
+            measure::exact_period(&m1, 200, 2 * want, 1e-9),
+            Some(want),
+            "p = {p}"
+        );
+        // One full period of transitions.
+        let tail = &m1[m1.len() - want - 1..];
+        let rising = tail.windows(2).filter(|w| w[1] > w[0]).count();
+        assert_eq!(rising, 2 * p + 1, "p = {p}: rising steps per cycle");
+    }
+    // p = 1 is resting: constant outputs.
+    let r = run(CHAOS, &[("p", 1.0)], 5_000, no_inputs);
+    let m1 = r.tail("m1", 1000);
+    assert!(m1.iter().all(|v| *v == m1[0]), "p = 1 should rest");
+}
+
+// ------------------------------------------------------------------ VRN (§4.5)
+
+fn vrn(x: f64, y: f64) -> f64 {
+    run("circuits/modules/vrn.circuit", &[], 1, |_, inp| {
+        inp[0] = x;
+        inp[1] = y;
+    })
+    .col("out")[0]
+}
+
+#[test]
+fn vrn_approximates_the_product_and_is_odd_in_y() {
+    // SIM: out(1,1) = 0.696, out(0.5,1) = 0.472, out(0.5,0.5) = 0.165, out(x,0) = 0.
+    assert!((vrn(1.0, 1.0) - 0.696).abs() < 5e-4);
+    assert!((vrn(0.5, 1.0) - 0.472).abs() < 5e-4);
+    assert!((vrn(0.5, 0.5) - 0.165).abs() < 5e-4);
+    for x in [-1.0, -0.3, 0.0, 0.6, 1.0] {
+        assert!(vrn(x, 0.0).abs() < 1e-12, "out({x}, 0)");
+        for y in [0.2, 0.7, 1.0] {
+            assert!(
+                (vrn(x, -y) + vrn(x, y)).abs() < 1e-12,
+                "odd in y at ({x}, {y})"
+            );
+            assert!(
+                (vrn(-x, -y) - vrn(x, y)).abs() < 1e-12,
+                "even under (x, y) -> (-x, -y)"
+            );
+        }
+    }
+    // Least-squares fit out ~ c * x * y on [-1, 1]^2: c ~ 0.827, max error ~ 0.13.
+    let grid: Vec<f64> = (0..=20).map(|i| -1.0 + 0.1 * i as f64).collect();
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    let mut samples = Vec::new();
+    for &x in &grid {
+        for &y in &grid {
+            let o = vrn(x, y);
+            sxy += o * x * y;
+            sxx += (x * y) * (x * y);
+            samples.push((x * y, o));
+        }
+    }
+    let c = sxy / sxx;
+    let max_err = samples
+        .iter()
+        .map(|(p, o)| (o - c * p).abs())
+        .fold(0.0, f64::max);
+    assert!((c - 0.827).abs() < 0.01, "fit {c}");
+    assert!((max_err - 0.13).abs() < 0.02, "max error {max_err}");
+}
+
+// ------------------------------------------------------------------ PSN (§4.4)
+
+#[test]
+fn psn_swaps_its_outputs_when_i3_switches() {
+    // P0 = sin, P1 = cos (period 50): I3 = 0 -> n10 follows P1 and n11 follows P0 (three-step
+    // lag); I3 = 1 -> swapped. Output range about [-0.51, 0.48].
+    let w = std::f64::consts::TAU / 50.0;
+    let follow = |i3: f64| {
+        let r = run("circuits/modules/psn.circuit", &[], 600, |step, inp| {
+            inp[0] = i3;
+            inp[1] = (w * step as f64).sin();
+            inp[2] = (w * step as f64).cos();
+        });
+        let (fti, ctr) = (r.col("fti"), r.col("ctr"));
+        let p0: Vec<f64> = (1..=600).map(|s| (w * s as f64).sin()).collect();
+        let p1: Vec<f64> = (1..=600).map(|s| (w * s as f64).cos()).collect();
+        // Compare the outputs with the inputs three steps earlier.
+        let lagged = |sig: &[f64], src: &[f64]| measure::correlation(&sig[103..], &src[100..597]);
+        (
+            lagged(&fti, &p1),
+            lagged(&ctr, &p0),
+            lagged(&fti, &p0),
+            lagged(&ctr, &p1),
+            fti,
+            ctr,
+        )
+    };
+    let (f1, c0, _, _, fti, ctr) = follow(0.0);
+    // models.md: "corr 0.99 after 3-step lag" (measured here: 0.990 and 0.990).
+    assert!(f1 > 0.985 && c0 > 0.985, "i3 = 0: fti~p1 {f1}, ctr~p0 {c0}");
+    let settled = || fti[100..].iter().chain(&ctr[100..]).copied();
+    let lo = settled().fold(f64::MAX, f64::min);
+    let hi = settled().fold(f64::MIN, f64::max);
+    assert!(
+        (lo + 0.51).abs() < 0.02 && (hi - 0.48).abs() < 0.02,
+        "range {lo}..{hi}"
+    );
+    let (_, _, f0, c1, _, _) = follow(1.0);
+    assert!(f0 > 0.985 && c1 > 0.985, "i3 = 1: fti~p0 {f0}, ctr~p1 {c1}");
+}
+
+// ------------------------------------------------------------------ hysteresis (§4.8)
+
+#[test]
+fn hysteresis_is_bistable_with_the_predicted_thresholds() {
+    // w_s = 2: bistable for |w_in s + theta| < I* = w_s sqrt(1 - 1/w_s) - artanh(sqrt(1 - 1/w_s))
+    // = 0.533, so with w_in = 5 the switching points are s = +-0.1066.
+    let w_s: f64 = 2.0;
+    let q = (1.0 - 1.0 / w_s).sqrt();
+    let i_star = w_s * q - q.atanh();
+    assert!((i_star - 0.533).abs() < 1e-3);
+    // Bistable: s = 0 keeps either sign.
+    for start in [-1.0, 1.0] {
+        let r = run(
+            "circuits/neurons/hysteresis.circuit",
+            &[("o_init", start)],
+            200,
+            no_inputs,
+        );
+        assert_eq!(r.col("o")[199].signum(), start, "start {start}");
+    }
+    // A slow ramp up and down: switching points at +-I*/w_in.
+    let n = 40_000;
+    let ramp = |step: usize| {
+        let u = step as f64 / n as f64; // 0..1 up, 1..2 down
+        if u <= 1.0 { -0.5 + u } else { 0.5 - (u - 1.0) }
+    };
+    let r = run(
+        "circuits/neurons/hysteresis.circuit",
+        &[],
+        2 * n,
+        |step, inp| inp[0] = ramp(step),
+    );
+    let o = r.col("o");
+    let up = (1..n)
+        .find(|&i| o[i - 1] < 0.0 && o[i] >= 0.0)
+        .map(ramp)
+        .unwrap();
+    let down = (n..2 * n)
+        .find(|&i| o[i - 1] > 0.0 && o[i] <= 0.0)
+        .map(ramp)
+        .unwrap();
+    let want = i_star / 5.0;
+    assert!((up - want).abs() < 2e-3, "up threshold {up}, want {want}");
+    assert!(
+        (down + want).abs() < 2e-3,
+        "down threshold {down}, want {}",
+        -want
+    );
+}
+
+// ------------------------------------------------------------------ MRC (§4.8)
+
+#[test]
+fn mrc_responds_to_the_side_of_the_obstacle() {
+    // o1 follows the right sensor and o2 the left, each inhibiting the other; with nothing near
+    // (IR = -1) both settle low.
+    let side = |ir_l: f64, ir_r: f64| {
+        let r = run("circuits/modules/mrc.circuit", &[], 50, |_, inp| {
+            inp[0] = ir_l;
+            inp[1] = ir_r;
+        });
+        (r.col("o1")[49], r.col("o2")[49])
+    };
+    let (o1, o2) = side(-1.0, 1.0);
+    assert!(o1 > 0.9 && o2 < -0.9, "obstacle right: o1 {o1}, o2 {o2}");
+    let (o1, o2) = side(1.0, -1.0);
+    assert!(o2 > 0.9 && o1 < -0.9, "obstacle left: o1 {o1}, o2 {o2}");
+    let (o1, o2) = side(-1.0, -1.0);
+    assert!(o1 < -0.9 && o2 < -0.9, "nothing near: o1 {o1}, o2 {o2}");
+}
