@@ -40,6 +40,24 @@ enum Command {
     /// Time stepping (no I/O) on the JIT and the interpreter, against hand-written Rust for the
     /// benchmark circuits; prints ns/step and ratios measured in this process.
     Bench(BenchArgs),
+    /// Run the `test` scenarios of .circuit files (files or folders, recursively) and compare
+    /// their traces with the snapshots stored beside them.
+    Test(TestArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct TestArgs {
+    /// Files or folders (default: the current folder)
+    paths: Vec<PathBuf>,
+    /// Write new or changed snapshots instead of failing on them
+    #[arg(long)]
+    accept: bool,
+    /// Only run tests whose `file::name` contains this text
+    #[arg(long)]
+    filter: Option<String>,
+    /// Execution backend
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    backend: BackendArg,
 }
 
 #[derive(clap::Args, Debug)]
@@ -177,6 +195,7 @@ pub fn run_with(
         Command::Check { files } => check(&files, loader, stdout, stderr),
         Command::Run(a) => run_cmd(a, loader, stdout, stderr),
         Command::Bench(a) => bench_cmd(a, loader, stdout, stderr),
+        Command::Test(a) => test_cmd(a, loader, stdout, stderr),
     }
 }
 
@@ -546,4 +565,117 @@ fn bench_cmd(
         }
     }
     0
+}
+
+/// Every `.circuit` file under `paths`, sorted.
+fn circuit_files(paths: &[PathBuf]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack: Vec<PathBuf> = if paths.is_empty() {
+        vec![PathBuf::from(".")]
+    } else {
+        paths.to_vec()
+    };
+    while let Some(p) = stack.pop() {
+        if p.is_dir() {
+            if let Ok(rd) = std::fs::read_dir(&p) {
+                for e in rd.flatten() {
+                    let q = e.path();
+                    if q.is_dir() || q.extension().is_some_and(|x| x == "circuit") {
+                        stack.push(if p == Path::new(".") {
+                            q.strip_prefix("./").map(Path::to_path_buf).unwrap_or(q)
+                        } else {
+                            q
+                        });
+                    }
+                }
+            }
+        } else {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+fn test_cmd(
+    a: TestArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    let backend = backend_of(a.backend, OptArg::None);
+    let write_pending = std::env::var_os("CI").is_none();
+    let (mut passed, mut failed) = (0usize, 0usize);
+    for file in circuit_files(&a.paths) {
+        let names = match driver::list_tests(&file, loader) {
+            Ok(n) => n,
+            Err(f) => {
+                let _ = write!(
+                    stderr,
+                    "{}",
+                    crate::render::render_all(&f.diags, &f.sources)
+                );
+                let _ = writeln!(
+                    stdout,
+                    "test {} ... FAILED (does not parse)",
+                    file.display()
+                );
+                failed += 1;
+                continue;
+            }
+        };
+        for name in names {
+            let label = format!("{}::{name}", file.display());
+            if a.filter
+                .as_ref()
+                .is_some_and(|f| !label.contains(f.as_str()))
+            {
+                continue;
+            }
+            let compiled = match driver::compile_test(&file, &name, loader) {
+                Ok(c) => c,
+                Err(f) => {
+                    let _ = write!(
+                        stderr,
+                        "{}",
+                        crate::render::render_all(&f.diags, &f.sources)
+                    );
+                    let _ = writeln!(stdout, "test {label} ... FAILED (does not compile)");
+                    failed += 1;
+                    continue;
+                }
+            };
+            let plan = match crate::scenario::plan(&compiled, &file) {
+                Ok(p) => p,
+                Err(d) => {
+                    let _ = write!(
+                        stderr,
+                        "{}",
+                        crate::render::render_all(&d, &compiled.compiled.sources)
+                    );
+                    let _ = writeln!(stdout, "test {label} ... FAILED (bad settings)");
+                    failed += 1;
+                    continue;
+                }
+            };
+            let outcome =
+                crate::scenario::run(&file, &compiled, &plan, backend, a.accept, write_pending);
+            if outcome.failures.is_empty() {
+                passed += 1;
+                let _ = writeln!(stdout, "test {label} ... ok ({} steps)", plan.steps);
+            } else {
+                failed += 1;
+                let _ = writeln!(stdout, "test {label} ... FAILED");
+                for f in &outcome.failures {
+                    let _ = writeln!(stdout, "    {f}");
+                }
+            }
+            for n in &outcome.notes {
+                let _ = writeln!(stdout, "    {n}");
+            }
+        }
+    }
+    let _ = writeln!(stdout, "{passed} passed, {failed} failed");
+    if failed > 0 { 1 } else { 0 }
 }

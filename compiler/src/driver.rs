@@ -232,3 +232,72 @@ pub fn compile_str(name: &str, text: &str, opts: &Options) -> Result<Compiled, F
     let mut loader = crate::sources::MemLoader::default().with(name, text);
     compile(Path::new(name), &mut loader, opts)
 }
+
+/// The names of the tests a file declares (after reading and parsing it and its imports).
+pub fn list_tests(root: &Path, loader: &mut dyn Loader) -> Result<Vec<String>, Failed> {
+    let (sources, files, diags) = parse_all(root, loader);
+    if !diags.is_empty() || files.is_empty() {
+        return Err(Failed { sources, diags });
+    }
+    Ok(files[0]
+        .ast
+        .tests
+        .iter()
+        .map(|t| t.name.name.clone())
+        .collect())
+}
+
+/// A test compiled to a circuit (its harness), with its settings.
+#[derive(Debug)]
+pub struct CompiledTest {
+    pub compiled: Compiled,
+    pub test: ast::Test,
+}
+
+/// Compiles test `name` of the file at `root`: its body becomes a circuit that sees every
+/// circuit of the file and of its imports.
+pub fn compile_test(
+    root: &Path,
+    name: &str,
+    loader: &mut dyn Loader,
+) -> Result<CompiledTest, Failed> {
+    let (sources, files, mut diags) = parse_all(root, loader);
+    if !diags.is_empty() || files.is_empty() {
+        return Err(Failed { sources, diags });
+    }
+    let Some(test) = files[0]
+        .ast
+        .tests
+        .iter()
+        .find(|t| t.name.name == name)
+        .cloned()
+    else {
+        diags.push(Diagnostic::error(
+            Code::NoCircuit,
+            format!("no test `{name}` in this file"),
+            Span::default(),
+        ));
+        return Err(Failed { sources, diags });
+    };
+    let harness = ast::Circuit {
+        docs: test.docs.clone(),
+        name: test.name.clone(),
+        body: test.body.clone(),
+        span: test.span,
+    };
+    let ir = match lower::lower(&files, 0, &harness, loader) {
+        Ok(ir) => ir,
+        Err(d) => return Err(Failed { sources, diags: d }),
+    };
+    match check::check(ir) {
+        Ok(checked) => Ok(CompiledTest {
+            compiled: Compiled {
+                sources,
+                checked,
+                times: StageTimes::default(),
+            },
+            test,
+        }),
+        Err(d) => Err(Failed { sources, diags: d }),
+    }
+}

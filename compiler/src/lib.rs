@@ -28,6 +28,7 @@ pub mod measure;
 pub mod ops;
 pub mod params;
 pub mod render;
+pub mod scenario;
 pub mod sources;
 pub mod suggest;
 pub mod trace;

@@ -6,6 +6,41 @@ use crate::span::Span;
 pub struct File {
     pub imports: Vec<Import>,
     pub circuits: Vec<Circuit>,
+    pub tests: Vec<Test>,
+}
+
+/// `test name { ... }`: a scenario. `body` is a circuit body (the harness); `settings` say how
+/// to run it and what to check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Test {
+    pub docs: Vec<String>,
+    pub name: Ident,
+    pub body: Vec<Stmt>,
+    pub settings: Vec<TestSetting>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum TestSetting {
+    Steps(Expr),
+    /// `expect measure(signal[, signal2]) [from step] in lo..hi`
+    Expect {
+        measure: Ident,
+        signals: Vec<Ident>,
+        from: Option<Expr>,
+        range: Range,
+        span: Span,
+    },
+    /// `snapshot every k` (`None`: `snapshot none`)
+    Snapshot(Option<Expr>, Span),
+    Tolerance {
+        kind: Ident,
+        value: Expr,
+    },
+    Inputs {
+        path: String,
+        span: Span,
+    },
 }
 
 /// `import "relative/path.circuit"`: brings every circuit of that file into scope.

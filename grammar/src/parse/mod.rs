@@ -214,6 +214,7 @@ impl Builder {
         let mut file = File {
             imports: Vec::new(),
             circuits: Vec::new(),
+            tests: Vec::new(),
         };
         for item in kids(p) {
             match item.as_rule() {
@@ -231,6 +232,7 @@ impl Builder {
                     });
                 }
                 Rule::circuit => file.circuits.push(self.circuit(item)?),
+                Rule::test_block => file.tests.push(self.test_block(item)?),
                 _ => {}
             }
         }
@@ -274,6 +276,94 @@ impl Builder {
             name,
             body,
             span,
+        })
+    }
+
+    fn test_block(&mut self, p: Pair<'_, Rule>) -> R<Test> {
+        let span = self.span(&p);
+        let (docs, rest) = self.docs(p);
+        let mut it = rest.into_iter();
+        let name = self.ident(it.next().ok_or_else(|| internal(span))?);
+        let mut body = Vec::new();
+        let mut settings = Vec::new();
+        for c in it {
+            match c.as_rule() {
+                Rule::stmt => body.push(self.stmt(c)?),
+                Rule::test_setting => settings.push(self.test_setting(c)?),
+                _ => {}
+            }
+        }
+        Ok(Test {
+            docs,
+            name,
+            body,
+            settings,
+            span,
+        })
+    }
+
+    fn test_setting(&mut self, p: Pair<'_, Rule>) -> R<TestSetting> {
+        let outer = self.span(&p);
+        let (_, rest) = self.docs(p);
+        let s = rest.into_iter().next().ok_or_else(|| internal(outer))?;
+        let span = self.span(&s);
+        let rule = s.as_rule();
+        let raw: Vec<Pair<'_, Rule>> = s.into_inner().collect();
+        let has = |r: Rule| raw.iter().any(|c| c.as_rule() == r);
+        let mut k = raw.iter().filter(|c| !is_punct(c.as_rule())).cloned();
+        Ok(match rule {
+            Rule::steps_setting => {
+                TestSetting::Steps(self.expr(k.next().ok_or_else(|| internal(span))?)?)
+            }
+            Rule::expect_stmt => {
+                let measure = self.ident(k.next().ok_or_else(|| internal(span))?);
+                let mut signals = Vec::new();
+                let mut from = None;
+                let mut range = None;
+                let after_from = raw.iter().position(|c| c.as_rule() == Rule::kw_from);
+                let mut seen_measure = false;
+                for (i, c) in raw.iter().enumerate() {
+                    match c.as_rule() {
+                        Rule::ident if !seen_measure => seen_measure = true,
+                        Rule::ident => signals.push(self.ident(c.clone())),
+                        Rule::range => range = Some(self.range(c.clone())?),
+                        Rule::expr if after_from.is_some_and(|f| i > f) => {
+                            from = Some(self.expr(c.clone())?)
+                        }
+                        _ => {}
+                    }
+                }
+                let range = range.ok_or_else(|| internal(span))?;
+                TestSetting::Expect {
+                    measure,
+                    signals,
+                    from,
+                    range,
+                    span,
+                }
+            }
+            Rule::snapshot_setting => {
+                if has(Rule::kw_none) {
+                    TestSetting::Snapshot(None, span)
+                } else {
+                    TestSetting::Snapshot(
+                        Some(self.expr(k.next().ok_or_else(|| internal(span))?)?),
+                        span,
+                    )
+                }
+            }
+            Rule::tolerance_setting => {
+                let kind = self.ident(k.next().ok_or_else(|| internal(span))?);
+                TestSetting::Tolerance {
+                    kind,
+                    value: self.expr(k.next().ok_or_else(|| internal(span))?)?,
+                }
+            }
+            Rule::inputs_setting => {
+                let path = k.next().map(string_value).unwrap_or_default();
+                TestSetting::Inputs { path, span }
+            }
+            _ => return Err(internal(span)),
         })
     }
 

@@ -109,6 +109,15 @@ fn keyword_text(r: Rule) -> Option<&'static str> {
         Rule::kw_num => "num",
         Rule::kw_sum => "sum",
         Rule::kw_enum => "enum",
+        Rule::kw_test => "test",
+        Rule::kw_expect => "expect",
+        Rule::kw_steps => "steps",
+        Rule::kw_snapshot => "snapshot",
+        Rule::kw_every => "every",
+        Rule::kw_none => "none",
+        Rule::kw_tolerance => "tolerance",
+        Rule::kw_inputs => "inputs",
+        Rule::kw_from => "from",
         _ => return None,
     })
 }
@@ -122,7 +131,15 @@ fn words(r: Rule) -> String {
         Rule::ident => "a name",
         Rule::number => "a number",
         Rule::string | Rule::string_inner => "a file path in double quotes",
-        Rule::import | Rule::circuit => "`circuit` or `import`",
+        Rule::import | Rule::circuit | Rule::test_block => "`circuit`, `test` or `import`",
+        Rule::test_setting
+        | Rule::steps_setting
+        | Rule::expect_stmt
+        | Rule::snapshot_setting
+        | Rule::tolerance_setting
+        | Rule::inputs_setting => {
+            "a test setting (`steps`, `expect`, `snapshot`, `tolerance`, `inputs`)"
+        }
         Rule::lbrace => "`{`",
         Rule::rbrace => "`}`",
         Rule::lparen => "`(`",

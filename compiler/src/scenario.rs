@@ -1,0 +1,478 @@
+//! `spinal test`: runs the `test` blocks of `.circuit` files, checks their `expect` lines with the
+//! [`crate::measure`] helpers, and compares the recorded trace with a snapshot stored beside the
+//! file (`snapshots/<file>__<test>.snap`, insta's format, so `cargo insta review` works too).
+//!
+//! Snapshots compare exactly by default (valid because traces are deterministic); a test may set
+//! `tolerance abs X` or `tolerance rel X`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use spinal_grammar::ast::{self, TestSetting};
+use spinal_grammar::{Code, Diagnostic};
+use spinal_runtime::Circuit;
+
+use crate::driver::CompiledTest;
+use crate::instance::{Backend, instantiate};
+use crate::measure;
+use crate::trace::{self, InputPlan};
+
+/// How a test's trace is compared with its snapshot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tolerance {
+    Exact,
+    Abs(f64),
+    Rel(f64),
+}
+
+/// A test's settings, evaluated.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub steps: u64,
+    pub every: Option<u64>,
+    pub tolerance: Tolerance,
+    pub expects: Vec<Expect>,
+    pub inputs_csv: Option<PathBuf>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Expect {
+    pub measure: String,
+    pub signals: Vec<String>,
+    pub from: Option<u64>,
+    pub lo: f64,
+    pub hi: f64,
+    pub text: String,
+}
+
+/// The measures `expect` knows, with how many signals each takes.
+pub const MEASURES: &[(&str, usize)] = &[
+    ("period", 1),
+    ("frequency", 1),
+    ("amplitude", 1),
+    ("mean", 1),
+    ("min", 1),
+    ("max", 1),
+    ("final", 1),
+    ("exact_period", 1),
+    ("lag", 2),
+    ("correlation", 2),
+];
+
+/// Evaluates a constant setting expression (numbers and arithmetic).
+fn constant(e: &ast::Expr) -> Option<f64> {
+    use ast::ExprKind as K;
+    Some(match &e.kind {
+        K::Number(v) => *v,
+        K::Unary {
+            op: ast::UnaryOp::Neg,
+            operand,
+        } => -constant(operand)?,
+        K::Binary { op, lhs, rhs } => {
+            let (a, b) = (constant(lhs)?, constant(rhs)?);
+            match op {
+                ast::BinaryOp::Add => a + b,
+                ast::BinaryOp::Sub => a - b,
+                ast::BinaryOp::Mul => a * b,
+                ast::BinaryOp::Div => a / b,
+                ast::BinaryOp::Pow => a.powf(b),
+                _ => return None,
+            }
+        }
+        K::Path(p) if p.segments.len() == 1 && p.segments[0].name.name == "pi" => {
+            std::f64::consts::PI
+        }
+        _ => return None,
+    })
+}
+
+/// Checks and evaluates a test's settings against the harness's outputs.
+pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let outputs: Vec<String> = t
+        .compiled
+        .checked
+        .ir()
+        .outputs
+        .values()
+        .map(|o| o.name.clone())
+        .collect();
+    let mut plan = Plan {
+        steps: 1000,
+        every: None,
+        tolerance: Tolerance::Exact,
+        expects: Vec::new(),
+        inputs_csv: None,
+    };
+    let num = |e: &ast::Expr, what: &str, diags: &mut Vec<Diagnostic>| -> Option<f64> {
+        let v = constant(e);
+        if v.is_none() {
+            diags.push(
+                Diagnostic::error(
+                    Code::NotConstant,
+                    format!("{what} must be a number"),
+                    e.span,
+                )
+                .with_label_text("not a constant"),
+            );
+        }
+        v
+    };
+    let count = |e: &ast::Expr, what: &str, diags: &mut Vec<Diagnostic>| -> Option<u64> {
+        let v = num(e, what, diags)?;
+        if v.fract() != 0.0 || !(1.0..=1e9).contains(&v) {
+            diags.push(
+                Diagnostic::error(
+                    Code::BadIndex,
+                    format!("{what} must be a whole number from 1 to 1e9"),
+                    e.span,
+                )
+                .with_label_text("out of range"),
+            );
+            return None;
+        }
+        Some(v as u64)
+    };
+    for s in &t.test.settings {
+        match s {
+            TestSetting::Steps(e) => {
+                plan.steps = count(e, "`steps`", &mut diags).unwrap_or(plan.steps)
+            }
+            TestSetting::Snapshot(Some(e), _) => {
+                plan.every = count(e, "`snapshot every`", &mut diags)
+            }
+            TestSetting::Snapshot(None, _) => plan.every = Some(0),
+            TestSetting::Tolerance { kind, value } => {
+                let v = num(value, "a tolerance", &mut diags).unwrap_or(0.0);
+                plan.tolerance = match kind.name.as_str() {
+                    "abs" => Tolerance::Abs(v),
+                    "rel" => Tolerance::Rel(v),
+                    "exact" => Tolerance::Exact,
+                    other => {
+                        diags.push(
+                            Diagnostic::error(
+                                Code::BadSetting,
+                                format!("unknown tolerance `{other}`"),
+                                kind.span,
+                            )
+                            .with_hint("write `tolerance abs 1e-9` or `tolerance rel 1e-6`"),
+                        );
+                        Tolerance::Exact
+                    }
+                };
+            }
+            TestSetting::Inputs { path, .. } => {
+                plan.inputs_csv = Some(crate::sources::relative_to(file, path))
+            }
+            TestSetting::Expect {
+                measure,
+                signals,
+                from,
+                range,
+                span,
+            } => {
+                let Some(&(_, arity)) = MEASURES.iter().find(|(m, _)| *m == measure.name) else {
+                    let names: Vec<String> = MEASURES.iter().map(|(m, _)| m.to_string()).collect();
+                    let mut d = Diagnostic::error(
+                        Code::UnknownFunction,
+                        format!("unknown measure `{}`", measure.name),
+                        measure.span,
+                    )
+                    .with_label_text("not a measure");
+                    if let Some(h) = crate::suggest::hint(&measure.name, "measures", &names) {
+                        d = d.with_hint(h);
+                    }
+                    diags.push(d);
+                    continue;
+                };
+                if signals.len() != arity {
+                    diags.push(Diagnostic::error(
+                        Code::Arity,
+                        format!("`{}` takes {arity} signal(s)", measure.name),
+                        *span,
+                    ));
+                    continue;
+                }
+                for sig in signals {
+                    if !outputs.contains(&sig.name) {
+                        let mut d = Diagnostic::error(
+                            Code::UnknownName,
+                            format!("`{}` is not an output of the test", sig.name),
+                            sig.span,
+                        )
+                        .with_label_text("not recorded");
+                        if let Some(h) = crate::suggest::hint(&sig.name, "outputs", &outputs) {
+                            d = d.with_hint(h);
+                        }
+                        diags.push(d.with_hint("expectations measure the test's `output`s"));
+                    }
+                }
+                let lo = num(&range.start, "a bound", &mut diags).unwrap_or(0.0);
+                let hi = num(&range.end, "a bound", &mut diags).unwrap_or(0.0);
+                let from = from.as_ref().and_then(|e| count(e, "`from`", &mut diags));
+                let sigs: Vec<String> = signals.iter().map(|s| s.name.clone()).collect();
+                let text = format!(
+                    "{}({}){} in {lo:?}..{hi:?}",
+                    measure.name,
+                    sigs.join(", "),
+                    from.map(|f| format!(" from {f}")).unwrap_or_default()
+                );
+                plan.expects.push(Expect {
+                    measure: measure.name.clone(),
+                    signals: sigs,
+                    from,
+                    lo,
+                    hi,
+                    text,
+                });
+            }
+        }
+    }
+    if diags.is_empty() {
+        Ok(plan)
+    } else {
+        Err(diags)
+    }
+}
+
+/// The result of one test.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    pub failures: Vec<String>,
+    pub notes: Vec<String>,
+}
+
+/// Measures an expectation on the recorded columns (samples from `from`, default: the second
+/// half of the run; `final` is the last sample).
+fn measure_value(e: &Expect, names: &[String], rows: &[Vec<f64>]) -> Option<f64> {
+    let col = |name: &str| -> Vec<f64> {
+        let k = names.iter().position(|n| n == name).unwrap_or(0);
+        rows.iter().map(|r| r[k]).collect()
+    };
+    let start = e
+        .from
+        .map(|f| (f as usize).saturating_sub(1))
+        .unwrap_or(rows.len() / 2)
+        .min(rows.len());
+    let a = col(&e.signals[0]);
+    let a = &a[start..];
+    Some(match e.measure.as_str() {
+        "period" => measure::period(a)?,
+        "frequency" => measure::frequency(a)?,
+        "amplitude" => measure::amplitude(a),
+        "mean" => measure::mean(a),
+        "min" => a.iter().copied().fold(f64::INFINITY, f64::min),
+        "max" => a.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        "final" => *a.last()?,
+        "exact_period" => measure::exact_period(a, 400.min(a.len() / 2), a.len() / 2, 1e-9)? as f64,
+        "lag" | "correlation" => {
+            let b = col(&e.signals[1]);
+            let b = &b[start..];
+            if e.measure == "lag" {
+                measure::phase_lag(a, b)?
+            } else {
+                measure::correlation(a, b)
+            }
+        }
+        _ => return None,
+    })
+}
+
+/// Where the snapshot of test `name` of `file` lives.
+pub fn snapshot_path(file: &Path, name: &str) -> PathBuf {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    file.parent()
+        .unwrap_or(Path::new(""))
+        .join("snapshots")
+        .join(format!("{stem}__{name}.snap"))
+}
+
+fn snapshot_text(file: &Path, name: &str, body: &str) -> String {
+    format!(
+        "---\nsource: {}\nexpression: \"test {name}\"\nsnapshot_kind: text\n---\n{body}",
+        file.display()
+    )
+}
+
+/// The body of a stored snapshot (after insta's header).
+fn snapshot_body(text: &str) -> &str {
+    match text
+        .strip_prefix("---\n")
+        .and_then(|r| r.find("\n---\n").map(|i| &r[i + 5..]))
+    {
+        Some(b) => b,
+        None => text,
+    }
+}
+
+/// First difference between two CSV traces, in words.
+pub fn diff(expected: &str, actual: &str, tol: Tolerance) -> Option<String> {
+    let (e, a): (Vec<&str>, Vec<&str>) = (expected.lines().collect(), actual.lines().collect());
+    if e.first() != a.first() {
+        return Some(format!(
+            "the columns differ: expected `{}`, actual `{}`",
+            e.first().unwrap_or(&""),
+            a.first().unwrap_or(&"")
+        ));
+    }
+    let header: Vec<&str> = e
+        .first()
+        .map(|h| h.split(',').collect())
+        .unwrap_or_default();
+    for (i, (le, la)) in e.iter().zip(&a).enumerate().skip(1) {
+        if le == la {
+            continue;
+        }
+        let (fe, fa): (Vec<&str>, Vec<&str>) = (le.split(',').collect(), la.split(',').collect());
+        for (k, (ve, va)) in fe.iter().zip(&fa).enumerate() {
+            if ve == va {
+                continue;
+            }
+            let close = match (tol, ve.parse::<f64>(), va.parse::<f64>()) {
+                (Tolerance::Abs(t), Ok(x), Ok(y)) => (x - y).abs() <= t,
+                (Tolerance::Rel(t), Ok(x), Ok(y)) => (x - y).abs() <= t * x.abs().max(y.abs()),
+                _ => false,
+            };
+            if !close {
+                let step = fe.first().unwrap_or(&"?");
+                let col = header.get(k).unwrap_or(&"?");
+                return Some(format!(
+                    "first difference at step {step} (line {}), column `{col}`: expected {ve}, actual {va}",
+                    i + 1
+                ));
+            }
+        }
+    }
+    if e.len() != a.len() {
+        return Some(format!(
+            "expected {} rows, actual {}",
+            e.len() - 1,
+            a.len() - 1
+        ));
+    }
+    None
+}
+
+/// Runs one compiled test; `accept` writes the snapshot instead of comparing.
+pub fn run(
+    file: &Path,
+    t: &CompiledTest,
+    plan: &Plan,
+    backend: Backend,
+    accept: bool,
+    write_pending: bool,
+) -> Outcome {
+    let mut out = Outcome::default();
+    let name = &t.test.name.name;
+    let mut c: Box<dyn Circuit> =
+        match instantiate(&t.compiled.sources, &t.compiled.checked, &[], backend) {
+            Ok(c) => c,
+            Err(e) => {
+                out.failures.push(e.to_string());
+                return out;
+            }
+        };
+    let mut plan_inputs = InputPlan::defaults(c.as_ref());
+    if let Some(csv) = &plan.inputs_csv {
+        let names: Vec<String> = c.inputs().iter().map(|i| i.name.clone()).collect();
+        match std::fs::read_to_string(csv)
+            .map_err(|e| e.to_string())
+            .and_then(|s| trace::parse_inputs_csv(&s, &names))
+        {
+            Ok(rows) => plan_inputs.rows = rows,
+            Err(e) => {
+                out.failures
+                    .push(format!("inputs `{}`: {e}", csv.display()));
+                return out;
+            }
+        }
+    }
+    let mut buf = Vec::new();
+    if let Err(e) = trace::run(c.as_mut(), plan.steps, &plan_inputs, &mut buf) {
+        out.failures.push(e.to_string());
+        return out;
+    }
+    let csv = String::from_utf8_lossy(&buf).into_owned();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap_or("");
+    let names: Vec<String> = header.split(',').skip(2).map(String::from).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .skip(2)
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    for e in &plan.expects {
+        match measure_value(e, &names, &rows) {
+            Some(v) if v >= e.lo && v <= e.hi => out.notes.push(format!("{} = {v}", e.text)),
+            Some(v) => out
+                .failures
+                .push(format!("expect {}: measured {v}", e.text)),
+            None => out.failures.push(format!(
+                "expect {}: could not be measured (no oscillation?)",
+                e.text
+            )),
+        }
+    }
+    let every = plan.every.unwrap_or_else(|| (plan.steps / 100).max(1));
+    if every == 0 {
+        return out;
+    }
+    let mut body = String::new();
+    for (i, l) in csv.lines().enumerate() {
+        if i == 0 || (i as u64) % every == 0 || i as u64 == plan.steps {
+            let _ = writeln!(body, "{l}");
+        }
+    }
+    let path = snapshot_path(file, name);
+    let stored = std::fs::read_to_string(&path).ok();
+    let write = |p: &Path| -> Result<(), String> {
+        if let Some(d) = p.parent() {
+            std::fs::create_dir_all(d).map_err(|e| e.to_string())?;
+        }
+        std::fs::write(p, snapshot_text(file, name, &body)).map_err(|e| e.to_string())
+    };
+    let pending = path.with_extension("snap.new");
+    match (&stored, accept) {
+        (_, true) => {
+            let changed = stored.as_deref().map(snapshot_body) != Some(body.as_str());
+            let _ = std::fs::remove_file(&pending);
+            if changed {
+                match write(&path) {
+                    Ok(()) => out
+                        .notes
+                        .push(format!("snapshot written: {}", path.display())),
+                    Err(e) => out
+                        .failures
+                        .push(format!("cannot write {}: {e}", path.display())),
+                }
+            }
+        }
+        (None, false) => {
+            out.failures.push(format!(
+                "no snapshot at {}; run `spinal test --accept` to create it",
+                path.display()
+            ));
+            if write_pending {
+                let _ = write(&pending);
+            }
+        }
+        (Some(s), false) => {
+            if let Some(d) = diff(snapshot_body(s), &body, plan.tolerance) {
+                out.failures
+                    .push(format!("snapshot {}: {d}", path.display()));
+                if write_pending {
+                    let _ = write(&pending);
+                }
+            } else {
+                let _ = std::fs::remove_file(&pending);
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,111 @@
+//! `spinal test` on the library: every circuit file declares scenarios, they all pass against
+//! their stored snapshots, and a changed parameter fails with a readable diff.
+
+use std::ffi::OsString;
+
+use spinal_compiler::sources::FsLoader;
+
+use crate::support::root;
+
+fn spinal_test(args: &[&str]) -> (i32, String, String) {
+    let mut argv: Vec<OsString> = vec!["spinal".into(), "test".into()];
+    argv.extend(args.iter().map(OsString::from));
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let code = spinal_compiler::cli::run_with(argv, &mut FsLoader::default(), &mut out, &mut err);
+    (
+        code,
+        String::from_utf8_lossy(&out).into_owned(),
+        String::from_utf8_lossy(&err).into_owned(),
+    )
+}
+
+#[test]
+fn spinal_test_passes_on_the_library() {
+    let dir = root().join("circuits");
+    let (code, out, err) = spinal_test(&[dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let last = out.lines().last().unwrap_or("");
+    assert!(last.ends_with(" passed, 0 failed"), "{last}");
+    let n: usize = last.split(' ').next().unwrap().parse().unwrap();
+    assert!(n >= 15, "only {n} scenarios ran");
+}
+
+#[test]
+fn every_library_circuit_has_a_scenario_with_a_snapshot() {
+    for f in crate::support::library() {
+        let text = std::fs::read_to_string(root().join(&f)).unwrap();
+        assert!(text.contains("\ntest "), "{} declares no test", f.display());
+        let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let snaps = root().join(f.parent().unwrap()).join("snapshots");
+        let has = std::fs::read_dir(&snaps)
+            .map(|rd| {
+                rd.flatten().any(|e| {
+                    e.file_name()
+                        .to_string_lossy()
+                        .starts_with(&format!("{stem}__"))
+                })
+            })
+            .unwrap_or(false);
+        assert!(
+            has,
+            "{} has no snapshot in {}",
+            f.display(),
+            snaps.display()
+        );
+    }
+}
+
+#[test]
+fn a_changed_parameter_fails_with_a_readable_diff() {
+    let tmp = std::env::temp_dir().join(format!("spinal-scenario-{}", std::process::id()));
+    std::fs::create_dir_all(tmp.join("snapshots")).unwrap();
+    let src = std::fs::read_to_string(root().join("circuits/neurons/so2.circuit")).unwrap();
+    let snap =
+        std::fs::read_to_string(root().join("circuits/neurons/snapshots/so2__frequency.snap"))
+            .unwrap();
+    std::fs::write(tmp.join("snapshots/so2__frequency.snap"), snap).unwrap();
+    // Unchanged: passes.
+    std::fs::write(tmp.join("so2.circuit"), &src).unwrap();
+    let (code, out, _) = spinal_test(&[tmp.join("so2.circuit").to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    // One parameter changed: fails, naming the first differing step and column.
+    std::fs::write(
+        tmp.join("so2.circuit"),
+        src.replace("param alpha = 1.01", "param alpha = 1.02"),
+    )
+    .unwrap();
+    let (code, out, _) = spinal_test(&[tmp.join("so2.circuit").to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("FAILED"), "{out}");
+    assert!(
+        out.contains("first difference at step 40 (line 2), column `o0`: expected"),
+        "{out}"
+    );
+    assert!(out.ends_with("0 passed, 1 failed\n"), "{out}");
+    // --accept writes the new snapshot; then it passes again.
+    let (code, _, _) = spinal_test(&["--accept", tmp.join("so2.circuit").to_str().unwrap()]);
+    assert_eq!(code, 0);
+    let (code, out, _) = spinal_test(&[tmp.join("so2.circuit").to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn expectation_failures_say_what_was_measured() {
+    let tmp = std::env::temp_dir().join(format!("spinal-expect-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let f = tmp.join("osc.circuit");
+    std::fs::write(
+        &f,
+        "circuit Osc { state a = 0.1  state b = 0  a(t+1) = 0.99 * a + 0.1 * b  b(t+1) = -0.1 * a + 0.99 * b  output o = a }
+         test slow { node o = Osc()  output y = o.o  steps = 1000  expect frequency(y) in 0.5..0.6  snapshot none }",
+    )
+    .unwrap();
+    let (code, out, _) = spinal_test(&[f.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(
+        out.contains("expect frequency(y) in 0.5..0.6: measured 0.01"),
+        "{out}"
+    );
+    let _ = std::fs::remove_dir_all(&tmp);
+}
