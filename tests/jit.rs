@@ -445,3 +445,41 @@ fn node_arrays_compile_to_loops() {
     );
     compare(&r, 500, OptLevel::None).unwrap();
 }
+
+#[test]
+fn hand_written_baselines_compute_the_same_circuits() {
+    use spinal_compiler::bench::native;
+    let jit = |file: &str| {
+        let c = compile(file);
+        instantiate(
+            &c.sources,
+            &c.checked,
+            &[],
+            Backend::Jit(JitOptions::default()),
+        )
+        .unwrap()
+    };
+    let mut q = jit("circuits/bench/quad4.circuit");
+    let mut nq = native::Quad4::new();
+    let (mut a, mut b) = ([0.0; 4], vec![0.0; 4]);
+    for _ in 0..2000 {
+        nq.step(&mut a);
+        q.step(&[], &mut b);
+        assert_eq!(a.to_vec(), b);
+    }
+    let mut r = jit("circuits/bench/ring1000.circuit");
+    let mut nr = native::Ring::new(1000);
+    let mut o = vec![0.0];
+    for _ in 0..500 {
+        let x = nr.step();
+        r.step(&[], &mut o);
+        assert_eq!(x.to_bits(), o[0].to_bits());
+    }
+    let mut s = jit("circuits/bench/so2.circuit");
+    let mut ns = native::So2::new();
+    for _ in 0..5000 {
+        let x = ns.step();
+        s.step(&[], &mut o);
+        assert_eq!(x.to_bits(), o[0].to_bits());
+    }
+}

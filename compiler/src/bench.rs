@@ -50,7 +50,7 @@ pub mod native {
                 yf[i] = math::max(0.0, self.uf[i]);
             }
             for i in 0..4 {
-                let se = W_C * ye[(i + 3) % 4] + W_C * ye[(i + 1) % 4];
+                let se = W_C * ye[(i + 3) & 3] + W_C * ye[(i + 1) & 3];
                 let due = (((-self.ue[i] + W_FE * yf[i]) - BETA * self.ve[i]) + U0) + se;
                 let duf = ((-self.uf[i] + W_FE * ye[i]) - BETA * self.vf[i]) + U0;
                 self.ue[i] += self.k1 * due;
@@ -104,7 +104,10 @@ pub mod native {
                 self.yf[i] = math::max(0.0, self.uf[i]);
             }
             for i in 0..n {
-                let se = W_C * self.ye[(i + n - 1) % n] + W_C * self.ye[(i + 1) % n];
+                // Neighbours without integer division (what a careful hand-written loop does).
+                let l = if i == 0 { n - 1 } else { i - 1 };
+                let r = if i + 1 == n { 0 } else { i + 1 };
+                let se = W_C * self.ye[l] + W_C * self.ye[r];
                 let due = (((-self.ue[i] + W_FE * self.yf[i]) - BETA * self.ve[i]) + U0) + se;
                 let duf = ((-self.uf[i] + W_FE * self.ye[i]) - BETA * self.vf[i]) + U0;
                 self.ue[i] += self.k1 * due;
