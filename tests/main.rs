@@ -11,6 +11,7 @@ mod diagnostics;
 mod ir;
 mod jit;
 mod parse;
+mod runtime;
 mod scenarios;
 mod semantics;
 mod support;

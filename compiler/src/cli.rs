@@ -43,6 +43,36 @@ enum Command {
     /// Run the `test` scenarios of .circuit files (files or folders, recursively) and compare
     /// their traces with the snapshots stored beside them.
     Test(TestArgs),
+    /// Run a circuit against bound hardware (see `--binding`), with the runner's safety checks;
+    /// prints a run report (exit 1 if a fault latched the safe state).
+    Drive(DriveArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct DriveArgs {
+    /// The .circuit file
+    circuit: PathBuf,
+    /// Binding manifest (TOML): backend and port-to-resource map
+    #[arg(long)]
+    binding: PathBuf,
+    /// Control rate
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Run time in seconds
+    #[arg(long, default_value_t = 1.0)]
+    duration: f64,
+    /// Write every tick (inputs and commands) to this CSV
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Run without a wall clock (simulators): as fast as possible, time advances by 1/rate
+    #[arg(long)]
+    lockstep: bool,
+    /// Ramp commands up over this many seconds
+    #[arg(long, default_value_t = 0.0)]
+    soft_start: f64,
+    /// Execution backend of the circuit
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    backend: BackendArg,
 }
 
 #[derive(clap::Args, Debug)]
@@ -164,6 +194,8 @@ enum Emit {
     Clif,
     /// The generated machine code
     Asm,
+    /// The port table (units, ranges, limits, modes, safe policies) and its schema hash
+    Ports,
 }
 
 /// Runs the CLI with `args` (including the program name).
@@ -196,6 +228,7 @@ pub fn run_with(
         Command::Run(a) => run_cmd(a, loader, stdout, stderr),
         Command::Bench(a) => bench_cmd(a, loader, stdout, stderr),
         Command::Test(a) => test_cmd(a, loader, stdout, stderr),
+        Command::Drive(a) => drive_cmd(a, loader, stdout, stderr),
     }
 }
 
@@ -339,6 +372,11 @@ fn run_cmd(
             return usage(stderr, "`--dt` must be a positive number of seconds");
         }
         sets.push((0, dt));
+    }
+    if let Some(Emit::Ports) = a.emit {
+        let layout = Layout::new(&checked, &[]);
+        let _ = write!(stdout, "{}", port_table(&layout.inputs, &layout.outputs));
+        return 0;
     }
     if let Some(emit @ (Emit::Clif | Emit::Asm)) = a.emit {
         let layout = Layout::new(&checked, &probes);
@@ -678,4 +716,147 @@ fn test_cmd(
     }
     let _ = writeln!(stdout, "{passed} passed, {failed} failed");
     if failed > 0 { 1 } else { 0 }
+}
+
+/// The port table printed by `--emit ports`.
+pub fn port_table(
+    inputs: &[spinal_runtime::PortInfo],
+    outputs: &[spinal_runtime::PortInfo],
+) -> String {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "schema {:#018x}\n",
+        spinal_runtime::schema_hash(inputs, outputs)
+    );
+    for (dir, ports) in [("input", inputs), ("output", outputs)] {
+        for (i, p) in ports.iter().enumerate() {
+            let m = &p.meta;
+            let _ = write!(
+                s,
+                "{dir:<6} {i:>3} {:<20} {}",
+                p.name,
+                if p.kind == spinal_runtime::PortKind::Bool {
+                    "bool"
+                } else {
+                    "num"
+                }
+            );
+            if let Some(u) = &m.unit {
+                let _ = write!(s, "  unit {u}");
+            }
+            if let Some(q) = &m.quantity {
+                let _ = write!(s, "  quantity {q}");
+            }
+            if let Some((lo, hi)) = m.range {
+                let _ = write!(s, "  range {lo}..{hi}");
+            }
+            if let Some((lo, hi)) = m.limit {
+                let _ = write!(s, "  limit {lo}..{hi}");
+            }
+            if m.mode != spinal_runtime::CommandMode::None {
+                let _ = write!(s, "  mode {}", m.mode.name());
+            }
+            if dir == "output" {
+                let _ = write!(
+                    s,
+                    "  safe {}",
+                    match m.safe {
+                        spinal_runtime::SafePolicy::Hold => "hold".to_string(),
+                        spinal_runtime::SafePolicy::Limp => "limp".to_string(),
+                        spinal_runtime::SafePolicy::Value(v) => format!("{v}"),
+                    }
+                );
+            }
+            if let Some(t) = m.stale_s {
+                let _ = write!(s, "  stale {t}s");
+            }
+            if let Some(r) = m.slew_per_s {
+                let _ = write!(s, "  slew {r}/s");
+            }
+            if dir == "input" {
+                let _ = write!(s, "  default {}", p.default);
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+fn drive_cmd(
+    a: DriveArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 100_000.0) {
+        return usage(stderr, "`--rate` must be between 0 and 100000 Hz");
+    }
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return usage(stderr, "`--duration` must be a positive number of seconds");
+    }
+    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+        return 1;
+    };
+    let manifest = match crate::drive::read_manifest(&a.binding) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let mut hw = match crate::drive::backend(&manifest) {
+        Ok(h) => h,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {}: {e}", a.binding.display());
+            return 1;
+        }
+    };
+    let mut circuit = match instantiate(
+        &compiled.sources,
+        &compiled.checked,
+        &[],
+        backend_of(a.backend, OptArg::None),
+    ) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let cfg = spinal_runtime::run::RunConfig {
+        rate_hz: a.rate,
+        max_ticks: Some((a.duration * a.rate).round().max(1.0) as u64),
+        lockstep: a.lockstep,
+        soft_start_s: a.soft_start,
+        ..Default::default()
+    };
+    let mut file = match &a.record {
+        Some(p) => match std::fs::File::create(p) {
+            Ok(f) => Some(std::io::BufWriter::new(f)),
+            Err(e) => {
+                let _ = writeln!(stderr, "error: cannot create `{}`: {e}", p.display());
+                return 1;
+            }
+        },
+        None => None,
+    };
+    let entries = crate::drive::entries(&manifest);
+    let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
+    match crate::drive::drive(circuit.as_mut(), hw.as_mut(), &entries, cfg, rec, stderr) {
+        Ok(report) => {
+            let _ = write!(stdout, "{report}");
+            if report.fault.is_some() { 1 } else { 0 }
+        }
+        Err(errors) => {
+            let _ = writeln!(
+                stderr,
+                "error: the binding `{}` does not fit the circuit; nothing was started:",
+                a.binding.display()
+            );
+            for e in errors {
+                let _ = writeln!(stderr, "  - {e}");
+            }
+            1
+        }
+    }
 }

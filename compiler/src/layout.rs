@@ -71,6 +71,7 @@ impl Layout {
                 name: i.name.clone(),
                 kind: kind(i.ty),
                 default: i.default,
+                meta: i.meta.clone(),
             })
             .collect();
         let mut outputs: Vec<PortInfo> = ir
@@ -80,6 +81,7 @@ impl Layout {
                 name: o.name.clone(),
                 kind: kind(ir.values[o.value].ty),
                 default: 0.0,
+                meta: o.meta.clone(),
             })
             .collect();
         let n_ports = outputs.len();
@@ -94,6 +96,7 @@ impl Layout {
                 name: name.clone(),
                 kind: k,
                 default: 0.0,
+                meta: Default::default(),
             });
         }
         let params = ir
@@ -103,6 +106,7 @@ impl Layout {
                 name: p.path.clone(),
                 kind: PortKind::Num,
                 default: 0.0,
+                meta: Default::default(),
             })
             .collect();
         Layout {

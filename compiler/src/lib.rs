@@ -16,6 +16,7 @@ pub mod bench;
 pub mod check;
 pub mod cli;
 pub mod codegen;
+pub mod drive;
 pub mod driver;
 pub mod fold;
 pub mod fxhash;

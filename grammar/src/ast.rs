@@ -90,14 +90,18 @@ pub enum StmtKind {
         name: Ident,
         value: Expr,
     },
+    /// `input name: ty = default { attributes }`
     Input {
         name: Ident,
         ty: Option<Ty>,
         default: Option<Expr>,
+        meta: Vec<MetaItem>,
     },
+    /// `output name = value { attributes }`
     Output {
         name: Ident,
         value: Expr,
+        meta: Vec<MetaItem>,
     },
     State {
         name: Ident,
@@ -153,6 +157,21 @@ pub enum StmtKind {
         target: Path,
         value: Expr,
     },
+}
+
+/// One port attribute: `unit "rad"`, `range -1..1`, `mode effort`, `stale 0.05`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MetaItem {
+    pub key: Ident,
+    pub value: MetaValue,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum MetaValue {
+    Str(String),
+    Range(Range),
+    Expr(Expr),
 }
 
 /// `[N]` or `[i in 0..N]` after an array declaration.

@@ -124,4 +124,5 @@ codes! {
     BadArray = "E0311": "array literal does not match the declared shape",
     LoadFailed = "E0312": "cannot load parameter file",
     TooBig = "E0313": "circuit too large",
+    BadPortMeta = "E0314": "bad port attribute",
 }

@@ -15,6 +15,8 @@ pub struct PortInfo {
     pub kind: PortKind,
     /// Default value (inputs, parameters) or 0 (outputs).
     pub default: f64,
+    /// Physical meaning and safety limits (empty for parameters and probes).
+    pub meta: crate::port::PortMeta,
 }
 
 /// A non-finite value appeared inside the circuit.

@@ -4,7 +4,14 @@
 //! Architecture invariant: depends on no workspace crate and nothing heavy, so the hardware layer
 //! can be built and tested against a hand-written [`Circuit`].
 
+pub mod bind;
 pub mod circuit;
+pub mod hal;
 pub mod math;
+pub mod mock;
+pub mod port;
+pub mod run;
+pub mod suggest;
 
 pub use circuit::{Circuit, PortInfo, PortKind, StepError};
+pub use port::{CommandMode, PortMeta, SafePolicy, schema_hash};

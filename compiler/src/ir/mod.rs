@@ -130,6 +130,7 @@ pub struct Input {
     pub name: String,
     pub ty: Ty,
     pub default: f64,
+    pub meta: spinal_runtime::PortMeta,
     pub span: Span,
 }
 
@@ -138,6 +139,7 @@ pub struct Input {
 pub struct Output {
     pub name: String,
     pub value: ValueId,
+    pub meta: spinal_runtime::PortMeta,
 }
 
 #[derive(Clone, Debug)]

@@ -378,6 +378,7 @@ impl<'a> Lowerer<'a> {
                         name: name.name.clone(),
                         ty,
                         default: 0.0,
+                        meta: Default::default(),
                         span: name.span,
                     });
                     self.declare_name(fr, name, Sym::RootInput(id, ty));
@@ -398,7 +399,7 @@ impl<'a> Lowerer<'a> {
                     );
                 }
             }
-            K::Output { name, value } => {
+            K::Output { name, value, .. } => {
                 // The type is known once the expression is lowered; assume Num until then.
                 let v = self.new_value(fr, &name.name, Ty::Num, ValueKind::Output, name.span);
                 let _ = value;
@@ -419,6 +420,7 @@ impl<'a> Lowerer<'a> {
                         self.ir.outputs.push(ir::Output {
                             name: name.name.clone(),
                             value: v,
+                            meta: Default::default(),
                         });
                     }
                 }
@@ -701,6 +703,148 @@ impl<'a> Lowerer<'a> {
         );
     }
 
+    /// Port attributes: `unit`, `quantity`; inputs `range`, `stale`; outputs `limit`, `mode`,
+    /// `safe`, `slew`. Every value must be a constant.
+    fn port_meta(
+        &mut self,
+        fr: &mut Frame<'a>,
+        items: &'a [ast::MetaItem],
+        is_input: bool,
+    ) -> spinal_runtime::PortMeta {
+        use spinal_runtime::{CommandMode, PortMeta, SafePolicy};
+        let mut m = PortMeta::default();
+        let keys: &[&str] = if is_input {
+            &["unit", "quantity", "range", "stale"]
+        } else {
+            &["unit", "quantity", "limit", "mode", "safe", "slew"]
+        };
+        let mut seen: Vec<&str> = Vec::new();
+        for it in items {
+            let key = it.key.name.as_str();
+            let bad = |l: &mut Self, msg: String, hint: &str| {
+                l.error(
+                    Diagnostic::error(Code::BadPortMeta, msg, it.span)
+                        .with_label_text("bad attribute")
+                        .with_hint(hint.to_string()),
+                );
+            };
+            if !keys.contains(&key) {
+                let names: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+                let what = if is_input { "an input" } else { "an output" };
+                let hint = crate::suggest::hint(key, "attributes", &names).unwrap_or_default();
+                bad(
+                    self,
+                    format!("`{key}` is not an attribute of {what}"),
+                    &hint,
+                );
+                continue;
+            }
+            if seen.contains(&key) {
+                bad(self, format!("`{key}` is given twice"), "keep one");
+                continue;
+            }
+            seen.push(key);
+            let num = |l: &mut Self, fr: &mut Frame<'a>, e: &'a ast::Expr| -> Option<f64> {
+                let t = l.expr(fr, e);
+                match l.ir.exprs[t.id].kind {
+                    ExprKind::Const(v) if t.ty == Some(Ty::Num) && v.is_finite() => Some(v),
+                    _ => None,
+                }
+            };
+            match (key, &it.value) {
+                ("unit", ast::MetaValue::Str(s)) => m.unit = Some(s.clone()),
+                ("quantity", ast::MetaValue::Str(s)) => m.quantity = Some(s.clone()),
+                ("range" | "limit", ast::MetaValue::Range(r)) => {
+                    match (num(self, fr, &r.start), num(self, fr, &r.end)) {
+                        (Some(lo), Some(hi)) if lo <= hi => {
+                            if key == "range" {
+                                m.range = Some((lo, hi));
+                            } else {
+                                m.limit = Some((lo, hi));
+                            }
+                        }
+                        _ => bad(
+                            self,
+                            format!("`{key}` needs constant bounds `lo..hi` with lo <= hi"),
+                            &format!("e.g. `{key} -1.6..1.6`"),
+                        ),
+                    }
+                }
+                ("stale" | "slew", ast::MetaValue::Expr(e)) => match num(self, fr, e) {
+                    Some(v) if v > 0.0 => {
+                        if key == "stale" {
+                            m.stale_s = Some(v);
+                        } else {
+                            m.slew_per_s = Some(v);
+                        }
+                    }
+                    _ => bad(
+                        self,
+                        format!("`{key}` needs a positive constant"),
+                        if key == "stale" {
+                            "seconds, e.g. `stale 0.05`"
+                        } else {
+                            "units per second, e.g. `slew 20`"
+                        },
+                    ),
+                },
+                (
+                    "mode",
+                    ast::MetaValue::Expr(ast::Expr {
+                        kind: ast::ExprKind::Path(p),
+                        ..
+                    }),
+                ) if p.segments.len() == 1 => match CommandMode::parse(&p.segments[0].name.name) {
+                    Some(c) => m.mode = c,
+                    None => bad(
+                        self,
+                        format!("unknown command mode `{}`", p.segments[0].name.name),
+                        "valid modes: position, velocity, effort",
+                    ),
+                },
+                ("safe", ast::MetaValue::Expr(e)) => match &e.kind {
+                    ast::ExprKind::Path(p)
+                        if p.segments.len() == 1 && p.segments[0].name.name == "hold" =>
+                    {
+                        m.safe = SafePolicy::Hold
+                    }
+                    ast::ExprKind::Path(p)
+                        if p.segments.len() == 1 && p.segments[0].name.name == "limp" =>
+                    {
+                        m.safe = SafePolicy::Limp
+                    }
+                    ast::ExprKind::Path(p)
+                        if p.segments.len() == 1
+                            && fr.syms.get(p.segments[0].name.name.as_str()).is_none() =>
+                    {
+                        bad(
+                            self,
+                            format!(
+                                "`safe` is `hold`, `limp` or a constant value, not `{}`",
+                                p.segments[0].name.name
+                            ),
+                            "e.g. `safe hold` or `safe 0`",
+                        )
+                    }
+                    _ => match num(self, fr, e) {
+                        Some(v) => m.safe = SafePolicy::Value(v),
+                        None => bad(
+                            self,
+                            "`safe` is `hold`, `limp` or a constant value".into(),
+                            "e.g. `safe hold` or `safe 0`",
+                        ),
+                    },
+                },
+                _ => bad(
+                    self,
+                    format!("wrong kind of value for `{key}`"),
+                    "`unit \"rad\"`, `quantity \"angle\"`, `range -1..1`, `limit -5..5`, `mode effort`, `safe hold`, `stale 0.05`, `slew 20`",
+                ),
+            }
+        }
+        m
+    }
+
     /// Records a node array if its instances own regular, contiguous state and parameter ranges.
     fn record_array(&mut self, path: String, n: usize, starts: &[(u32, u32)]) {
         if n < 2 || starts.len() != n + 1 {
@@ -756,7 +900,17 @@ impl<'a> Lowerer<'a> {
         match &stmt.kind {
             K::Param { name, init, .. } => self.define_param(fr, name, init, overrides),
             K::Const { .. } => {}
-            K::Input { name, default, ty } => {
+            K::Input {
+                name,
+                default,
+                ty,
+                meta,
+            } => {
+                let pm = self.port_meta(fr, meta, true);
+                if let Some((Sym::RootInput(id, _), _)) = fr.syms.get(name.name.as_str()) {
+                    let id = *id;
+                    self.ir.inputs[id].meta = pm;
+                }
                 let ty = ty_of(*ty);
                 let d = match default {
                     Some(e) => {
@@ -790,7 +944,13 @@ impl<'a> Lowerer<'a> {
                     _ => {}
                 }
             }
-            K::Output { name, value } => {
+            K::Output { name, value, meta } => {
+                let pm = self.port_meta(fr, meta, false);
+                if fr.is_root {
+                    if let Some(o) = self.ir.outputs.values_mut().find(|o| o.name == name.name) {
+                        o.meta = pm;
+                    }
+                }
                 let t = self.expr(fr, value);
                 if let Some((Sym::Value { ids, .. }, _)) = fr.syms.get(name.name.as_str()).cloned()
                 {

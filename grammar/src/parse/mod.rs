@@ -414,18 +414,30 @@ impl Builder {
                 let name = self.ident(next()?);
                 let mut ty = None;
                 let mut default = None;
+                let mut meta = Vec::new();
                 for c in k.by_ref() {
                     match c.as_rule() {
                         Rule::ty_annot => ty = Some(ty_of(c)),
+                        Rule::port_meta => meta = self.port_meta(c)?,
                         _ => default = Some(self.expr(c)?),
                     }
                 }
-                StmtKind::Input { name, ty, default }
+                StmtKind::Input {
+                    name,
+                    ty,
+                    default,
+                    meta,
+                }
             }
-            Rule::output_decl => StmtKind::Output {
-                name: self.ident(next()?),
-                value: self.expr(next()?)?,
-            },
+            Rule::output_decl => {
+                let name = self.ident(next()?);
+                let value = self.expr(next()?)?;
+                let meta = match k.next() {
+                    Some(m) => self.port_meta(m)?,
+                    None => Vec::new(),
+                };
+                StmtKind::Output { name, value, meta }
+            }
             Rule::state_decl | Rule::let_decl => {
                 let name = self.ident(next()?);
                 let index = self.index_dims(next()?)?;
@@ -533,6 +545,23 @@ impl Builder {
         };
         self.depth -= 1;
         Ok(Stmt { docs, kind, span })
+    }
+
+    fn port_meta(&mut self, p: Pair<'_, Rule>) -> R<Vec<MetaItem>> {
+        let mut items = Vec::new();
+        for item in kids(p) {
+            let span = self.span(&item);
+            let mut it = kids(item).into_iter();
+            let key = self.ident(it.next().ok_or_else(|| internal(span))?);
+            let v = it.next().ok_or_else(|| internal(span))?;
+            let value = match v.as_rule() {
+                Rule::string => MetaValue::Str(string_value(v)),
+                Rule::range => MetaValue::Range(self.range(v)?),
+                _ => MetaValue::Expr(self.expr(v)?),
+            };
+            items.push(MetaItem { key, value, span });
+        }
+        Ok(items)
     }
 
     fn index_dims(&mut self, p: Pair<'_, Rule>) -> R<Option<IndexDim>> {

@@ -158,6 +158,7 @@ fn words(r: Rule) -> String {
         Rule::ty | Rule::ty_annot => "a type (`num` or `bool`)",
         Rule::index | Rule::index_dim | Rule::index_dims | Rule::dims => "an index in `[...]`",
         Rule::arg => "a parameter override `name = value`",
+        Rule::port_meta | Rule::meta_item => "port attributes `{ unit \"rad\", range -1..1 }`",
         Rule::range => "a range `start..end`",
         Rule::array_lit => "an array `[...]`",
         Rule::load_call => "`load(\"file.csv\")`",
