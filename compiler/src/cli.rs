@@ -46,6 +46,27 @@ enum Command {
     /// Run a circuit against bound hardware (see `--binding`), with the runner's safety checks;
     /// prints a run report (exit 1 if a fault latched the safe state).
     Drive(DriveArgs),
+    /// Serve the reference robot side of the UDP protocol (mock joints) for a circuit and
+    /// binding, e.g. to try `spinal drive` with `backend = "udp"` from another terminal.
+    FakeRobot(FakeRobotArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct FakeRobotArgs {
+    /// The .circuit file the controller will run (for the schema hash)
+    circuit: PathBuf,
+    /// The binding manifest the controller will use (`[udp] mock_joints = N`)
+    #[arg(long)]
+    binding: PathBuf,
+    /// Address to listen on
+    #[arg(long, default_value = "127.0.0.1:9870")]
+    listen: String,
+    /// Serve for this many seconds
+    #[arg(long, default_value_t = 10.0)]
+    duration: f64,
+    /// Do not answer every N-th command (fault injection)
+    #[arg(long)]
+    drop_every: Option<u64>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -229,6 +250,7 @@ pub fn run_with(
         Command::Bench(a) => bench_cmd(a, loader, stdout, stderr),
         Command::Test(a) => test_cmd(a, loader, stdout, stderr),
         Command::Drive(a) => drive_cmd(a, loader, stdout, stderr),
+        Command::FakeRobot(a) => fake_robot_cmd(a, loader, stdout, stderr),
     }
 }
 
@@ -804,7 +826,11 @@ fn drive_cmd(
             return 1;
         }
     };
-    let mut hw = match crate::drive::backend(&manifest) {
+    let schema = {
+        let layout = Layout::new(&compiled.checked, &[]);
+        spinal_runtime::schema_hash(&layout.inputs, &layout.outputs)
+    };
+    let mut hw = match crate::drive::backend(&manifest, schema) {
         Ok(h) => h,
         Err(e) => {
             let _ = writeln!(stderr, "error: {}: {e}", a.binding.display());
@@ -859,4 +885,86 @@ fn drive_cmd(
             1
         }
     }
+}
+
+fn fake_robot_cmd(
+    a: FakeRobotArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+        return 1;
+    };
+    let manifest = match crate::drive::read_manifest(&a.binding) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let Some(joints) = manifest.udp.as_ref().and_then(|u| u.mock_joints) else {
+        return usage(
+            stderr,
+            "the fake robot serves mock joints: the manifest needs `[udp]` with `mock_joints = N`",
+        );
+    };
+    let max_effort = manifest.udp.as_ref().map_or(5.0, |u| u.max_effort);
+    let layout = Layout::new(&compiled.checked, &[]);
+    let schema = spinal_runtime::schema_hash(&layout.inputs, &layout.outputs);
+    let mock = spinal_runtime::mock::MockRobot::new(joints, max_effort);
+    use spinal_runtime::hal::Hardware as _;
+    let binding = match spinal_runtime::bind::bind(
+        &layout.inputs,
+        &layout.outputs,
+        mock.describe(),
+        &crate::drive::entries(&manifest),
+    ) {
+        Ok(b) => b,
+        Err(errors) => {
+            let _ = writeln!(stderr, "error: the binding does not fit the circuit:");
+            for e in errors {
+                let _ = writeln!(stderr, "  - {e}");
+            }
+            return 1;
+        }
+    };
+    let sensors = binding.inputs.iter().map(|b| b.resource).collect();
+    let commands = binding.outputs.iter().map(|b| b.resource).collect();
+    let opts = spinal_runtime::udp::FakeOptions {
+        drop_every: a.drop_every,
+        watchdog: Some(std::time::Duration::from_millis(100)),
+        ..Default::default()
+    };
+    let robot = match spinal_runtime::udp::FakeRobot::spawn(
+        &a.listen, schema, joints, max_effort, sensors, commands, opts,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: cannot listen on {}: {e}", a.listen);
+            return 1;
+        }
+    };
+    let _ = writeln!(
+        stdout,
+        "fake robot on {} (schema {schema:#018x}, {joints} joints); Ctrl-C or {} s to stop",
+        robot.addr, a.duration
+    );
+    let stop = crate::drive::stop_flag();
+    let end = std::time::Instant::now() + std::time::Duration::from_secs_f64(a.duration.max(0.0));
+    while std::time::Instant::now() < end && !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let st = &robot.stats;
+    use std::sync::atomic::Ordering::Relaxed;
+    let _ = writeln!(
+        stdout,
+        "commands {}, dropped {}, rejected {}, watchdog trips {}",
+        st.commands.load(Relaxed),
+        st.dropped.load(Relaxed),
+        st.rejected.load(Relaxed),
+        st.watchdog_trips.load(Relaxed)
+    );
+    robot.stop();
+    0
 }

@@ -47,6 +47,10 @@ pub trait Hardware {
     /// Sends safe commands after a fault; best effort, never blocks for long.
     fn safe_stop(&mut self, commands: &[f64]);
     fn deactivate(&mut self) {}
+    /// Backend counters for the run report (e.g. frames sent, lost, rejected).
+    fn status(&self) -> String {
+        String::new()
+    }
     /// Lockstep backends (simulators) advance their clock by `dt` here; real robots ignore it.
     fn advance(&mut self, dt: f64) {
         let _ = dt;

@@ -10,8 +10,10 @@ pub mod hal;
 pub mod math;
 pub mod mock;
 pub mod port;
+pub mod replay;
 pub mod run;
 pub mod suggest;
+pub mod udp;
 
 pub use circuit::{Circuit, PortInfo, PortKind, StepError};
 pub use port::{CommandMode, PortMeta, SafePolicy, schema_hash};

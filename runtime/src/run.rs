@@ -162,7 +162,7 @@ impl Counters {
         for (i, &c) in self.hist.iter().enumerate() {
             acc += u64::from(c);
             if acc >= want {
-                return Duration::from_micros(i as u64 + 1);
+                return Duration::from_micros(i as u64 + 1).min(self.max_loop);
             }
         }
         self.max_loop
@@ -179,6 +179,8 @@ pub struct Report {
     pub p99_loop: Duration,
     pub max_loop: Duration,
     pub fault: Option<Fault>,
+    /// The backend's own counters.
+    pub backend: String,
 }
 
 impl std::fmt::Display for Report {
@@ -193,6 +195,9 @@ impl std::fmt::Display for Report {
             self.p99_loop.as_micros(),
             self.max_loop.as_micros()
         )?;
+        if !self.backend.is_empty() {
+            writeln!(f, "{}", self.backend)?;
+        }
         match &self.fault {
             Some(fault) => writeln!(f, "fault        {fault}; safe state latched"),
             None => writeln!(f, "fault        none"),
@@ -274,8 +279,8 @@ impl<'a> Runner<'a> {
         self.counters.consecutive_overruns = 0;
     }
 
-    /// Latches `fault` and writes every command port's safe policy.
-    fn enter_safe(&mut self, fault: Fault) {
+    /// Writes every command port's safe policy (the lifecycle's safe stop).
+    fn write_safe(&mut self) {
         for (j, p) in self.out_ports.iter().enumerate() {
             let v = match p.meta.safe {
                 SafePolicy::Hold => self.last_good[j],
@@ -288,6 +293,11 @@ impl<'a> Runner<'a> {
             self.commands[j] = self.binding.outputs[j].to_raw(v);
         }
         self.hw.safe_stop(&self.commands);
+    }
+
+    /// Latches `fault` and writes every command port's safe policy.
+    fn enter_safe(&mut self, fault: Fault) {
+        self.write_safe();
         if self.latched.is_none() {
             self.latched = Some(fault);
         }
@@ -446,6 +456,10 @@ impl<'a> Runner<'a> {
                 k += 1;
             }
         }
+        // However the run ended (duration, stop request, fault), leave the robot safe.
+        if fault.is_none() {
+            self.write_safe();
+        }
         let elapsed = start.elapsed();
         let secs = if self.cfg.lockstep {
             self.counters.ticks as f64 * period.as_secs_f64()
@@ -464,6 +478,7 @@ impl<'a> Runner<'a> {
             p99_loop: self.counters.p99_loop(),
             max_loop: self.counters.max_loop,
             fault,
+            backend: self.hw.status(),
         }
     }
 }
