@@ -487,18 +487,19 @@ fn a_killed_robot_leads_to_a_safe_stop_not_a_hang() {
 
 #[test]
 fn spinal_drive_runs_against_the_fake_udp_robot() {
-    let circuit_path = "circuits/neurons/hysteresis.circuit";
-    // The fake robot serves a 1-joint mock; the hysteresis unit reads j0/position, commands j0/effort.
-    let layout_c = crate::support::compile(circuit_path);
-    let layout = spinal_compiler::layout::Layout::new(&layout_c.checked, &[]);
+    // The library Matsuoka oscillator on three mock joints behind the UDP protocol.
+    let circuit_path = "circuits/neurons/matsuoka.circuit";
+    let compiled = crate::support::compile(circuit_path);
+    let layout = spinal_compiler::layout::Layout::new(&compiled.checked, &[]);
     let schema = spinal_runtime::schema_hash(&layout.inputs, &layout.outputs);
+    // Resources of MockRobot::new(3, _): j{k}/position = 3k, velocity = 3k+1, effort = 3k+2.
     let robot = FakeRobot::spawn(
         "127.0.0.1:0",
         schema,
-        1,
+        3,
         5.0,
-        vec![0],
-        vec![2],
+        vec![0, 3],
+        vec![2, 5, 8],
         FakeOptions::default(),
     )
     .unwrap();
@@ -508,7 +509,12 @@ fn spinal_drive_runs_against_the_fake_udp_robot() {
     std::fs::write(
         &manifest,
         format!(
-            "backend = \"udp\"\n[udp]\nrobot = \"{}\"\nmock_joints = 1\ntimeout_us = 50000\n[[bind]]\nport = \"s\"\nresource = \"j0/position\"\n[[bind]]\nport = \"o\"\nresource = \"j0/effort\"\n",
+            "backend = \"udp\"\n[udp]\nrobot = \"{}\"\nmock_joints = 3\ntimeout_us = 50000\n\
+             [[bind]]\nport = \"feed_e\"\nresource = \"j0/position\"\n\
+             [[bind]]\nport = \"feed_f\"\nresource = \"j1/position\"\n\
+             [[bind]]\nport = \"y_e\"\nresource = \"j0/effort\"\n\
+             [[bind]]\nport = \"y_f\"\nresource = \"j1/effort\"\n\
+             [[bind]]\nport = \"torque\"\nresource = \"j2/effort\"\n",
             robot.addr
         ),
     )
@@ -530,8 +536,19 @@ fn spinal_drive_runs_against_the_fake_udp_robot() {
         "{out}"
     );
     assert!(
-        out.contains("rate ") && out.contains("Hz achieved"),
+        out.contains("rate ")
+            && out.contains("Hz achieved")
+            && out.contains("overruns")
+            && out.contains("p99"),
         "{out}"
+    );
+    assert_eq!(
+        robot
+            .stats
+            .commands
+            .load(std::sync::atomic::Ordering::Relaxed),
+        51,
+        "50 ticks and the safe stop"
     );
     robot.stop();
     let _ = std::fs::remove_dir_all(&dir);
@@ -613,4 +630,23 @@ fn the_record_is_complete_up_to_the_fault() {
         "only finite values were recorded as sent"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn invalid_default_replaces_bad_readings_instead_of_faulting() {
+    let src = "circuit Soft {
+        input theta = 0.25 { unit \"rad\", range -3..3, stale 0.005, invalid default }
+        output torque = theta { unit \"N*m\", limit -4..4, mode effort } }";
+    let mut c = circuit(src);
+    let mut hw = MockRobot::new(1, 5.0);
+    hw.keep_history = true;
+    hw.faults.nan_after = Some(10);
+    let report = run(c.as_mut(), &mut hw, lockstep(30));
+    assert!(report.fault.is_none(), "{report}");
+    assert_eq!(report.input_defaults, 20);
+    assert!(
+        hw.written[10..].iter().all(|w| w[0] == 0.25),
+        "the default 0.25 was used: {:?}",
+        &hw.written[10..]
+    );
 }

@@ -792,6 +792,9 @@ pub fn port_table(
             if let Some(t) = m.stale_s {
                 let _ = write!(s, "  stale {t}s");
             }
+            if m.default_on_invalid {
+                let _ = write!(s, "  invalid default");
+            }
             if let Some(r) = m.slew_per_s {
                 let _ = write!(s, "  slew {r}/s");
             }

@@ -59,6 +59,9 @@ pub struct PortMeta {
     pub stale_s: Option<f64>,
     /// Outputs: largest change per second.
     pub slew_per_s: Option<f64>,
+    /// Inputs: a non-finite, implausible or stale value is replaced by the port's default
+    /// (counted) instead of tripping the safe state.
+    pub default_on_invalid: bool,
 }
 
 /// Identifies a circuit's port layout: names, kinds and units of inputs then outputs, in order

@@ -130,6 +130,8 @@ const HIST_BUCKETS: usize = 20_000;
 #[derive(Clone, Debug)]
 pub struct Counters {
     pub ticks: u64,
+    /// Input readings replaced by their port's default (`invalid default`).
+    pub input_defaults: u64,
     pub overruns: u64,
     pub consecutive_overruns: u32,
     pub max_loop: Duration,
@@ -140,6 +142,7 @@ impl Counters {
     fn new() -> Counters {
         Counters {
             ticks: 0,
+            input_defaults: 0,
             overruns: 0,
             consecutive_overruns: 0,
             max_loop: Duration::ZERO,
@@ -178,6 +181,7 @@ pub struct Report {
     pub achieved_hz: f64,
     pub p99_loop: Duration,
     pub max_loop: Duration,
+    pub input_defaults: u64,
     pub fault: Option<Fault>,
     /// The backend's own counters.
     pub backend: String,
@@ -195,6 +199,13 @@ impl std::fmt::Display for Report {
             self.p99_loop.as_micros(),
             self.max_loop.as_micros()
         )?;
+        if self.input_defaults > 0 {
+            writeln!(
+                f,
+                "defaults     {} invalid input readings replaced by their default",
+                self.input_defaults
+            )?;
+        }
         if !self.backend.is_empty() {
             writeln!(f, "{}", self.backend)?;
         }
@@ -328,37 +339,48 @@ impl<'a> Runner<'a> {
             return Err(Fault::Hardware { tick, message: e.0 });
         }
         for (i, p) in self.in_ports.iter().enumerate() {
-            if self.fresh[i] || tick == 0 {
+            let v = self.binding.inputs[i].to_port(self.raw_in[i]);
+            let problem = if self.fresh[i] || tick == 0 {
                 self.last_fresh_t[i] = t;
-            } else if let Some(limit) = p.meta.stale_s {
+                None
+            } else {
                 let age = t - self.last_fresh_t[i];
-                if age > limit {
-                    return Err(Fault::Stale {
+                p.meta
+                    .stale_s
+                    .filter(|&limit| age > limit)
+                    .map(|_| Fault::Stale {
                         port: p.name.clone(),
                         tick,
                         age_s: age,
-                    });
-                }
-            }
-            let v = self.binding.inputs[i].to_port(self.raw_in[i]);
-            if !v.is_finite() {
-                return Err(Fault::NonFiniteInput {
-                    port: p.name.clone(),
-                    tick,
-                    value: v,
-                });
-            }
-            if let Some((lo, hi)) = p.meta.range {
-                if v < lo || v > hi {
-                    return Err(Fault::Implausible {
+                    })
+            };
+            let problem = problem.or_else(|| {
+                if !v.is_finite() {
+                    Some(Fault::NonFiniteInput {
                         port: p.name.clone(),
                         tick,
                         value: v,
-                        range: (lo, hi),
-                    });
+                    })
+                } else {
+                    p.meta
+                        .range
+                        .filter(|&(lo, hi)| v < lo || v > hi)
+                        .map(|range| Fault::Implausible {
+                            port: p.name.clone(),
+                            tick,
+                            value: v,
+                            range,
+                        })
                 }
+            });
+            match problem {
+                None => self.inputs[i] = v,
+                Some(_) if p.meta.default_on_invalid => {
+                    self.inputs[i] = p.default;
+                    self.counters.input_defaults += 1;
+                }
+                Some(f) => return Err(f),
             }
-            self.inputs[i] = v;
         }
         self.circuit.step(&self.inputs, &mut self.outputs);
         for (j, p) in self.out_ports.iter().enumerate() {
@@ -477,6 +499,7 @@ impl<'a> Runner<'a> {
             },
             p99_loop: self.counters.p99_loop(),
             max_loop: self.counters.max_loop,
+            input_defaults: self.counters.input_defaults,
             fault,
             backend: self.hw.status(),
         }

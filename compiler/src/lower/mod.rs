@@ -714,7 +714,7 @@ impl<'a> Lowerer<'a> {
         use spinal_runtime::{CommandMode, PortMeta, SafePolicy};
         let mut m = PortMeta::default();
         let keys: &[&str] = if is_input {
-            &["unit", "quantity", "range", "stale"]
+            &["unit", "quantity", "range", "stale", "invalid"]
         } else {
             &["unit", "quantity", "limit", "mode", "safe", "slew"]
         };
@@ -800,6 +800,21 @@ impl<'a> Lowerer<'a> {
                         self,
                         format!("unknown command mode `{}`", p.segments[0].name.name),
                         "valid modes: position, velocity, effort",
+                    ),
+                },
+                (
+                    "invalid",
+                    ast::MetaValue::Expr(ast::Expr {
+                        kind: ast::ExprKind::Path(p),
+                        ..
+                    }),
+                ) if p.segments.len() == 1 => match p.segments[0].name.name.as_str() {
+                    "default" => m.default_on_invalid = true,
+                    "fault" => m.default_on_invalid = false,
+                    other => bad(
+                        self,
+                        format!("`invalid` is `fault` or `default`, not `{other}`"),
+                        "`invalid default` replaces bad readings by the default",
                     ),
                 },
                 ("safe", ast::MetaValue::Expr(e)) => match &e.kind {
