@@ -819,15 +819,8 @@ fn drive_cmd(
     if !(a.duration.is_finite() && a.duration > 0.0) {
         return usage(stderr, "`--duration` must be a positive number of seconds");
     }
-    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+    let Some((compiled, manifest)) = load_drive(&a.circuit, &a.binding, loader, stderr) else {
         return 1;
-    };
-    let manifest = match crate::drive::read_manifest(&a.binding) {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
     };
     let schema = {
         let layout = Layout::new(&compiled.checked, &[]);
@@ -896,15 +889,8 @@ fn fake_robot_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+    let Some((compiled, manifest)) = load_drive(&a.circuit, &a.binding, loader, stderr) else {
         return 1;
-    };
-    let manifest = match crate::drive::read_manifest(&a.binding) {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
     };
     let Some(joints) = manifest.udp.as_ref().and_then(|u| u.mock_joints) else {
         return usage(
@@ -970,4 +956,21 @@ fn fake_robot_cmd(
     );
     robot.stop();
     0
+}
+
+/// The circuit and the binding manifest of `drive` and `fake-robot` (errors already printed).
+fn load_drive(
+    circuit: &Path,
+    binding: &Path,
+    loader: &mut dyn Loader,
+    stderr: &mut dyn Write,
+) -> Option<(Compiled, crate::drive::Manifest)> {
+    let compiled = compile_or_report(circuit, loader, &Options::default(), stderr)?;
+    match crate::drive::read_manifest(binding) {
+        Ok(m) => Some((compiled, m)),
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            None
+        }
+    }
 }

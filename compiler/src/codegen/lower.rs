@@ -1003,77 +1003,61 @@ pub(super) fn emit_step(
             .iter()
             .map(|&(slot, rhs)| (slot, em.value(rhs)))
             .collect();
+        // Only Runge–Kutta phases reach here (Euler phases took the early-store path above).
         if !odes.is_empty() {
-            match ir.integrator {
-                Integrator::Euler => {
-                    for o in &odes {
-                        let x = em.load_cached(0, o.slot);
-                        let r = em.value(o.rhs);
-                        let k = em.load(params, n_params + em.hoisted.euler[&o.coef], true);
-                        let inc = em.b.ins().fmul(k, r);
-                        let new = em.b.ins().fadd(x, inc);
-                        em.names
-                            .push((new, format!("{} (euler)", slot_name(layout, o.slot))));
-                        pending.push((o.slot, new));
-                    }
+            let half = em.load(params, n_params + em.hoisted.rk_half.unwrap_or(0), true);
+            let sixth = em.load(params, n_params + em.hoisted.rk_sixth.unwrap_or(0), true);
+            let x0: Vec<Value> = odes.iter().map(|o| em.load(state, o.slot, false)).collect();
+            let coefs: Vec<Option<Value>> =
+                odes.iter().map(|o| o.coef.map(|c| em.value(c))).collect();
+            let deriv = |em: &mut Emitter<'_, '_>, i: usize, o: &OdeRef| {
+                let r = em.value(o.rhs);
+                match coefs[i] {
+                    Some(c) => em.b.ins().fdiv(r, c),
+                    None => r,
                 }
-                Integrator::Rk4 => {
-                    let half = em.load(params, n_params + em.hoisted.rk_half.unwrap_or(0), true);
-                    let sixth = em.load(params, n_params + em.hoisted.rk_sixth.unwrap_or(0), true);
-                    let x0: Vec<Value> =
-                        odes.iter().map(|o| em.load(state, o.slot, false)).collect();
-                    let coefs: Vec<Option<Value>> =
-                        odes.iter().map(|o| o.coef.map(|c| em.value(c))).collect();
-                    let deriv = |em: &mut Emitter<'_, '_>, i: usize, o: &OdeRef| {
-                        let r = em.value(o.rhs);
-                        match coefs[i] {
-                            Some(c) => em.b.ins().fdiv(r, c),
-                            None => r,
-                        }
-                    };
-                    let mut ks: Vec<[Value; 4]> = Vec::new();
-                    let k1: Vec<Value> = odes
-                        .iter()
-                        .enumerate()
-                        .map(|(i, o)| deriv(em, i, o))
-                        .collect();
-                    for &k in &k1 {
-                        ks.push([k, k, k, k]);
-                    }
-                    for stage in 1..4 {
-                        let (h, c) = if stage == 3 { (dt, 1.0) } else { (half, 0.5) };
-                        let mut ov = HashMap::new();
-                        for (i, o) in odes.iter().enumerate() {
-                            let inc = em.b.ins().fmul(h, ks[i][stage - 1]);
-                            ov.insert(o.slot, em.b.ins().fadd(x0[i], inc));
-                        }
-                        em.clear();
-                        em.overrides = ov;
-                        let cst = em.f(c);
-                        let cdt = em.b.ins().fmul(cst, dt);
-                        em.time = em.b.ins().fadd(t0, cdt);
-                        em.eval_roots(&ode_roots);
-                        for (i, o) in odes.iter().enumerate() {
-                            ks[i][stage] = deriv(em, i, o);
-                        }
-                    }
-                    em.overrides.clear();
-                    em.time = t0;
-                    for (i, o) in odes.iter().enumerate() {
-                        let [k1, k2, k3, k4] = ks[i];
-                        let two = em.f(2.0);
-                        let a = em.b.ins().fmul(two, k2);
-                        let s1 = em.b.ins().fadd(k1, a);
-                        let b3 = em.b.ins().fmul(two, k3);
-                        let s2 = em.b.ins().fadd(s1, b3);
-                        let s3 = em.b.ins().fadd(s2, k4);
-                        let inc = em.b.ins().fmul(sixth, s3);
-                        let new = em.b.ins().fadd(x0[i], inc);
-                        em.names
-                            .push((new, format!("{} (rk4)", slot_name(layout, o.slot))));
-                        pending.push((o.slot, new));
-                    }
+            };
+            let mut ks: Vec<[Value; 4]> = Vec::new();
+            let k1: Vec<Value> = odes
+                .iter()
+                .enumerate()
+                .map(|(i, o)| deriv(em, i, o))
+                .collect();
+            for &k in &k1 {
+                ks.push([k, k, k, k]);
+            }
+            for stage in 1..4 {
+                let (h, c) = if stage == 3 { (dt, 1.0) } else { (half, 0.5) };
+                let mut ov = HashMap::new();
+                for (i, o) in odes.iter().enumerate() {
+                    let inc = em.b.ins().fmul(h, ks[i][stage - 1]);
+                    ov.insert(o.slot, em.b.ins().fadd(x0[i], inc));
                 }
+                em.clear();
+                em.overrides = ov;
+                let cst = em.f(c);
+                let cdt = em.b.ins().fmul(cst, dt);
+                em.time = em.b.ins().fadd(t0, cdt);
+                em.eval_roots(&ode_roots);
+                for (i, o) in odes.iter().enumerate() {
+                    ks[i][stage] = deriv(em, i, o);
+                }
+            }
+            em.overrides.clear();
+            em.time = t0;
+            for (i, o) in odes.iter().enumerate() {
+                let [k1, k2, k3, k4] = ks[i];
+                let two = em.f(2.0);
+                let a = em.b.ins().fmul(two, k2);
+                let s1 = em.b.ins().fadd(k1, a);
+                let b3 = em.b.ins().fmul(two, k3);
+                let s2 = em.b.ins().fadd(s1, b3);
+                let s3 = em.b.ins().fadd(s2, k4);
+                let inc = em.b.ins().fmul(sixth, s3);
+                let new = em.b.ins().fadd(x0[i], inc);
+                em.names
+                    .push((new, format!("{} (rk4)", slot_name(layout, o.slot))));
+                pending.push((o.slot, new));
             }
         }
         for (slot, v) in pending {
