@@ -20,7 +20,7 @@ use crate::trace::{self, InputPlan};
 #[command(
     name = "spinal",
     version,
-    about = "Neural locomotion circuits: check, run and compile .circuit files"
+    about = "Neural locomotion controllers: check, run, JIT-compile, test and drive .circuit files"
 )]
 struct Cli {
     #[command(subcommand)]

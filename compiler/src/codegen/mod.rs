@@ -391,7 +391,10 @@ impl JitCircuit {
     /// read results with [`Self::outputs_buf`].
     #[inline]
     pub fn step_in_place(&mut self) {
-        // SAFETY: as in `Circuit::step`: all four buffers have the compiled-for lengths.
+        // SAFETY: every buffer has the length the code was compiled for: `state` has
+        // `layout.n_state` slots plus the loop scratch, `inputs` one per input, `outputs` one per
+        // output and probe, `params` the parameters plus the hoisted slots. The code only
+        // indexes within these (delay positions are clamped to the buffer) and keeps no pointer.
         unsafe {
             (self.code.step)(
                 self.state.as_mut_ptr(),
@@ -477,23 +480,14 @@ impl CircuitTrait for JitCircuit {
         }
         let n_in = self.inputs.len().min(inputs.len());
         self.inputs[..n_in].copy_from_slice(&inputs[..n_in]);
-        // SAFETY: every buffer has the length the code was compiled for: `state` has
-        // `layout.n_state` slots, `inputs` one per input, `outputs` one per output and probe,
-        // `params` the parameters plus the hoisted slots. The code only indexes within these
-        // (delay positions are clamped to the buffer), and does not retain the pointers.
-        unsafe {
-            (self.code.step)(
-                self.state.as_mut_ptr(),
-                self.inputs.as_ptr(),
-                self.outputs.as_mut_ptr(),
-                self.params.as_ptr(),
-            );
-        }
+        self.step_in_place();
         let n_out = outputs.len().min(self.outputs.len());
         outputs[..n_out].copy_from_slice(&self.outputs[..n_out]);
     }
     fn check_finite(&self) -> Result<(), StepError> {
-        match self.state.iter().position(|v| !v.is_finite()) {
+        // Only the layout's slots: the loop scratch after them mirrors committed states.
+        let n = self.layout.n_state;
+        match self.state[..n].iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => Err(StepError {
                 variable: self.layout.slot_names[i].clone(),
