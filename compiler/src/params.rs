@@ -10,6 +10,12 @@ use crate::ops;
 /// Evaluates a static expression (constants and parameters only) without recursion.
 /// `scratch` must have one slot per expression; it is reused between calls.
 pub fn eval_static(ir: &Circuit, root: ExprId, params: &[f64], scratch: &mut Vec<f64>) -> f64 {
+    // Most defaults and initial values are a constant or one parameter.
+    match ir.exprs[root].kind {
+        ExprKind::Const(v) => return v,
+        ExprKind::Param(p) => return params.get(p.index()).copied().unwrap_or(f64::NAN),
+        _ => {}
+    }
     if scratch.len() < ir.exprs.len() {
         scratch.resize(ir.exprs.len(), 0.0);
     }

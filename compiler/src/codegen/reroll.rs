@@ -97,8 +97,12 @@ fn signature(ir: &Circuit, a: &NodeArray, k: u32, root: ExprId) -> Option<Vec<To
             _ => Token::Kind(op_code(kind)),
         };
         out.push(t);
-        let ops: Vec<ExprId> = ir.operands(e).collect();
-        stack.extend(ops.into_iter().rev());
+        // Operands in reverse so that they pop in order (at most three; no allocation).
+        let mut ops = [None; 3];
+        for (slot, o) in ops.iter_mut().zip(ir.operands(e)) {
+            *slot = Some(o);
+        }
+        stack.extend(ops.into_iter().rev().flatten());
     }
     Some(out)
 }

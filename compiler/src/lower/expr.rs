@@ -478,7 +478,11 @@ impl<'a> Lowerer<'a> {
                 };
                 let inst = insts[i];
                 let (Some(port), 2) = (p.segments.get(1), p.segments.len()) else {
-                    let outs: Vec<String> = self.instances[inst].outputs.keys().cloned().collect();
+                    let outs: Vec<String> = self.instances[inst]
+                        .outputs
+                        .keys()
+                        .map(|k| k.to_string())
+                        .collect();
                     let mut d = Diagnostic::error(
                         Code::NotIndexable,
                         format!(
@@ -505,8 +509,8 @@ impl<'a> Lowerer<'a> {
                 let info = &self.instances[inst];
                 let found = info
                     .outputs
-                    .get(&port.name.name)
-                    .or_else(|| info.inputs.get(&port.name.name))
+                    .get(port.name.name.as_str())
+                    .or_else(|| info.inputs.get(port.name.name.as_str()))
                     .copied();
                 match found {
                     Some((v, ty)) => {
@@ -515,8 +519,9 @@ impl<'a> Lowerer<'a> {
                         self.typed(ExprKind::Value(v), ty, span)
                     }
                     None => {
-                        let circuit = info.circuit.clone();
-                        let outs: Vec<String> = info.outputs.keys().cloned().collect();
+                        let circuit = info.circuit.to_string();
+                        let outs: Vec<String> =
+                            info.outputs.keys().map(|k| k.to_string()).collect();
                         let mut d = Diagnostic::error(
                             Code::UnknownPort,
                             format!("circuit `{circuit}` has no output `{}`", port.name.name),

@@ -82,12 +82,12 @@ pub fn lower(
 }
 
 /// What a parent can see of a child instance: its ports and parameters.
-pub(crate) struct InstanceInfo {
-    pub circuit: String,
-    pub inputs: BTreeMap<String, (ValueId, Ty)>,
-    pub outputs: BTreeMap<String, (ValueId, Ty)>,
+pub(crate) struct InstanceInfo<'a> {
+    pub circuit: &'a str,
+    pub inputs: BTreeMap<&'a str, (ValueId, Ty)>,
+    pub outputs: BTreeMap<&'a str, (ValueId, Ty)>,
     /// Span of the wiring that set each input, to report double wiring.
-    pub wired: HashMap<String, Span>,
+    pub wired: HashMap<&'a str, Span>,
 }
 
 pub(crate) struct Lowerer<'a> {
@@ -97,7 +97,7 @@ pub(crate) struct Lowerer<'a> {
     diags: Vec<Diagnostic>,
     /// Instantiation chain, for recursion errors: (circuit name, span of the `node` declaration).
     stack: Vec<(String, Span)>,
-    instances: Vec<InstanceInfo>,
+    instances: Vec<InstanceInfo<'a>>,
     too_big: bool,
 }
 
@@ -109,7 +109,7 @@ pub(crate) struct Typed {
 }
 
 /// A parameter override given at a `node` declaration, lowered in the parent.
-type Overrides = BTreeMap<String, (Typed, Span)>;
+type Overrides<'a> = BTreeMap<&'a str, (Typed, Span)>;
 
 impl<'a> Lowerer<'a> {
     pub(crate) fn error(&mut self, d: Diagnostic) {
@@ -232,7 +232,7 @@ impl<'a> Lowerer<'a> {
         file: usize,
         circuit: &'a ast::Circuit,
         prefix: String,
-        overrides: Overrides,
+        overrides: Overrides<'a>,
         decl_span: Option<Span>,
     ) -> usize {
         let is_root = decl_span.is_none();
@@ -243,7 +243,7 @@ impl<'a> Lowerer<'a> {
         ));
         let info = self.instances.len();
         self.instances.push(InstanceInfo {
-            circuit: circuit.name.name.clone(),
+            circuit: circuit.name.name.as_str(),
             inputs: BTreeMap::new(),
             outputs: BTreeMap::new(),
             wired: HashMap::new(),
@@ -259,7 +259,7 @@ impl<'a> Lowerer<'a> {
         }
         // Overrides for parameters the child does not declare.
         for (name, (_, span)) in &overrides {
-            if !matches!(fr.syms.get(name.as_str()), Some((Sym::Param { .. }, _))) {
+            if !matches!(fr.syms.get(*name), Some((Sym::Param { .. }, _))) {
                 let params = fr.names_where(|s| matches!(s, Sym::Param { .. }));
                 let mut d = Diagnostic::error(
                     Code::UnknownParam,
@@ -386,7 +386,7 @@ impl<'a> Lowerer<'a> {
                     let v = self.new_value(fr, &name.name, ty, ValueKind::NodeInput, name.span);
                     self.instances[info]
                         .inputs
-                        .insert(name.name.clone(), (v, ty));
+                        .insert(name.name.as_str(), (v, ty));
                     self.declare_name(
                         fr,
                         name,
@@ -415,7 +415,7 @@ impl<'a> Lowerer<'a> {
                 ) {
                     self.instances[info]
                         .outputs
-                        .insert(name.name.clone(), (v, Ty::Num));
+                        .insert(name.name.as_str(), (v, Ty::Num));
                     if fr.is_root {
                         self.ir.outputs.push(ir::Output {
                             name: name.name.clone(),
@@ -664,7 +664,7 @@ impl<'a> Lowerer<'a> {
             if let Some(v) = var {
                 fr.loops.push((v.name.as_str(), i as f64));
             }
-            let mut ov = Overrides::new();
+            let mut ov: Overrides<'a> = Overrides::new();
             for a in args {
                 let t = self.expr(fr, &a.value);
                 if t.ty.is_some() && !self.ir.exprs[t.id].is_static {
@@ -673,7 +673,7 @@ impl<'a> Lowerer<'a> {
                 if t.ty == Some(Ty::Bool) {
                     self.error(type_error(a.value.span, Ty::Num, Ty::Bool, "a parameter"));
                 }
-                if ov.insert(a.name.name.clone(), (t, a.name.span)).is_some() {
+                if ov.insert(a.name.name.as_str(), (t, a.name.span)).is_some() {
                     self.error(Diagnostic::error(
                         Code::DuplicateName,
                         format!("parameter `{}` is overridden twice", a.name.name),
@@ -889,7 +889,7 @@ impl<'a> Lowerer<'a> {
         &mut self,
         fr: &mut Frame<'a>,
         stmt: &'a ast::Stmt,
-        overrides: &Overrides,
+        overrides: &Overrides<'a>,
         info: usize,
         phase: u32,
     ) {
@@ -972,7 +972,7 @@ impl<'a> Lowerer<'a> {
                     let ty = t.ty.unwrap_or(Ty::Num);
                     self.ir.values[ids[0]].expr = Some(t.id);
                     self.ir.values[ids[0]].ty = ty;
-                    if let Some(o) = self.instances[info].outputs.get_mut(&name.name) {
+                    if let Some(o) = self.instances[info].outputs.get_mut(name.name.as_str()) {
                         o.1 = ty;
                     }
                     if let Some(Sym::Value { ty: sty, .. }) =
@@ -1107,12 +1107,12 @@ impl<'a> Lowerer<'a> {
         fr: &mut Frame<'a>,
         name: &ast::Ident,
         init: &'a ast::ParamInit,
-        overrides: &Overrides,
+        overrides: &Overrides<'a>,
     ) {
         let Some((Sym::Param { shape, ids }, _)) = fr.syms.get(name.name.as_str()).cloned() else {
             return;
         };
-        if let Some((t, span)) = overrides.get(&name.name) {
+        if let Some((t, span)) = overrides.get(name.name.as_str()) {
             if ids.len() != 1 {
                 self.error(
                     Diagnostic::error(
@@ -1455,12 +1455,12 @@ impl<'a> Lowerer<'a> {
             return;
         }
         let port = &target.segments[1].name;
-        let found = self.instances[inst].inputs.get(&port.name).copied();
+        let found = self.instances[inst].inputs.get(port.name.as_str()).copied();
         let Some((vid, ty)) = found else {
             let info = &self.instances[inst];
-            let is_output = info.outputs.contains_key(&port.name);
-            let names: Vec<String> = info.inputs.keys().cloned().collect();
-            let circuit = info.circuit.clone();
+            let is_output = info.outputs.contains_key(port.name.as_str());
+            let names: Vec<String> = info.inputs.keys().map(|k| k.to_string()).collect();
+            let circuit = info.circuit.to_string();
             let mut d = if is_output {
                 Diagnostic::error(
                     Code::NotAnInput,
@@ -1488,7 +1488,7 @@ impl<'a> Lowerer<'a> {
         };
         let t = self.expr(fr, value);
         self.expect_ty(t, ty, value.span, "the wired value");
-        if let Some(prev) = self.instances[inst].wired.get(&port.name).copied() {
+        if let Some(prev) = self.instances[inst].wired.get(port.name.as_str()).copied() {
             self.error(
                 Diagnostic::error(
                     Code::WiredTwice,
@@ -1503,7 +1503,7 @@ impl<'a> Lowerer<'a> {
         }
         self.instances[inst]
             .wired
-            .insert(port.name.clone(), target.span);
+            .insert(port.name.as_str(), target.span);
         self.ir.values[vid].expr = Some(t.id);
         self.ir.values[vid].span = target.span;
     }
