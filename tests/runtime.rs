@@ -542,14 +542,18 @@ fn spinal_drive_runs_against_the_fake_udp_robot() {
             && out.contains("p99"),
         "{out}"
     );
-    assert_eq!(
+    // The robot's thread may still be processing the last frames: wait for them, bounded.
+    let seen = || {
         robot
             .stats
             .commands
-            .load(std::sync::atomic::Ordering::Relaxed),
-        51,
-        "50 ticks and the safe stop"
-    );
+            .load(std::sync::atomic::Ordering::Relaxed)
+    };
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(2);
+    while seen() < 51 && std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert_eq!(seen(), 51, "50 ticks and the safe stop");
     robot.stop();
     let _ = std::fs::remove_dir_all(&dir);
 }
