@@ -4,7 +4,6 @@
 use spinal_compiler::codegen::JitOptions;
 use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::measure;
-use spinal_runtime::Circuit;
 
 use crate::support::compile;
 

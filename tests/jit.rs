@@ -68,11 +68,8 @@ fn states_equal(c: &Compiled, steps: usize) {
         spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default())
             .expect("jit"),
     );
-    let mut j = spinal_compiler::codegen::JitCircuit::new(
-        code,
-        Arc::new(c.checked.clone()),
-        Arc::new(layout),
-    );
+    let mut j =
+        spinal_compiler::codegen::JitCircuit::new(code, Arc::clone(&c.checked), Arc::new(layout));
     let inputs: Vec<f64> = i.inputs().iter().map(|p| p.default).collect();
     let mut o = vec![0.0; i.outputs().len()];
     for step in 1..=steps {
@@ -113,7 +110,7 @@ fn library_and_fixtures_are_bit_identical() {
         };
         let c2 = Compiled {
             sources: c.sources.clone(),
-            checked: c.checked.clone().with_integrator(other),
+            checked: std::sync::Arc::new((*c.checked).clone().with_integrator(other)),
             times: c.times,
         };
         if let Err(e) = compare(&c2, steps.min(1000), OptLevel::None) {

@@ -345,10 +345,12 @@ fn run_cmd(
     };
     let mut checked = compiled.checked;
     if let Some(m) = a.integrator {
-        checked = checked.with_integrator(match m {
-            IntegratorArg::Euler => Integrator::Euler,
-            IntegratorArg::Rk4 => Integrator::Rk4,
-        });
+        checked = std::sync::Arc::new(std::sync::Arc::unwrap_or_clone(checked).with_integrator(
+            match m {
+                IntegratorArg::Euler => Integrator::Euler,
+                IntegratorArg::Rk4 => Integrator::Rk4,
+            },
+        ));
     }
     if let Some(Emit::Ir) = a.emit {
         let _ = write!(stdout, "{}", crate::ir::display::dump(&checked));
@@ -528,7 +530,7 @@ fn bench_cmd(
     let interp_steps = (steps / 10).max(1);
     let mut jit = crate::codegen::JitCircuit::new(
         code.clone(),
-        std::sync::Arc::new(checked.clone()),
+        std::sync::Arc::clone(checked),
         std::sync::Arc::new(layout.clone()),
     );
     let mut interp = crate::interp::Interp::new(std::sync::Arc::new(crate::interp::Program::new(

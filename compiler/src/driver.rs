@@ -21,7 +21,8 @@ pub struct Options {
 #[derive(Debug)]
 pub struct Compiled {
     pub sources: SourceMap,
-    pub checked: Checked,
+    /// Shared by every instance made from it (the IR is never copied per instance).
+    pub checked: std::sync::Arc<Checked>,
     pub times: StageTimes,
 }
 
@@ -199,7 +200,7 @@ pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<C
     match checked {
         Ok(checked) => Ok(Compiled {
             sources,
-            checked,
+            checked: std::sync::Arc::new(checked),
             times,
         }),
         Err(d) => Err(Failed { sources, diags: d }),
@@ -293,7 +294,7 @@ pub fn compile_test(
         Ok(checked) => Ok(CompiledTest {
             compiled: Compiled {
                 sources,
-                checked,
+                checked: std::sync::Arc::new(checked),
                 times: StageTimes::default(),
             },
             test,

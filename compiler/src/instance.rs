@@ -20,14 +20,14 @@ pub enum Backend {
 /// The JIT reuses code compiled earlier in this process for the same sources and options.
 pub fn instantiate(
     sources: &SourceMap,
-    checked: &Checked,
+    checked: &Arc<Checked>,
     probes: &[(String, Probe)],
     backend: Backend,
 ) -> Result<Box<dyn Circuit>, CodegenError> {
     let layout = Layout::new(checked, probes);
     match backend {
         Backend::Interp => Ok(Box::new(Interp::new(Arc::new(Program::new(
-            checked.clone(),
+            Arc::clone(checked),
             layout,
         ))))),
         Backend::Jit(opts) => {
@@ -37,7 +37,7 @@ pub fn instantiate(
             let (code, _) = codegen::compile_cached(key, checked, &layout, &opts)?;
             Ok(Box::new(JitCircuit::new(
                 code,
-                Arc::new(checked.clone()),
+                Arc::clone(checked),
                 Arc::new(layout),
             )))
         }

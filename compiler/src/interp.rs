@@ -63,7 +63,7 @@ struct PhaseProgram {
 /// A compiled interpreter program, shareable between instances.
 #[derive(Debug)]
 pub struct Program {
-    checked: Checked,
+    checked: Arc<Checked>,
     layout: Layout,
     phases: Vec<PhaseProgram>,
     outputs: Vec<Instr>,
@@ -77,7 +77,7 @@ pub struct Program {
 }
 
 impl Program {
-    pub fn new(checked: Checked, layout: Layout) -> Program {
+    pub fn new(checked: Arc<Checked>, layout: Layout) -> Program {
         let ir = checked.ir();
         let mut b = Builder {
             ir,
