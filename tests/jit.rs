@@ -11,6 +11,17 @@ use spinal_runtime::Circuit;
 
 use crate::support::{compile, rel};
 
+/// A JIT instance with default options.
+fn jit_instance(c: &Compiled) -> Box<dyn Circuit> {
+    instantiate(
+        &c.sources,
+        &c.checked,
+        &[],
+        Backend::Jit(JitOptions::default()),
+    )
+    .expect("jit")
+}
+
 fn same_bits(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
@@ -132,13 +143,7 @@ fn benchmark_circuits_reproduce_the_checkpoints_through_the_jit() {
         ("so2", "circuits/bench/so2.circuit", 1_000_000),
     ] {
         let c = compile(file);
-        let mut j = instantiate(
-            &c.sources,
-            &c.checked,
-            &[],
-            Backend::Jit(JitOptions::default()),
-        )
-        .unwrap();
+        let mut j = jit_instance(&c);
         let mut out = vec![0.0; j.outputs().len()];
         let points = ck[name].as_object().unwrap();
         for step in 1..=steps {
@@ -197,13 +202,7 @@ fn compile_cache_reuses_code() {
 #[test]
 fn parameters_change_without_recompiling() {
     let c = compile("circuits/neurons/matsuoka.circuit");
-    let mut j = instantiate(
-        &c.sources,
-        &c.checked,
-        &[],
-        Backend::Jit(JitOptions::default()),
-    )
-    .unwrap();
+    let mut j = jit_instance(&c);
     let mut i = instantiate(&c.sources, &c.checked, &[], Backend::Interp).unwrap();
     let tau = j.params().iter().position(|p| p.name == "tau").unwrap();
     for v in [0.02, 0.08] {
@@ -446,16 +445,7 @@ fn node_arrays_compile_to_loops() {
 #[test]
 fn hand_written_baselines_compute_the_same_circuits() {
     use spinal_compiler::bench::native;
-    let jit = |file: &str| {
-        let c = compile(file);
-        instantiate(
-            &c.sources,
-            &c.checked,
-            &[],
-            Backend::Jit(JitOptions::default()),
-        )
-        .unwrap()
-    };
+    let jit = |file: &str| jit_instance(&compile(file));
     let mut q = jit("circuits/bench/quad4.circuit");
     let mut nq = native::Quad4::new();
     let (mut a, mut b) = ([0.0; 4], vec![0.0; 4]);

@@ -186,18 +186,22 @@ enum OptArg {
     SpeedAndSize,
 }
 
+fn jit_options(o: OptArg) -> JitOptions {
+    let opt_level = match o {
+        OptArg::None => OptLevel::None,
+        OptArg::Speed => OptLevel::Speed,
+        OptArg::SpeedAndSize => OptLevel::SpeedAndSize,
+    };
+    JitOptions {
+        opt_level,
+        ..JitOptions::default()
+    }
+}
+
 fn backend_of(b: BackendArg, o: OptArg) -> Backend {
     match b {
         BackendArg::Interp => Backend::Interp,
-        BackendArg::Jit => Backend::Jit(JitOptions {
-            opt_level: match o {
-                OptArg::None => OptLevel::None,
-                OptArg::Speed => OptLevel::Speed,
-                OptArg::SpeedAndSize => OptLevel::SpeedAndSize,
-            },
-            disasm: false,
-            no_loops: false,
-        }),
+        BackendArg::Jit => Backend::Jit(jit_options(o)),
     }
 }
 
@@ -404,10 +408,7 @@ fn run_cmd(
     }
     if let Some(emit @ (Emit::Clif | Emit::Asm)) = a.emit {
         let layout = Layout::new(&checked, &probes);
-        let mut opts = match backend_of(BackendArg::Jit, a.opt_level) {
-            Backend::Jit(o) => o,
-            Backend::Interp => JitOptions::default(),
-        };
+        let mut opts = jit_options(a.opt_level);
         opts.disasm = matches!(emit, Emit::Asm);
         return match crate::codegen::compile(&checked, &layout, &opts) {
             Ok(code) => {
@@ -508,10 +509,7 @@ fn bench_cmd(
     let front_s = t0.elapsed().as_secs_f64();
     let checked = &compiled.checked;
     let ir = checked.ir();
-    let opts = match backend_of(BackendArg::Jit, a.opt_level) {
-        Backend::Jit(o) => o,
-        Backend::Interp => JitOptions::default(),
-    };
+    let opts = jit_options(a.opt_level);
     let layout = Layout::new(checked, &[]);
     let code = match crate::codegen::compile(checked, &layout, &opts) {
         Ok(c) => std::sync::Arc::new(c),

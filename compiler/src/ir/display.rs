@@ -6,8 +6,6 @@
 
 use std::fmt::Write;
 
-use cranelift_entity::EntityRef;
-
 use super::{Circuit, ExprId, ExprKind, UnaryOp, UpdateKind};
 use crate::check::Checked;
 
@@ -178,5 +176,4 @@ fn write_expr(ir: &Circuit, e: ExprId, s: &mut String, depth: u32) {
             s.push(')');
         }
     }
-    let _ = e.index();
 }

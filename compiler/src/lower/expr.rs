@@ -420,13 +420,13 @@ impl<'a> Lowerer<'a> {
                     None => self.poison(span),
                 }
             }
-            Sym::Value { len, ids, ty, .. } => {
+            Sym::Value { len, ids, .. } => {
                 if !no_more(self, "a value") {
                     return self.poison(span);
                 }
                 match self.element_index(fr, &seg.name, &seg.indices, len) {
                     Some(i) => {
-                        let _ = ty;
+                        // The value's recorded type (outputs learn theirs when lowered).
                         let ty = self.ir.values[ids[i]].ty;
                         self.typed(ExprKind::Value(ids[i]), ty, span)
                     }
@@ -513,8 +513,7 @@ impl<'a> Lowerer<'a> {
                     .or_else(|| info.inputs.get(port.name.name.as_str()))
                     .copied();
                 match found {
-                    Some((v, ty)) => {
-                        let _ = ty;
+                    Some((v, _)) => {
                         let ty = self.ir.values[v].ty;
                         self.typed(ExprKind::Value(v), ty, span)
                     }

@@ -399,10 +399,9 @@ impl<'a> Lowerer<'a> {
                     );
                 }
             }
-            K::Output { name, value, .. } => {
+            K::Output { name, .. } => {
                 // The type is known once the expression is lowered; assume Num until then.
                 let v = self.new_value(fr, &name.name, Ty::Num, ValueKind::Output, name.span);
-                let _ = value;
                 if self.declare_name(
                     fr,
                     name,
