@@ -21,6 +21,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 fn main() {
+    mujoco_rpath();
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets it"));
     let lib = manifest.join("../circuits");
     println!("cargo::rerun-if-changed={}", lib.display());
@@ -45,4 +46,11 @@ fn main() {
     code.push_str("];\n");
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it")).join("std_lib.rs");
     std::fs::write(out, code).expect("OUT_DIR is writable");
+}
+
+/// The `spinal` binary finds MuJoCo where spinal-sim's build script put it.
+fn mujoco_rpath() {
+    if let Ok(dir) = std::env::var("DEP_SPINAL_MUJOCO_LIB_DIR") {
+        println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
+    }
 }

@@ -39,6 +39,39 @@ pub enum Command {
     /// Serve the reference robot side of the UDP protocol (mock joints) for a circuit and
     /// binding, e.g. to try `spinal drive` with `backend = "udp"` from another terminal.
     FakeRobot(FakeRobotArgs),
+    /// Run a circuit on a simulated robot (MuJoCo, lockstep) and report how it walked: distance,
+    /// speed, posture, falls, duty factors and the swing order (`--json`: one JSON line).
+    Sim(SimArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// The .circuit file (the controller)
+    pub circuit: PathBuf,
+    /// The robot file (TOML): MJCF model, rates, feet, terrains and the binding
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Simulated seconds
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// A terrain of the robot file (default: the robot file's `terrain`)
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// Set a parameter of the circuit: NAME=VALUE (repeatable)
+    #[arg(long = "set", value_name = "P=V")]
+    pub sets: Vec<String>,
+    /// Hold an input at a value from time T on (port units): PORT=VALUE@T (repeatable)
+    #[arg(long = "sensor-fault", value_name = "PORT=VALUE@T")]
+    pub sensor_faults: Vec<String>,
+    /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// End with the report as one JSON object on the last line of stdout
+    #[arg(long)]
+    pub json: bool,
+    /// Execution backend of the circuit
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    pub backend: BackendArg,
 }
 
 #[derive(clap::Args, Debug)]

@@ -217,7 +217,12 @@ pub fn parse_manifest(text: &str) -> Result<Manifest, String> {
 }
 
 pub fn entries(m: &Manifest) -> Vec<BindEntry> {
-    m.bind
+    entries_of(&m.bind)
+}
+
+/// The `[[bind]]` lines of a manifest or robot file as binding entries.
+pub fn entries_of(lines: &[BindLine]) -> Vec<BindEntry> {
+    lines
         .iter()
         .map(|b| BindEntry {
             port: b.port.clone(),

@@ -9,6 +9,8 @@ mod cmd;
 pub mod drive;
 mod fs_loader;
 pub mod fuzzing;
+pub mod robot_file;
+pub mod sim;
 pub mod std_lib;
 
 use std::ffi::OsString;
@@ -54,6 +56,7 @@ pub fn run_with(
         Command::Test(a) => cmd::test::test_cmd(a, loader, stdout, stderr),
         Command::Drive(a) => cmd::drive::drive_cmd(a, loader, stdout, stderr),
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
+        Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
     }
 }
 
@@ -107,6 +110,28 @@ pub(crate) fn split_assignment(s: &str, flag: &str) -> Result<(String, f64), Str
         return Err(format!("`{flag} {s}`: the value must be finite"));
     }
     Ok((name.trim().to_string(), v))
+}
+
+/// `--set NAME=VALUE` flags against the parameter names (index 0 is `dt`).
+pub(crate) fn param_sets(sets: &[String], names: &[String]) -> Result<Vec<(usize, f64)>, String> {
+    let mut out = Vec::new();
+    for s in sets {
+        let (name, v) = split_assignment(s, "--set")?;
+        match names.iter().position(|p| *p == name) {
+            Some(0) if v <= 0.0 => {
+                return Err(format!(
+                    "`--set {s}`: `dt` must be a positive number of seconds"
+                ));
+            }
+            Some(i) => out.push((i, v)),
+            None => {
+                let hint =
+                    spinal_compiler::suggest::hint(&name, "parameters", names).unwrap_or_default();
+                return Err(format!("`--set {s}`: no parameter `{name}`; {hint}"));
+            }
+        }
+    }
+    Ok(out)
 }
 
 pub(crate) fn usage(stderr: &mut dyn Write, msg: &str) -> i32 {

@@ -114,7 +114,15 @@ pub fn bind(
         };
         for (is_input, i, res) in targets {
             let port = if is_input { &inputs[i] } else { &outputs[i] };
-            let Some(r) = resources.iter().position(|r| r.name == res) else {
+            // A joint offers `j/position` both as a sensor and (position-controlled) as a
+            // command: an input takes the sensor, an output the command of that name.
+            let fits = |r: &Resource| (r.kind == ResourceKind::Sensor) == is_input;
+            let named = || resources.iter().position(|r| r.name == res);
+            let found = resources
+                .iter()
+                .position(|r| r.name == res && fits(r))
+                .or_else(named);
+            let Some(r) = found else {
                 errors.push(format!(
                     "port `{}`: unknown resource `{res}`; {}",
                     port.name,

@@ -38,6 +38,17 @@ pub struct RunConfig {
     pub lockstep: bool,
     /// Commands ramp from 0 to full scale over this many seconds after start (0: off).
     pub soft_start_s: f64,
+    /// Fault injection: these inputs read a fixed value from a given time on.
+    pub holds: Vec<SensorHold>,
+}
+
+/// `--sensor-fault PORT=VALUE@T`: from time `from_s` on, input `port` reads `value` (port
+/// units, after the binding's transform and before the input guard), whatever the sensor says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorHold {
+    pub port: String,
+    pub value: f64,
+    pub from_s: f64,
 }
 
 impl Default for RunConfig {
@@ -49,6 +60,7 @@ impl Default for RunConfig {
             max_consecutive_overruns: 10,
             lockstep: false,
             soft_start_s: 0.0,
+            holds: Vec::new(),
         }
     }
 }
@@ -328,6 +340,8 @@ pub struct Runner<'a> {
     sent_now: bool,
     latched: Option<Fault>,
     pub counters: Counters,
+    /// Resolved [`RunConfig::holds`]: (input index, value, from time).
+    holds: Vec<(usize, f64, f64)>,
 }
 
 impl<'a> Runner<'a> {
@@ -350,6 +364,24 @@ impl<'a> Runner<'a> {
                 "the soft start must be a finite number of seconds >= 0, not {}",
                 cfg.soft_start_s
             )));
+        }
+        let mut holds = Vec::new();
+        for h in &cfg.holds {
+            let Some(i) = circuit.inputs().iter().position(|p| p.name == h.port) else {
+                let names: Vec<&str> = circuit.inputs().iter().map(|p| p.name.as_str()).collect();
+                return Err(StartError::Config(format!(
+                    "sensor fault on `{}`: the circuit has no such input (inputs: {})",
+                    h.port,
+                    names.join(", ")
+                )));
+            };
+            if !(h.value.is_finite() && h.from_s.is_finite()) {
+                return Err(StartError::Config(format!(
+                    "sensor fault on `{}`: value and time must be finite",
+                    h.port
+                )));
+            }
+            holds.push((i, h.value, h.from_s));
         }
         let errors =
             crate::bind::check(circuit.inputs(), circuit.outputs(), hw.describe(), &binding);
@@ -394,6 +426,7 @@ impl<'a> Runner<'a> {
             out_ports,
             latched: None,
             counters: Counters::new(),
+            holds,
         })
     }
 
@@ -482,7 +515,12 @@ impl<'a> Runner<'a> {
             });
         }
         for (i, p) in self.in_ports.iter().enumerate() {
-            let v = self.binding.inputs[i].to_port(self.raw_in[i]);
+            let mut v = self.binding.inputs[i].to_port(self.raw_in[i]);
+            for &(k, value, from) in &self.holds {
+                if k == i && t >= from {
+                    v = value;
+                }
+            }
             self.received[i] = v;
             let problem = if self.fresh[i] {
                 self.last_fresh_t[i] = t;

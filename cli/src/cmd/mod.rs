@@ -6,4 +6,5 @@ pub mod check;
 pub mod drive;
 pub mod fake_robot;
 pub mod run;
+pub mod sim;
 pub mod test;

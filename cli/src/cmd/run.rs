@@ -11,7 +11,7 @@ use spinal_runtime::PortInfo;
 use spinal_runtime::port::{array_elements, array_of};
 
 use crate::args::*;
-use crate::{compile_or_report, split_assignment, usage};
+use crate::{compile_or_report, usage};
 
 pub fn run_cmd(
     a: RunArgs,
@@ -55,30 +55,10 @@ pub fn run_cmd(
     }
     let param_names: Vec<String> = ir.params.values().map(|p| p.path.clone()).collect();
     let input_names: Vec<String> = ir.inputs.values().map(|i| i.name.clone()).collect();
-    let mut sets = Vec::new();
-    for s in &a.sets {
-        let (name, v) = match split_assignment(s, "--set") {
-            Ok(x) => x,
-            Err(e) => return usage(stderr, &e),
-        };
-        match param_names.iter().position(|p| *p == name) {
-            Some(0) if v <= 0.0 => {
-                return usage(
-                    stderr,
-                    &format!("`--set {s}`: `dt` must be a positive number of seconds"),
-                );
-            }
-            Some(i) => sets.push((i, v)),
-            None => {
-                let hint = spinal_compiler::suggest::hint(&name, "parameters", &param_names)
-                    .unwrap_or_default();
-                return usage(
-                    stderr,
-                    &format!("`--set {s}`: no parameter `{name}`; {hint}"),
-                );
-            }
-        }
-    }
+    let mut sets = match crate::param_sets(&a.sets, &param_names) {
+        Ok(s) => s,
+        Err(e) => return usage(stderr, &e),
+    };
     if let Some(dt) = a.dt {
         if !(dt.is_finite() && dt > 0.0) {
             return usage(stderr, "`--dt` must be a positive number of seconds");

@@ -1,0 +1,111 @@
+//! `spinal sim CIRCUIT --robot ROBOT.toml`: a circuit on a simulated robot; see [`crate::sim`].
+use std::io::Write;
+
+use spinal_compiler::instance::instantiate;
+use spinal_compiler::pipeline::Options;
+use spinal_compiler::sources::Loader;
+use spinal_runtime::run::SensorHold;
+
+use crate::args::*;
+use crate::{compile_or_report, param_sets, usage};
+
+pub fn sim_cmd(
+    a: SimArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e6) {
+        return usage(stderr, "`--duration` must be a positive number of seconds");
+    }
+    let mut holds = Vec::new();
+    for s in &a.sensor_faults {
+        match sensor_fault(s) {
+            Ok(h) => holds.push(h),
+            Err(e) => return usage(stderr, &e),
+        }
+    }
+    let robot = match crate::robot_file::read(&a.robot) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let terrain = a.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
+    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+        return 1;
+    };
+    let mut circuit = match instantiate(
+        &compiled.sources,
+        &compiled.checked,
+        &[],
+        backend_of(a.backend, OptArg::None),
+    ) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
+    match param_sets(&a.sets, &names) {
+        Ok(sets) => sets.into_iter().for_each(|(i, v)| circuit.set_param(i, v)),
+        Err(e) => return usage(stderr, &e),
+    }
+    circuit.reset();
+    let mut file = match &a.record {
+        Some(p) => match std::fs::File::create(p) {
+            Ok(f) => Some(std::io::BufWriter::new(f)),
+            Err(e) => {
+                let _ = writeln!(stderr, "error: cannot create `{}`: {e}", p.display());
+                return 1;
+            }
+        },
+        None => None,
+    };
+    let run = crate::sim::SimRun {
+        robot: &robot,
+        robot_name: a.robot.display().to_string(),
+        terrain,
+        duration_s: a.duration,
+        holds,
+    };
+    let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
+    match crate::sim::simulate(circuit.as_mut(), run, rec, stderr) {
+        Ok(report) => {
+            let _ = write!(stdout, "{report}");
+            if a.json {
+                let _ = writeln!(stdout, "{}", report.json());
+            }
+            match (&report.fault, report.stopped) {
+                (Some(_), _) => 1,
+                (None, true) => 130,
+                (None, false) => 0,
+            }
+        }
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {}: {e}", a.robot.display());
+            1
+        }
+    }
+}
+
+/// `PORT=VALUE@T`
+fn sensor_fault(s: &str) -> Result<SensorHold, String> {
+    let bad = || format!("`--sensor-fault {s}`: expected PORT=VALUE@T, e.g. `piezo_l=0@5`");
+    let (port, rest) = s.split_once('=').ok_or_else(bad)?;
+    let (value, at) = rest.split_once('@').ok_or_else(bad)?;
+    let value: f64 = value.trim().parse().map_err(|_| bad())?;
+    let from_s: f64 = at.trim().parse().map_err(|_| bad())?;
+    if !(value.is_finite() && from_s.is_finite() && from_s >= 0.0) {
+        return Err(format!(
+            "`--sensor-fault {s}`: the value must be finite and the time a number of seconds >= 0"
+        ));
+    }
+    Ok(SensorHold {
+        port: port.trim().to_string(),
+        value,
+        from_s,
+    })
+}

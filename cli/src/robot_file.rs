@@ -1,0 +1,109 @@
+//! The robot file of `spinal sim`: the binding manifest (`[[bind]]`, as in `spinal drive`) plus
+//! the MJCF model, the physics and control rates, the feet, the fall height and the terrains.
+//!
+//! ```toml
+//! mjcf = "quadruped.xml"          # relative to this file
+//! physics_hz = 2000               # replaces the MJCF timestep
+//! control_hz = 1000               # must equal 1/dt of the circuit; a multiple of it is not
+//! torso = "torso"                 # the body the report follows
+//! feet = ["LF", "RF", "LH", "RH"] # foot geoms: contact_<foot>, duty, swing order
+//! fall_height = 0.07              # m: the torso below this is a fall
+//! terrain = "flat"                # the default of --terrain
+//! [terrains]
+//! flat = "terrain/flat.xml"
+//! [[bind]]
+//! port = "hip"
+//! resource = ["LF_hip/position", "RF_hip/position", "RH_hip/position", "LH_hip/position"]
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::drive::BindLine;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    pub mjcf: String,
+    pub physics_hz: f64,
+    pub control_hz: f64,
+    pub torso: String,
+    pub feet: Vec<String>,
+    pub fall_height: f64,
+    /// The default terrain.
+    pub terrain: String,
+    pub terrains: BTreeMap<String, String>,
+    /// Commands ramp up over this many seconds.
+    #[serde(default)]
+    pub soft_start: f64,
+    #[serde(default)]
+    pub bind: Vec<BindLine>,
+    /// The folder of the file (set by [`read`]).
+    #[serde(skip)]
+    pub base: PathBuf,
+}
+
+impl RobotFile {
+    /// Physics steps per controller tick, if the rates are usable.
+    pub fn steps_per_tick(&self) -> Result<u32, String> {
+        let (p, c) = (self.physics_hz, self.control_hz);
+        if !(p.is_finite() && p > 0.0 && c.is_finite() && c > 0.0) {
+            return Err(format!(
+                "`physics_hz` ({p}) and `control_hz` ({c}) must be positive"
+            ));
+        }
+        let k = p / c;
+        if k < 1.0 || (k - k.round()).abs() > 1e-9 * k {
+            return Err(format!(
+                "`physics_hz` ({p}) must be a whole multiple of `control_hz` ({c})"
+            ));
+        }
+        Ok(k.round() as u32)
+    }
+
+    /// The scene for `terrain`: the robot MJCF with the terrain pasted in.
+    pub fn scene(&self, terrain: &str) -> Result<String, String> {
+        let Some(t) = self.terrains.get(terrain) else {
+            let names: Vec<&str> = self.terrains.keys().map(String::as_str).collect();
+            return Err(format!(
+                "unknown terrain `{terrain}`; this robot has: {}",
+                names.join(", ")
+            ));
+        };
+        let robot = read_text(&self.base.join(&self.mjcf))?;
+        let ground = read_text(&self.base.join(t))?;
+        spinal_sim::scene::compose(&robot, &ground)
+            .map_err(|e| format!("terrain `{terrain}` on `{}`: {e}", self.mjcf))
+    }
+}
+
+fn read_text(p: &Path) -> Result<String, String> {
+    std::fs::read_to_string(p).map_err(|e| format!("cannot read `{}`: {e}", p.display()))
+}
+
+/// Reads and checks a robot file.
+pub fn read(path: &Path) -> Result<RobotFile, String> {
+    let text = read_text(path)?;
+    let mut r: RobotFile =
+        toml::from_str(&text).map_err(|e| format!("`{}`: {e}", path.display()))?;
+    r.base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let bad = |m: String| format!("`{}`: {m}", path.display());
+    r.steps_per_tick().map_err(bad)?;
+    if !r.fall_height.is_finite() {
+        return Err(bad("`fall_height` must be a finite number of metres".into()));
+    }
+    if !(r.soft_start.is_finite() && r.soft_start >= 0.0) {
+        return Err(bad(
+            "`soft_start` must be a finite number of seconds >= 0".into()
+        ));
+    }
+    if !r.terrains.contains_key(&r.terrain) {
+        return Err(bad(format!(
+            "the default `terrain = \"{}\"` is not in `[terrains]`",
+            r.terrain
+        )));
+    }
+    Ok(r)
+}

@@ -1,0 +1,283 @@
+//! `spinal sim`: a circuit on a MuJoCo robot in lockstep, with a progress line, a record file
+//! and a report of how the body moved ([`SimReport`]; `--json` prints it as one line).
+//!
+//! The record has one line per tick: `t` (after the tick's physics), the torso pose
+//! `torso_x, torso_y, torso_z, roll, pitch, yaw`, `contact_<foot>` (1/0, raw) for every foot of
+//! the robot file, then every input as received (port units) and every output as sent.
+
+use std::io::Write;
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+use spinal_runtime::Circuit;
+use spinal_runtime::bind;
+use spinal_runtime::run::{Fault, RunConfig, Runner, StartError};
+use spinal_sim::gait::{GaitRecorder, GaitReport};
+use spinal_sim::{MujocoRobot, SimOptions};
+
+use crate::robot_file::RobotFile;
+
+/// The outcome of a simulated run.
+#[derive(Clone, Debug)]
+pub struct SimReport {
+    pub robot: String,
+    pub terrain: String,
+    pub gait: GaitReport,
+    pub wall_time_s: f64,
+    pub ticks: u64,
+    pub fault: Option<Fault>,
+    pub stopped: bool,
+    pub backend: String,
+    /// Outputs recorded but bound to nothing.
+    pub monitors: Vec<String>,
+}
+
+impl SimReport {
+    pub fn real_time_factor(&self) -> f64 {
+        if self.wall_time_s > 0.0 {
+            self.gait.sim_time_s / self.wall_time_s
+        } else {
+            0.0
+        }
+    }
+
+    pub fn json(&self) -> serde_json::Value {
+        let g = &self.gait;
+        let map = |v: &[(String, f64)]| {
+            serde_json::Value::Object(
+                v.iter()
+                    .map(|(k, x)| (k.clone(), serde_json::json!(x)))
+                    .collect(),
+            )
+        };
+        serde_json::json!({
+            "robot": self.robot,
+            "terrain": self.terrain,
+            "distance_m": g.distance_m,
+            "lateral_m": g.lateral_m,
+            "mean_speed_mps": g.mean_speed_mps,
+            "min_torso_height_m": g.min_torso_height_m,
+            "max_abs_pitch_rad": g.max_abs_pitch_rad,
+            "max_abs_roll_rad": g.max_abs_roll_rad,
+            "yaw_change_rad": g.yaw_change_rad,
+            "fell": g.fell,
+            "fell_at_s": g.fell_at_s,
+            "sim_time_s": g.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "real_time_factor": self.real_time_factor(),
+            "fault": self.fault.as_ref().map(|f| f.to_string()),
+            "duty": map(&g.duty),
+            "swing_order": g.swing_order,
+            "period_s": g.period_s,
+            "phase": map(&g.phase),
+        })
+    }
+}
+
+impl std::fmt::Display for SimReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let g = &self.gait;
+        writeln!(f, "robot        {} on `{}`", self.robot, self.terrain)?;
+        writeln!(
+            f,
+            "simulated    {:.3} s in {:.3} s wall ({:.1}x real time, {} ticks)",
+            g.sim_time_s,
+            self.wall_time_s,
+            self.real_time_factor(),
+            self.ticks
+        )?;
+        writeln!(
+            f,
+            "distance     {:+.3} m forward, {:+.3} m sideways ({:.3} m/s)",
+            g.distance_m, g.lateral_m, g.mean_speed_mps
+        )?;
+        writeln!(
+            f,
+            "posture      torso height >= {:.3} m, |pitch| <= {:.3} rad, |roll| <= {:.3} rad, yaw {:+.3} rad",
+            g.min_torso_height_m, g.max_abs_pitch_rad, g.max_abs_roll_rad, g.yaw_change_rad
+        )?;
+        match g.fell_at_s {
+            Some(t) => writeln!(f, "fell         yes, at {t:.3} s")?,
+            None => writeln!(f, "fell         no")?,
+        }
+        let duty: Vec<String> = g.duty.iter().map(|(k, d)| format!("{k} {d:.2}")).collect();
+        writeln!(f, "duty         {}", duty.join(", "))?;
+        match g.period_s {
+            Some(p) => {
+                let ph: Vec<String> = g.phase.iter().map(|(k, x)| format!("{k} {x:.2}")).collect();
+                writeln!(f, "cycle        {p:.3} s; lift-off phase {}", ph.join(", "))?;
+                writeln!(f, "swing order  {}", g.swing_order.join(" "))?;
+            }
+            None => writeln!(
+                f,
+                "cycle        none (fewer than two cycles in the second half)"
+            )?,
+        }
+        if !self.backend.is_empty() {
+            writeln!(f, "backend      {}", self.backend)?;
+        }
+        if !self.monitors.is_empty() {
+            writeln!(
+                f,
+                "monitored    {} (not bound: recorded only)",
+                self.monitors.join(", ")
+            )?;
+        }
+        match &self.fault {
+            Some(fault) => writeln!(f, "fault        {fault}; safe state latched"),
+            None if self.stopped => writeln!(f, "stopped      by signal; safe state sent"),
+            None => writeln!(f, "fault        none"),
+        }
+    }
+}
+
+/// What a run needs besides the circuit.
+pub struct SimRun<'a> {
+    pub robot: &'a RobotFile,
+    pub robot_name: String,
+    pub terrain: String,
+    pub duration_s: f64,
+    pub holds: Vec<spinal_runtime::run::SensorHold>,
+}
+
+/// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
+pub fn simulate(
+    circuit: &mut dyn Circuit,
+    run: SimRun<'_>,
+    mut record: Option<&mut dyn Write>,
+    status: &mut dyn Write,
+) -> Result<SimReport, String> {
+    let r = run.robot;
+    let steps = r.steps_per_tick()?;
+    let dt = circuit.param_values().first().copied().unwrap_or(0.0);
+    let tick_s = 1.0 / r.control_hz;
+    if (dt - tick_s).abs() > 1e-12 * tick_s.max(dt) {
+        return Err(format!(
+            "the circuit steps dt = {dt} s but the robot's controller runs at {} Hz \
+             (dt = {tick_s} s); set `dt = {tick_s}` in the circuit (or `--set dt={tick_s}`)",
+            r.control_hz
+        ));
+    }
+    let xml = r.scene(&run.terrain)?;
+    let opts = SimOptions {
+        physics_dt: 1.0 / r.physics_hz,
+        steps_per_tick: steps,
+        torso: r.torso.clone(),
+        feet: r.feet.clone(),
+    };
+    let mut hw = MujocoRobot::new(&xml, &opts)?;
+    let probe = hw.probe();
+    let mut entries = crate::drive::entries_of(&r.bind);
+    // Outputs the robot file does not bind are monitored: recorded, never sent.
+    let mut monitors = Vec::new();
+    for p in circuit.outputs() {
+        let base = spinal_runtime::port::array_of(&p.name);
+        let named = |e: &bind::BindEntry| e.port == p.name || Some(e.port.as_str()) == base;
+        if !entries.iter().any(named) {
+            let res = hw.add_monitor(&p.name);
+            entries.push(bind::BindEntry::new(&p.name, &res));
+            monitors.push(p.name.clone());
+        }
+    }
+    let binding = bind::bind(
+        circuit.inputs(),
+        circuit.outputs(),
+        hw_describe(&hw),
+        &entries,
+    )
+    .map_err(binding_error)?;
+    let in_names: Vec<String> = circuit.inputs().iter().map(|p| p.name.clone()).collect();
+    let out_names: Vec<String> = circuit.outputs().iter().map(|p| p.name.clone()).collect();
+    let cfg = RunConfig {
+        rate_hz: r.control_hz,
+        max_ticks: Some((run.duration_s * r.control_hz).round().max(1.0) as u64),
+        lockstep: true,
+        soft_start_s: r.soft_start,
+        holds: run.holds,
+        ..Default::default()
+    };
+    let signals = crate::drive::signal_count();
+    let baseline = signals.load(Ordering::SeqCst);
+    let start = Instant::now();
+    let mut runner = Runner::new(circuit, &mut hw, binding, cfg).map_err(|e| match e {
+        StartError::Binding(errors) => binding_error(errors),
+        e => format!("the simulation did not start: {e}"),
+    })?;
+    if let Some(w) = record.as_mut() {
+        let mut header = String::from("t,torso_x,torso_y,torso_z,roll,pitch,yaw");
+        for f in &r.feet {
+            header.push_str(&format!(",contact_{f}"));
+        }
+        for n in in_names.iter().chain(&out_names) {
+            header.push(',');
+            header.push_str(n);
+        }
+        let _ = writeln!(w, "{header}");
+    }
+    let mut gait = GaitRecorder::new(&r.feet, r.fall_height);
+    gait.push(&probe.get());
+    let every = (r.control_hz.round() as u64).max(1);
+    let n_out = out_names.len();
+    let mut line = String::new();
+    let report = runner.run(
+        &|| signals.load(Ordering::SeqCst) != baseline,
+        &mut |tick, _t, received, sent| {
+            let body = probe.get();
+            gait.push(&body);
+            if let Some(w) = record.as_mut() {
+                use std::fmt::Write as _;
+                line.clear();
+                let [x, y, z] = body.pos;
+                let [a, b, c] = body.rpy;
+                let _ = write!(line, "{:?},{x:?},{y:?},{z:?},{a:?},{b:?},{c:?}", body.t);
+                for &k in &body.contact {
+                    line.push_str(if k { ",1" } else { ",0" });
+                }
+                for v in received {
+                    let _ = write!(line, ",{v:?}");
+                }
+                match sent {
+                    Some(sent) => sent.iter().for_each(|v| {
+                        let _ = write!(line, ",{v:?}");
+                    }),
+                    None => line.extend(std::iter::repeat_n(',', n_out)),
+                }
+                let _ = writeln!(w, "{line}");
+            }
+            if tick % every == every - 1 {
+                let _ = write!(status, "\rsim t {:.1} / {:.1} s", body.t, run.duration_s);
+                let _ = status.flush();
+            }
+        },
+    );
+    let wall = start.elapsed().as_secs_f64();
+    let _ = writeln!(status);
+    if let Some(w) = record.as_mut() {
+        let _ = w.flush();
+    }
+    Ok(SimReport {
+        robot: run.robot_name,
+        terrain: run.terrain,
+        gait: gait.finish(),
+        wall_time_s: wall,
+        ticks: report.ticks,
+        fault: report.fault,
+        stopped: report.stopped.is_some(),
+        backend: report.backend,
+        monitors,
+    })
+}
+
+fn hw_describe(hw: &MujocoRobot) -> &[spinal_runtime::hal::Resource] {
+    spinal_runtime::hal::Hardware::describe(hw)
+}
+
+fn binding_error(errors: Vec<String>) -> String {
+    let mut s =
+        String::from("the robot file's binding does not fit the circuit; nothing was started:");
+    for e in errors {
+        s.push_str("\n  - ");
+        s.push_str(&e);
+    }
+    s
+}

@@ -1,0 +1,43 @@
+//! What the simulator knows about the body that the controller does not: the torso's pose and
+//! which feet touch the ground, sampled after every controller tick for the report and record.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// The body after a tick's physics steps.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BodySample {
+    /// Simulated time (s).
+    pub t: f64,
+    /// Torso position (m), world frame.
+    pub pos: [f64; 3],
+    /// Torso roll, pitch, yaw (rad; Z-Y-X Euler angles of the world orientation).
+    pub rpy: [f64; 3],
+    /// Per foot (in the robot file's order): touching the terrain.
+    pub contact: Vec<bool>,
+    /// A torso geom touches the terrain.
+    pub torso_contact: bool,
+}
+
+/// A shared view of the latest [`BodySample`], readable while the runner owns the robot.
+#[derive(Clone, Debug, Default)]
+pub struct BodyProbe(Rc<RefCell<BodySample>>);
+
+impl BodyProbe {
+    pub fn get(&self) -> BodySample {
+        self.0.borrow().clone()
+    }
+    pub(crate) fn set(&self, s: &BodySample) {
+        self.0.borrow_mut().clone_from(s);
+    }
+}
+
+/// Roll, pitch, yaw of a unit quaternion `[w, x, y, z]` (Z-Y-X convention).
+pub fn quat_to_rpy(q: [f64; 4]) -> [f64; 3] {
+    let [w, x, y, z] = q;
+    let roll = f64::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    let s = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0);
+    let pitch = s.asin();
+    let yaw = f64::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    [roll, pitch, yaw]
+}

@@ -1,0 +1,213 @@
+//! The gait numbers of a run report, from the body sampled after every tick.
+//!
+//! Foot contact is debounced: a foot's state changes only once the raw contact has held its new
+//! value for [`DEBOUNCE_S`], and the event is dated at the start of that stretch, so a bouncing
+//! foot does not count as a step. A cycle is the time between two lift-offs of the first foot
+//! in the robot file (the reference foot).
+
+use crate::body::BodySample;
+
+/// Contact changes shorter than this are chatter (s).
+pub const DEBOUNCE_S: f64 = 0.02;
+
+/// What a run did, in the units of the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaitReport {
+    /// Forward (x) displacement of the torso (m).
+    pub distance_m: f64,
+    /// Sideways (y) displacement of the torso (m).
+    pub lateral_m: f64,
+    pub mean_speed_mps: f64,
+    pub min_torso_height_m: f64,
+    pub max_abs_pitch_rad: f64,
+    pub max_abs_roll_rad: f64,
+    pub yaw_change_rad: f64,
+    /// The torso went below the fall height or touched the terrain.
+    pub fell: bool,
+    /// When it fell (s).
+    pub fell_at_s: Option<f64>,
+    /// Per foot: the fraction of the run in contact.
+    pub duty: Vec<(String, f64)>,
+    /// The feet in order of lift-off over the last full cycle.
+    pub swing_order: Vec<String>,
+    /// Median time between lift-offs of the reference foot over the second half of the run.
+    pub period_s: Option<f64>,
+    /// Per foot: lift-off phase after the reference foot's, in cycles (0..1), a circular mean
+    /// over the second half of the run.
+    pub phase: Vec<(String, f64)>,
+    pub sim_time_s: f64,
+}
+
+/// One foot's debounced contact.
+#[derive(Clone, Debug, Default)]
+struct Foot {
+    state: bool,
+    /// The raw value differs from `state` since this time.
+    pending_since: Option<f64>,
+    contact_time: f64,
+    liftoffs: Vec<f64>,
+}
+
+/// Accumulates [`BodySample`]s (one per tick) into a [`GaitReport`].
+#[derive(Clone, Debug)]
+pub struct GaitRecorder {
+    feet: Vec<String>,
+    fall_height: f64,
+    first: Option<BodySample>,
+    last: BodySample,
+    last_t: f64,
+    yaw_unwrapped: f64,
+    min_z: f64,
+    max_pitch: f64,
+    max_roll: f64,
+    fell_at: Option<f64>,
+    state: Vec<Foot>,
+}
+
+impl GaitRecorder {
+    pub fn new(feet: &[String], fall_height: f64) -> GaitRecorder {
+        GaitRecorder {
+            feet: feet.to_vec(),
+            fall_height,
+            first: None,
+            last: BodySample::default(),
+            last_t: 0.0,
+            yaw_unwrapped: 0.0,
+            min_z: f64::INFINITY,
+            max_pitch: 0.0,
+            max_roll: 0.0,
+            fell_at: None,
+            state: vec![Foot::default(); feet.len()],
+        }
+    }
+
+    pub fn push(&mut self, s: &BodySample) {
+        let dt = match &self.first {
+            None => {
+                self.first = Some(s.clone());
+                for (f, &c) in self.state.iter_mut().zip(&s.contact) {
+                    f.state = c;
+                }
+                self.last = s.clone();
+                self.last_t = s.t;
+                0.0
+            }
+            Some(_) => s.t - self.last_t,
+        };
+        let mut dyaw = s.rpy[2] - self.last.rpy[2];
+        if dyaw > std::f64::consts::PI {
+            dyaw -= std::f64::consts::TAU;
+        } else if dyaw < -std::f64::consts::PI {
+            dyaw += std::f64::consts::TAU;
+        }
+        self.yaw_unwrapped += dyaw;
+        self.min_z = self.min_z.min(s.pos[2]);
+        self.max_pitch = self.max_pitch.max(s.rpy[1].abs());
+        self.max_roll = self.max_roll.max(s.rpy[0].abs());
+        if self.fell_at.is_none() && (s.pos[2] < self.fall_height || s.torso_contact) {
+            self.fell_at = Some(s.t);
+        }
+        for (f, &raw) in self.state.iter_mut().zip(&s.contact) {
+            if f.state {
+                f.contact_time += dt;
+            }
+            if raw == f.state {
+                f.pending_since = None;
+                continue;
+            }
+            let since = *f.pending_since.get_or_insert(s.t);
+            if s.t - since >= DEBOUNCE_S {
+                if f.state {
+                    f.liftoffs.push(since);
+                }
+                f.state = raw;
+                f.pending_since = None;
+            }
+        }
+        self.last = s.clone();
+        self.last_t = s.t;
+    }
+
+    pub fn finish(&self) -> GaitReport {
+        let first = self.first.clone().unwrap_or_default();
+        let t = self.last.t - first.t;
+        let distance = self.last.pos[0] - first.pos[0];
+        let duty = self
+            .feet
+            .iter()
+            .zip(&self.state)
+            .map(|(n, f)| (n.clone(), if t > 0.0 { f.contact_time / t } else { 0.0 }))
+            .collect();
+        let (period, phase, order) = self.cycles(first.t + t / 2.0);
+        GaitReport {
+            distance_m: distance,
+            lateral_m: self.last.pos[1] - first.pos[1],
+            mean_speed_mps: if t > 0.0 { distance / t } else { 0.0 },
+            min_torso_height_m: if self.min_z.is_finite() {
+                self.min_z
+            } else {
+                0.0
+            },
+            max_abs_pitch_rad: self.max_pitch,
+            max_abs_roll_rad: self.max_roll,
+            yaw_change_rad: self.yaw_unwrapped,
+            fell: self.fell_at.is_some(),
+            fell_at_s: self.fell_at,
+            duty,
+            swing_order: order,
+            period_s: period,
+            phase,
+            sim_time_s: t,
+        }
+    }
+
+    /// Period, phases (both from lift-offs after `from`) and the last cycle's lift-off order.
+    fn cycles(&self, from: f64) -> (Option<f64>, Vec<(String, f64)>, Vec<String>) {
+        let Some(reference) = self.state.first() else {
+            return (None, Vec::new(), Vec::new());
+        };
+        let refs: Vec<f64> = reference
+            .liftoffs
+            .iter()
+            .copied()
+            .filter(|&x| x >= from)
+            .collect();
+        let mut gaps: Vec<f64> = refs.windows(2).map(|w| w[1] - w[0]).collect();
+        if gaps.is_empty() {
+            return (None, Vec::new(), Vec::new());
+        }
+        gaps.sort_by(f64::total_cmp);
+        let period = gaps[gaps.len() / 2];
+        let mut phase = Vec::new();
+        for (name, f) in self.feet.iter().zip(&self.state) {
+            let (mut s, mut c, mut n) = (0.0, 0.0, 0);
+            for &x in f.liftoffs.iter().filter(|&&x| x >= from) {
+                // The reference lift-off at or before x.
+                let Some(&r) = refs.iter().rev().find(|&&r| r <= x) else {
+                    continue;
+                };
+                let a = std::f64::consts::TAU * (x - r) / period;
+                s += a.sin();
+                c += a.cos();
+                n += 1;
+            }
+            if n > 0 {
+                let p = s.atan2(c) / std::f64::consts::TAU;
+                phase.push((name.clone(), p.rem_euclid(1.0)));
+            }
+        }
+        let (a, b) = (refs[refs.len() - 2], refs[refs.len() - 1]);
+        let mut last: Vec<(f64, &String)> = Vec::new();
+        for (name, f) in self.feet.iter().zip(&self.state) {
+            for &x in f.liftoffs.iter().filter(|&&x| x >= a && x < b) {
+                last.push((x, name));
+            }
+        }
+        last.sort_by(|p, q| p.0.total_cmp(&q.0));
+        (
+            Some(period),
+            phase,
+            last.into_iter().map(|(_, n)| n.clone()).collect(),
+        )
+    }
+}

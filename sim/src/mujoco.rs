@@ -1,0 +1,448 @@
+//! The MuJoCo backend: a compiled scene, its resources, and lockstep stepping with instability
+//! detection. MuJoCo's own answer to an unstable simulation is a warning and a silent reset of
+//! the state; here any new warning, or a non-finite position or velocity, is a hardware fault
+//! that the runner latches (safe state), and the simulation stops advancing.
+
+use mujoco_rs::mujoco_c::{
+    _mjtObjBase as MjtObj, mjtBias, mjtJoint, mjtSensor, mjtTrn, mjtWarning,
+};
+use mujoco_rs::prelude::{MjData, MjModel};
+use spinal_runtime::CommandMode;
+use spinal_runtime::hal::{Hardware, HwError, Resource, ResourceKind};
+
+use crate::body::{BodyProbe, BodySample, quat_to_rpy};
+
+/// How a scene is run and observed.
+#[derive(Clone, Debug)]
+pub struct SimOptions {
+    /// Physics time step (s); replaces the MJCF's `timestep`.
+    pub physics_dt: f64,
+    /// Physics steps per controller tick.
+    pub steps_per_tick: u32,
+    /// The body whose pose the report follows.
+    pub torso: String,
+    /// Foot geoms, in report order.
+    pub feet: Vec<String>,
+}
+
+/// Where a resource's value comes from, or where a command goes.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    Qpos(usize),
+    Qvel(usize),
+    /// Actuator force on a joint's degree of freedom.
+    Qfrc(usize),
+    Sensor(usize),
+    /// A `framequat` sensor at this address, as roll (0), pitch (1) or yaw (2).
+    Quat(usize, usize),
+    Ctrl(usize),
+    /// An output that is recorded but drives nothing ([`MujocoRobot::add_monitor`]).
+    Monitor,
+}
+
+pub struct MujocoRobot {
+    // `data` holds the model (boxed, so its address is stable).
+    data: MjData<Box<MjModel>>,
+    resources: Vec<Resource>,
+    sources: Vec<Source>,
+    sensors: Vec<Source>,
+    /// Per configured command: the control it sets (`None`: a monitor).
+    commands: Vec<Option<usize>>,
+    steps_per_tick: u32,
+    torso_body: usize,
+    foot_geoms: Vec<usize>,
+    probe: BodyProbe,
+    sample: BodySample,
+    warnings: [i32; mjtWarning::mjNWARNING as usize],
+    fault: Option<String>,
+    physics_steps: u64,
+}
+
+fn name_of(model: &MjModel, ty: MjtObj, id: usize) -> Option<String> {
+    model.id_to_name(ty, id).map(str::to_string)
+}
+
+impl MujocoRobot {
+    /// Compiles `xml` (a whole scene) and resolves every name once.
+    pub fn new(xml: &str, opts: &SimOptions) -> Result<MujocoRobot, String> {
+        if !(opts.physics_dt.is_finite() && opts.physics_dt > 0.0) || opts.steps_per_tick == 0 {
+            return Err(
+                "the physics step must be positive, with at least one step per tick".into(),
+            );
+        }
+        let mut model = MjModel::from_xml_string(xml).map_err(|e| format!("MuJoCo: {e}"))?;
+        model.opt_mut().timestep = opts.physics_dt;
+        let model = Box::new(model);
+        let torso_body = model
+            .name_to_id(MjtObj::mjOBJ_BODY, &opts.torso)
+            .ok_or_else(|| {
+                format!(
+                    "the model has no body `{}` (the robot file's `torso`)",
+                    opts.torso
+                )
+            })?;
+        let mut foot_geoms = Vec::new();
+        for f in &opts.feet {
+            let g = model
+                .name_to_id(MjtObj::mjOBJ_GEOM, f)
+                .ok_or_else(|| format!("the model has no geom `{f}` (a foot in the robot file)"))?;
+            foot_geoms.push(g);
+        }
+        let (resources, sources) = describe(&model)?;
+        let data = MjData::try_new(model).map_err(|e| format!("MuJoCo: {e}"))?;
+        Ok(MujocoRobot {
+            data,
+            resources,
+            sources,
+            sensors: Vec::new(),
+            commands: Vec::new(),
+            steps_per_tick: opts.steps_per_tick,
+            torso_body,
+            foot_geoms,
+            probe: BodyProbe::default(),
+            sample: BodySample::default(),
+            warnings: [0; mjtWarning::mjNWARNING as usize],
+            fault: None,
+            physics_steps: 0,
+        })
+    }
+
+    /// Offers `monitor/<port>`: a command that goes nowhere, for an output that is only
+    /// recorded. Returns the resource name.
+    pub fn add_monitor(&mut self, port: &str) -> String {
+        let name = format!("monitor/{port}");
+        self.resources.push(Resource {
+            name: name.clone(),
+            kind: ResourceKind::Command(CommandMode::None),
+            unit: None,
+            limit: None,
+        });
+        self.sources.push(Source::Monitor);
+        name
+    }
+
+    /// The body's state after each tick, readable while a runner drives this robot.
+    pub fn probe(&self) -> BodyProbe {
+        self.probe.clone()
+    }
+
+    fn value(&self, s: Source) -> f64 {
+        let d = &self.data;
+        match s {
+            Source::Qpos(i) => d.qpos()[i],
+            Source::Qvel(i) => d.qvel()[i],
+            Source::Qfrc(i) => d.qfrc_actuator()[i],
+            Source::Sensor(i) => d.sensordata()[i],
+            Source::Quat(a, k) => {
+                let q = &d.sensordata()[a..a + 4];
+                quat_to_rpy([q[0], q[1], q[2], q[3]])[k]
+            }
+            Source::Ctrl(i) => d.ctrl()[i],
+            Source::Monitor => f64::NAN,
+        }
+    }
+
+    fn observe(&mut self) {
+        let d = &self.data;
+        let m = d.model();
+        let s = &mut self.sample;
+        s.t = d.time();
+        s.pos = d.xpos()[self.torso_body];
+        s.rpy = quat_to_rpy(d.xquat()[self.torso_body]);
+        s.contact.clear();
+        s.contact.resize(self.foot_geoms.len(), false);
+        s.torso_contact = false;
+        let bodies = m.geom_bodyid();
+        for c in d.contact() {
+            let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
+            // Contacts with the world body: the terrain.
+            let other = match (bodies[g1], bodies[g2]) {
+                (0, _) => g2,
+                (_, 0) => g1,
+                _ => continue,
+            };
+            if let Some(k) = self.foot_geoms.iter().position(|&f| f == other) {
+                s.contact[k] = true;
+            }
+            if bodies[other] as usize == self.torso_body {
+                s.torso_contact = true;
+            }
+        }
+        self.probe.set(&self.sample);
+    }
+
+    /// A new MuJoCo warning or a non-finite state: the reason, if any.
+    fn instability(&mut self) -> Option<String> {
+        let d = &self.data;
+        for (k, w) in d.warning().iter().enumerate() {
+            if w.number > self.warnings[k] {
+                self.warnings[k] = w.number;
+                return Some(format!(
+                    "MuJoCo became unstable at t = {:.4} s: warning {} ({} in total; MuJoCo \
+                     would reset the simulation)",
+                    d.time(),
+                    warning_name(k),
+                    w.number
+                ));
+            }
+        }
+        let bad = |xs: &[f64]| xs.iter().position(|x| !x.is_finite());
+        if let Some(i) = bad(d.qpos()) {
+            return Some(format!(
+                "MuJoCo state is not finite at t = {:.4} s (qpos[{i}])",
+                d.time()
+            ));
+        }
+        if let Some(i) = bad(d.qvel()) {
+            return Some(format!(
+                "MuJoCo state is not finite at t = {:.4} s (qvel[{i}])",
+                d.time()
+            ));
+        }
+        None
+    }
+}
+
+fn warning_name(k: usize) -> &'static str {
+    [
+        "INERTIA (inertia matrix too close to singular)",
+        "CONTACTFULL (too many contacts)",
+        "CNSTRFULL (too many constraints)",
+        "BADQPOS (bad position)",
+        "BADQVEL (bad velocity)",
+        "BADQACC (bad acceleration)",
+        "BADCTRL (bad control)",
+    ]
+    .get(k)
+    .copied()
+    .unwrap_or("unknown")
+}
+
+/// Every resource of a compiled model, with where its value lives.
+fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
+    let mut res = Vec::new();
+    let mut src = Vec::new();
+    let mut add = |name: String, kind: ResourceKind, unit: &str, limit, s: Source| {
+        res.push(Resource {
+            name,
+            kind,
+            unit: Some(unit.to_string()),
+            limit,
+        });
+        src.push(s);
+    };
+    let types = m.jnt_type();
+    for j in 0..types.len() {
+        let (pos_unit, vel_unit, frc_unit) = match types[j] {
+            mjtJoint::mjJNT_HINGE => ("rad", "rad/s", "N*m"),
+            mjtJoint::mjJNT_SLIDE => ("m", "m/s", "N"),
+            _ => continue,
+        };
+        let Some(name) = name_of(m, MjtObj::mjOBJ_JOINT, j) else {
+            continue;
+        };
+        let (qa, va) = (m.jnt_qposadr()[j] as usize, m.jnt_dofadr()[j] as usize);
+        add(
+            format!("{name}/position"),
+            ResourceKind::Sensor,
+            pos_unit,
+            None,
+            Source::Qpos(qa),
+        );
+        add(
+            format!("{name}/velocity"),
+            ResourceKind::Sensor,
+            vel_unit,
+            None,
+            Source::Qvel(va),
+        );
+        add(
+            format!("{name}/effort"),
+            ResourceKind::Sensor,
+            frc_unit,
+            None,
+            Source::Qfrc(va),
+        );
+    }
+    let trn = m.actuator_trntype();
+    for a in 0..trn.len() {
+        if trn[a] != mjtTrn::mjTRN_JOINT {
+            continue;
+        }
+        let j = m.actuator_trnid()[a][0] as usize;
+        let Some(joint) = name_of(m, MjtObj::mjOBJ_JOINT, j) else {
+            continue;
+        };
+        let hinge = types[j] == mjtJoint::mjJNT_HINGE;
+        let bias = m.actuator_biasprm()[a];
+        let (mode, unit) = match m.actuator_biastype()[a] {
+            mjtBias::mjBIAS_NONE => (CommandMode::Effort, if hinge { "N*m" } else { "N" }),
+            mjtBias::mjBIAS_AFFINE if bias[1] != 0.0 => {
+                (CommandMode::Position, if hinge { "rad" } else { "m" })
+            }
+            mjtBias::mjBIAS_AFFINE if bias[2] != 0.0 => {
+                (CommandMode::Velocity, if hinge { "rad/s" } else { "m/s" })
+            }
+            _ => continue,
+        };
+        let limit = m.actuator_ctrllimited()[a].then(|| {
+            let r = m.actuator_ctrlrange()[a];
+            (r[0], r[1])
+        });
+        let iface = match mode {
+            CommandMode::Effort => "effort",
+            CommandMode::Position => "position",
+            CommandMode::Velocity | CommandMode::None => "velocity",
+        };
+        add(
+            format!("{joint}/{iface}"),
+            ResourceKind::Command(mode),
+            unit,
+            limit,
+            Source::Ctrl(a),
+        );
+    }
+    let stypes = m.sensor_type();
+    for s in 0..stypes.len() {
+        let Some(name) = name_of(m, MjtObj::mjOBJ_SENSOR, s) else {
+            continue;
+        };
+        let adr = m.sensor_adr()[s] as usize;
+        let dim = m.sensor_dim()[s] as usize;
+        use mjtSensor::*;
+        let unit = match stypes[s] {
+            mjSENS_TOUCH | mjSENS_FORCE => "N",
+            mjSENS_TORQUE => "N*m",
+            mjSENS_GYRO | mjSENS_FRAMEANGVEL => "rad/s",
+            mjSENS_ACCELEROMETER | mjSENS_FRAMELINACC => "m/s^2",
+            mjSENS_VELOCIMETER | mjSENS_FRAMELINVEL => "m/s",
+            mjSENS_RANGEFINDER | mjSENS_FRAMEPOS => "m",
+            mjSENS_JOINTPOS | mjSENS_FRAMEQUAT => "rad",
+            mjSENS_JOINTVEL => "rad/s",
+            _ => "1",
+        };
+        if stypes[s] == mjSENS_FRAMEQUAT {
+            for (k, axis) in ["roll", "pitch", "yaw"].iter().enumerate() {
+                add(
+                    format!("sensor/{name}/{axis}"),
+                    ResourceKind::Sensor,
+                    unit,
+                    None,
+                    Source::Quat(adr, k),
+                );
+            }
+        } else if dim == 1 {
+            add(
+                format!("sensor/{name}"),
+                ResourceKind::Sensor,
+                unit,
+                None,
+                Source::Sensor(adr),
+            );
+        } else if dim == 3 {
+            for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                add(
+                    format!("sensor/{name}/{axis}"),
+                    ResourceKind::Sensor,
+                    unit,
+                    None,
+                    Source::Sensor(adr + k),
+                );
+            }
+        } else {
+            for k in 0..dim {
+                add(
+                    format!("sensor/{name}/{k}"),
+                    ResourceKind::Sensor,
+                    unit,
+                    None,
+                    Source::Sensor(adr + k),
+                );
+            }
+        }
+    }
+    Ok((res, src))
+}
+
+impl Hardware for MujocoRobot {
+    fn describe(&self) -> &[Resource] {
+        &self.resources
+    }
+
+    fn configure(&mut self, sensors: &[usize], commands: &[usize]) -> Result<(), HwError> {
+        self.sensors = sensors.iter().map(|&r| self.sources[r]).collect();
+        self.commands = Vec::with_capacity(commands.len());
+        for &r in commands {
+            match self.sources[r] {
+                Source::Ctrl(a) => self.commands.push(Some(a)),
+                Source::Monitor => self.commands.push(None),
+                _ => {
+                    return Err(HwError(format!(
+                        "`{}` is a sensor, not a command",
+                        self.resources[r].name
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn activate(&mut self) -> Result<(), HwError> {
+        // Sensors and contacts of the initial state.
+        self.data.forward();
+        self.warnings = std::array::from_fn(|k| self.data.warning()[k].number);
+        if let Some(why) = self.instability() {
+            self.fault = Some(why);
+        }
+        self.observe();
+        Ok(())
+    }
+
+    fn read(&mut self, _t: f64, values: &mut [f64], fresh: &mut [bool]) -> Result<(), HwError> {
+        if let Some(f) = &self.fault {
+            return Err(HwError(f.clone()));
+        }
+        for (k, &s) in self.sensors.iter().enumerate() {
+            values[k] = self.value(s);
+            fresh[k] = true;
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, _t: f64, commands: &[f64]) -> Result<(), HwError> {
+        let ctrl = self.data.ctrl_mut();
+        for (k, a) in self.commands.iter().enumerate() {
+            if let Some(a) = *a {
+                ctrl[a] = commands[k];
+            }
+        }
+        Ok(())
+    }
+
+    fn safe_stop(&mut self, commands: &[f64]) {
+        let _ = self.write(0.0, commands);
+    }
+
+    fn status(&self) -> String {
+        format!(
+            "MuJoCo {} physics steps, t = {:.3} s",
+            self.physics_steps,
+            self.data.time()
+        )
+    }
+
+    fn advance(&mut self, _dt: f64) {
+        if self.fault.is_some() {
+            return;
+        }
+        for _ in 0..self.steps_per_tick {
+            self.data.step();
+            self.physics_steps += 1;
+            if let Some(why) = self.instability() {
+                self.fault = Some(why);
+                break;
+            }
+        }
+        self.observe();
+    }
+}
