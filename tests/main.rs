@@ -15,6 +15,7 @@ mod parse;
 mod runtime;
 mod scenarios;
 mod semantics;
+mod sim;
 mod support;
 mod tidy;
 mod traces;

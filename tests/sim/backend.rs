@@ -1,0 +1,201 @@
+//! The MuJoCo backend on a one-joint pendulum written here: resources by name, the lockstep
+//! physics, instability as a latched fault, scenes and robot-file errors.
+
+use spinal_compiler::instance::{Backend, instantiate};
+use spinal_compiler::pipeline::{Options, compile_str};
+use spinal_runtime::CommandMode;
+use spinal_runtime::bind::{BindEntry, bind};
+use spinal_runtime::hal::{Hardware, ResourceKind};
+use spinal_runtime::run::{Fault, RunConfig, Runner};
+use spinal_sim::{MujocoRobot, SimOptions};
+
+/// A pendulum on a hinge `swing` with a torque motor and a position servo on a second hinge.
+const PENDULUM: &str = r#"<mujoco>
+  <option timestep="0.001"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <body name="arm" pos="0 0 1">
+      <joint name="swing" type="hinge" axis="0 1 0" damping="0.05"/>
+      <geom name="rod" type="capsule" fromto="0 0 0 0 0 -0.5" size="0.02" mass="1"/>
+      <site name="tip" pos="0 0 -0.5"/>
+      <body name="tip_body" pos="0 0 -0.5">
+        <joint name="wrist" type="hinge" axis="0 1 0" damping="0.5" armature="0.001"/>
+        <geom name="foot" type="sphere" size="0.03" mass="0.1"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="swing" joint="swing" ctrllimited="true" ctrlrange="-3 3"/>
+    <position name="wrist" joint="wrist" kp="5" ctrlrange="-1 1"/>
+  </actuator>
+  <sensor>
+    <touch name="tip_touch" site="tip"/>
+    <force name="tip_force" site="tip"/>
+    <framequat name="arm_quat" objtype="body" objname="arm"/>
+  </sensor>
+</mujoco>"#;
+
+fn options(steps: u32) -> SimOptions {
+    SimOptions {
+        physics_dt: 0.001,
+        steps_per_tick: steps,
+        torso: "arm".into(),
+        feet: vec!["foot".into()],
+    }
+}
+
+fn names(hw: &MujocoRobot) -> Vec<(String, ResourceKind)> {
+    hw.describe()
+        .iter()
+        .map(|r| (r.name.clone(), r.kind))
+        .collect()
+}
+
+#[test]
+fn every_joint_actuator_and_sensor_is_a_named_resource() {
+    let hw = MujocoRobot::new(PENDULUM, &options(1)).unwrap();
+    let got = names(&hw);
+    let has = |n: &str, k: ResourceKind| got.iter().any(|(a, b)| a == n && *b == k);
+    for j in ["swing", "wrist"] {
+        for i in ["position", "velocity", "effort"] {
+            assert!(
+                has(&format!("{j}/{i}"), ResourceKind::Sensor),
+                "{j}/{i} in {got:?}"
+            );
+        }
+    }
+    assert!(has(
+        "swing/effort",
+        ResourceKind::Command(CommandMode::Effort)
+    ));
+    assert!(has(
+        "wrist/position",
+        ResourceKind::Command(CommandMode::Position)
+    ));
+    assert!(has("sensor/tip_touch", ResourceKind::Sensor));
+    for a in ["x", "y", "z"] {
+        assert!(has(&format!("sensor/tip_force/{a}"), ResourceKind::Sensor));
+    }
+    for a in ["roll", "pitch", "yaw"] {
+        assert!(has(&format!("sensor/arm_quat/{a}"), ResourceKind::Sensor));
+    }
+    let swing = hw
+        .describe()
+        .iter()
+        .find(|r| r.name == "swing/effort" && r.kind != ResourceKind::Sensor);
+    assert_eq!(
+        swing.unwrap().limit,
+        Some((-3.0, 3.0)),
+        "the actuator's ctrlrange is its limit"
+    );
+}
+
+const SERVO: &str = "circuit Servo {
+    dt = 0.01
+    input angle = 0 { unit \"rad\" }
+    input wrist_angle = 0 { unit \"rad\" }
+    state n = 0
+    n(t+1) = n + 1
+    output torque = 0 { unit \"N*m\", limit -3..3, mode effort }
+    output wrist = 0.5 { unit \"rad\", limit -1..1, mode position }
+}";
+
+fn servo(src: &str) -> Box<dyn spinal_runtime::Circuit> {
+    let c = compile_str("servo.circuit", src, &Options::default())
+        .unwrap_or_else(|f| panic!("{:?}", f.diags));
+    instantiate(&c.sources, &c.checked, &[], Backend::Interp).unwrap()
+}
+
+fn run(
+    hw: &mut MujocoRobot,
+    circuit: &mut dyn spinal_runtime::Circuit,
+    ticks: u64,
+) -> spinal_runtime::run::Report {
+    let entries = vec![
+        BindEntry::new("angle", "swing/position"),
+        BindEntry::new("wrist_angle", "wrist/position"),
+        BindEntry::new("torque", "swing/effort"),
+        BindEntry::new("wrist", "wrist/position"),
+    ];
+    let binding = bind(circuit.inputs(), circuit.outputs(), hw.describe(), &entries).unwrap();
+    let cfg = RunConfig {
+        rate_hz: 100.0,
+        max_ticks: Some(ticks),
+        lockstep: true,
+        ..Default::default()
+    };
+    let mut runner = Runner::new(circuit, hw, binding, cfg).unwrap();
+    runner.run(&|| false, &mut |_, _, _, _| {})
+}
+
+#[test]
+fn a_position_port_reads_the_sensor_and_commands_the_servo_of_the_same_name() {
+    let mut hw = MujocoRobot::new(PENDULUM, &options(10)).unwrap();
+    let probe = hw.probe();
+    let mut c = servo(SERVO);
+    let report = run(&mut hw, c.as_mut(), 200);
+    assert!(report.fault.is_none(), "{report}");
+    // 200 ticks of 10 physics steps of 1 ms: 2 s simulated.
+    assert!((probe.get().t - 2.0).abs() < 1e-9, "{}", probe.get().t);
+    // The servo pulled the wrist towards 0.5 rad (kp 5 against a small mass: close to it).
+    let wrist = hw
+        .describe()
+        .iter()
+        .position(|r| r.name == "wrist/position")
+        .unwrap();
+    let mut v = [0.0];
+    let mut fresh = [false];
+    hw.configure(&[wrist], &[]).unwrap();
+    hw.read(0.0, &mut v, &mut fresh).unwrap();
+    assert!((v[0] - 0.5).abs() < 0.05, "wrist at {}", v[0]);
+}
+
+#[test]
+fn instability_is_a_fault_that_latches_the_safe_state_not_a_silent_reset() {
+    // A stiff spring far too stiff for the 1 ms step: MuJoCo diverges and would reset.
+    let unstable = PENDULUM
+        .replace(r#"damping="0.05""#, r#"damping="0.05" stiffness="1e12""#)
+        .replace(
+            r#"<option timestep="0.001"/>"#,
+            r#"<option timestep="0.001" integrator="Euler"/>"#,
+        );
+    let mut hw = MujocoRobot::new(&unstable, &options(10)).unwrap();
+    let mut c = servo(&SERVO.replace("output torque = 0", "output torque = 3"));
+    // Start the spring displaced.
+    let report = run(&mut hw, c.as_mut(), 500);
+    let fault = report.fault.expect("an unstable simulation must fault");
+    let text = fault.to_string();
+    assert!(matches!(fault, Fault::Hardware { .. }), "{text}");
+    assert!(text.contains("MuJoCo"), "{text}");
+}
+
+#[test]
+fn bad_names_in_the_robot_setup_are_errors_naming_them() {
+    let mut o = options(1);
+    o.torso = "body".into();
+    let e = MujocoRobot::new(PENDULUM, &o).err().unwrap();
+    assert!(e.contains("no body `body`"), "{e}");
+    let mut o = options(1);
+    o.feet = vec!["toe".into()];
+    let e = MujocoRobot::new(PENDULUM, &o).err().unwrap();
+    assert!(e.contains("no geom `toe`"), "{e}");
+    let e = MujocoRobot::new(
+        "<mujoco><worldbody><geom type=\"box\"/></worldbody>",
+        &options(1),
+    )
+    .err()
+    .unwrap();
+    assert!(e.starts_with("MuJoCo:"), "{e}");
+}
+
+#[test]
+fn a_terrain_is_pasted_into_the_world_body() {
+    let robot = "<mujoco><worldbody><body name=\"b\"/></worldbody></mujoco>";
+    let terrain = "<mujoco><worldbody><geom name=\"floor\" type=\"plane\" size=\"1 1 1\"/></worldbody></mujoco>";
+    let s = spinal_sim::scene::compose(robot, terrain).unwrap();
+    let floor = s.find("name=\"floor\"").unwrap();
+    let body = s.find("name=\"b\"").unwrap();
+    assert!(floor < body, "{s}");
+    let e = spinal_sim::scene::compose(robot, "<mujoco/>").unwrap_err();
+    assert!(e.contains("no `<worldbody>"), "{e}");
+}

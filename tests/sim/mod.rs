@@ -1,0 +1,4 @@
+//! Simulated robots: the MuJoCo backend (`backend`) and `spinal sim` with the seed robots and
+//! their closed-loop claims (`quadruped`).
+
+mod backend;
