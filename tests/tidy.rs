@@ -109,6 +109,16 @@ fn cranelift_code_generation_only_in_codegen() {
     ));
 }
 
+#[test]
+fn mujoco_only_in_the_simulator_crate() {
+    assert_none(forbid(
+        "mujoco-rs outside sim/",
+        &["mujoco_rs", "mujoco-rs"],
+        |_| true,
+        |f| under(f, "sim") || f.ends_with("tests/tidy.rs"),
+    ));
+}
+
 /// Files outside `compiler/src/codegen` that may hold `unsafe`, and why.
 const UNSAFE_ALLOWED: &[(&str, &str)] = &[
     (

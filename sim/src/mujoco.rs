@@ -232,8 +232,8 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
         src.push(s);
     };
     let types = m.jnt_type();
-    for j in 0..types.len() {
-        let (pos_unit, vel_unit, frc_unit) = match types[j] {
+    for (j, ty) in types.iter().enumerate() {
+        let (pos_unit, vel_unit, frc_unit) = match ty {
             mjtJoint::mjJNT_HINGE => ("rad", "rad/s", "N*m"),
             mjtJoint::mjJNT_SLIDE => ("m", "m/s", "N"),
             _ => continue,
@@ -265,8 +265,8 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
         );
     }
     let trn = m.actuator_trntype();
-    for a in 0..trn.len() {
-        if trn[a] != mjtTrn::mjTRN_JOINT {
+    for (a, tr) in trn.iter().enumerate() {
+        if *tr != mjtTrn::mjTRN_JOINT {
             continue;
         }
         let j = m.actuator_trnid()[a][0] as usize;
@@ -303,14 +303,14 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
         );
     }
     let stypes = m.sensor_type();
-    for s in 0..stypes.len() {
+    for (s, &ty) in stypes.iter().enumerate() {
         let Some(name) = name_of(m, MjtObj::mjOBJ_SENSOR, s) else {
             continue;
         };
         let adr = m.sensor_adr()[s] as usize;
         let dim = m.sensor_dim()[s] as usize;
         use mjtSensor::*;
-        let unit = match stypes[s] {
+        let unit = match ty {
             mjSENS_TOUCH | mjSENS_FORCE => "N",
             mjSENS_TORQUE => "N*m",
             mjSENS_GYRO | mjSENS_FRAMEANGVEL => "rad/s",
@@ -321,7 +321,7 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
             mjSENS_JOINTVEL => "rad/s",
             _ => "1",
         };
-        if stypes[s] == mjSENS_FRAMEQUAT {
+        if ty == mjSENS_FRAMEQUAT {
             for (k, axis) in ["roll", "pitch", "yaw"].iter().enumerate() {
                 add(
                     format!("sensor/{name}/{axis}"),
