@@ -218,19 +218,65 @@ fn warning_name(k: usize) -> &'static str {
     .unwrap_or("unknown")
 }
 
-/// Every resource of a compiled model, with where its value lives.
-fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
-    let mut res = Vec::new();
-    let mut src = Vec::new();
-    let mut add = |name: String, kind: ResourceKind, unit: &str, limit, s: Source| {
-        res.push(Resource {
+/// The command interface of actuator `a`: a `motor` (no bias) takes an effort, a `position`
+/// servo (bias `-kp * length`, gain `kp`) a position, a `velocity` servo (bias `-kv *
+/// velocity`, gain `kv`) a velocity; anything else (a DC-motor model driven by a voltage, say)
+/// a command of its own (`CommandMode::None`).
+fn actuator_mode(m: &MjModel, a: usize, hinge: bool) -> (CommandMode, &'static str) {
+    let gain = m.actuator_gainprm()[a][0];
+    let bias = m.actuator_biasprm()[a];
+    let pick = |r: &'static str, s: &'static str| if hinge { r } else { s };
+    match m.actuator_biastype()[a] {
+        mjtBias::mjBIAS_NONE => (CommandMode::Effort, pick("N*m", "N")),
+        mjtBias::mjBIAS_AFFINE if bias[1] != 0.0 && bias[1] == -gain && bias[2] <= 0.0 => {
+            (CommandMode::Position, pick("rad", "m"))
+        }
+        mjtBias::mjBIAS_AFFINE if bias[1] == 0.0 && bias[2] != 0.0 && bias[2] == -gain => {
+            (CommandMode::Velocity, pick("rad/s", "m/s"))
+        }
+        _ => (CommandMode::None, "1"),
+    }
+}
+
+/// The resources being described, each with its source.
+#[derive(Default)]
+struct Table {
+    res: Vec<Resource>,
+    src: Vec<Source>,
+}
+
+impl Table {
+    fn sensor(&mut self, name: String, unit: &str, s: Source) {
+        self.res.push(Resource {
             name,
-            kind,
+            kind: ResourceKind::Sensor,
             unit: Some(unit.to_string()),
+            limit: None,
+        });
+        self.src.push(s);
+    }
+
+    fn command(
+        &mut self,
+        name: String,
+        mode: CommandMode,
+        unit: Option<String>,
+        limit: Option<(f64, f64)>,
+        a: usize,
+    ) {
+        self.res.push(Resource {
+            name,
+            kind: ResourceKind::Command(mode),
+            unit,
             limit,
         });
-        src.push(s);
-    };
+        self.src.push(Source::Ctrl(a));
+    }
+}
+
+/// Every resource of a compiled model, with where its value lives.
+fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
+    let mut t = Table::default();
     let types = m.jnt_type();
     for (j, ty) in types.iter().enumerate() {
         let (pos_unit, vel_unit, frc_unit) = match ty {
@@ -242,65 +288,42 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
             continue;
         };
         let (qa, va) = (m.jnt_qposadr()[j] as usize, m.jnt_dofadr()[j] as usize);
-        add(
-            format!("{name}/position"),
-            ResourceKind::Sensor,
-            pos_unit,
-            None,
-            Source::Qpos(qa),
-        );
-        add(
-            format!("{name}/velocity"),
-            ResourceKind::Sensor,
-            vel_unit,
-            None,
-            Source::Qvel(va),
-        );
-        add(
-            format!("{name}/effort"),
-            ResourceKind::Sensor,
-            frc_unit,
-            None,
-            Source::Qfrc(va),
-        );
+        t.sensor(format!("{name}/position"), pos_unit, Source::Qpos(qa));
+        t.sensor(format!("{name}/velocity"), vel_unit, Source::Qvel(va));
+        t.sensor(format!("{name}/effort"), frc_unit, Source::Qfrc(va));
     }
     let trn = m.actuator_trntype();
     for (a, tr) in trn.iter().enumerate() {
-        if *tr != mjtTrn::mjTRN_JOINT {
-            continue;
-        }
-        let j = m.actuator_trnid()[a][0] as usize;
-        let Some(joint) = name_of(m, MjtObj::mjOBJ_JOINT, j) else {
-            continue;
-        };
-        let hinge = types[j] == mjtJoint::mjJNT_HINGE;
-        let bias = m.actuator_biasprm()[a];
-        let (mode, unit) = match m.actuator_biastype()[a] {
-            mjtBias::mjBIAS_NONE => (CommandMode::Effort, if hinge { "N*m" } else { "N" }),
-            mjtBias::mjBIAS_AFFINE if bias[1] != 0.0 => {
-                (CommandMode::Position, if hinge { "rad" } else { "m" })
-            }
-            mjtBias::mjBIAS_AFFINE if bias[2] != 0.0 => {
-                (CommandMode::Velocity, if hinge { "rad/s" } else { "m/s" })
-            }
-            _ => continue,
-        };
+        let joint = (*tr == mjtTrn::mjTRN_JOINT)
+            .then(|| m.actuator_trnid()[a][0] as usize)
+            .and_then(|j| Some((j, name_of(m, MjtObj::mjOBJ_JOINT, j)?)));
+        let hinge = joint
+            .as_ref()
+            .is_some_and(|(j, _)| types[*j] == mjtJoint::mjJNT_HINGE);
+        let (mode, unit) = actuator_mode(m, a, hinge);
         let limit = m.actuator_ctrllimited()[a].then(|| {
             let r = m.actuator_ctrlrange()[a];
             (r[0], r[1])
         });
+        let unit = if joint.is_some() { unit } else { "1" };
+        if let Some(name) = name_of(m, MjtObj::mjOBJ_ACTUATOR, a) {
+            let u = if mode == CommandMode::None {
+                None
+            } else {
+                Some(unit.to_string())
+            };
+            t.command(format!("actuator/{name}"), mode, u, limit, a);
+        }
         let iface = match mode {
             CommandMode::Effort => "effort",
             CommandMode::Position => "position",
-            CommandMode::Velocity | CommandMode::None => "velocity",
+            CommandMode::Velocity => "velocity",
+            CommandMode::None => continue,
         };
-        add(
-            format!("{joint}/{iface}"),
-            ResourceKind::Command(mode),
-            unit,
-            limit,
-            Source::Ctrl(a),
-        );
+        if let Some((_, joint)) = joint {
+            let name = format!("{joint}/{iface}");
+            t.command(name, mode, Some(unit.to_string()), limit, a);
+        }
     }
     let stypes = m.sensor_type();
     for (s, &ty) in stypes.iter().enumerate() {
@@ -323,45 +346,25 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
         };
         if ty == mjSENS_FRAMEQUAT {
             for (k, axis) in ["roll", "pitch", "yaw"].iter().enumerate() {
-                add(
-                    format!("sensor/{name}/{axis}"),
-                    ResourceKind::Sensor,
-                    unit,
-                    None,
-                    Source::Quat(adr, k),
-                );
+                t.sensor(format!("sensor/{name}/{axis}"), unit, Source::Quat(adr, k));
             }
         } else if dim == 1 {
-            add(
-                format!("sensor/{name}"),
-                ResourceKind::Sensor,
-                unit,
-                None,
-                Source::Sensor(adr),
-            );
+            t.sensor(format!("sensor/{name}"), unit, Source::Sensor(adr));
         } else if dim == 3 {
             for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-                add(
+                t.sensor(
                     format!("sensor/{name}/{axis}"),
-                    ResourceKind::Sensor,
                     unit,
-                    None,
                     Source::Sensor(adr + k),
                 );
             }
         } else {
             for k in 0..dim {
-                add(
-                    format!("sensor/{name}/{k}"),
-                    ResourceKind::Sensor,
-                    unit,
-                    None,
-                    Source::Sensor(adr + k),
-                );
+                t.sensor(format!("sensor/{name}/{k}"), unit, Source::Sensor(adr + k));
             }
         }
     }
-    Ok((res, src))
+    Ok((t.res, t.src))
 }
 
 impl Hardware for MujocoRobot {

@@ -27,6 +27,7 @@ const PENDULUM: &str = r#"<mujoco>
   <actuator>
     <motor name="swing" joint="swing" ctrllimited="true" ctrlrange="-3 3"/>
     <position name="wrist" joint="wrist" kp="5" ctrlrange="-1 1"/>
+    <general name="swing_dc" joint="swing" gainprm="0.5" biastype="affine" biasprm="0 0 -0.2" ctrlrange="-12 12"/>
   </actuator>
   <sensor>
     <touch name="tip_touch" site="tip"/>
@@ -79,6 +80,12 @@ fn every_joint_actuator_and_sensor_is_a_named_resource() {
     for a in ["roll", "pitch", "yaw"] {
         assert!(has(&format!("sensor/arm_quat/{a}"), ResourceKind::Sensor));
     }
+    // Every named actuator by its own name too; a DC-motor model (gain on a voltage, back-EMF
+    // as a velocity bias) is a command of its own, not a velocity servo.
+    assert!(has("actuator/swing", ResourceKind::Command(CommandMode::Effort)));
+    assert!(has("actuator/wrist", ResourceKind::Command(CommandMode::Position)));
+    assert!(has("actuator/swing_dc", ResourceKind::Command(CommandMode::None)));
+    assert!(!has("swing/velocity", ResourceKind::Command(CommandMode::Velocity)));
     let swing = hw
         .describe()
         .iter()

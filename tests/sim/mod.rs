@@ -2,3 +2,4 @@
 //! their closed-loop claims (`quadruped`).
 
 mod backend;
+mod quadruped;

@@ -1,0 +1,250 @@
+//! Kimura's quadruped walking in MuJoCo (docs/models.md §1.8, claims S0-1 to S0-6), through
+//! `spinal sim` as a user runs it. Every range is the paper's number (or the issue's bound)
+//! with a tolerance chosen before the run; the closing note of issue 11 gives the measured
+//! values beside them.
+
+use std::collections::BTreeMap;
+
+use crate::support::cli;
+
+const CIRCUIT: &str = "circuits/robots/kimura_quadruped.circuit";
+const ROBOT: &str = "robots/quadruped/robot.toml";
+
+/// `spinal sim` on the quadruped for 20 s with extra flags; the report's JSON line.
+fn sim(extra: &[&str]) -> serde_json::Value {
+    let robot = crate::support::root().join(ROBOT).display().to_string();
+    let mut args = vec!["sim", CIRCUIT, "--robot", robot.as_str(), "--json"];
+    if !extra.contains(&"--duration") {
+        args.extend(["--duration", "20"]);
+    }
+    args.extend_from_slice(extra);
+    let (code, out, err) = cli(&args);
+    assert_eq!(code, 0, "spinal sim {extra:?} failed:\n{out}\n{err}");
+    let last = out.lines().last().expect("a report");
+    serde_json::from_str(last).unwrap_or_else(|e| panic!("not JSON ({e}): {last}"))
+}
+
+fn num(v: &serde_json::Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no number `{key}` in {v}"))
+}
+
+fn fell(v: &serde_json::Value) -> bool {
+    v["fell"].as_bool().expect("fell")
+}
+
+/// Circular distance between two phases in cycles.
+fn phase_gap(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(1.0);
+    d.min(1.0 - d)
+}
+
+/// A record file as named columns.
+fn record(extra: &[&str]) -> BTreeMap<String, Vec<f64>> {
+    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("spinal-quad-{}-{n}.csv", std::process::id()));
+    let p = path.display().to_string();
+    let mut args = vec!["--record", p.as_str()];
+    args.extend_from_slice(extra);
+    let _ = sim(&args);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut cols: BTreeMap<String, Vec<f64>> =
+        header.iter().map(|h| (h.clone(), Vec::new())).collect();
+    for l in lines {
+        for (h, x) in header.iter().zip(l.split(',')) {
+            cols.get_mut(h).unwrap().push(x.parse().unwrap_or(f64::NAN));
+        }
+    }
+    cols
+}
+
+/// Flat ground, every reflex on: a trot at ≥ 0.3 m/s (S0-2: ≈ 0.6 m/s at a 0.8 s period;
+/// 0.3 m/s is the issue's bound) without a fall, diagonal legs in phase and neighbours in
+/// antiphase (S0-1), the period near Patrush's 0.8 s.
+#[test]
+fn flat_ground_trot() {
+    let v = sim(&[]);
+    assert!(!fell(&v), "fell: {v}");
+    assert!(num(&v, "mean_speed_mps") >= 0.3, "{v}");
+    let period = num(&v, "period_s");
+    assert!((0.6..=1.0).contains(&period), "period {period} s: {v}");
+    let ph = |f: &str| {
+        v["phase"][f]
+            .as_f64()
+            .unwrap_or_else(|| panic!("no phase of {f}: {v}"))
+    };
+    assert!(
+        phase_gap(ph("RH"), 0.0) <= 0.15,
+        "LF-RH diagonal not in phase: {v}"
+    );
+    assert!(
+        phase_gap(ph("RF"), 0.5) <= 0.15,
+        "LF-RF not in antiphase: {v}"
+    );
+    assert!(
+        phase_gap(ph("LH"), 0.5) <= 0.15,
+        "LF-LH not in antiphase: {v}"
+    );
+    assert!(
+        phase_gap(ph("LH"), ph("RF")) <= 0.15,
+        "RF-LH diagonal not in phase: {v}"
+    );
+}
+
+/// Without the tonic stretch reflex the walk is markedly worse (S0 model (a) relies on it;
+/// docs/hal.md measured 0.17 m against 8 m): at most half the distance, or a fall.
+#[test]
+fn without_the_stretch_reflex_it_walks_markedly_worse() {
+    let on = num(&sim(&[]), "distance_m");
+    let off = sim(&["--set", "k_tsr=0"]);
+    let d = num(&off, "distance_m");
+    assert!(
+        fell(&off) || d <= 0.5 * on,
+        "k_tsr = 0: {d} m against {on} m: {off}"
+    );
+}
+
+/// Up a 12° slope (S0-4): it climbs with the vestibulospinal response, and without it does
+/// measurably worse (10 % less distance) or falls.
+#[test]
+fn slope_climb_needs_the_vestibulospinal_response() {
+    let on = sim(&["--terrain", "slope12"]);
+    assert!(
+        !fell(&on),
+        "fell on the slope with the vestibulospinal response: {on}"
+    );
+    // The slope starts 1 m ahead: climbing means getting well onto it.
+    assert!(num(&on, "distance_m") >= 2.0, "did not climb: {on}");
+    let off = sim(&["--terrain", "slope12", "--set", "k_vsr=0"]);
+    assert!(
+        fell(&off) || num(&off, "distance_m") <= 0.9 * num(&on, "distance_m"),
+        "without the vestibulospinal response: {off}\nwith: {on}"
+    );
+}
+
+/// A 3 cm obstacle (S0-6): the flexor response fires on the stumble and the walk goes on past
+/// it; with `k_fr = 0` it falls or loses at least 20 % of the distance.
+#[test]
+fn stumble_on_a_step_is_recovered_by_the_flexor_response() {
+    let on = record(&["--terrain", "step3cm"]);
+    let flexed: f64 = (0..4)
+        .map(|i| {
+            on[&format!("stumbling[{i}]")]
+                .iter()
+                .copied()
+                .fold(0.0, f64::max)
+        })
+        .sum();
+    assert!(flexed >= 1.0, "no flexor response fired on the step");
+    let v_on = sim(&["--terrain", "step3cm"]);
+    assert!(
+        !fell(&v_on),
+        "fell at the step with the flexor response: {v_on}"
+    );
+    let v_off = sim(&["--terrain", "step3cm", "--set", "k_fr=0"]);
+    assert!(
+        fell(&v_off) || num(&v_off, "distance_m") <= 0.8 * num(&v_on, "distance_m"),
+        "k_fr = 0: {v_off}\nwith: {v_on}"
+    );
+}
+
+/// Debounced switching times of a 0/1 signal: (rising, falling), like the report's contacts.
+fn switches(t: &[f64], x: &[bool], hold_s: f64) -> (Vec<f64>, Vec<f64>) {
+    let (mut up, mut down) = (Vec::new(), Vec::new());
+    let mut state = x[0];
+    let mut since: Option<f64> = None;
+    for (k, &raw) in x.iter().enumerate() {
+        if raw == state {
+            since = None;
+            continue;
+        }
+        let s = *since.get_or_insert(t[k]);
+        if t[k] - s >= hold_s {
+            if raw {
+                up.push(s)
+            } else {
+                down.push(s)
+            }
+            state = raw;
+            since = None;
+        }
+    }
+    (up, down)
+}
+
+/// Mean lag (s) from each `cause` to the first `effect` after it, within `max` s.
+fn mean_lag(cause: &[f64], effect: &[f64], max: f64) -> Option<f64> {
+    let lags: Vec<f64> = cause
+        .iter()
+        .filter_map(|&c| effect.iter().find(|&&e| e >= c).map(|&e| e - c))
+        .filter(|&l| l <= max)
+        .collect();
+    (!lags.is_empty()).then(|| lags.iter().sum::<f64>() / lags.len() as f64)
+}
+
+/// Claim S0-3: the extensor/flexor torque switching leads the support/swing switching by about
+/// 60° of phase on flat ground. Measured over the second half of the run, every leg: N_Tr
+/// turning positive (flexor) before lift-off, negative (extensor) before touch-down. Range
+/// 30°..90°.
+#[test]
+fn torque_switching_leads_the_support_swing_switching() {
+    let r = record(&[]);
+    let t = &r["t"];
+    let half = t.len() / 2;
+    let feet = ["LF", "RF", "RH", "LH"]; // circuit legs 0..3
+    let period = num(&sim(&[]), "period_s");
+    let mut leads = Vec::new();
+    for (i, foot) in feet.iter().enumerate() {
+        let contact: Vec<bool> = r[&format!("contact_{foot}")][half..]
+            .iter()
+            .map(|&c| c > 0.5)
+            .collect();
+        let flexor: Vec<bool> = r[&format!("torque[{i}]")][half..]
+            .iter()
+            .map(|&n| n > 0.0)
+            .collect();
+        let tt = &t[half..];
+        let (touchdown, liftoff) = switches(tt, &contact, 0.02);
+        let (to_flexor, to_extensor) = switches(tt, &flexor, 0.005);
+        for (cause, effect) in [(&to_flexor, &liftoff), (&to_extensor, &touchdown)] {
+            if let Some(l) = mean_lag(cause, effect, period / 2.0) {
+                leads.push(360.0 * l / period);
+            }
+        }
+    }
+    assert_eq!(leads.len(), 8, "a switch pair missing: {leads:?}");
+    let mean = leads.iter().sum::<f64>() / leads.len() as f64;
+    assert!(
+        (30.0..=90.0).contains(&mean),
+        "lead {mean:.1} degrees (per leg and switch: {leads:.1?})"
+    );
+}
+
+/// The same run twice, and on the interpreter instead of the JIT: identical trajectories.
+#[test]
+fn a_simulated_walk_is_deterministic_on_both_backends() {
+    let a = record(&["--duration", "5"]);
+    let b = record(&["--duration", "5"]);
+    let c = record(&["--duration", "5", "--backend", "interp"]);
+    let bits = |r: &BTreeMap<String, Vec<f64>>| -> Vec<(String, Vec<u64>)> {
+        r.iter()
+            .map(|(k, v)| (k.clone(), v.iter().map(|x| x.to_bits()).collect()))
+            .collect()
+    };
+    assert!(a["t"].len() == 5000, "{} ticks", a["t"].len());
+    assert!(bits(&a) == bits(&b), "a rerun differs");
+    assert!(
+        bits(&a) == bits(&c),
+        "the interpreter's run differs from the JIT's"
+    );
+}
