@@ -82,10 +82,22 @@ fn every_joint_actuator_and_sensor_is_a_named_resource() {
     }
     // Every named actuator by its own name too; a DC-motor model (gain on a voltage, back-EMF
     // as a velocity bias) is a command of its own, not a velocity servo.
-    assert!(has("actuator/swing", ResourceKind::Command(CommandMode::Effort)));
-    assert!(has("actuator/wrist", ResourceKind::Command(CommandMode::Position)));
-    assert!(has("actuator/swing_dc", ResourceKind::Command(CommandMode::None)));
-    assert!(!has("swing/velocity", ResourceKind::Command(CommandMode::Velocity)));
+    assert!(has(
+        "actuator/swing",
+        ResourceKind::Command(CommandMode::Effort)
+    ));
+    assert!(has(
+        "actuator/wrist",
+        ResourceKind::Command(CommandMode::Position)
+    ));
+    assert!(has(
+        "actuator/swing_dc",
+        ResourceKind::Command(CommandMode::None)
+    ));
+    assert!(!has(
+        "swing/velocity",
+        ResourceKind::Command(CommandMode::Velocity)
+    ));
     let swing = hw
         .describe()
         .iter()

@@ -248,3 +248,93 @@ fn a_simulated_walk_is_deterministic_on_both_backends() {
         "the interpreter's run differs from the JIT's"
     );
 }
+
+/// `--sensor-fault PORT=VALUE@T` holds an input from T on: the record shows the held value from
+/// the first tick at or after T, and the sensor's own before.
+#[test]
+fn a_sensor_fault_holds_the_input_from_its_time_on() {
+    let r = record(&["--duration", "2", "--sensor-fault", "fz[0]=5@1"]);
+    let (t, fz) = (&r["t"], &r["fz[0]"]);
+    // The record's `t` is after the tick's physics: the tick at 1.0 s is the row with t = 1.001.
+    let held: Vec<f64> = t
+        .iter()
+        .zip(fz)
+        .filter(|(t, _)| **t > 1.0005)
+        .map(|(_, f)| *f)
+        .collect();
+    assert!(
+        !held.is_empty() && held.iter().all(|&f| f == 5.0),
+        "{held:?}"
+    );
+    let before: Vec<f64> = t
+        .iter()
+        .zip(fz)
+        .filter(|(t, _)| **t < 0.9995)
+        .map(|(_, f)| *f)
+        .collect();
+    assert!(
+        before.iter().any(|&f| f != 5.0),
+        "the sensor was held before 1 s"
+    );
+}
+
+/// Mistakes in a robot file or a command line are errors that say what to change.
+#[test]
+fn robot_file_and_flag_mistakes_are_clear_errors() {
+    let robot = crate::support::root().join(ROBOT).display().to_string();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            CIRCUIT,
+            "--robot",
+            robot.as_str(),
+            "--duration",
+            "0.1",
+        ];
+        args.extend_from_slice(extra);
+        cli(&args)
+    };
+    let (code, _, err) = run(&["--terrain", "moon"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("unknown terrain `moon`; this robot has: flat"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["--set", "dt=0.002"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("the circuit steps dt = 0.002 s but the robot's controller runs at 1000 Hz"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["--sensor-fault", "fz[0]=5"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("expected PORT=VALUE@T"), "{err}");
+    let (code, _, err) = run(&["--sensor-fault", "knee=5@1"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("sensor fault on `knee`: the circuit has no such input"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["--set", "k_tsx=0"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("no parameter `k_tsx`") && err.contains("k_tsr"),
+        "{err}"
+    );
+    // A robot file whose rates do not divide.
+    let dir = std::env::temp_dir().join(format!("spinal-robot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(&robot)
+        .unwrap()
+        .replace("physics_hz = 2000", "physics_hz = 2500");
+    let bad = dir.join("robot.toml");
+    std::fs::write(&bad, text).unwrap();
+    let bad = bad.display().to_string();
+    let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", bad.as_str()]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("`physics_hz` (2500) must be a whole multiple of `control_hz` (1000)"),
+        "{err}"
+    );
+}
