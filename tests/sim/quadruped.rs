@@ -105,7 +105,9 @@ fn flat_ground_trot() {
 /// docs/hal.md measured 0.17 m against 8 m): at most half the distance, or a fall.
 #[test]
 fn without_the_stretch_reflex_it_walks_markedly_worse() {
-    let on = num(&sim(&[]), "distance_m");
+    let with = sim(&[]);
+    assert!(!fell(&with), "{with}");
+    let on = num(&with, "distance_m");
     let off = sim(&["--set", "k_tsr=0"]);
     let d = num(&off, "distance_m");
     assert!(
@@ -297,7 +299,7 @@ fn robot_file_and_flag_mistakes_are_clear_errors() {
     let (code, _, err) = run(&["--terrain", "moon"]);
     assert_eq!(code, 1);
     assert!(
-        err.contains("unknown terrain `moon`; this robot has: flat"),
+        err.contains("unknown terrain `moon`; this robot has: flat, slope12, step3cm, undulating"),
         "{err}"
     );
     let (code, _, err) = run(&["--set", "dt=0.002"]);
