@@ -218,3 +218,23 @@ fn a_terrain_is_pasted_into_the_world_body() {
     let e = spinal_sim::scene::compose(robot, "<mujoco/>").unwrap_err();
     assert!(e.contains("no `<worldbody>"), "{e}");
 }
+
+#[test]
+fn the_actuators_ctrlrange_is_the_limit_a_port_must_fit_in() {
+    let hw = MujocoRobot::new(PENDULUM, &options(1)).unwrap();
+    let c = servo(&SERVO.replace("limit -3..3", "limit -10..10"));
+    let entries = vec![
+        BindEntry::new("angle", "swing/position"),
+        BindEntry::new("wrist_angle", "wrist/position"),
+        BindEntry::new("torque", "swing/effort"),
+        BindEntry::new("wrist", "wrist/position"),
+    ];
+    let errors = bind(c.inputs(), c.outputs(), hw.describe(), &entries).unwrap_err();
+    assert!(
+        errors
+            .iter()
+            .any(|e| e.contains("output `torque`: its limit -10..10")
+                && e.contains("wider than `swing/effort`'s limit -3..3")),
+        "{errors:?}"
+    );
+}
