@@ -60,6 +60,10 @@ pub struct SimArgs {
     /// Set a parameter of the circuit: NAME=VALUE (repeatable)
     #[arg(long = "set", value_name = "P=V")]
     pub sets: Vec<String>,
+    /// Hold a command the circuit does not drive, e.g. a treadmill's belt speed:
+    /// RESOURCE=VALUE (repeatable; overrides the robot file's `[fixed]`)
+    #[arg(long = "fixed", value_name = "RESOURCE=V")]
+    pub fixed: Vec<String>,
     /// Hold an input at a value from time T on (port units): PORT=VALUE@T (repeatable)
     #[arg(long = "sensor-fault", value_name = "PORT=VALUE@T")]
     pub sensor_faults: Vec<String>,

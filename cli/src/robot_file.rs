@@ -9,6 +9,8 @@
 //! feet = ["LF", "RF", "LH", "RH"] # foot geoms: contact_<foot>, duty, swing order
 //! fall_height = 0.07              # m: the torso below this is a fall
 //! terrain = "flat"                # the default of --terrain
+//! [fixed]                         # commands no port drives, held for the whole run
+//! "belt/velocity" = 0.15
 //! [terrains]
 //! flat = "terrain/flat.xml"
 //! [[bind]]
@@ -38,6 +40,10 @@ pub struct RobotFile {
     /// Commands ramp up over this many seconds.
     #[serde(default)]
     pub soft_start: f64,
+    /// Commands held at a value for the whole run, e.g. a treadmill's belt speed
+    /// (`[fixed]` with `"belt/velocity" = 0.15`; `--fixed` on the command line overrides).
+    #[serde(default)]
+    pub fixed: BTreeMap<String, f64>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
     /// The folder of the file (set by [`read`]).

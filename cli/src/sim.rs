@@ -166,6 +166,9 @@ pub fn simulate(
         feet: r.feet.clone(),
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
+    for (res, &v) in r.fixed.iter() {
+        hw.fix(res, v)?;
+    }
     let probe = hw.probe();
     let mut entries = crate::drive::entries_of(&r.bind);
     // Outputs the robot file does not bind are monitored: recorded, never sent.

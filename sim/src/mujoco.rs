@@ -56,6 +56,8 @@ pub struct MujocoRobot {
     warnings: [i32; mjtWarning::mjNWARNING as usize],
     fault: Option<String>,
     physics_steps: u64,
+    /// Controls held at a value the circuit does not drive (a treadmill's belt speed).
+    fixed: Vec<(usize, f64)>,
 }
 
 fn name_of(model: &MjModel, ty: MjtObj, id: usize) -> Option<String> {
@@ -104,6 +106,7 @@ impl MujocoRobot {
             warnings: [0; mjtWarning::mjNWARNING as usize],
             fault: None,
             physics_steps: 0,
+            fixed: Vec::new(),
         })
     }
 
@@ -119,6 +122,37 @@ impl MujocoRobot {
         });
         self.sources.push(Source::Monitor);
         name
+    }
+
+    /// Holds the command `resource` at `value` for the whole run (the robot file's `[fixed]`),
+    /// inside the actuator's limit. A fixed command cannot also be bound to a port.
+    pub fn fix(&mut self, resource: &str, value: f64) -> Result<(), String> {
+        let found = self
+            .resources
+            .iter()
+            .zip(&self.sources)
+            .find(|(r, _)| r.name == resource && r.kind != ResourceKind::Sensor);
+        let Some((r, &Source::Ctrl(a))) = found else {
+            let names: Vec<&str> = self
+                .resources
+                .iter()
+                .filter(|r| r.kind != ResourceKind::Sensor && !r.name.starts_with("monitor/"))
+                .map(|r| r.name.as_str())
+                .collect();
+            return Err(format!(
+                "fixed command `{resource}`: no such command; commands: {}",
+                names.join(", ")
+            ));
+        };
+        if !value.is_finite() || r.limit.is_some_and(|(lo, hi)| value < lo || value > hi) {
+            return Err(format!(
+                "fixed command `{resource}` = {value}: outside its limit {:?}",
+                r.limit
+            ));
+        }
+        self.fixed.retain(|&(b, _)| b != a);
+        self.fixed.push((a, value));
+        Ok(())
     }
 
     /// The body's state after each tick, readable while a runner drives this robot.
@@ -377,6 +411,12 @@ impl Hardware for MujocoRobot {
         self.commands = Vec::with_capacity(commands.len());
         for &r in commands {
             match self.sources[r] {
+                Source::Ctrl(a) if self.fixed.iter().any(|&(b, _)| b == a) => {
+                    return Err(HwError(format!(
+                        "`{}` is a fixed command of the robot file; it cannot also be bound",
+                        self.resources[r].name
+                    )));
+                }
                 Source::Ctrl(a) => self.commands.push(Some(a)),
                 Source::Monitor => self.commands.push(None),
                 _ => {
@@ -391,6 +431,10 @@ impl Hardware for MujocoRobot {
     }
 
     fn activate(&mut self) -> Result<(), HwError> {
+        let ctrl = self.data.ctrl_mut();
+        for &(a, v) in &self.fixed {
+            ctrl[a] = v;
+        }
         // Sensors and contacts of the initial state.
         self.data.forward();
         self.warnings = std::array::from_fn(|k| self.data.warning()[k].number);

@@ -238,3 +238,35 @@ fn the_actuators_ctrlrange_is_the_limit_a_port_must_fit_in() {
         "{errors:?}"
     );
 }
+
+#[test]
+fn a_fixed_command_is_held_for_the_run_and_cannot_also_be_bound() {
+    let mut hw = MujocoRobot::new(PENDULUM, &options(10)).unwrap();
+    let e = hw.fix("swing/position", 1.0).unwrap_err();
+    assert!(
+        e.contains("no such command") && e.contains("actuator/swing_dc"),
+        "{e}"
+    );
+    let e = hw.fix("actuator/swing_dc", 20.0).unwrap_err();
+    assert!(e.contains("outside its limit"), "{e}");
+    // 6 V into the DC-motor model swings the arm; the circuit's torque stays 0.
+    hw.fix("actuator/swing_dc", 6.0).unwrap();
+    let probe = hw.probe();
+    let mut c = servo(SERVO);
+    let report = run(&mut hw, c.as_mut(), 50);
+    assert!(report.fault.is_none(), "{report}");
+    assert!(
+        probe.get().rpy[1].abs() > 0.1,
+        "the arm did not move: {:?}",
+        probe.get().rpy
+    );
+    let mut hw = MujocoRobot::new(PENDULUM, &options(10)).unwrap();
+    hw.fix("swing/effort", 1.0).unwrap();
+    let swing = hw
+        .describe()
+        .iter()
+        .position(|r| r.name == "swing/effort" && r.kind != ResourceKind::Sensor)
+        .unwrap();
+    let e = hw.configure(&[], &[swing]).unwrap_err();
+    assert!(e.0.contains("is a fixed command"), "{}", e.0);
+}

@@ -25,13 +25,21 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
-    let robot = match crate::robot_file::read(&a.robot) {
+    let mut robot = match crate::robot_file::read(&a.robot) {
         Ok(r) => r,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
             return 1;
         }
     };
+    for f in &a.fixed {
+        match crate::split_assignment(f, "--fixed") {
+            Ok((res, v)) => {
+                robot.fixed.insert(res, v);
+            }
+            Err(e) => return usage(stderr, &e),
+        }
+    }
     let terrain = a.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
     let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
         return 1;
