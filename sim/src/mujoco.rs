@@ -186,19 +186,23 @@ impl MujocoRobot {
         s.contact.clear();
         s.contact.resize(self.foot_geoms.len(), false);
         s.torso_contact = false;
+        // The terrain is anything outside the robot's kinematic tree: the world body's geoms
+        // and other bodies (a treadmill belt).
         let bodies = m.geom_bodyid();
+        let roots = m.body_rootid();
+        let robot = roots[self.torso_body];
         for c in d.contact() {
             let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
-            // Contacts with the world body: the terrain.
-            let other = match (bodies[g1], bodies[g2]) {
-                (0, _) => g2,
-                (_, 0) => g1,
+            let (r1, r2) = (roots[bodies[g1] as usize], roots[bodies[g2] as usize]);
+            let own = match (r1 == robot, r2 == robot) {
+                (true, false) => g1,
+                (false, true) => g2,
                 _ => continue,
             };
-            if let Some(k) = self.foot_geoms.iter().position(|&f| f == other) {
+            if let Some(k) = self.foot_geoms.iter().position(|&f| f == own) {
                 s.contact[k] = true;
             }
-            if bodies[other] as usize == self.torso_body {
+            if bodies[own] as usize == self.torso_body {
                 s.torso_contact = true;
             }
         }
