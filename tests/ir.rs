@@ -123,6 +123,22 @@ mod verifier {
     }
 
     #[test]
+    fn a_sub_stepped_block_reading_outside_itself_is_caught() {
+        let c = crate::support::compile("tests/fixtures/ok/rates.circuit");
+        assert_eq!(verify(c.checked.ir()), Ok(()));
+        // Without its held inputs, the block would read the root's states through the wiring.
+        let mut ir = c.checked.ir().clone();
+        ir.rates[0].held.clear();
+        assert_eq!(checks(&ir), ["rates"]);
+        let mut ir = c.checked.ir().clone();
+        ir.rates[2].states.start -= 1;
+        assert!(checks(&ir).contains(&"rates"), "{:?}", checks(&ir));
+        let mut ir = c.checked.ir().clone();
+        ir.rates[1].substeps = 0;
+        assert_eq!(checks(&ir), ["rates"]);
+    }
+
+    #[test]
     fn overlapping_layout_slots_are_caught() {
         let c = crate::support::compile("circuits/bench/quad4.circuit");
         let mut layout = Layout::new(&c.checked, &[]);

@@ -12,6 +12,7 @@ mod fuzz_regressions;
 mod ir;
 mod jit;
 mod parse;
+mod rates;
 mod runtime;
 mod scenarios;
 mod semantics;

@@ -38,6 +38,21 @@ pub fn compile(path: &str) -> Compiled {
     }
 }
 
+/// Compiles circuit `name` of a file given relative to the repository root.
+pub fn compile_with(path: &str, name: &str) -> Compiled {
+    let opts = Options {
+        circuit: Some(name.into()),
+    };
+    match pipeline::compile(Path::new(path), &mut FsLoader::rooted(root()), &opts) {
+        Ok(c) => c,
+        Err(f) => panic!(
+            "{path} did not compile:
+{}",
+            spinal_compiler::render::render_all(&f.diags, &f.sources)
+        ),
+    }
+}
+
 /// Compiles in-memory source; returns rendered diagnostics on failure.
 pub fn compile_src(src: &str) -> Result<Compiled, String> {
     pipeline::compile_str("test.circuit", src, &Options::default())

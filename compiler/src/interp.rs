@@ -12,7 +12,10 @@ use cranelift_entity::EntityRef;
 use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError, math};
 
 use crate::check::Checked;
-use crate::ir::{BinaryOp, ExprId, ExprKind, FlatCircuit, Func, Integrator, UnaryOp, UpdateKind};
+use crate::ir::{
+    BinaryOp, DelayId, ExprId, ExprKind, FlatCircuit, Func, Integrator, StateId, UnaryOp,
+    UpdateKind, ValueId,
+};
 use crate::layout::{Layout, Probe, TICK_SLOT};
 use crate::ops;
 
@@ -21,6 +24,8 @@ enum Op {
     State(u32),
     Input(u32),
     Param(u32),
+    /// A held input of a sub-stepped block (index into `Interp::held`).
+    Held(u32),
     Time,
     /// Delay read: head slot, length, index register, source register.
     Delay {
@@ -60,6 +65,19 @@ struct PhaseProgram {
     odes: Vec<Ode>,
 }
 
+/// The programs of one sub-stepped block (`ir::Rate`).
+#[derive(Debug)]
+struct RateProgram {
+    /// Parameter index of the block's `dt`.
+    dt: u32,
+    substeps: u32,
+    integrator: Integrator,
+    phases: Vec<PhaseProgram>,
+    /// The block's delay lines, like `Program::delays`; samples at `samples..`.
+    delays: Vec<(u32, u32, u32)>,
+    samples: usize,
+}
+
 /// A compiled interpreter program, shareable between instances.
 #[derive(Debug)]
 pub struct Program {
@@ -69,8 +87,12 @@ pub struct Program {
     outputs: Vec<Instr>,
     /// Register of each output port, in order.
     output_regs: Vec<u32>,
-    /// Delay lines: (head slot, len, source register).
+    /// Delay lines of the root's phases: (head slot, len, source register).
     delays: Vec<(u32, u32, u32)>,
+    /// Sub-stepped blocks (`ir.rates`), run after the commit of phase 0.
+    rates: Vec<RateProgram>,
+    /// Registers (computed by phase 0) of every block's held inputs, in `Interp::held` order.
+    held_src: Vec<u32>,
     /// Registers holding constants, filled once.
     consts: Vec<(u32, f64)>,
     n_regs: usize,
@@ -83,48 +105,69 @@ impl Program {
             ir,
             layout: &layout,
             seen: vec![false; ir.exprs.len()],
+            held: &[],
+            held_base: 0,
         };
-        let mut phases: Vec<PhaseProgram> =
-            (0..ir.n_phases).map(|_| PhaseProgram::default()).collect();
+        let state_rate: Vec<Option<usize>> =
+            ir.states.keys().map(|s| ir.rate_of_state(s)).collect();
+        let root_delays: Vec<DelayId> = ir
+            .delays
+            .keys()
+            .filter(|&d| ir.rate_of_delay(d).is_none())
+            .collect();
+        // Held inputs of every block, evaluated by the root's phase 0.
+        let held_roots: Vec<ExprId> = ir
+            .rates
+            .iter()
+            .flat_map(|r| r.held.iter().map(|&v| value_root(ir, v)))
+            .collect();
         let mut delays = Vec::new();
-        for (p, phase) in phases.iter_mut().enumerate() {
-            let mut ode_roots = Vec::new();
-            let mut other_roots = Vec::new();
-            for (s, st) in ir.states.iter() {
-                let Some(u) = &st.update else { continue };
-                if u.phase as usize != p {
-                    continue;
-                }
-                let slot = layout.state_slot[s];
-                match u.kind {
-                    UpdateKind::Next => {
-                        other_roots.push(u.rhs);
-                        phase.discrete.push((slot, b.reg(u.rhs)));
-                    }
-                    UpdateKind::Ode { coef } => {
-                        ode_roots.push(u.rhs);
-                        if let Some(c) = coef {
-                            other_roots.push(c);
-                        }
-                        phase.odes.push(Ode {
-                            slot,
-                            rhs: b.reg(u.rhs),
-                            coef: coef.map(|c| b.reg(c)),
-                        });
-                    }
-                }
-            }
-            if p == 0 {
-                for (d, dl) in ir.delays.iter() {
-                    other_roots.push(dl.source);
-                    delays.push((layout.delay_head[d], dl.len, b.reg(dl.source)));
-                }
-            }
-            b.reset();
-            b.emit(&ode_roots, &mut phase.deriv);
-            phase.eval = phase.deriv.clone();
-            b.emit(&other_roots, &mut phase.eval);
+        let phases: Vec<PhaseProgram> = (0..ir.n_phases)
+            .map(|p| {
+                let extra = if p == 0 { &held_roots[..] } else { &[] };
+                let dl = if p == 0 { &root_delays[..] } else { &[] };
+                b.phase(
+                    p as usize,
+                    |s| state_rate[s.index()].is_none(),
+                    dl,
+                    extra,
+                    &mut delays,
+                )
+            })
+            .collect();
+        let held_src = held_roots.iter().map(|&e| b.reg(e)).collect();
+        let mut rates = Vec::new();
+        let mut n_samples = delays.len();
+        let mut held_base = 0;
+        for (ri, r) in ir.rates.iter().enumerate() {
+            b.held = &r.held;
+            b.held_base = held_base;
+            held_base += r.held.len();
+            let own: Vec<DelayId> = ir.delays.keys().filter(|&d| r.owns_delay(d)).collect();
+            let mut rd = Vec::new();
+            let phases = (0..r.n_phases)
+                .map(|p| {
+                    let dl = if p == 0 { &own[..] } else { &[] };
+                    b.phase(
+                        p as usize,
+                        |s| state_rate[s.index()] == Some(ri),
+                        dl,
+                        &[],
+                        &mut rd,
+                    )
+                })
+                .collect();
+            rates.push(RateProgram {
+                dt: r.dt.index() as u32,
+                substeps: r.substeps,
+                integrator: r.integrator,
+                phases,
+                samples: n_samples,
+                delays: std::mem::take(&mut rd),
+            });
+            n_samples += own.len();
         }
+        b.held = &[];
         let mut out_roots: Vec<ExprId> = ir
             .outputs
             .values()
@@ -160,6 +203,8 @@ impl Program {
             outputs,
             output_regs,
             delays,
+            rates,
+            held_src,
             consts,
             n_regs,
         }
@@ -184,22 +229,80 @@ struct Builder<'a> {
     ir: &'a FlatCircuit,
     layout: &'a Layout,
     seen: Vec<bool>,
+    /// Inside a sub-stepped block: its held inputs (read as `Op::Held(held_base + i)`).
+    held: &'a [ValueId],
+    held_base: usize,
 }
 
-impl Builder<'_> {
+impl<'a> Builder<'a> {
     fn reset(&mut self) {
         self.seen.iter_mut().for_each(|s| *s = false);
     }
 
+    fn resolve(&self, e: ExprId) -> ExprId {
+        self.ir.resolve_held(e, self.held)
+    }
+
     fn reg(&self, e: ExprId) -> u32 {
-        self.ir.resolve(e).index() as u32
+        self.resolve(e).index() as u32
+    }
+
+    /// The program of phase `p` for the states `mine` selects; the delay lines `dl` are sampled
+    /// (appended to `delays`) and `extra` roots evaluated too.
+    fn phase(
+        &mut self,
+        p: usize,
+        mine: impl Fn(StateId) -> bool,
+        dl: &[DelayId],
+        extra: &[ExprId],
+        delays: &mut Vec<(u32, u32, u32)>,
+    ) -> PhaseProgram {
+        let ir = self.ir;
+        let layout = self.layout;
+        let mut phase = PhaseProgram::default();
+        let mut ode_roots = Vec::new();
+        let mut other_roots = Vec::new();
+        for (s, st) in ir.states.iter() {
+            let Some(u) = &st.update else { continue };
+            if u.phase as usize != p || !mine(s) {
+                continue;
+            }
+            let slot = layout.state_slot[s];
+            match u.kind {
+                UpdateKind::Next => {
+                    other_roots.push(u.rhs);
+                    phase.discrete.push((slot, self.reg(u.rhs)));
+                }
+                UpdateKind::Ode { coef } => {
+                    ode_roots.push(u.rhs);
+                    if let Some(c) = coef {
+                        other_roots.push(c);
+                    }
+                    phase.odes.push(Ode {
+                        slot,
+                        rhs: self.reg(u.rhs),
+                        coef: coef.map(|c| self.reg(c)),
+                    });
+                }
+            }
+        }
+        for &d in dl {
+            let dly = &ir.delays[d];
+            other_roots.push(dly.source);
+            delays.push((layout.delay_head[d], dly.len, self.reg(dly.source)));
+        }
+        other_roots.extend_from_slice(extra);
+        self.reset();
+        self.emit(&ode_roots, &mut phase.deriv);
+        phase.eval = phase.deriv.clone();
+        self.emit(&other_roots, &mut phase.eval);
+        phase
     }
 
     /// Appends instructions computing `roots` (post-order, each expression once).
     fn emit(&mut self, roots: &[ExprId], out: &mut Vec<Instr>) {
-        let ir = self.ir;
         for &root in roots {
-            let root = ir.resolve(root);
+            let root = self.resolve(root);
             let mut stack = vec![(root, false)];
             while let Some((e, expanded)) = stack.pop() {
                 if self.seen[e.index()] {
@@ -228,11 +331,11 @@ impl Builder<'_> {
     /// What must be computed before `e` (values resolved to their definitions).
     fn deps(&self, e: ExprId) -> Vec<ExprId> {
         let ir = self.ir;
-        let mut d: Vec<ExprId> = ir.operands(e).map(|o| ir.resolve(o)).collect();
+        let mut d: Vec<ExprId> = ir.operands(e).map(|o| self.resolve(o)).collect();
         if let ExprKind::DelayRead { delay, index } = ir.exprs[e].kind
             && !matches!(ir.exprs[index].kind, ExprKind::Const(k) if k >= 1.0)
         {
-            d.push(ir.resolve(ir.delays[delay].source));
+            d.push(self.resolve(ir.delays[delay].source));
         }
         d
     }
@@ -240,6 +343,10 @@ impl Builder<'_> {
     fn op(&self, e: ExprId) -> Option<Op> {
         let r = |x: ExprId| self.reg(x);
         Some(match self.ir.exprs[e].kind {
+            ExprKind::Value(v) if self.held.contains(&v) => {
+                let i = self.held.iter().position(|&h| h == v).unwrap_or(0);
+                Op::Held((self.held_base + i) as u32)
+            }
             ExprKind::Const(_) | ExprKind::Value(_) => return None,
             ExprKind::State(s) => Op::State(self.layout.state_slot[s]),
             ExprKind::Input(i) => Op::Input(i.index() as u32),
@@ -272,6 +379,8 @@ pub struct Interp {
     /// Runge–Kutta scratch: x0, k1..k4 per ODE of the current phase.
     rk: Vec<[f64; 5]>,
     samples: Vec<f64>,
+    /// Held inputs of the sub-stepped blocks, refreshed in phase 0 of every step.
+    held: Vec<f64>,
     inputs: Vec<f64>,
     time: f64,
     scratch: Vec<f64>,
@@ -280,13 +389,18 @@ pub struct Interp {
 impl Interp {
     pub fn new(prog: Arc<Program>) -> Interp {
         let n_params = prog.checked.ir().params.len();
-        let max_updates = prog
-            .phases
-            .iter()
+        let all_phases = || {
+            prog.phases
+                .iter()
+                .chain(prog.rates.iter().flat_map(|r| r.phases.iter()))
+        };
+        let max_updates = all_phases()
             .map(|p| p.discrete.len() + p.odes.len())
             .max()
             .unwrap_or(0);
-        let max_odes = prog.phases.iter().map(|p| p.odes.len()).max().unwrap_or(0);
+        let max_odes = all_phases().map(|p| p.odes.len()).max().unwrap_or(0);
+        let n_samples =
+            prog.delays.len() + prog.rates.iter().map(|r| r.delays.len()).sum::<usize>();
         let mut regs = vec![0.0; prog.n_regs];
         for &(r, v) in &prog.consts {
             regs[r as usize] = v;
@@ -298,7 +412,8 @@ impl Interp {
             regs,
             pending: Vec::with_capacity(max_updates),
             rk: vec![[0.0; 5]; max_odes],
-            samples: vec![0.0; prog.delays.len()],
+            samples: vec![0.0; n_samples],
+            held: vec![0.0; prog.held_src.len()],
             inputs: prog.layout.inputs.iter().map(|i| i.default).collect(),
             time: 0.0,
             scratch: Vec::new(),
@@ -324,6 +439,7 @@ impl Interp {
                 Op::State(s) => self.state[s as usize],
                 Op::Input(i) => self.inputs[i as usize],
                 Op::Param(p) => self.params[p as usize],
+                Op::Held(h) => self.held[h as usize],
                 Op::Time => self.time,
                 Op::Delay {
                     head,
@@ -351,21 +467,31 @@ impl Interp {
         }
     }
 
-    fn step_phase(&mut self, p: usize) {
-        let prog = Arc::clone(&self.prog);
-        let phase = &prog.phases[p];
+    /// One phase: evaluate, sample the delay lines `delays` (into `samples[at..]`), compute
+    /// the held inputs `hold`, compute the discrete updates, integrate with `integrator` over
+    /// `dt`, commit.
+    fn run_phase(
+        &mut self,
+        phase: &PhaseProgram,
+        integrator: Integrator,
+        dt: f64,
+        delays: &[(u32, u32, u32)],
+        at: usize,
+        hold: &[u32],
+    ) {
         self.run(&phase.eval);
-        if p == 0 {
-            for (i, &(_, _, src)) in prog.delays.iter().enumerate() {
-                self.samples[i] = self.regs[src as usize];
-            }
+        for (i, &(_, _, src)) in delays.iter().enumerate() {
+            self.samples[at + i] = self.regs[src as usize];
+        }
+        // The held inputs of the sub-stepped blocks, before any Runge–Kutta stage.
+        for (h, &src) in self.held.iter_mut().zip(hold) {
+            *h = self.regs[src as usize];
         }
         self.pending.clear();
         for &(slot, reg) in &phase.discrete {
             self.pending.push((slot, self.regs[reg as usize]));
         }
         if !phase.odes.is_empty() {
-            let dt = self.params[0];
             let deriv = |it: &Self, o: &Ode| {
                 let r = it.regs[o.rhs as usize];
                 match o.coef {
@@ -373,7 +499,7 @@ impl Interp {
                     None => r,
                 }
             };
-            match prog.checked.ir().integrator {
+            match integrator {
                 Integrator::Euler => {
                     for o in &phase.odes {
                         let x = self.state[o.slot as usize];
@@ -416,6 +542,30 @@ impl Interp {
         }
         for &(slot, v) in &self.pending {
             self.state[slot as usize] = v;
+        }
+    }
+
+    /// Shifts the delay lines `delays` with the samples at `samples[at..]`.
+    fn shift(&mut self, delays: &[(u32, u32, u32)], at: usize) {
+        for (i, &(head, len, _)) in delays.iter().enumerate() {
+            let h = self.state[head as usize] as usize;
+            self.state[head as usize + 1 + h] = self.samples[at + i];
+            self.state[head as usize] = ((h + 1) % len as usize) as f64;
+        }
+    }
+
+    /// A sub-stepped block: `substeps` inner steps, each all of its phases and its delay shift,
+    /// at `t = (tick * substeps + j) * dt`; its inputs were held by the root's phase 0.
+    fn run_rate(&mut self, r: &RateProgram, tick: f64) {
+        let dt = self.params[r.dt as usize];
+        let k = r.substeps as f64;
+        for j in 0..r.substeps {
+            self.time = (tick * k + j as f64) * dt;
+            for (q, phase) in r.phases.iter().enumerate() {
+                let dl: &[(u32, u32, u32)] = if q == 0 { &r.delays } else { &[] };
+                self.run_phase(phase, r.integrator, dt, dl, r.samples, &[]);
+            }
+            self.shift(&r.delays, r.samples);
         }
     }
 }
@@ -472,16 +622,25 @@ impl CircuitTrait for Interp {
         let n = self.inputs.len().min(inputs.len());
         self.inputs[..n].copy_from_slice(&inputs[..n]);
         let dt = self.params[0];
-        self.time = self.state[TICK_SLOT] * dt;
-        for p in 0..self.prog.phases.len() {
-            self.step_phase(p);
-        }
+        let tick = self.state[TICK_SLOT];
+        self.time = tick * dt;
         let prog = Arc::clone(&self.prog);
-        for (i, &(head, len, _)) in prog.delays.iter().enumerate() {
-            let h = self.state[head as usize] as usize;
-            self.state[head as usize + 1 + h] = self.samples[i];
-            self.state[head as usize] = ((h + 1) % len as usize) as f64;
+        let integrator = prog.checked.ir().integrator;
+        for (p, phase) in prog.phases.iter().enumerate() {
+            let (dl, hold): (&[(u32, u32, u32)], &[u32]) = if p == 0 {
+                (&prog.delays, &prog.held_src)
+            } else {
+                (&[], &[])
+            };
+            self.run_phase(phase, integrator, dt, dl, 0, hold);
+            if p == 0 && !prog.rates.is_empty() {
+                for r in &prog.rates {
+                    self.run_rate(r, tick);
+                }
+                self.time = tick * dt;
+            }
         }
+        self.shift(&prog.delays, 0);
         self.state[TICK_SLOT] += 1.0;
         self.time = self.state[TICK_SLOT] * dt;
         self.run(&prog.outputs);

@@ -133,6 +133,8 @@ pub enum StmtKind {
         index: Option<IndexDim>,
         circuit: Ident,
         args: Vec<Arg>,
+        /// `{ dt = ..., integrator = ... }` after the overrides (empty when absent).
+        settings: Vec<NodeSetting>,
     },
     Delay {
         name: Ident,
@@ -192,6 +194,13 @@ pub enum MetaValue {
 pub enum IndexDim {
     Size(Expr),
     Named { var: Ident, range: Range },
+}
+
+/// A setting given at a node's instantiation: `{ dt = 0.0005, integrator = rk4 }`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NodeSetting {
+    Dt { value: Expr, span: Span },
+    Integrator { name: Ident, span: Span },
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -126,7 +126,7 @@ codes! {
     TooBig = "E0313": "circuit too large",
     BadPortMeta = "E0314": "bad port attribute",
     SafeOutsideLimit = "E0315": "safe value outside the port's limit",
-    NodeSetting = "E0316": "a node's own time step or integrator differs from the root's",
+    NodeSetting = "E0316": "a node's time step cannot run inside the root's (larger, not a divisor, or a rate inside a rate)",
     UnitMismatch = "E0330": "unit mismatch",
     EventContext = "E0331": "an edge or derivative read where it cannot be seen",
 }

@@ -8,7 +8,7 @@ use cranelift_codegen::ir::{self, InstBuilder, MemFlagsData, Value, types};
 use cranelift_entity::EntityRef;
 use cranelift_frontend::FunctionBuilder;
 
-use crate::ir::{BinaryOp, ExprId, ExprKind, FlatCircuit, Func, UnaryOp};
+use crate::ir::{BinaryOp, ExprId, ExprKind, FlatCircuit, Func, UnaryOp, ValueId};
 use crate::layout::Layout;
 
 use super::hoist::Hoisted;
@@ -53,6 +53,9 @@ pub(super) struct Emitter<'a, 'b> {
     pub value_names: &'a HashMap<ExprId, String>,
     /// Set while emitting a loop body over a node array.
     pub lane: Option<Lane>,
+    /// Inside a sub-stepped block: its held inputs (evaluated in phase 0 of the outer step).
+    pub held: HashMap<ValueId, Value>,
+    pub held_ids: Vec<ValueId>,
 }
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
@@ -68,6 +71,11 @@ pub(super) struct Lane {
 }
 
 impl Emitter<'_, '_> {
+    /// `ir.resolve`, stopping at the held inputs of the block being emitted.
+    pub fn res(&self, e: ExprId) -> ExprId {
+        self.ir.resolve_held(e, &self.held_ids)
+    }
+
     pub fn load(&mut self, base: Value, slot: u32, ro: bool) -> Value {
         let flags = if ro { self.mem_ro } else { self.mem };
         self.b
@@ -221,11 +229,11 @@ impl Emitter<'_, '_> {
         if self.use_hoisted && self.hoisted.slot_of.contains_key(&e) {
             return Vec::new();
         }
-        let mut d: Vec<ExprId> = ir.operands(e).map(|o| ir.resolve(o)).collect();
+        let mut d: Vec<ExprId> = ir.operands(e).map(|o| self.res(o)).collect();
         if let ExprKind::DelayRead { delay, index } = ir.exprs[e].kind
             && !matches!(ir.exprs[index].kind, ExprKind::Const(k) if k >= 1.0)
         {
-            d.push(ir.resolve(ir.delays[delay].source));
+            d.push(self.res(ir.delays[delay].source));
         }
         d
     }
@@ -233,7 +241,7 @@ impl Emitter<'_, '_> {
     /// Evaluates `roots` in the interpreter's order (post-order DFS, each expression once).
     pub fn eval_roots(&mut self, roots: &[ExprId]) {
         for &root in roots {
-            let root = self.ir.resolve(root);
+            let root = self.res(root);
             let mut stack = vec![(root, false)];
             while let Some((e, expanded)) = stack.pop() {
                 if self.cache.contains_key(&e) {
@@ -258,7 +266,7 @@ impl Emitter<'_, '_> {
     }
 
     pub fn value(&mut self, e: ExprId) -> Value {
-        let e = self.ir.resolve(e);
+        let e = self.res(e);
         if let Some(v) = self.cache.get(&e) {
             return *v;
         }
@@ -284,7 +292,7 @@ impl Emitter<'_, '_> {
     }
 
     pub(super) fn get(&self, e: ExprId) -> Value {
-        self.cache[&self.ir.resolve(e)]
+        self.cache[&self.res(e)]
     }
 
     pub(super) fn emit_one(&mut self, e: ExprId) -> Value {
@@ -299,7 +307,10 @@ impl Emitter<'_, '_> {
 
         match ir.exprs[e].kind {
             ExprKind::Const(x) => self.f(x),
-            ExprKind::Value(_) => unreachable!("values are resolved before emission"),
+            ExprKind::Value(v) => match self.held.get(&v) {
+                Some(h) => *h,
+                None => unreachable!("values are resolved before emission"),
+            },
             ExprKind::Param(p) => match self.lane_rel(Buf::Params, p.index() as u32) {
                 Some((d, j)) => self.lane_load(Buf::Params, d, j),
                 None => self.load_cached(Buf::Params, p.index() as u32),
@@ -334,11 +345,11 @@ impl Emitter<'_, '_> {
                 // Exact rewrites (IEEE 754 defines a - b as a + (-b), and + commutes):
                 // (-a) + b = b - a,  a + (-b) = a - b,  a - (-b) = a + b.
                 // They save an `fneg` (three instructions on x86-64) and change no bit.
-                let neg_arg = |e: ExprId| match ir.exprs[ir.resolve(e)].kind {
+                let neg_arg = |e: ExprId| match ir.exprs[self.res(e)].kind {
                     ExprKind::Unary {
                         op: UnaryOp::Neg,
                         arg,
-                    } if self.cache.contains_key(&ir.resolve(arg)) => Some(arg),
+                    } if self.cache.contains_key(&self.res(arg)) => Some(arg),
                     _ => None,
                 };
                 match (op, neg_arg(lhs), neg_arg(rhs)) {

@@ -248,6 +248,8 @@ pub fn compile(
                 names: &mut names,
                 value_names: &value_names,
                 lane: None,
+                held: HashMap::new(),
+                held_ids: Vec::new(),
             };
             if which == "step" {
                 step::emit_step(&mut em, &groups, layout.n_state as u32);

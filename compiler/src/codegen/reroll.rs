@@ -132,6 +132,15 @@ pub fn plan(ir: &FlatCircuit) -> Vec<LoopGroup> {
         if a.n < MIN_LOOP_LEN {
             continue;
         }
+        // Sub-stepped nodes run in their own inner loops, never as array loops.
+        let end = a.state_first + a.n * a.states_per;
+        if ir
+            .rates
+            .iter()
+            .any(|r| r.states.start < end && a.state_first < r.states.end)
+        {
+            continue;
+        }
         let state = |k: u32, j: u32| {
             &ir.states[crate::ir::StateId::new((a.state_first + k * a.states_per + j) as usize)]
         };

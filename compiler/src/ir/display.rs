@@ -17,6 +17,23 @@ pub fn dump(checked: &Checked) -> String {
     let _ = writeln!(o, "circuit {}", ir.name);
     let _ = writeln!(o, "  integrator {}", ir.integrator.name());
     let _ = writeln!(o, "  phases {}", ir.n_phases);
+    for r in &ir.rates {
+        let held: Vec<&str> = r.held.iter().map(|&v| ir.values[v].path.as_str()).collect();
+        let _ = writeln!(
+            o,
+            "  rate {}: ${} x{} {}, phases {}, states s{}..s{}, delays dl{}..dl{}, held [{}]",
+            r.path,
+            ir.params[r.dt].path,
+            r.substeps,
+            r.integrator.name(),
+            r.n_phases,
+            r.states.start,
+            r.states.end,
+            r.delays.start,
+            r.delays.end,
+            held.join(", ")
+        );
+    }
     section(&mut o, "params", ir.params.len());
     for &p in &checked.param_order {
         let _ = writeln!(

@@ -102,6 +102,44 @@ pub struct FlatCircuit {
     /// Node arrays whose instances occupy regular, contiguous id ranges (a backend may compile
     /// them as loops). Purely descriptive: the entities above are complete without it.
     pub arrays: Vec<NodeArray>,
+    /// Nodes that run with their own `dt` or integrator (sub-stepped blocks). Empty when every
+    /// node runs with the root's settings.
+    pub rates: Vec<Rate>,
+}
+
+/// A node instance (with its whole subtree) that runs with its own time step or integrator
+/// (docs/language.md, "Per-node rates and integrators"). In each outer step, after the commit
+/// of phase 0, its updates run `substeps` times in a row (each time all of its `n_phases`
+/// phases, then the shift of its delay lines), with `Time` = `(tick * substeps + j) * dt`.
+/// Its `held` inputs are evaluated once, in phase 0 of the outer step, and read as constants
+/// by every inner step. The root's phases skip its states and delay lines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rate {
+    /// The node's path, e.g. `osc` or `legs[2]`.
+    pub path: String,
+    /// The node's time step: parameter 0 (the root's) when only the integrator differs.
+    pub dt: ParamId,
+    /// Inner steps per outer step (at least 1).
+    pub substeps: u32,
+    pub integrator: Integrator,
+    /// Phases of one inner step (the node's `then` blocks), at least 1.
+    pub n_phases: u32,
+    /// The node's states, `StateId`s `states.start .. states.end`.
+    pub states: std::ops::Range<u32>,
+    /// The node's delay lines (its event memories included).
+    pub delays: std::ops::Range<u32>,
+    /// The node's input ports, read from inside as held values.
+    pub held: Vec<ValueId>,
+    pub span: Span,
+}
+
+impl Rate {
+    pub fn owns_state(&self, s: StateId) -> bool {
+        self.states.contains(&(s.index() as u32))
+    }
+    pub fn owns_delay(&self, d: DelayId) -> bool {
+        self.delays.contains(&(d.index() as u32))
+    }
 }
 
 /// A node array `name[n]` whose instance `k` owns states
@@ -485,6 +523,35 @@ impl FlatCircuit {
 
     pub fn dt_param(&self) -> ParamId {
         ParamId::from_u32(0)
+    }
+
+    /// The sub-stepped block a state belongs to (`None`: the root's phases update it).
+    pub fn rate_of_state(&self, s: StateId) -> Option<usize> {
+        self.rates.iter().position(|r| r.owns_state(s))
+    }
+
+    /// The sub-stepped block a delay line belongs to.
+    pub fn rate_of_delay(&self, d: DelayId) -> Option<usize> {
+        self.rates.iter().position(|r| r.owns_delay(d))
+    }
+
+    /// Like [`Self::resolve`], but stops at the values in `held` (read as held inputs inside a
+    /// sub-stepped block).
+    pub fn resolve_held(&self, mut e: ExprId, held: &[ValueId]) -> ExprId {
+        if held.is_empty() {
+            return self.resolve(e);
+        }
+        for _ in 0..=self.values.len() {
+            match self.exprs[e].kind {
+                ExprKind::Value(v) if held.contains(&v) => return e,
+                ExprKind::Value(v) => match self.values[v].expr {
+                    Some(x) => e = x,
+                    None => return e,
+                },
+                _ => return e,
+            }
+        }
+        e
     }
 }
 

@@ -11,6 +11,7 @@
 //! | `updates` | at most one update per state (by construction) with a phase below `n_phases`; every value is defined |
 //! | `dt` | parameter 0 is `dt` |
 //! | `arrays` | node-array ranges lie inside the arena, instance `k` owns exactly the states and parameters named `path[k].…`, and every instance has instance 0's local names, types and update kinds (what loop rerolling assumes) |
+//! | `rates` | a sub-stepped block's `dt` exists, it has at least one inner step and phase, its state and delay ranges lie in the arena and overlap no other block's, its held values are node inputs, its updates' phases are below its `n_phases`, and everything its updates and delay sources read (through values, up to the held inputs) is its own state or delay line, a parameter, a constant or the time: never a root input or another state |
 //! | `layout` ([`verify_layout`]) | every state and delay slot lies in `1..n_state`, none overlaps another, and every slot is covered |
 
 use cranelift_entity::EntityRef;
@@ -52,6 +53,7 @@ pub fn verify(ir: &FlatCircuit) -> Result<(), Vec<VerifyError>> {
         r.fail("dt", "parameter 0 is not `dt`".into());
     }
     arrays(ir, &mut r);
+    rates(ir, &mut r);
     if r.0.is_empty() { Ok(()) } else { Err(r.0) }
 }
 
@@ -341,4 +343,92 @@ pub fn verify_layout(ir: &FlatCircuit, layout: &Layout) -> Result<(), Vec<Verify
         );
     }
     if r.0.is_empty() { Ok(()) } else { Err(r.0) }
+}
+
+fn rates(ir: &FlatCircuit, r: &mut Report) {
+    use super::{DelayId, StateId, ValueKind};
+    for (i, rate) in ir.rates.iter().enumerate() {
+        let name = &rate.path;
+        if rate.dt.index() >= ir.params.len() || rate.substeps == 0 || rate.n_phases == 0 {
+            r.fail(
+                "rates",
+                format!("block `{name}`: bad dt, substeps or phases"),
+            );
+            continue;
+        }
+        if rate.states.start > rate.states.end
+            || rate.states.end as usize > ir.states.len()
+            || rate.delays.start > rate.delays.end
+            || rate.delays.end as usize > ir.delays.len()
+        {
+            r.fail("rates", format!("block `{name}`: range outside the arena"));
+            continue;
+        }
+        for other in &ir.rates[i + 1..] {
+            let meet = |a: &std::ops::Range<u32>, b: &std::ops::Range<u32>| {
+                a.start < b.end && b.start < a.end
+            };
+            if meet(&rate.states, &other.states) || meet(&rate.delays, &other.delays) {
+                r.fail(
+                    "rates",
+                    format!("blocks `{name}` and `{}` overlap", other.path),
+                );
+            }
+        }
+        if rate
+            .held
+            .iter()
+            .any(|v| v.index() >= ir.values.len() || ir.values[*v].kind != ValueKind::NodeInput)
+        {
+            r.fail(
+                "rates",
+                format!("block `{name}`: a held value is not a node input"),
+            );
+            continue;
+        }
+        let mut roots = Vec::new();
+        for s in rate.states.clone() {
+            if let Some(u) = &ir.states[StateId::from_u32(s)].update {
+                if u.phase >= rate.n_phases {
+                    r.fail(
+                        "rates",
+                        format!("block `{name}`: an update in phase {}", u.phase),
+                    );
+                }
+                roots.push(u.rhs);
+                if let UpdateKind::Ode { coef: Some(c) } = u.kind {
+                    roots.push(c);
+                }
+            }
+        }
+        for d in rate.delays.clone() {
+            roots.push(ir.delays[DelayId::from_u32(d)].source);
+        }
+        let mut seen = std::collections::HashSet::new();
+        while let Some(e) = roots.pop() {
+            if e.index() >= ir.exprs.len() || !seen.insert(e) {
+                continue;
+            }
+            let bad = match ir.exprs[e].kind {
+                ExprKind::Input(i) => Some(format!("root input {i}")),
+                ExprKind::State(s) if !rate.owns_state(s) => Some(format!("state {s}")),
+                ExprKind::DelayRead { delay, .. } if !rate.owns_delay(delay) => {
+                    Some(format!("delay line {delay}"))
+                }
+                ExprKind::Value(v) if !rate.held.contains(&v) && v.index() < ir.values.len() => {
+                    roots.extend(ir.values[v].expr);
+                    None
+                }
+                _ => None,
+            };
+            if let Some(what) = bad {
+                r.fail(
+                    "rates",
+                    format!("block `{name}` reads {what}, outside the block"),
+                );
+                break;
+            }
+            roots.extend(ir.operands(e));
+        }
+    }
 }

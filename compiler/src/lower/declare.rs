@@ -319,69 +319,33 @@ impl<'a> Lowerer<'a> {
             }
             K::Dt(e) => {
                 let t = self.expr(fr, e);
-                let depth = self.stack.len() - 1;
-                let covered = self.dt_owner.is_some();
-                if fr.is_root {
-                    match self.ir.exprs[t.id].kind {
-                        ExprKind::Const(v) if v.is_finite() && v > 0.0 => {
+                match self.ir.exprs[t.id].kind {
+                    ExprKind::Const(v) if v.is_finite() && v > 0.0 => {
+                        if fr.is_root {
                             let d = self.push(ExprKind::Const(v), Ty::Num, e.span);
                             let dt = self.ir.dt_param();
                             self.ir.params[dt].default = d;
                             self.ir.params[dt].span = stmt.span;
+                        } else {
+                            // The node's own step (see `rates`): it may open a block.
+                            fr.own_dt = Some((v, stmt.span));
                         }
-                        _ if t.ty.is_none() => {}
-                        _ => self.error(
-                            Diagnostic::error(
-                                Code::BadSetting,
-                                "`dt` must be a positive constant (seconds)",
-                                e.span,
-                            )
-                            .with_label_text("not a positive constant"),
-                        ),
                     }
-                } else if let ExprKind::Const(v) = self.ir.exprs[t.id].kind
-                    && !covered
-                {
-                    let root_dt = self.ir.params[self.ir.dt_param()].default;
-                    if let ExprKind::Const(r) = self.ir.exprs[root_dt].kind
-                        && r.to_bits() != v.to_bits()
-                    {
-                        self.node_setting_differs(
-                            fr,
-                            stmt.span,
-                            &format!("dt = {v}"),
-                            &format!("dt = {r}"),
-                        );
-                    }
+                    _ if t.ty.is_none() => {}
+                    _ => self.error(
+                        Diagnostic::error(
+                            Code::BadSetting,
+                            "`dt` must be a positive constant (seconds)",
+                            e.span,
+                        )
+                        .with_label_text("not a positive constant"),
+                    ),
                 }
-                self.dt_owner.get_or_insert(depth);
             }
             K::Integrator(id) => match ir::Integrator::parse(&id.name) {
-                Some(m) => {
-                    let depth = self.stack.len() - 1;
-                    let covered = self.integrator_owner.is_some();
-                    self.integrator_owner.get_or_insert(depth);
-                    if fr.is_root {
-                        self.ir.integrator = m;
-                    } else if m != self.ir.integrator && !covered {
-                        let root = self.ir.integrator.name();
-                        self.node_setting_differs(
-                            fr,
-                            stmt.span,
-                            &format!("integrator = {}", m.name()),
-                            &format!("integrator = {root}"),
-                        );
-                    }
-                }
-                None => self.error(
-                    Diagnostic::error(
-                        Code::BadSetting,
-                        format!("unknown integrator `{}`", id.name),
-                        id.span,
-                    )
-                    .with_label_text("unknown")
-                    .with_hint("valid integrators: euler, rk4"),
-                ),
+                Some(m) if fr.is_root => self.ir.integrator = m,
+                Some(m) => fr.own_integrator = Some((m, stmt.span)),
+                None => self.error(super::rates::unknown_integrator(id)),
             },
             K::Node { .. }
             | K::For { .. }
@@ -390,44 +354,6 @@ impl<'a> Lowerer<'a> {
             | K::Next { .. }
             | K::Wire { .. } => {}
         }
-    }
-
-    /// A node's circuit declares its own `dt` or integrator, different from the root's, and no
-    /// enclosing circuit states one: the whole circuit is stepped with the root's settings, so
-    /// this is an error rather than a silently different model. A circuit that states its own
-    /// setting chooses it for the nodes inside it. Reported at the root's node declaration (the
-    /// user's file).
-    pub(super) fn node_setting_differs(
-        &mut self,
-        fr: &Frame<'a>,
-        setting: Span,
-        own: &str,
-        root: &str,
-    ) {
-        let circuit = self.stack.last().map_or("?", |s| s.0.as_str()).to_string();
-        let at = self.stack.get(1).map_or(setting, |s| s.1);
-        let node = fr.prefix.trim_end_matches('.');
-        if self.diags.iter().any(|d| {
-            d.code == Code::NodeSetting
-                && d.primary_span() == at
-                && d.labels.iter().any(|l| l.span == setting)
-        }) {
-            return; // one report per node declaration (a node array has many instances)
-        }
-        self.error(
-            Diagnostic::error(
-                Code::NodeSetting,
-                format!(
-                    "node `{node}` would be stepped with the root's `{root}`, but its circuit `{circuit}` declares `{own}`"
-                ),
-                at,
-            )
-            .with_label_text(format!("runs with `{root}`"))
-            .with_secondary(setting, format!("`{circuit}` declares `{own}` here"))
-            .with_hint(format!(
-                "declare `{own}` (or the setting you want) in the root circuit: every node is stepped with the root's `dt` and integrator"
-            )),
-        );
     }
 
     pub(super) fn new_value(
@@ -455,6 +381,7 @@ impl<'a> Lowerer<'a> {
             index,
             circuit,
             args,
+            settings,
         } = &stmt.kind
         else {
             return;
@@ -535,13 +462,21 @@ impl<'a> Lowerer<'a> {
                     ));
                 }
             }
+            let node_settings = self.node_settings(fr, settings);
             if var.is_some() {
                 fr.loops.pop();
             }
             let mut prefix = fr.path(&name.name, len.map(|_| i));
             prefix.push('.');
             starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
-            insts.push(self.inline_instance(cfile, cdef, prefix, ov, Some(stmt.span)));
+            insts.push(self.inline_instance(
+                cfile,
+                cdef,
+                prefix,
+                ov,
+                node_settings,
+                Some(stmt.span),
+            ));
         }
         starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
         if let Some(n) = len {

@@ -254,7 +254,7 @@ impl<'a> Lowerer<'a> {
     }
 
     fn dt(&mut self, span: Span) -> ExprId {
-        let p = self.ir.dt_param();
+        let p = self.dt_param_here();
         self.push(ExprKind::Param(p), Ty::Num, span)
     }
 

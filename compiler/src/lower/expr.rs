@@ -301,7 +301,7 @@ impl<'a> Lowerer<'a> {
             let builtin = match name {
                 "pi" => Some((ExprKind::Const(std::f64::consts::PI), true)),
                 "t" => Some((ExprKind::Time, false)),
-                "dt" => Some((ExprKind::Param(self.ir.dt_param()), true)),
+                "dt" => Some((ExprKind::Param(self.dt_param_here()), true)),
                 _ => None,
             };
             if let Some((kind, _)) = builtin {

@@ -88,6 +88,9 @@ pub(crate) struct Frame<'a> {
     pub in_loop: u32,
     /// Number of `then` blocks seen so far.
     pub phase_count: u32,
+    /// The circuit's own `dt = ...` / `integrator = ...` lines (a node's; see `rates`).
+    pub own_dt: Option<(f64, Span)>,
+    pub own_integrator: Option<(crate::ir::Integrator, Span)>,
 }
 
 impl<'a> Frame<'a> {
@@ -101,6 +104,8 @@ impl<'a> Frame<'a> {
             loops: Vec::new(),
             in_loop: 0,
             phase_count: 0,
+            own_dt: None,
+            own_integrator: None,
         }
     }
 

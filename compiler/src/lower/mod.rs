@@ -17,6 +17,7 @@ mod expr;
 mod frame;
 mod load;
 mod ports;
+mod rates;
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
@@ -67,13 +68,13 @@ pub fn lower(
             exprs: PrimaryMap::new(),
             n_phases: 1,
             arrays: Vec::new(),
+            rates: Vec::new(),
         },
         diags: Vec::new(),
         stack: Vec::new(),
         instances: Vec::new(),
         too_big: false,
-        dt_owner: None,
-        integrator_owner: None,
+        rate_ctx: Vec::new(),
     };
     // Parameter 0 is always `dt`, defaulting to 1 ms unless the root circuit says otherwise.
     let dt_default = l.push(ExprKind::Const(0.001), Ty::Num, root.span);
@@ -83,7 +84,14 @@ pub fn lower(
         span: root.span,
         unit: None,
     });
-    l.inline_instance(root_file, root, String::new(), BTreeMap::new(), None);
+    l.inline_instance(
+        root_file,
+        root,
+        String::new(),
+        BTreeMap::new(),
+        rates::NodeSettings::default(),
+        None,
+    );
     if l.diags.is_empty() {
         Ok(l.ir)
     } else {
@@ -117,10 +125,8 @@ pub(crate) struct Lowerer<'a> {
     stack: Vec<(String, Span)>,
     instances: Vec<InstanceInfo<'a>>,
     too_big: bool,
-    /// Depth (in `stack`) of the outermost instance being lowered that states its own `dt` /
-    /// integrator: that choice covers its whole subtree (see `node_setting_differs`).
-    dt_owner: Option<usize>,
-    integrator_owner: Option<usize>,
+    /// The rate context of each instance being lowered, innermost last (see `rates`).
+    rate_ctx: Vec<rates::RateCtx>,
 }
 
 /// A lowered expression with its type; `None` type marks a poisoned (already reported) result.
@@ -259,9 +265,11 @@ impl<'a> Lowerer<'a> {
         circuit: &'a ast::Circuit,
         prefix: String,
         overrides: Overrides<'a>,
+        settings: rates::NodeSettings,
         decl_span: Option<Span>,
     ) -> usize {
         let is_root = decl_span.is_none();
+        let start = (self.ir.states.len() as u32, self.ir.delays.len() as u32);
         let mut fr = Frame::new(file, prefix, is_root);
         self.stack.push((
             circuit.name.name.clone(),
@@ -283,6 +291,7 @@ impl<'a> Lowerer<'a> {
                 _ => self.declare(&mut fr, stmt, info),
             }
         }
+        self.enter_rate(&fr, settings, decl_span.unwrap_or(circuit.name.span), start);
         // Overrides for parameters the child does not declare.
         for (name, (_, span)) in &overrides {
             if !matches!(fr.syms.get(*name), Some((Sym::Param { .. }, _))) {
@@ -312,13 +321,7 @@ impl<'a> Lowerer<'a> {
             self.const_value(&mut fr, i);
         }
         // Unwired node inputs fall back to their defaults (set by the child); nothing to do.
-        let depth = self.stack.len() - 1;
-        if self.dt_owner == Some(depth) {
-            self.dt_owner = None;
-        }
-        if self.integrator_owner == Some(depth) {
-            self.integrator_owner = None;
-        }
+        self.leave_rate(info);
         self.stack.pop();
         info
     }

@@ -527,7 +527,29 @@ impl Builder {
                 let index = self.index_dims(next()?)?;
                 let circuit = self.ident(next()?);
                 let mut args = Vec::new();
+                let mut settings = Vec::new();
                 for a in k.by_ref() {
+                    if a.as_rule() == Rule::node_settings {
+                        for st in kids(a) {
+                            let sspan = self.span(&st);
+                            let rule = st.as_rule();
+                            let Some(v) = kids(st).into_iter().next() else {
+                                return Err(internal(span));
+                            };
+                            settings.push(if rule == Rule::dt_setting {
+                                NodeSetting::Dt {
+                                    value: self.expr(v)?,
+                                    span: sspan,
+                                }
+                            } else {
+                                NodeSetting::Integrator {
+                                    name: self.ident(v),
+                                    span: sspan,
+                                }
+                            });
+                        }
+                        continue;
+                    }
                     let mut ak = kids(a).into_iter();
                     let an = self.ident(ak.next().ok_or_else(|| internal(span))?);
                     let av = self.expr(ak.next().ok_or_else(|| internal(span))?)?;
@@ -541,6 +563,7 @@ impl Builder {
                     index,
                     circuit,
                     args,
+                    settings,
                 }
             }
             Rule::delay_decl => {

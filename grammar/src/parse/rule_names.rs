@@ -163,6 +163,7 @@ fn words(r: Rule) -> String {
         Rule::ty | Rule::ty_annot => "a type (`num` or `bool`)",
         Rule::index | Rule::index_dim | Rule::index_dims | Rule::dims => "an index in `[...]`",
         Rule::arg => "a parameter override `name = value`",
+        Rule::node_settings => "node settings `{ dt = 0.0005, integrator = rk4 }`",
         Rule::port_meta | Rule::meta_item => "port attributes `{ unit \"rad\", range -1..1 }`",
         Rule::range => "a range `start..end`",
         Rule::array_lit => "an array `[...]`",
