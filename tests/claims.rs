@@ -481,3 +481,98 @@ fn mrc_responds_to_the_side_of_the_obstacle() {
     let (o1, o2) = side(-1.0, -1.0);
     assert!(o1 < -0.9 && o2 < -0.9, "nothing near: o1 {o1}, o2 {o2}");
 }
+
+/// The RunBot reflex network (docs/models.md §3.6) written wire by wire, one equation per
+/// neuron: what `circuits/modules/runbot_reflex.circuit` said before its weight tables. Both
+/// forms give the same voltages, bit for bit, in a run that switches the ground contact.
+const RUNBOT_WIRED: &str = "
+    state ei_hl = 0  state fi_hl = 0  state ei_kl = 0  state fi_kl = 0
+    state ei_hr = 0  state fi_hr = 0  state ei_kr = 0  state fi_kr = 0
+    state em_hl = 0  state fm_hl = 0  state em_kl = 0  state fm_kl = 0
+    state em_hr = 0  state fm_hr = 0  state em_kr = 0  state fm_kr = 0
+    let s = 1 - decay
+    let u_ei_hl = 1 / (1 + exp(5 - ei_hl))  let u_fi_hl = 1 / (1 + exp(5 - fi_hl))
+    let u_ei_kl = 1 / (1 + exp(5 - ei_kl))  let u_fi_kl = 1 / (1 + exp(5 - fi_kl))
+    let u_ei_hr = 1 / (1 + exp(5 - ei_hr))  let u_fi_hr = 1 / (1 + exp(5 - fi_hr))
+    let u_ei_kr = 1 / (1 + exp(5 - ei_kr))  let u_fi_kr = 1 / (1 + exp(5 - fi_kr))
+    ei_hl(t+1) = decay * ei_hl + s * (10 * g_r)
+    fi_hl(t+1) = decay * fi_hl + s * (10 * g_l)
+    ei_kl(t+1) = decay * ei_kl + s * (10 * g_l + 10 * al)
+    fi_kl(t+1) = decay * fi_kl + s * (10 * g_r + -20 * al)
+    ei_hr(t+1) = decay * ei_hr + s * (10 * g_l)
+    fi_hr(t+1) = decay * fi_hr + s * (10 * g_r)
+    ei_kr(t+1) = decay * ei_kr + s * (10 * g_r + 10 * ar)
+    fi_kr(t+1) = decay * fi_kr + s * (10 * g_l + -20 * ar)
+    then {
+        em_hl(t+1) = decay * em_hl + s * (10 * es[0] + 0.1 * u_ei_hl + -10 * u_fi_hl)
+        fm_hl(t+1) = decay * fm_hl + s * (10 * fs[0] + -10 * u_ei_hl + 0.1 * u_fi_hl)
+        em_kl(t+1) = decay * em_kl + s * (10 * es[1] + 0.1 * u_ei_kl + -10 * u_fi_kl)
+        fm_kl(t+1) = decay * fm_kl + s * (10 * fs[1] + -10 * u_ei_kl + 0.1 * u_fi_kl)
+        em_hr(t+1) = decay * em_hr + s * (10 * es[2] + 0.1 * u_ei_hr + -10 * u_fi_hr)
+        fm_hr(t+1) = decay * fm_hr + s * (10 * fs[2] + -10 * u_ei_hr + 0.1 * u_fi_hr)
+        em_kr(t+1) = decay * em_kr + s * (10 * es[3] + 0.1 * u_ei_kr + -10 * u_fi_kr)
+        fm_kr(t+1) = decay * fm_kr + s * (10 * fs[3] + -10 * u_ei_kr + 0.1 * u_fi_kr)
+    }
+";
+
+#[test]
+fn runbot_reflex_tables_equal_the_network_written_wire_by_wire() {
+    let path = crate::support::root().join("circuits/modules/runbot_reflex.circuit");
+    let src = std::fs::read_to_string(path).unwrap();
+    let (a, b) = (
+        src.find("    /// the two layers").unwrap(),
+        src.find("    then {\n        // ground contact").unwrap(),
+    );
+    let outputs = "
+    output v_hl = g_hip * (1 / (1 + exp(5 - em_hl)) - 1 / (1 + exp(5 - fm_hl)))
+    output v_kl = g_knee * (1 / (1 + exp(5 - em_kl)) - 1 / (1 + exp(5 - fm_kl)))
+    output v_hr = g_hip * (1 / (1 + exp(5 - em_hr)) - 1 / (1 + exp(5 - fm_hr)))
+    output v_kr = g_knee * (1 / (1 + exp(5 - em_kr)) - 1 / (1 + exp(5 - fm_kr)))
+}";
+    let end = src[b..].find("    output v_hl").unwrap() + b;
+    let wired = format!(
+        "{}    const decay = exp(-1)\n{RUNBOT_WIRED}{}{outputs}",
+        &src[..a],
+        &src[b..end]
+    );
+    let wired = wired.replace("load(\"weights/runbot_inter.csv\")", "0");
+    // A walk: hips and knees swing, feet touch down and lift off, so GL/GR switch.
+    let drive = |k: usize, x: &mut [f64]| {
+        let ph = k as f64 * 0.05;
+        x[0] = 89.0 + 11.0 * ph.sin();
+        x[1] = 89.0 - 11.0 * ph.sin();
+        x[2] = 145.0 + 30.0 * ph.cos();
+        x[3] = 145.0 - 30.0 * ph.cos();
+        x[4] = if ph.cos() > 0.0 { 2048.0 } else { 3500.0 };
+        x[5] = if ph.cos() < 0.0 { 2048.0 } else { 3500.0 };
+    };
+    let mut rows = Vec::new();
+    for (name, text) in [("tables", src.clone()), ("wired", wired)] {
+        let c = match spinal_compiler::pipeline::compile_str(
+            "circuits/modules/runbot_reflex.circuit",
+            &text,
+            &Default::default(),
+        ) {
+            Ok(c) => c,
+            Err(_) if name == "tables" => compile("circuits/modules/runbot_reflex.circuit"),
+            Err(f) => panic!(
+                "{}",
+                spinal_compiler::render::render_all(&f.diags, &f.sources)
+            ),
+        };
+        let mut i = crate::support::interp(c, &[]);
+        let mut x = vec![0.0; 6];
+        let n = spinal_runtime::Circuit::outputs(&i).len();
+        let mut out = vec![0.0; n];
+        let mut r = Vec::new();
+        for k in 0..2000 {
+            drive(k, &mut x);
+            spinal_runtime::Circuit::step(&mut i, &x, &mut out);
+            r.push(out[..4].iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        }
+        rows.push(r);
+    }
+    assert_eq!(rows[0], rows[1]);
+    let switches = rows[0].windows(2).filter(|w| w[0][0] != w[1][0]).count();
+    assert!(switches > 100, "the walk moves the voltages");
+}
