@@ -250,3 +250,29 @@ fn every_subcommand_is_documented() {
     }
     assert_none(bad);
 }
+
+/// Library circuits that use another library circuit import it by its standard-library name,
+/// and their physical ports say their unit (issue 10: every port of the library).
+#[test]
+fn library_circuits_import_by_std_name_and_ports_carry_units() {
+    let mut bad = Vec::new();
+    for f in crate::support::library() {
+        let text = std::fs::read_to_string(crate::support::root().join(&f)).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            if line.trim_start().starts_with("import ") && !line.contains("\"std/") {
+                bad.push(format!("{}:{}: {line}", f.display(), n + 1));
+            }
+        }
+        let c = crate::support::compile(f.to_str().unwrap());
+        let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
+        for p in layout.inputs.iter().chain(&layout.outputs) {
+            let physical = ["torque", "hip", "knee", "v_h", "v_k", "piezo"]
+                .iter()
+                .any(|k| p.name.starts_with(k));
+            if physical && p.meta.unit.is_none() {
+                bad.push(format!("{}: port `{}` has no unit", f.display(), p.name));
+            }
+        }
+    }
+    assert_none(bad);
+}
