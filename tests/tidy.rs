@@ -126,6 +126,10 @@ const UNSAFE_ALLOWED: &[(&str, &str)] = &[
         "ppoll/poll for a microsecond reply deadline (std has no readiness API)",
     ),
     (
+        "sim/src/warnings.rs",
+        "MuJoCo's warning hook (a C function pointer) and the C string it is given",
+    ),
+    (
         "tests/runtime/guards.rs",
         "the counting global allocator that proves Runner::tick allocates nothing",
     ),

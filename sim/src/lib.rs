@@ -16,6 +16,7 @@ pub mod body;
 pub mod gait;
 mod mujoco;
 pub mod scene;
+mod warnings;
 
 pub use body::{BodyProbe, BodySample};
 pub use mujoco::{MujocoRobot, SimOptions};

@@ -72,6 +72,7 @@ impl MujocoRobot {
                 "the physics step must be positive, with at least one step per tick".into(),
             );
         }
+        crate::warnings::install();
         let mut model = MjModel::from_xml_string(xml).map_err(|e| format!("MuJoCo: {e}"))?;
         model.opt_mut().timestep = opts.physics_dt;
         let model = Box::new(model);
@@ -215,9 +216,12 @@ impl MujocoRobot {
         for (k, w) in d.warning().iter().enumerate() {
             if w.number > self.warnings[k] {
                 self.warnings[k] = w.number;
+                let said = crate::warnings::take()
+                    .map(|m| format!(": \"{m}\""))
+                    .unwrap_or_default();
                 return Some(format!(
-                    "MuJoCo became unstable at t = {:.4} s: warning {} ({} in total; MuJoCo \
-                     would reset the simulation)",
+                    "MuJoCo became unstable at t = {:.4} s: warning {}{said} ({} in total; \
+                     MuJoCo would reset the simulation)",
                     d.time(),
                     warning_name(k),
                     w.number

@@ -186,6 +186,8 @@ fn instability_is_a_fault_that_latches_the_safe_state_not_a_silent_reset() {
     let text = fault.to_string();
     assert!(matches!(fault, Fault::Hardware { .. }), "{text}");
     assert!(text.contains("MuJoCo"), "{text}");
+    // MuJoCo's own words, captured instead of printed (and no MUJOCO_LOG.TXT written).
+    assert!(text.contains("simulation is unstable"), "{text}");
 }
 
 #[test]

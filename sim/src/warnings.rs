@@ -1,0 +1,40 @@
+//! MuJoCo's warnings, captured. By default MuJoCo prints a warning to stdout and appends it to a
+//! `MUJOCO_LOG.TXT` in the working folder; here the process-wide handler keeps the last message
+//! instead, and [`crate::MujocoRobot`] puts it into the fault it raises.
+
+use std::ffi::{CStr, c_char};
+use std::sync::{Mutex, Once};
+
+static LAST: Mutex<Option<String>> = Mutex::new(None);
+static INSTALL: Once = Once::new();
+
+unsafe extern "C" fn on_warning(msg: *const c_char) {
+    if msg.is_null() {
+        return;
+    }
+    // SAFETY: MuJoCo passes a NUL-terminated message that lives for the duration of the call.
+    let text = unsafe { CStr::from_ptr(msg) }
+        .to_string_lossy()
+        .trim()
+        .to_string();
+    if let Ok(mut last) = LAST.lock() {
+        *last = Some(text);
+    }
+}
+
+/// Routes MuJoCo's warnings here (once per process).
+pub fn install() {
+    INSTALL.call_once(|| {
+        // SAFETY: `mju_user_warning` is MuJoCo's documented hook, a plain function pointer read
+        // by MuJoCo when it warns; it is written once, here, before any model of this process is
+        // stepped by this crate (every `MujocoRobot::new` calls `install` first).
+        unsafe {
+            mujoco_rs::mujoco_c::mju_user_warning = Some(on_warning);
+        }
+    });
+}
+
+/// The last warning MuJoCo gave, taken (so each is reported once).
+pub fn take() -> Option<String> {
+    LAST.lock().ok().and_then(|mut l| l.take())
+}
