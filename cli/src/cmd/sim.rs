@@ -80,7 +80,15 @@ pub fn sim_cmd(
         holds,
     };
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
-    match crate::sim::simulate(circuit.as_mut(), run, rec, stderr) {
+    // The progress line rewrites itself with `\r`: only on a terminal.
+    let mut quiet = std::io::sink();
+    let status: &mut dyn Write = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        &mut *stderr
+    } else {
+        &mut quiet
+    };
+    let result = crate::sim::simulate(circuit.as_mut(), run, rec, status);
+    match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");
             if a.json {
