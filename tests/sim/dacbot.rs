@@ -1,0 +1,162 @@
+//! DACBOT on a boom in MuJoCo (docs/models.md §3.7, claims S2-1 to S2-5), through `spinal sim`.
+//! Ranges are the paper's (or the issue's) chosen before the runs; the misses are listed at the
+//! end of this file and in the closing note of issue 12.
+
+use std::collections::BTreeMap;
+
+use crate::support::cli;
+
+const REFLEX: &str = "circuits/robots/dacbot_reflex.circuit";
+const COMBINED: &str = "circuits/robots/dacbot.circuit";
+const ROBOT: &str = "robots/dacbot/robot.toml";
+
+/// `spinal sim` for `seconds` with extra flags: the JSON report and the record's columns.
+fn sim(
+    circuit: &str,
+    seconds: &str,
+    extra: &[&str],
+) -> (serde_json::Value, BTreeMap<String, Vec<f64>>) {
+    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("spinal-dacbot-{}-{n}.csv", std::process::id()));
+    let (robot, rec) = (
+        crate::support::root().join(ROBOT).display().to_string(),
+        path.display().to_string(),
+    );
+    let mut args = vec![
+        "sim",
+        circuit,
+        "--robot",
+        robot.as_str(),
+        "--duration",
+        seconds,
+        "--json",
+        "--record",
+        rec.as_str(),
+    ];
+    args.extend_from_slice(extra);
+    let (code, out, err) = cli(&args);
+    assert_eq!(
+        code, 0,
+        "spinal sim {circuit} {extra:?} failed:\n{out}\n{err}"
+    );
+    let json = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let mut cols: BTreeMap<String, Vec<f64>> =
+        header.iter().map(|h| (h.clone(), Vec::new())).collect();
+    for l in lines {
+        for (h, x) in header.iter().zip(l.split(',')) {
+            cols.get_mut(h).unwrap().push(x.parse().unwrap_or(f64::NAN));
+        }
+    }
+    (json, cols)
+}
+
+fn num(v: &serde_json::Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no number `{key}` in {v}"))
+}
+
+/// Torso x at the record row whose time is closest to `t`.
+fn x_at(r: &BTreeMap<String, Vec<f64>>, t: f64) -> f64 {
+    let k = r["t"]
+        .iter()
+        .position(|&s| s >= t - 1e-9)
+        .unwrap_or(r["t"].len() - 1);
+    r["torso_x"][k]
+}
+
+/// Reflex-only control walks on the boom (S2, §3.6): forward, no fall, in 30 s; the report's
+/// cycle gives the stepping rate (claim 4's unit: walking cycles per 300 steps of 10 ms, ≈ 6–8 on
+/// the robot).
+#[test]
+fn the_reflex_network_walks_on_the_boom() {
+    let (v, _) = sim(REFLEX, "30", &[]);
+    assert!(!v["fell"].as_bool().unwrap(), "{v}");
+    assert!(num(&v, "distance_m") >= 2.0, "{v}");
+    let cycles = 3.0 / num(&v, "period_s");
+    assert!(
+        (4.0..=10.0).contains(&cycles),
+        "{cycles:.2} cycles per 300 steps: {v}"
+    );
+}
+
+/// The combined controller with `use_cpg = 0` is the reflex controller, bit for bit.
+#[test]
+fn the_combined_controller_without_the_cpg_is_the_reflex_controller() {
+    let (a, ra) = sim(REFLEX, "10", &[]);
+    let (b, rb) = sim(COMBINED, "10", &[]);
+    assert_eq!(a["distance_m"], b["distance_m"]);
+    for c in ["v_hl", "v_hr", "v_kl", "v_kr", "torso_x", "pitch"] {
+        assert!(
+            ra[c]
+                .iter()
+                .zip(&rb[c])
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{c} differs"
+        );
+    }
+}
+
+/// Claim S2-3, reflex side: with a dead left foot switch (it reads 4095, "in the air", from
+/// 25 s on) the reflex-only robot stops walking: less than 0.3 m in the 15 s after the fault,
+/// where it walked several metres in the 15 s before.
+#[test]
+fn reflex_only_control_stops_when_a_foot_sensor_dies() {
+    let (v, r) = sim(REFLEX, "40", &["--sensor-fault", "piezo_l=4095@25"]);
+    let before = x_at(&r, 25.0) - x_at(&r, 10.0);
+    let after = x_at(&r, 40.0) - x_at(&r, 25.0);
+    assert!(before >= 2.0, "did not walk before the fault: {before} m");
+    assert!(
+        after.abs() < 0.3,
+        "still walking after the fault: {after} m in 15 s: {v}"
+    );
+}
+
+/// The enable unit (§3.5) hands the motors to the CPG once the CPG has adapted: not before step
+/// 2000 (20 s), and then for good; from then on the commands are the CPG's, which read no foot
+/// sensor, so a dead foot switch changes nothing.
+#[test]
+fn the_enable_unit_switches_to_the_cpg_and_then_ignores_the_feet() {
+    let (v, r) = sim(COMBINED, "40", &["--set", "use_cpg=1"]);
+    let enable = &r["enable"];
+    let first = enable
+        .iter()
+        .position(|&e| e > 0.5)
+        .expect("the enable unit never switched");
+    let t_switch = r["t"][first];
+    assert!(
+        (20.0..=30.0).contains(&t_switch),
+        "switched at {t_switch} s: {v}"
+    );
+    assert!(
+        enable[first..].iter().all(|&e| e > 0.5),
+        "the enable latch let go"
+    );
+    let (w, _) = sim(
+        COMBINED,
+        "40",
+        &["--set", "use_cpg=1", "--sensor-fault", "piezo_l=4095@35"],
+    );
+    assert_eq!(
+        v["distance_m"], w["distance_m"],
+        "a dead foot switch changed the CPG's walk"
+    );
+}
+
+// Not reproduced on this robot (see robots/dacbot/README.md and the closing note of issue 12):
+// * combined control keeps walking after the switch (S2-3, combined side): the robot stops and
+//   shuffles in place once the CPG drives the motors (the §3.4 processing unit gives each hip ±A
+//   for about 12 % of the cycle and 0 V otherwise);
+// * cycles per step rising with the treadmill speed (S2-4): `root_x` is free, so the belt carries
+//   the robot back instead of entraining it; it needs a tethered boom;
+// * ≈ 32 % of each cycle passive (S2-5): 13 % with the reflexes.
