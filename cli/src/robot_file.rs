@@ -8,6 +8,7 @@
 //! torso = "torso"                 # the body the report follows
 //! feet = ["LF", "RF", "LH", "RH"] # foot geoms: contact_<foot>, duty, swing order
 //! fall_height = 0.07              # m: the torso below this is a fall
+//! contact_debounce_s = 0.02       # s: shorter contact changes are chatter (optional)
 //! terrain = "flat"                # the default of --terrain
 //! [fixed]                         # commands no port drives, held for the whole run
 //! "belt/velocity" = 0.15
@@ -37,6 +38,9 @@ pub struct RobotFile {
     /// The default terrain.
     pub terrain: String,
     pub terrains: BTreeMap<String, String>,
+    /// A foot contact change counts for the gait numbers once it has lasted this long (s).
+    #[serde(default = "debounce")]
+    pub contact_debounce_s: f64,
     /// Commands ramp up over this many seconds.
     #[serde(default)]
     pub soft_start: f64,
@@ -85,6 +89,10 @@ impl RobotFile {
     }
 }
 
+fn debounce() -> f64 {
+    spinal_sim::gait::DEBOUNCE_S
+}
+
 fn read_text(p: &Path) -> Result<String, String> {
     std::fs::read_to_string(p).map_err(|e| format!("cannot read `{}`: {e}", p.display()))
 }
@@ -99,6 +107,11 @@ pub fn read(path: &Path) -> Result<RobotFile, String> {
     r.steps_per_tick().map_err(bad)?;
     if !r.fall_height.is_finite() {
         return Err(bad("`fall_height` must be a finite number of metres".into()));
+    }
+    if !(r.contact_debounce_s.is_finite() && r.contact_debounce_s >= 0.0) {
+        return Err(bad(
+            "`contact_debounce_s` must be a finite number of seconds >= 0".into(),
+        ));
     }
     if !(r.soft_start.is_finite() && r.soft_start >= 0.0) {
         return Err(bad(

@@ -217,7 +217,7 @@ pub fn simulate(
         }
         let _ = writeln!(w, "{header}");
     }
-    let mut gait = GaitRecorder::new(&r.feet, r.fall_height);
+    let mut gait = GaitRecorder::new(&r.feet, r.fall_height, r.contact_debounce_s);
     gait.push(&probe.get());
     let every = (r.control_hz.round() as u64).max(1);
     let n_out = out_names.len();

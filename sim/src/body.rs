@@ -13,7 +13,7 @@ pub struct BodySample {
     pub pos: [f64; 3],
     /// Torso roll, pitch, yaw (rad; Z-Y-X Euler angles of the world orientation).
     pub rpy: [f64; 3],
-    /// Per foot (in the robot file's order): touching the terrain (the world's geoms or a body
+    /// Per foot (in the robot file's order): touched the terrain during the tick's physics steps (the world's geoms or a body
     /// outside the robot, such as a treadmill belt).
     pub contact: Vec<bool>,
     /// A torso geom touches the terrain (anything outside the robot's kinematic tree).

@@ -1,13 +1,13 @@
 //! The gait numbers of a run report, from the body sampled after every tick.
 //!
 //! Foot contact is debounced: a foot's state changes only once the raw contact has held its new
-//! value for [`DEBOUNCE_S`], and the event is dated at the start of that stretch, so a bouncing
+//! value for a debounce time ([`DEBOUNCE_S`] unless the robot file sets `contact_debounce_s`), and the event is dated at the start of that stretch, so a bouncing
 //! foot does not count as a step. A cycle is the time between two lift-offs of the first foot
 //! in the robot file (the reference foot).
 
 use crate::body::BodySample;
 
-/// Contact changes shorter than this are chatter (s).
+/// Contact changes shorter than this are chatter (s), unless the robot file says otherwise.
 pub const DEBOUNCE_S: f64 = 0.02;
 
 /// What a run did, in the units of the report.
@@ -53,6 +53,7 @@ struct Foot {
 pub struct GaitRecorder {
     feet: Vec<String>,
     fall_height: f64,
+    debounce_s: f64,
     first: Option<BodySample>,
     last: BodySample,
     last_t: f64,
@@ -65,10 +66,12 @@ pub struct GaitRecorder {
 }
 
 impl GaitRecorder {
-    pub fn new(feet: &[String], fall_height: f64) -> GaitRecorder {
+    /// `debounce_s`: how long a contact change must last to count ([`DEBOUNCE_S`] by default).
+    pub fn new(feet: &[String], fall_height: f64, debounce_s: f64) -> GaitRecorder {
         GaitRecorder {
             feet: feet.to_vec(),
             fall_height,
+            debounce_s,
             first: None,
             last: BodySample::default(),
             last_t: 0.0,
@@ -116,7 +119,7 @@ impl GaitRecorder {
                 continue;
             }
             let since = *f.pending_since.get_or_insert(s.t);
-            if s.t - since >= DEBOUNCE_S {
+            if s.t - since >= self.debounce_s {
                 if f.state {
                     f.liftoffs.push(since);
                 }

@@ -177,18 +177,27 @@ impl MujocoRobot {
         }
     }
 
+    /// The torso pose now, and the contacts seen during the tick (`touch` after each physics
+    /// step ORs them in; `observe` starts the next tick's afresh).
     fn observe(&mut self) {
         let d = &self.data;
-        let m = d.model();
         let s = &mut self.sample;
         s.t = d.time();
         s.pos = d.xpos()[self.torso_body];
         s.rpy = quat_to_rpy(d.xquat()[self.torso_body]);
-        s.contact.clear();
+        self.probe.set(&self.sample);
+        self.sample.contact.iter_mut().for_each(|c| *c = false);
+        self.sample.torso_contact = false;
+    }
+
+    /// Marks the feet (and the torso) touching the terrain right now. The terrain is anything
+    /// outside the robot's kinematic tree: the world body's geoms and other bodies (a treadmill
+    /// belt).
+    fn touch(&mut self) {
+        let d = &self.data;
+        let m = d.model();
+        let s = &mut self.sample;
         s.contact.resize(self.foot_geoms.len(), false);
-        s.torso_contact = false;
-        // The terrain is anything outside the robot's kinematic tree: the world body's geoms
-        // and other bodies (a treadmill belt).
         let bodies = m.geom_bodyid();
         let roots = m.body_rootid();
         let robot = roots[self.torso_body];
@@ -207,7 +216,6 @@ impl MujocoRobot {
                 s.torso_contact = true;
             }
         }
-        self.probe.set(&self.sample);
     }
 
     /// A new MuJoCo warning or a non-finite state: the reason, if any.
@@ -449,6 +457,7 @@ impl Hardware for MujocoRobot {
         if let Some(why) = self.instability() {
             self.fault = Some(why);
         }
+        self.touch();
         self.observe();
         Ok(())
     }
@@ -497,6 +506,7 @@ impl Hardware for MujocoRobot {
                 self.fault = Some(why);
                 break;
             }
+            self.touch();
         }
         self.observe();
     }
