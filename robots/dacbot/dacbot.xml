@@ -9,17 +9,17 @@
   <size memory="4M"/>
   <visual><global offwidth="1280" offheight="720"/></visual>
   <default>
-    <geom contype="1" conaffinity="1" friction="0.65 0.005 0.0001" solref="0.004 1" solimp="0.9 0.95 0.001"/>
+    <geom contype="1" conaffinity="1" friction="0.91077 0.005 0.0001" solref="0.004 1" solimp="0.9 0.95 0.001"/>
     <default class="robot">
       <!-- robot geoms: contype=2 conaffinity=1 -> collide with terrain (1/1) and the belt (0/2), never with each other -->
       <geom contype="2" conaffinity="1"/>
       <default class="hip">
         <!-- axis -y: positive = thigh swings forward (paper hip angle up) -->
-        <joint type="hinge" axis="0 -1 0" solreflimit="0.004 1" range="-0.3142 0.3142" damping="0.0" armature="0.0003" frictionloss="0.03"/>
+        <joint type="hinge" axis="0 -1 0" solreflimit="0.004 1" range="-0.4214 0.4214" damping="0.0" armature="0.0003" frictionloss="0.02278"/>
       </default>
       <default class="knee">
         <!-- axis -y: positive = extension; 0 = straight (mechanical stop), negative = flexed -->
-        <joint type="hinge" axis="0 -1 0" solreflimit="0.004 1" range="-1.3963 0.0" damping="0.0" armature="0.0003" frictionloss="0.015"/>
+        <joint type="hinge" axis="0 -1 0" solreflimit="0.004 1" range="-1.3963 0.0" damping="0.0" armature="0.0003" frictionloss="0.00611"/>
       </default>
       <default class="limb">
         <geom type="capsule" contype="0" conaffinity="0" density="0" rgba="0.6 0.6 0.7 1"/>
@@ -38,15 +38,15 @@
     <body name="belt" pos="0 0 -0.01">
       <joint name="belt" type="slide" axis="1 0 0" damping="0" armature="0"/>
       <inertial pos="0 0 0" mass="20" diaginertia="1 1 1"/>
-      <geom name="belt" type="box" size="25 0.15 0.01" contype="0" conaffinity="2" friction="0.65 0.005 0.0001" rgba="0.2 0.2 0.25 1"/>
+      <geom name="belt" type="box" size="25 0.15 0.01" contype="0" conaffinity="2" friction="0.91077 0.005 0.0001" rgba="0.2 0.2 0.25 1"/>
     </body>
     <body name="torso" childclass="robot" pos="0 0 0.2600">
       <camera name="side" pos="0 -1.0 0" xyaxes="1 0 0 0 0 1" mode="trackcom"/>
       <joint name="root_x" type="slide" axis="1 0 0" damping="0"/>
       <joint name="root_z" type="slide" axis="0 0 1" damping="0"/>
       <!-- the boom holds the body's pitch loosely: a torsional spring/damper about y -->
-      <joint name="root_pitch" type="hinge" axis="0 1 0" stiffness="5.2" springref="0.0" damping="0.16" range="-0.6 0.6"/>
-      <inertial pos="-0.017 0 0.03" mass="0.378" diaginertia="6e-4 4e-4 6e-4"/>
+      <joint name="root_pitch" type="hinge" axis="0 1 0" stiffness="1.93819" springref="0.0" damping="0.13856" range="-0.6 0.6"/>
+      <inertial pos="-0.0121 0 0.03" mass="0.378" diaginertia="6e-4 4e-4 6e-4"/>
       <geom name="torso" type="box" pos="0 0 0.03" size="0.04 0.07 0.03" density="0" rgba="0.8 0.5 0.2 1"/>
       <site name="torso" pos="0 0 0" size="0.01"/>
       <body name="thigh_l" pos="0 0.045 0">
@@ -77,10 +77,10 @@
   </worldbody>
   <actuator>
     <!-- DC motors driven by a voltage V (ctrl, volts): force = (kt G / R) V - (kt ke G^2 / R) qdot -->
-    <general name="hip_l" joint="hip_l" gainprm="0.390649" biastype="affine" biasprm="0 0 -0.132987" ctrlrange="-12 12" forcerange="-0.6 0.6"/>
-    <general name="hip_r" joint="hip_r" gainprm="0.390649" biastype="affine" biasprm="0 0 -0.132987" ctrlrange="-12 12" forcerange="-0.6 0.6"/>
-    <general name="knee_l" joint="knee_l" gainprm="0.479188" biastype="affine" biasprm="0 0 -0.0129949" ctrlrange="-12 12" forcerange="-0.6 0.6"/>
-    <general name="knee_r" joint="knee_r" gainprm="0.479188" biastype="affine" biasprm="0 0 -0.0129949" ctrlrange="-12 12" forcerange="-0.6 0.6"/>
+    <general name="hip_l" joint="hip_l" gainprm="0.67574" biastype="affine" biasprm="0 0 -0.126282" ctrlrange="-12 12" forcerange="-0.86455 0.86455"/>
+    <general name="hip_r" joint="hip_r" gainprm="0.67574" biastype="affine" biasprm="0 0 -0.126282" ctrlrange="-12 12" forcerange="-0.86455 0.86455"/>
+    <general name="knee_l" joint="knee_l" gainprm="0.506152" biastype="affine" biasprm="0 0 -0.00550694" ctrlrange="-12 12" forcerange="-0.96324 0.96324"/>
+    <general name="knee_r" joint="knee_r" gainprm="0.506152" biastype="affine" biasprm="0 0 -0.00550694" ctrlrange="-12 12" forcerange="-0.96324 0.96324"/>
     <!-- belt speed (m/s): force = kv (ctrl - belt velocity), kv = 2000 N s/m for a 20 kg belt -->
     <velocity name="belt" joint="belt" kv="2000" ctrlrange="-0.5 0.5" forcerange="-200 200"/>
   </actuator>

@@ -153,10 +153,84 @@ fn the_enable_unit_switches_to_the_cpg_and_then_ignores_the_feet() {
     );
 }
 
-// Not reproduced on this robot (see robots/dacbot/README.md and the closing note of issue 12):
-// * combined control keeps walking after the switch (S2-3, combined side): the robot stops and
-//   shuffles in place once the CPG drives the motors (the §3.4 processing unit gives each hip ±A
-//   for about 12 % of the cycle and 0 V otherwise);
-// * cycles per step rising with the treadmill speed (S2-4): `root_x` is free, so the belt carries
-//   the robot back instead of entraining it; it needs a tethered boom;
-// * ≈ 32 % of each cycle passive (S2-5): 13 % with the reflexes.
+/// Claim S2-3, combined side: once the CPG drives the motors the robot keeps walking (at least
+/// 2 m in the 30 s after the switch, no fall), and a foot switch that dies afterwards changes
+/// nothing (the previous test), so the walk survives it.
+#[test]
+fn combined_control_keeps_walking_after_the_switch() {
+    let (v, r) = sim(
+        COMBINED,
+        "50",
+        &["--set", "use_cpg=1", "--sensor-fault", "piezo_l=4095@35"],
+    );
+    assert!(!v["fell"].as_bool().unwrap(), "{v}");
+    let walked = x_at(&r, 50.0) - x_at(&r, 20.0);
+    assert!(
+        walked >= 2.0,
+        "{walked} m in the 30 s after the switch: {v}"
+    );
+    assert!(
+        x_at(&r, 50.0) - x_at(&r, 35.0) >= 1.0,
+        "stopped after the foot switch died: {v}"
+    );
+}
+
+/// Claim S2-5: all four motor voltages are zero (|V| < 0.05 V) for ≈ 32 % of the reflexive gait
+/// (the passive part of the cycle), measured over the last 20 of 30 s; range 22–42 %.
+#[test]
+fn a_third_of_the_reflexive_gait_is_passive() {
+    let (_, r) = sim(REFLEX, "30", &[]);
+    let n = r["t"].len();
+    let zero = (n / 3..n)
+        .filter(|&k| {
+            ["v_hl", "v_hr", "v_kl", "v_kr"]
+                .iter()
+                .all(|c| r[*c][k].abs() < 0.05)
+        })
+        .count();
+    let share = zero as f64 / (n - n / 3) as f64;
+    assert!((0.22..=0.42).contains(&share), "passive share {share:.3}");
+}
+
+/// Claim S2-4, the gait's side: on the treadmill, with the boom holding the robot in place, a
+/// faster belt makes the reflexive gait step faster (cycles per step rise from 0.09 through 0.15
+/// to 0.23 m/s; paper ≈ 0.020 / 0.023 / 0.027).
+#[test]
+fn a_faster_treadmill_makes_the_gait_step_faster() {
+    let robot = crate::support::root()
+        .join("robots/dacbot/treadmill.toml")
+        .display()
+        .to_string();
+    let rate = |belt: &str| {
+        let fixed = format!("actuator/belt={belt}");
+        let (code, out, err) = cli(&[
+            "sim",
+            REFLEX,
+            "--robot",
+            robot.as_str(),
+            "--duration",
+            "40",
+            "--json",
+            "--fixed",
+            fixed.as_str(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+        assert!(!v["fell"].as_bool().unwrap(), "{v}");
+        assert!(
+            num(&v, "distance_m").abs() < 0.2,
+            "the boom did not hold the robot: {v}"
+        );
+        0.01 / num(&v, "period_s")
+    };
+    let (slow, mid, fast) = (rate("-0.09"), rate("-0.15"), rate("-0.23"));
+    assert!(
+        slow < mid && mid < fast,
+        "cycles per step {slow:.4} / {mid:.4} / {fast:.4}"
+    );
+}
+
+// Not reproduced on this robot (see the closing note of issue 12): the adaptive CPG tracking the
+// treadmill-driven rhythm (S2-4's "tracked from hip-angle feedback only"): before the switch its
+// frequency stays below the stepping rate (0.0017 / 0.0087 / 0.0140 cycles per step at 19 s
+// against 0.0135 / 0.0213 / 0.0250 for the gait).
