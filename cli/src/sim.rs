@@ -30,6 +30,8 @@ pub struct SimReport {
     pub backend: String,
     /// Outputs recorded but bound to nothing.
     pub monitors: Vec<String>,
+    /// The controller's tick (s).
+    pub tick_s: f64,
 }
 
 impl SimReport {
@@ -39,6 +41,11 @@ impl SimReport {
         } else {
             0.0
         }
+    }
+
+    /// Gait cycles per 300 controller ticks (DACBOT's unit: 300 steps of 10 ms).
+    pub fn cycles_per_300_ticks(&self) -> Option<f64> {
+        self.gait.period_s.map(|p| 300.0 * self.tick_s / p)
     }
 
     pub fn json(&self) -> serde_json::Value {
@@ -69,6 +76,7 @@ impl SimReport {
             "duty": map(&g.duty),
             "swing_order": g.swing_order,
             "period_s": g.period_s,
+            "cycles_per_300_ticks": self.cycles_per_300_ticks(),
             "phase": map(&g.phase),
         })
     }
@@ -105,7 +113,12 @@ impl std::fmt::Display for SimReport {
         match g.period_s {
             Some(p) => {
                 let ph: Vec<String> = g.phase.iter().map(|(k, x)| format!("{k} {x:.2}")).collect();
-                writeln!(f, "cycle        {p:.3} s; lift-off phase {}", ph.join(", "))?;
+                let per300 = self.cycles_per_300_ticks().unwrap_or(0.0);
+                writeln!(
+                    f,
+                    "cycle        {p:.3} s ({per300:.2} per 300 ticks); lift-off phase {}",
+                    ph.join(", ")
+                )?;
                 writeln!(f, "swing order  {}", g.swing_order.join(" "))?;
             }
             None => writeln!(
@@ -268,6 +281,7 @@ pub fn simulate(
         stopped: report.stopped.is_some(),
         backend: report.backend,
         monitors,
+        tick_s,
     })
 }
 

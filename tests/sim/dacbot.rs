@@ -83,7 +83,7 @@ fn the_reflex_network_walks_on_the_boom() {
     let (v, _) = sim(REFLEX, "30", &[]);
     assert!(!v["fell"].as_bool().unwrap(), "{v}");
     assert!(num(&v, "distance_m") >= 2.0, "{v}");
-    let cycles = 3.0 / num(&v, "period_s");
+    let cycles = num(&v, "cycles_per_300_ticks");
     assert!(
         (4.0..=10.0).contains(&cycles),
         "{cycles:.2} cycles per 300 steps: {v}"
