@@ -134,6 +134,39 @@ pub(crate) fn param_sets(sets: &[String], names: &[String]) -> Result<Vec<(usize
     Ok(out)
 }
 
+/// The circuit on a backend, or the error printed and `None`.
+pub(crate) fn instantiate_or_report(
+    compiled: &Compiled,
+    backend: spinal_compiler::instance::Backend,
+    stderr: &mut dyn Write,
+) -> Option<Box<dyn spinal_runtime::Circuit>> {
+    match spinal_compiler::instance::instantiate(&compiled.sources, &compiled.checked, &[], backend)
+    {
+        Ok(c) => Some(c),
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            None
+        }
+    }
+}
+
+/// `--record FILE`: the file, buffered, or the error printed and `Err(())`.
+pub(crate) fn record_file(
+    path: Option<&Path>,
+    stderr: &mut dyn Write,
+) -> Result<Option<std::io::BufWriter<std::fs::File>>, ()> {
+    let Some(p) = path else {
+        return Ok(None);
+    };
+    match std::fs::File::create(p) {
+        Ok(f) => Ok(Some(std::io::BufWriter::new(f))),
+        Err(e) => {
+            let _ = writeln!(stderr, "error: cannot create `{}`: {e}", p.display());
+            Err(())
+        }
+    }
+}
+
 pub(crate) fn usage(stderr: &mut dyn Write, msg: &str) -> i32 {
     let _ = writeln!(stderr, "error: {msg}");
     2

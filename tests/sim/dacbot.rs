@@ -43,21 +43,7 @@ fn sim(
     let json = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let _ = std::fs::remove_file(&path);
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let mut cols: BTreeMap<String, Vec<f64>> =
-        header.iter().map(|h| (h.clone(), Vec::new())).collect();
-    for l in lines {
-        for (h, x) in header.iter().zip(l.split(',')) {
-            cols.get_mut(h).unwrap().push(x.parse().unwrap_or(f64::NAN));
-        }
-    }
-    (json, cols)
+    (json, super::columns(&text))
 }
 
 fn num(v: &serde_json::Value, key: &str) -> f64 {

@@ -51,21 +51,7 @@ fn record(extra: &[&str]) -> BTreeMap<String, Vec<f64>> {
     let _ = sim(&args);
     let text = std::fs::read_to_string(&path).unwrap();
     let _ = std::fs::remove_file(&path);
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let mut cols: BTreeMap<String, Vec<f64>> =
-        header.iter().map(|h| (h.clone(), Vec::new())).collect();
-    for l in lines {
-        for (h, x) in header.iter().zip(l.split(',')) {
-            cols.get_mut(h).unwrap().push(x.parse().unwrap_or(f64::NAN));
-        }
-    }
-    cols
+    super::columns(&text)
 }
 
 /// Flat ground, every reflex on: a trot at ≥ 0.3 m/s (S0-2: ≈ 0.6 m/s at a 0.8 s period;

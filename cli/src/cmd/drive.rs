@@ -2,7 +2,6 @@
 use std::io::Write;
 use std::path::Path;
 
-use spinal_compiler::instance::instantiate;
 use spinal_compiler::layout::Layout;
 use spinal_compiler::pipeline::{Compiled, Options};
 use spinal_compiler::sources::Loader;
@@ -45,17 +44,10 @@ pub fn drive_cmd(
             return 1;
         }
     };
-    let mut circuit = match instantiate(
-        &compiled.sources,
-        &compiled.checked,
-        &[],
-        backend_of(a.backend, OptArg::None),
-    ) {
-        Ok(c) => c,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
+    let Some(mut circuit) =
+        crate::instantiate_or_report(&compiled, backend_of(a.backend, OptArg::None), stderr)
+    else {
+        return 1;
     };
     // Lockstep: simulated time, i.e. a number of ticks; real time: the wall clock.
     let cfg = spinal_runtime::run::RunConfig {
@@ -68,15 +60,8 @@ pub fn drive_cmd(
         soft_start_s: a.soft_start,
         ..Default::default()
     };
-    let mut file = match &a.record {
-        Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Some(std::io::BufWriter::new(f)),
-            Err(e) => {
-                let _ = writeln!(stderr, "error: cannot create `{}`: {e}", p.display());
-                return 1;
-            }
-        },
-        None => None,
+    let Ok(mut file) = crate::record_file(a.record.as_deref(), stderr) else {
+        return 1;
     };
     let entries = crate::drive::entries(&manifest);
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);

@@ -1,7 +1,6 @@
 //! `spinal sim CIRCUIT --robot ROBOT.toml`: a circuit on a simulated robot; see [`crate::sim`].
 use std::io::Write;
 
-use spinal_compiler::instance::instantiate;
 use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
 use spinal_runtime::run::SensorHold;
@@ -44,17 +43,10 @@ pub fn sim_cmd(
     let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
         return 1;
     };
-    let mut circuit = match instantiate(
-        &compiled.sources,
-        &compiled.checked,
-        &[],
-        backend_of(a.backend, OptArg::None),
-    ) {
-        Ok(c) => c,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
+    let Some(mut circuit) =
+        crate::instantiate_or_report(&compiled, backend_of(a.backend, OptArg::None), stderr)
+    else {
+        return 1;
     };
     let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
     match param_sets(&a.sets, &names) {
@@ -62,15 +54,8 @@ pub fn sim_cmd(
         Err(e) => return usage(stderr, &e),
     }
     circuit.reset();
-    let mut file = match &a.record {
-        Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Some(std::io::BufWriter::new(f)),
-            Err(e) => {
-                let _ = writeln!(stderr, "error: cannot create `{}`: {e}", p.display());
-                return 1;
-            }
-        },
-        None => None,
+    let Ok(mut file) = crate::record_file(a.record.as_deref(), stderr) else {
+        return 1;
     };
     let run = crate::sim::SimRun {
         robot: &robot,
