@@ -18,5 +18,6 @@ mod scenarios;
 mod semantics;
 mod sim;
 mod support;
+mod sweep;
 mod tidy;
 mod traces;

@@ -42,6 +42,39 @@ pub enum Command {
     /// Run a circuit on a simulated robot (MuJoCo, lockstep) and report how it walked: distance,
     /// speed, posture, falls, duty factors and the swing order (`--json`: one JSON line).
     Sim(SimArgs),
+    /// Run one circuit for many parameter sets on every core and measure each: one CSV row per
+    /// instance (the parameters, then the metrics).
+    Sweep(SweepArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// The .circuit file
+    pub file: PathBuf,
+    /// Which circuit of the file to run (default: the last one)
+    #[arg(long)]
+    pub circuit: Option<String>,
+    /// A swept parameter: NAME=V, NAME=A:B:N (N values from A to B) or NAME=V1,V2,...;
+    /// several span their product (repeatable)
+    #[arg(long = "set", value_name = "P=A:B:N")]
+    pub sets: Vec<String>,
+    /// Steps per instance
+    #[arg(long, default_value_t = 1000)]
+    pub steps: u64,
+    /// A measure of each run, as in `expect`: period(x), frequency(x), amplitude(x), mean(x),
+    /// max(x), min(x), final(x), correlation(a, b), phase_lag(a, b), each optionally followed
+    /// by `from STEP` and `to STEP` (repeatable)
+    #[arg(long = "metric", value_name = "EXPR")]
+    pub metrics: Vec<String>,
+    /// Worker threads (default: every core)
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write the CSV here instead of stdout
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Execution backend of the circuit
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    pub backend: BackendArg,
 }
 
 #[derive(clap::Args, Debug)]

@@ -12,6 +12,7 @@ pub mod fuzzing;
 pub mod robot_file;
 pub mod sim;
 pub mod std_lib;
+pub mod sweep;
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -57,6 +58,7 @@ pub fn run_with(
         Command::Drive(a) => cmd::drive::drive_cmd(a, loader, stdout, stderr),
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
+        Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
     }
 }
 

@@ -7,4 +7,5 @@ pub mod drive;
 pub mod fake_robot;
 pub mod run;
 pub mod sim;
+pub mod sweep;
 pub mod test;

@@ -1,0 +1,185 @@
+//! `spinal sweep FILE --set P=A:B:N ... --steps N --metric 'EXPR' ...`: see [`crate::sweep`].
+use std::io::Write;
+use std::time::Instant;
+
+use spinal_compiler::instance::instantiate;
+use spinal_compiler::layout::{self, Probe};
+use spinal_compiler::pipeline::Options;
+use spinal_compiler::sources::Loader;
+
+use crate::args::*;
+use crate::sweep::{self, Axis, Metric};
+use crate::{compile_or_report, usage};
+
+pub fn sweep_cmd(
+    a: SweepArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    if a.steps == 0 || a.steps > 100_000_000 {
+        return usage(stderr, "`--steps` must be between 1 and 100000000");
+    }
+    let axes: Vec<Axis> = match a.sets.iter().map(|s| sweep::axis(s)).collect() {
+        Ok(x) => x,
+        Err(e) => return usage(stderr, &e),
+    };
+    let metrics: Vec<Metric> = match a.metrics.iter().map(|s| sweep::metric(s)).collect() {
+        Ok(x) => x,
+        Err(e) => return usage(stderr, &e),
+    };
+    if metrics.is_empty() {
+        return usage(
+            stderr,
+            "give at least one `--metric`, e.g. `--metric 'period(y)'`",
+        );
+    }
+    let total = sweep::count(&axes);
+    if total > 10_000_000 {
+        return usage(stderr, &format!("{total} parameter sets: at most 10000000"));
+    }
+    let opts = Options {
+        circuit: a.circuit.clone(),
+    };
+    let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
+        return 1;
+    };
+    let ir = compiled.checked.ir();
+    // Signals: outputs by name, anything else a probe recorded after the outputs.
+    let outputs: Vec<String> = {
+        let l = layout::Layout::new(&compiled.checked, &[]);
+        l.outputs.iter().map(|p| p.name.clone()).collect()
+    };
+    let mut probes: Vec<(String, Probe)> = Vec::new();
+    let mut signals: Vec<Vec<usize>> = Vec::new();
+    for m in &metrics {
+        let mut ix = Vec::new();
+        for s in &m.signals {
+            if let Some(k) = outputs.iter().position(|o| o == s) {
+                ix.push(k);
+            } else if let Some(k) = probes.iter().position(|(p, _)| p == s) {
+                ix.push(outputs.len() + k);
+            } else if let Some(p) = layout::find_probe(ir, s) {
+                probes.push((s.clone(), p));
+                ix.push(outputs.len() + probes.len() - 1);
+            } else {
+                let mut names = outputs.clone();
+                names.extend(layout::probe_names(ir));
+                let hint = spinal_compiler::suggest::hint(s, "signals", &names).unwrap_or_default();
+                return usage(
+                    stderr,
+                    &format!("`--metric {}`: no output or path `{s}`; {hint}", m.text),
+                );
+            }
+        }
+        signals.push(ix);
+    }
+    let param_names: Vec<String> = ir.params.values().map(|p| p.path.clone()).collect();
+    let mut params = Vec::new();
+    for ax in &axes {
+        match param_names.iter().position(|p| *p == ax.name) {
+            Some(0) if ax.values.iter().any(|&v| v <= 0.0) => {
+                return usage(stderr, "`dt` must be a positive number of seconds");
+            }
+            Some(i) => params.push(i),
+            None => {
+                let hint = spinal_compiler::suggest::hint(&ax.name, "parameters", &param_names)
+                    .unwrap_or_default();
+                return usage(stderr, &format!("no parameter `{}`; {hint}", ax.name));
+            }
+        }
+    }
+    let backend = backend_of(a.backend, OptArg::None);
+    if let Err(e) = instantiate(
+        &compiled.sources,
+        &compiled.checked,
+        &probes,
+        backend.clone(),
+    ) {
+        let _ = writeln!(stderr, "error: {e}");
+        return 1;
+    }
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, 256)
+        .min(total.max(1));
+    let make = || {
+        instantiate(
+            &compiled.sources,
+            &compiled.checked,
+            &probes,
+            backend.clone(),
+        )
+        .ok()
+    };
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let every = (total / 100).max(1);
+    let progress = |done: usize| {
+        if terminal && (done % every == 0 || done == total) {
+            eprint!("\rsweep {done}/{total} instances");
+        }
+    };
+    let start = Instant::now();
+    let rows = sweep::run(
+        &make, &axes, &params, &metrics, &signals, a.steps, threads, &progress,
+    );
+    let wall = start.elapsed().as_secs_f64();
+    if terminal {
+        eprintln!();
+    }
+    let mut csv = String::new();
+    let header = ["instance".to_string()]
+        .into_iter()
+        .chain(axes.iter().map(|x| x.name.clone()))
+        .chain(metrics.iter().map(|m| m.text.clone()));
+    spinal_runtime::csv::push_line(&mut csv, header);
+    let mut failed = vec![0usize; metrics.len()];
+    let mut first_failure: Vec<Option<String>> = vec![None; metrics.len()];
+    for (k, row) in rows.iter().enumerate() {
+        let mut fields = vec![k.to_string()];
+        fields.extend(sweep::point(&axes, k).iter().map(|v| format!("{v:?}")));
+        for (j, r) in row.iter().enumerate() {
+            match r {
+                Ok(v) => fields.push(format!("{v:?}")),
+                Err(e) => {
+                    failed[j] += 1;
+                    first_failure[j].get_or_insert_with(|| format!("instance {k}: {e}"));
+                    fields.push(String::new());
+                }
+            }
+        }
+        spinal_runtime::csv::push_line(&mut csv, fields);
+    }
+    let written = match &a.out {
+        Some(p) => {
+            std::fs::write(p, &csv).map_err(|e| format!("cannot write `{}`: {e}", p.display()))
+        }
+        None => stdout.write_all(csv.as_bytes()).map_err(|e| e.to_string()),
+    };
+    if let Err(e) = written {
+        let _ = writeln!(stderr, "error: {e}");
+        return 1;
+    }
+    let steps_total = total as f64 * a.steps as f64;
+    let _ = writeln!(
+        stderr,
+        "{total} instances x {} steps in {wall:.3} s on {threads} thread{} ({:.3e} steps/s, {:.1} ns/step per thread)",
+        a.steps,
+        if threads == 1 { "" } else { "s" },
+        steps_total / wall.max(1e-9),
+        wall * threads as f64 * 1e9 / steps_total.max(1.0)
+    );
+    for (j, m) in metrics.iter().enumerate() {
+        if failed[j] > 0 {
+            let _ = writeln!(
+                stderr,
+                "note: `{}` could not be measured in {} of {total} instances (empty fields), e.g. {}",
+                m.text,
+                failed[j],
+                first_failure[j].as_deref().unwrap_or("")
+            );
+        }
+    }
+    0
+}
