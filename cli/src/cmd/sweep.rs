@@ -90,12 +90,7 @@ pub fn sweep_cmd(
         }
     }
     let backend = backend_of(a.backend, OptArg::None);
-    if let Err(e) = instantiate(
-        &compiled.sources,
-        &compiled.checked,
-        &probes,
-        backend.clone(),
-    ) {
+    if let Err(e) = instantiate(&compiled.sources, &compiled.checked, &probes, backend) {
         let _ = writeln!(stderr, "error: {e}");
         return 1;
     }
@@ -104,19 +99,11 @@ pub fn sweep_cmd(
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, 256)
         .min(total.max(1));
-    let make = || {
-        instantiate(
-            &compiled.sources,
-            &compiled.checked,
-            &probes,
-            backend.clone(),
-        )
-        .ok()
-    };
+    let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let every = (total / 100).max(1);
     let progress = |done: usize| {
-        if terminal && (done % every == 0 || done == total) {
+        if terminal && (done.is_multiple_of(every) || done == total) {
             eprint!("\rsweep {done}/{total} instances");
         }
     };
