@@ -599,6 +599,27 @@ fn hand_written_baselines_compute_the_same_circuits() {
     }
 }
 
+/// The host-CPU baselines (constants folded, ring edges peeled) compute the same numbers as the
+/// portable ones, bit for bit.
+#[test]
+fn host_cpu_baselines_compute_what_the_portable_ones_do() {
+    use spinal_cli::bench::{Baseline, native};
+    use spinal_cli::bench_host::final_output;
+    let mut q = native::Quad4::new();
+    let mut out = [0.0; 4];
+    (0..2000).for_each(|_| q.step(&mut out));
+    assert_eq!(
+        final_output(Baseline::Quad4, 2000).to_bits(),
+        out[0].to_bits()
+    );
+    let mut r = native::Ring::new(1000);
+    let x = (0..500).map(|_| r.step()).last().unwrap();
+    assert_eq!(final_output(Baseline::Ring1000, 500).to_bits(), x.to_bits());
+    let mut s = native::So2::new();
+    let x = (0..5000).map(|_| s.step()).last().unwrap();
+    assert_eq!(final_output(Baseline::So2, 5000).to_bits(), x.to_bits());
+}
+
 #[test]
 fn events_and_timers_are_bit_identical() {
     let c = compile_str(

@@ -126,6 +126,10 @@ const UNSAFE_ALLOWED: &[(&str, &str)] = &[
         "ppoll/poll for a microsecond reply deadline (std has no readiness API)",
     ),
     (
+        "cli/src/bench_host.rs",
+        "calls the AVX2 build of the hand-written baseline after detecting AVX2 on the CPU",
+    ),
+    (
         "sim/src/warnings.rs",
         "MuJoCo's warning hook (a C function pointer) and the C string it is given",
     ),

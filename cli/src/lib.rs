@@ -5,6 +5,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod bench_host;
 mod cmd;
 pub mod drive;
 mod fs_loader;

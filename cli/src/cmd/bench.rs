@@ -64,6 +64,10 @@ pub fn bench_cmd(
         b.time(steps.min(10_000));
         median(a.runs, || b.time(steps))
     });
+    let host = baseline.map(|b| {
+        let (_, isa) = crate::bench_host::time(b, steps.min(10_000));
+        (median(a.runs, || crate::bench_host::time(b, steps).0), isa)
+    });
     let ms = |s: f64| s * 1e3;
     if a.json {
         let mut obj = serde_json::json!({
@@ -89,6 +93,12 @@ pub fn bench_cmd(
             obj["ns_per_step_native"] = serde_json::json!(n);
             obj["ratio_jit_native"] = serde_json::json!(ns_jit / n);
             obj["ratio_jit_in_place_native"] = serde_json::json!(ns_jit_raw / n);
+        }
+        if let Some((n, isa)) = host {
+            obj["ns_per_step_native_host"] = serde_json::json!(n);
+            obj["native_host_isa"] = serde_json::json!(isa);
+            obj["ratio_jit_native_host"] = serde_json::json!(ns_jit / n);
+            obj["ratio_jit_in_place_native_host"] = serde_json::json!(ns_jit_raw / n);
         }
         let _ = writeln!(stdout, "{obj}");
         return 0;
@@ -135,9 +145,17 @@ pub fn bench_cmd(
         Some(n) => {
             let _ = writeln!(
                 stdout,
-                "  native Rust  {n:>12.2} ns/step   jit/native = {:.3}",
+                "  native Rust  {n:>12.2} ns/step   jit/native = {:.3}   (portable x86-64, the old baseline)",
                 ns_jit / n
             );
+            if let Some((h, isa)) = host {
+                let _ = writeln!(
+                    stdout,
+                    "  native host  {h:>12.2} ns/step   jit/native = {:.3}, in place {:.3}   (host CPU: {isa}, constants folded, ring edges peeled)",
+                    ns_jit / h,
+                    ns_jit_raw / h
+                );
+            }
         }
         None => {
             let _ = writeln!(stdout, "  (no hand-written baseline for this circuit)");

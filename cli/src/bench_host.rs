@@ -1,0 +1,230 @@
+//! The benchmark baselines as a performance-minded Rust user writes them for this machine: the
+//! rates folded into constants, the ring's wrap-around peeled so the interior loop has no
+//! branch and vectorises, the state in disjoint slices, and compiled for the host CPU's AVX2 —
+//! multiversioned, picked at run time when the CPU has it (the portable x86-64 build otherwise).
+//! Same operations in the same order as [`crate::bench::native`], so the same results; printed
+//! beside those generic baselines by `spinal bench`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use spinal_runtime::math;
+
+use crate::bench::Baseline;
+
+const TAU: f64 = 0.04;
+const TAU_A: f64 = 0.6;
+const BETA: f64 = 2.5;
+const W_FE: f64 = -2.0;
+const U0: f64 = 1.0;
+const W_C: f64 = -2.0;
+const DT: f64 = 0.001;
+const K1: f64 = DT / TAU;
+const K2: f64 = DT / TAU_A;
+
+struct Quad4 {
+    ue: [f64; 4],
+    uf: [f64; 4],
+    ve: [f64; 4],
+    vf: [f64; 4],
+}
+
+#[inline(always)]
+fn quad4_step(s: &mut Quad4, out: &mut [f64; 4]) {
+    let ye = s.ue.map(|u| math::max(0.0, u));
+    let yf = s.uf.map(|u| math::max(0.0, u));
+    for i in 0..4 {
+        let se = W_C * ye[(i + 3) & 3] + W_C * ye[(i + 1) & 3];
+        let due = (((-s.ue[i] + W_FE * yf[i]) - BETA * s.ve[i]) + U0) + se;
+        let duf = ((-s.uf[i] + W_FE * ye[i]) - BETA * s.vf[i]) + U0;
+        s.ue[i] += K1 * due;
+        s.uf[i] += K1 * duf;
+        s.ve[i] += K2 * (-s.ve[i] + ye[i]);
+        s.vf[i] += K2 * (-s.vf[i] + yf[i]);
+        out[i] = -s.ue[i] + s.uf[i];
+    }
+}
+
+struct Ring {
+    ue: Vec<f64>,
+    uf: Vec<f64>,
+    ve: Vec<f64>,
+    vf: Vec<f64>,
+    ye: Vec<f64>,
+    yf: Vec<f64>,
+}
+
+/// One oscillator of the ring, its neighbours' outputs already computed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn ring_cell(
+    ue: &mut f64,
+    uf: &mut f64,
+    ve: &mut f64,
+    vf: &mut f64,
+    ye: f64,
+    yf: f64,
+    l: f64,
+    r: f64,
+) {
+    let se = W_C * l + W_C * r;
+    let due = (((-*ue + W_FE * yf) - BETA * *ve) + U0) + se;
+    let duf = ((-*uf + W_FE * ye) - BETA * *vf) + U0;
+    *ue += K1 * due;
+    *uf += K1 * duf;
+    *ve += K2 * (-*ve + ye);
+    *vf += K2 * (-*vf + yf);
+}
+
+#[inline(always)]
+fn ring_step(s: &mut Ring) -> f64 {
+    let n = s.ue.len();
+    let (ue, uf, ve, vf) = (&mut s.ue[..], &mut s.uf[..], &mut s.ve[..], &mut s.vf[..]);
+    let (ye, yf) = (&mut s.ye[..], &mut s.yf[..]);
+    for i in 0..n {
+        ye[i] = math::max(0.0, ue[i]);
+        yf[i] = math::max(0.0, uf[i]);
+    }
+    ring_cell(
+        &mut ue[0],
+        &mut uf[0],
+        &mut ve[0],
+        &mut vf[0],
+        ye[0],
+        yf[0],
+        ye[n - 1],
+        ye[1],
+    );
+    for i in 1..n - 1 {
+        ring_cell(
+            &mut ue[i],
+            &mut uf[i],
+            &mut ve[i],
+            &mut vf[i],
+            ye[i],
+            yf[i],
+            ye[i - 1],
+            ye[i + 1],
+        );
+    }
+    let k = n - 1;
+    ring_cell(
+        &mut ue[k],
+        &mut uf[k],
+        &mut ve[k],
+        &mut vf[k],
+        ye[k],
+        yf[k],
+        ye[k - 1],
+        ye[0],
+    );
+    -ue[0] + uf[0]
+}
+
+struct So2 {
+    o1: f64,
+    o2: f64,
+}
+
+#[inline(always)]
+fn so2_step(s: &mut So2) -> f64 {
+    const W11: f64 = 0.9605670814581051;
+    const W12: f64 = 0.3121071643186969;
+    let a = math::tanh(W11 * s.o1 + W12 * s.o2);
+    let b = math::tanh(-W12 * s.o1 + W11 * s.o2);
+    s.o1 = a;
+    s.o2 = b;
+    a
+}
+
+/// The first output after `steps` steps (portable build), to check these baselines against the
+/// generic ones.
+pub fn final_output(b: Baseline, steps: u64) -> f64 {
+    match b {
+        Baseline::Quad4 => {
+            let mut q = Quad4 {
+                ue: [0.01, 0.02, 0.03, 0.04],
+                uf: [0.0; 4],
+                ve: [0.0; 4],
+                vf: [0.0; 4],
+            };
+            let mut out = [0.0; 4];
+            (0..steps).for_each(|_| quad4_step(&mut q, &mut out));
+            out[0]
+        }
+        Baseline::Ring1000 => {
+            let mut r = ring(1000);
+            (0..steps).map(|_| ring_step(&mut r)).last().unwrap_or(0.0)
+        }
+        Baseline::So2 => {
+            let mut s = So2 { o1: 0.1, o2: 0.0 };
+            (0..steps).map(|_| so2_step(&mut s)).last().unwrap_or(0.0)
+        }
+    }
+}
+
+fn ring(n: usize) -> Ring {
+    Ring {
+        ue: (0..n).map(|i| 0.01 * ((i % 7) + 1) as f64).collect(),
+        uf: vec![0.0; n],
+        ve: vec![0.0; n],
+        vf: vec![0.0; n],
+        ye: vec![0.0; n],
+        yf: vec![0.0; n],
+    }
+}
+
+/// The timed loop over one baseline; `inline(always)` so each ISA entry point below gets its
+/// own copy compiled with its features.
+#[inline(always)]
+fn timed(b: Baseline, steps: u64) -> f64 {
+    let t = Instant::now();
+    match b {
+        Baseline::Quad4 => {
+            let mut q = Quad4 {
+                ue: [0.01, 0.02, 0.03, 0.04],
+                uf: [0.0; 4],
+                ve: [0.0; 4],
+                vf: [0.0; 4],
+            };
+            let mut out = [0.0; 4];
+            for _ in 0..steps {
+                quad4_step(black_box(&mut q), &mut out);
+            }
+            black_box(out);
+        }
+        Baseline::Ring1000 => {
+            let mut r = ring(1000);
+            let mut acc = 0.0;
+            for _ in 0..steps {
+                acc += ring_step(black_box(&mut r));
+            }
+            black_box(acc);
+        }
+        Baseline::So2 => {
+            let mut s = So2 { o1: 0.1, o2: 0.0 };
+            let mut acc = 0.0;
+            for _ in 0..steps {
+                acc += so2_step(black_box(&mut s));
+            }
+            black_box(acc);
+        }
+    }
+    t.elapsed().as_nanos() as f64 / steps as f64
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn timed_avx2(b: Baseline, steps: u64) -> f64 {
+    timed(b, steps)
+}
+
+/// Times the host-CPU baseline: ns/step and the instruction set it ran with.
+pub fn time(b: Baseline, steps: u64) -> (f64, &'static str) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: `timed_avx2` only needs AVX2, which the CPU was just found to support.
+        return (unsafe { timed_avx2(b, steps) }, "avx2");
+    }
+    (timed(b, steps), "x86-64 baseline")
+}
