@@ -614,7 +614,10 @@ fn host_cpu_baselines_compute_what_the_portable_ones_do() {
     );
     let mut r = native::Ring::new(1000);
     let x = (0..500).map(|_| r.step()).last().unwrap();
-    assert_eq!(final_output(Baseline::Ring1000, 500).to_bits(), x.to_bits());
+    assert_eq!(
+        final_output(Baseline::Ring(1000), 500).to_bits(),
+        x.to_bits()
+    );
     let mut s = native::So2::new();
     let x = (0..5000).map(|_| s.step()).last().unwrap();
     assert_eq!(final_output(Baseline::So2, 5000).to_bits(), x.to_bits());

@@ -154,15 +154,19 @@ pub mod native {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Baseline {
     Quad4,
-    Ring1000,
+    /// The Matsuoka ring of `ring1000.circuit`, with this many oscillators (a copy of the file
+    /// with another `N` keeps the circuit name and gets a baseline of its size).
+    Ring(usize),
     So2,
 }
 
 impl Baseline {
-    pub fn for_circuit(name: &str) -> Option<Baseline> {
+    /// The baseline of a benchmark circuit, by name; `n_states` sizes the ring (4 per
+    /// oscillator).
+    pub fn for_circuit(name: &str, n_states: usize) -> Option<Baseline> {
         match name {
             "Quad4" => Some(Baseline::Quad4),
-            "Ring1000" => Some(Baseline::Ring1000),
+            "Ring1000" if n_states >= 12 && n_states % 4 == 0 => Some(Baseline::Ring(n_states / 4)),
             "So2Bench" => Some(Baseline::So2),
             _ => None,
         }
@@ -172,7 +176,7 @@ impl Baseline {
     pub fn default_steps(self) -> u64 {
         match self {
             Baseline::Quad4 => 2_000_000,
-            Baseline::Ring1000 => 20_000,
+            Baseline::Ring(n) => (20_000_000 / n as u64).clamp(1_000, 5_000_000),
             Baseline::So2 => 1_000_000,
         }
     }
@@ -190,8 +194,8 @@ impl Baseline {
                 }
                 black_box(out);
             }
-            Baseline::Ring1000 => {
-                let mut r = native::Ring::new(1000);
+            Baseline::Ring(n) => {
+                let mut r = native::Ring::new(n);
                 let step: fn(&mut native::Ring) -> f64 = black_box(native::Ring::step);
                 let mut acc = 0.0;
                 for _ in 0..steps {

@@ -152,8 +152,8 @@ pub fn final_output(b: Baseline, steps: u64) -> f64 {
             (0..steps).for_each(|_| quad4_step(&mut q, &mut out));
             out[0]
         }
-        Baseline::Ring1000 => {
-            let mut r = ring(1000);
+        Baseline::Ring(n) => {
+            let mut r = ring(n);
             (0..steps).map(|_| ring_step(&mut r)).last().unwrap_or(0.0)
         }
         Baseline::So2 => {
@@ -193,8 +193,8 @@ fn timed(b: Baseline, steps: u64) -> f64 {
             }
             black_box(out);
         }
-        Baseline::Ring1000 => {
-            let mut r = ring(1000);
+        Baseline::Ring(n) => {
+            let mut r = ring(n);
             let mut acc = 0.0;
             for _ in 0..steps {
                 acc += ring_step(black_box(&mut r));

@@ -34,7 +34,7 @@ pub fn bench_cmd(
     };
     let total_s = t0.elapsed().as_secs_f64();
     let times = code.times;
-    let baseline = Baseline::for_circuit(&ir.name);
+    let baseline = Baseline::for_circuit(&ir.name, ir.states.len());
     let steps = a
         .steps
         .unwrap_or_else(|| baseline.map_or(100_000, Baseline::default_steps))
