@@ -166,7 +166,9 @@ impl Baseline {
     pub fn for_circuit(name: &str, n_states: usize) -> Option<Baseline> {
         match name {
             "Quad4" => Some(Baseline::Quad4),
-            "Ring1000" if n_states >= 12 && n_states % 4 == 0 => Some(Baseline::Ring(n_states / 4)),
+            "Ring1000" if n_states >= 12 && n_states.is_multiple_of(4) => {
+                Some(Baseline::Ring(n_states / 4))
+            }
             "So2Bench" => Some(Baseline::So2),
             _ => None,
         }
