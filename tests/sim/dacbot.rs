@@ -216,7 +216,8 @@ fn a_faster_treadmill_makes_the_gait_step_faster() {
     );
 }
 
-// Not reproduced on this robot (see the closing note of issue 12): the adaptive CPG tracking the
-// treadmill-driven rhythm (S2-4's "tracked from hip-angle feedback only"): before the switch its
-// frequency stays below the stepping rate (0.0017 / 0.0087 / 0.0140 cycles per step at 19 s
-// against 0.0135 / 0.0213 / 0.0250 for the gait).
+// Not reproduced on this robot (see the closing note of issue 12): the paper's values of S2-4
+// (≈ 0.020 / 0.023 / 0.027 cycles per step): held on the tethered treadmill the gait steps at
+// 0.0083 / 0.0118 / 0.0137, half of it, and slower than on flat ground (0.023); and the adaptive
+// CPG's tracking of that rhythm: over 60 s its frequency is 0.0009 / 0.0096 / 0.0141 against the
+// hip's 0.0086 / 0.0118 / 0.0153 (it fails at 0.09 m/s).
