@@ -11,13 +11,22 @@ use spinal_runtime::{Circuit, math};
 pub mod native {
     use super::math;
 
-    const TAU: f64 = 0.04;
-    const TAU_A: f64 = 0.6;
-    const BETA: f64 = 2.5;
-    const W_FE: f64 = -2.0;
-    const U0: f64 = 1.0;
-    const W_C: f64 = -2.0;
-    const DT: f64 = 0.001;
+    // The benchmark circuits' values (shared with `crate::bench_host`).
+    pub(crate) const TAU: f64 = 0.04;
+    pub(crate) const TAU_A: f64 = 0.6;
+    pub(crate) const BETA: f64 = 2.5;
+    pub(crate) const W_FE: f64 = -2.0;
+    pub(crate) const U0: f64 = 1.0;
+    pub(crate) const W_C: f64 = -2.0;
+    pub(crate) const DT: f64 = 0.001;
+    /// The SO(2) weights alpha cos(phi), alpha sin(phi) of `so2.circuit`.
+    pub(crate) const W11: f64 = 0.9605670814581051;
+    pub(crate) const W12: f64 = 0.3121071643186969;
+    /// Initial extensor states of quad4, and of ring oscillator `i`.
+    pub(crate) const QUAD4_UE0: [f64; 4] = [0.01, 0.02, 0.03, 0.04];
+    pub(crate) fn ring_ue0(i: usize) -> f64 {
+        0.01 * ((i % 7) + 1) as f64
+    }
 
     /// quad4: four Matsuoka oscillators, forward Euler.
     pub struct Quad4 {
@@ -32,7 +41,7 @@ pub mod native {
     impl Quad4 {
         pub fn new() -> Quad4 {
             Quad4 {
-                ue: [0.01, 0.02, 0.03, 0.04],
+                ue: QUAD4_UE0,
                 uf: [0.0; 4],
                 ve: [0.0; 4],
                 vf: [0.0; 4],
@@ -86,7 +95,7 @@ pub mod native {
     impl Ring {
         pub fn new(n: usize) -> Ring {
             Ring {
-                ue: (0..n).map(|i| 0.01 * ((i % 7) + 1) as f64).collect(),
+                ue: (0..n).map(ring_ue0).collect(),
                 uf: vec![0.0; n],
                 ve: vec![0.0; n],
                 vf: vec![0.0; n],
@@ -133,8 +142,6 @@ pub mod native {
 
         #[inline(never)]
         pub fn step(&mut self) -> f64 {
-            const W11: f64 = 0.9605670814581051;
-            const W12: f64 = 0.3121071643186969;
             let a = math::tanh(W11 * self.o1 + W12 * self.o2);
             let b = math::tanh(-W12 * self.o1 + W11 * self.o2);
             self.o1 = a;

@@ -11,14 +11,8 @@ use std::time::Instant;
 use spinal_runtime::math;
 
 use crate::bench::Baseline;
+use crate::bench::native::{BETA, DT, QUAD4_UE0, TAU, TAU_A, U0, W_C, W_FE, W11, W12, ring_ue0};
 
-const TAU: f64 = 0.04;
-const TAU_A: f64 = 0.6;
-const BETA: f64 = 2.5;
-const W_FE: f64 = -2.0;
-const U0: f64 = 1.0;
-const W_C: f64 = -2.0;
-const DT: f64 = 0.001;
 const K1: f64 = DT / TAU;
 const K2: f64 = DT / TAU_A;
 
@@ -27,6 +21,15 @@ struct Quad4 {
     uf: [f64; 4],
     ve: [f64; 4],
     vf: [f64; 4],
+}
+
+fn quad4() -> Quad4 {
+    Quad4 {
+        ue: QUAD4_UE0,
+        uf: [0.0; 4],
+        ve: [0.0; 4],
+        vf: [0.0; 4],
+    }
 }
 
 #[inline(always)]
@@ -128,8 +131,6 @@ struct So2 {
 
 #[inline(always)]
 fn so2_step(s: &mut So2) -> f64 {
-    const W11: f64 = 0.9605670814581051;
-    const W12: f64 = 0.3121071643186969;
     let a = math::tanh(W11 * s.o1 + W12 * s.o2);
     let b = math::tanh(-W12 * s.o1 + W11 * s.o2);
     s.o1 = a;
@@ -142,12 +143,7 @@ fn so2_step(s: &mut So2) -> f64 {
 pub fn final_output(b: Baseline, steps: u64) -> f64 {
     match b {
         Baseline::Quad4 => {
-            let mut q = Quad4 {
-                ue: [0.01, 0.02, 0.03, 0.04],
-                uf: [0.0; 4],
-                ve: [0.0; 4],
-                vf: [0.0; 4],
-            };
+            let mut q = quad4();
             let mut out = [0.0; 4];
             (0..steps).for_each(|_| quad4_step(&mut q, &mut out));
             out[0]
@@ -165,7 +161,7 @@ pub fn final_output(b: Baseline, steps: u64) -> f64 {
 
 fn ring(n: usize) -> Ring {
     Ring {
-        ue: (0..n).map(|i| 0.01 * ((i % 7) + 1) as f64).collect(),
+        ue: (0..n).map(ring_ue0).collect(),
         uf: vec![0.0; n],
         ve: vec![0.0; n],
         vf: vec![0.0; n],
@@ -181,12 +177,7 @@ fn timed(b: Baseline, steps: u64) -> f64 {
     let t = Instant::now();
     match b {
         Baseline::Quad4 => {
-            let mut q = Quad4 {
-                ue: [0.01, 0.02, 0.03, 0.04],
-                uf: [0.0; 4],
-                ve: [0.0; 4],
-                vf: [0.0; 4],
-            };
+            let mut q = quad4();
             let mut out = [0.0; 4];
             for _ in 0..steps {
                 quad4_step(black_box(&mut q), &mut out);
