@@ -146,3 +146,52 @@ fn sweep_mistakes_are_usage_errors_that_name_the_fix() {
         "{err}"
     );
 }
+
+/// Derived parameters follow the swept ones (`param k = 2 * tau`), a non-finite output stops an
+/// instance instead of becoming a measurement, and a two-signal metric keeps the CSV rectangular.
+#[test]
+fn derived_parameters_follow_and_bad_outputs_are_not_measured() {
+    let dir = std::env::temp_dir().join(format!("spinal-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("d.circuit");
+    std::fs::write(
+        &f,
+        "circuit D {\n param tau = 1\n param k = 2 * tau\n param a = 1\n state x = 0\n x(t+1) = x + 1\n output kk = k + 0 * x\n output y = sqrt(a) + 0 * x\n}\n",
+    )
+    .unwrap();
+    let file = f.display().to_string();
+    let (code, out, err) = cli(&[
+        "sweep",
+        &file,
+        "--set",
+        "tau=1,2,3",
+        "--set",
+        "a=1,-1",
+        "--steps",
+        "5",
+        "--metric",
+        "final(kk)",
+        "--metric",
+        "max(y)",
+        "--metric",
+        "correlation(kk, y)",
+    ]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(
+        lines[0],
+        "instance,tau,a,final(kk),max(y),correlation(kk; y)"
+    );
+    assert!(lines.iter().all(|l| l.split(',').count() == 6), "{out}");
+    let kk: Vec<&str> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(3).unwrap())
+        .collect();
+    assert_eq!(kk, ["2.0", "", "4.0", "", "6.0", ""], "{out}");
+    assert!(
+        lines[2].ends_with(",,,"),
+        "a = -1 must not be measured: {out}"
+    );
+    assert!(err.contains("`y` was NaN at step 1"), "{err}");
+}

@@ -218,7 +218,6 @@ pub fn run(
         for _ in 0..threads.max(1) {
             s.spawn(|| {
                 let Some(mut c) = make() else { return };
-                let defaults: Vec<f64> = c.param_values().to_vec();
                 let mut inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
                 let mut outputs = vec![0.0; c.outputs().len()];
                 let used: Vec<usize> = {
@@ -227,16 +226,17 @@ pub fn run(
                     u.dedup();
                     u
                 };
-                let mut rec: Vec<Vec<f64>> =
-                    vec![Vec::with_capacity(steps as usize); outputs.len()];
+                let mut rec: Vec<Vec<f64>> = vec![Vec::new(); outputs.len()];
+                for &u in &used {
+                    rec[u].reserve(steps as usize);
+                }
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     if k >= total {
                         break;
                     }
-                    for (i, v) in defaults.iter().enumerate() {
-                        c.set_param(i, *v);
-                    }
+                    // Only the swept parameters are set (the same ones for every instance):
+                    // the others keep following their defaults, derived ones included.
                     for (&p, v) in params.iter().zip(point(axes, k)) {
                         c.set_param(p, v);
                     }
@@ -254,6 +254,11 @@ pub fn run(
                         if let Err(e) = c.check_finite() {
                             stopped =
                                 Some(format!("`{}` was {} at step {step}", e.variable, e.value));
+                            break;
+                        }
+                        if let Some(u) = used.iter().copied().find(|&u| !outputs[u].is_finite()) {
+                            let name = &c.outputs()[u].name;
+                            stopped = Some(format!("`{name}` was {} at step {step}", outputs[u]));
                             break;
                         }
                         for &u in &used {

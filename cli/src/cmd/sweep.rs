@@ -38,6 +38,7 @@ pub fn sweep_cmd(
     if total > 10_000_000 {
         return usage(stderr, &format!("{total} parameter sets: at most 10000000"));
     }
+    let n_signals: usize = metrics.iter().map(|m| m.signals.len()).sum();
     let opts = Options {
         circuit: a.circuit.clone(),
     };
@@ -99,6 +100,19 @@ pub fn sweep_cmd(
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, 256)
         .min(total.max(1));
+    // Each thread keeps every sample of the measured signals of one instance.
+    let bytes = (a.steps as f64) * (n_signals as f64) * (threads as f64) * 8.0;
+    if bytes > 4.0 * (1u64 << 30) as f64 {
+        return usage(
+            stderr,
+            &format!(
+                "{} steps x {n_signals} signals x {threads} threads needs {:.1} GiB of samples \
+                 (at most 4): fewer steps or threads",
+                a.steps,
+                bytes / (1u64 << 30) as f64
+            ),
+        );
+    }
     let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let every = (total / 100).max(1);
@@ -119,7 +133,7 @@ pub fn sweep_cmd(
     let header = ["instance".to_string()]
         .into_iter()
         .chain(axes.iter().map(|x| x.name.clone()))
-        .chain(metrics.iter().map(|m| m.text.clone()));
+        .chain(metrics.iter().map(|m| m.text.replace(',', ";")));
     spinal_runtime::csv::push_line(&mut csv, header);
     let mut failed = vec![0usize; metrics.len()];
     let mut first_failure: Vec<Option<String>> = vec![None; metrics.len()];
