@@ -59,9 +59,14 @@ impl RobotFile {
     /// Physics steps per controller tick, if the rates are usable.
     pub fn steps_per_tick(&self) -> Result<u32, String> {
         let (p, c) = (self.physics_hz, self.control_hz);
-        if !(p.is_finite() && p > 0.0 && c.is_finite() && c > 0.0) {
+        if !(c.is_finite() && (0.1..=100_000.0).contains(&c)) {
             return Err(format!(
-                "`physics_hz` ({p}) and `control_hz` ({c}) must be positive"
+                "`control_hz` must be between 0.1 and 100000 Hz, not {c}"
+            ));
+        }
+        if !(p.is_finite() && (0.1..=10_000_000.0).contains(&p)) {
+            return Err(format!(
+                "`physics_hz` must be between 0.1 and 10000000 Hz, not {p}"
             ));
         }
         let k = p / c;

@@ -151,6 +151,8 @@ pub struct SimRun<'a> {
     pub terrain: String,
     pub duration_s: f64,
     pub holds: Vec<spinal_runtime::run::SensorHold>,
+    /// `--fixed RESOURCE=V`, applied after (over) the robot file's `[fixed]`.
+    pub fixed: Vec<(String, f64)>,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -179,8 +181,16 @@ pub fn simulate(
         feet: r.feet.clone(),
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
+    // The robot file's fixed commands, then the command line's, which override them.
     for (res, &v) in r.fixed.iter() {
-        hw.fix(res, v)?;
+        if hw.fix(res, v)? {
+            return Err(format!(
+                "`[fixed]` names the actuator of `{res}` twice (under its two names)"
+            ));
+        }
+    }
+    for (res, v) in &run.fixed {
+        hw.fix(res, *v)?;
     }
     let probe = hw.probe();
     let mut entries = crate::drive::entries_of(&r.bind);

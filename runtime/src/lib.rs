@@ -12,6 +12,7 @@ pub mod math;
 pub mod mock;
 pub mod port;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod suggest;
 pub mod udp;

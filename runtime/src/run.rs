@@ -237,74 +237,7 @@ impl Counters {
 }
 
 /// What a run did.
-#[derive(Clone, Debug)]
-pub struct Report {
-    pub ticks: u64,
-    /// Lockstep: simulated seconds (`ticks / rate`); real time: wall-clock seconds.
-    pub seconds: f64,
-    pub lockstep: bool,
-    pub overruns: u64,
-    /// Wall-clock time of the run, in both modes.
-    pub elapsed: Duration,
-    pub achieved_hz: f64,
-    pub p99_loop: Duration,
-    pub max_loop: Duration,
-    pub input_defaults: u64,
-    /// Ticks before every input had delivered a fresh sample.
-    pub waiting: u64,
-    pub fault: Option<Fault>,
-    /// Set when the run ended because `stop()` asked (no fault): who asked, e.g. `signal`.
-    pub stopped: Option<&'static str>,
-    /// The backend's own counters.
-    pub backend: String,
-}
-
-impl std::fmt::Display for Report {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(
-            f,
-            "ticks        {} ({:.3} s {})",
-            self.ticks,
-            self.seconds,
-            if self.lockstep {
-                "simulated"
-            } else {
-                "wall clock"
-            }
-        )?;
-        writeln!(f, "elapsed      {:.3} s", self.elapsed.as_secs_f64())?;
-        writeln!(f, "rate         {:.1} Hz achieved", self.achieved_hz)?;
-        writeln!(f, "overruns     {}", self.overruns)?;
-        writeln!(
-            f,
-            "loop time    p99 {} us, max {} us",
-            self.p99_loop.as_micros(),
-            self.max_loop.as_micros()
-        )?;
-        if self.waiting > 0 {
-            writeln!(
-                f,
-                "waiting      {} ticks before every input had a fresh sample (nothing sent)",
-                self.waiting
-            )?;
-        }
-        if self.input_defaults > 0 {
-            writeln!(
-                f,
-                "defaults     {} invalid input readings replaced by their default",
-                self.input_defaults
-            )?;
-        }
-        if !self.backend.is_empty() {
-            writeln!(f, "{}", self.backend)?;
-        }
-        match (&self.fault, self.stopped) {
-            (Some(fault), _) => writeln!(f, "fault        {fault}; safe state latched"),
-            (None, Some(by)) => writeln!(f, "stopped by {by}"),
-            (None, None) => writeln!(f, "fault        none"),
-        }
-    }
-}
+pub use crate::report::Report;
 
 /// What [`Runner::run`] calls after each tick: tick number, time, readings received, frame sent.
 pub type AfterTick<'f> = dyn FnMut(u64, f64, &[f64], Option<&[f64]>) + 'f;
@@ -342,6 +275,15 @@ pub struct Runner<'a> {
     pub counters: Counters,
     /// Resolved [`RunConfig::holds`]: (input index, value, from time).
     holds: Vec<(usize, f64, f64)>,
+    /// Per output: its actuator's limit, if the hardware states one.
+    actuator_limits: Vec<Option<ActuatorLimit>>,
+}
+
+/// An actuator's command limit, in raw units and mapped back through the binding's transform.
+#[derive(Clone, Copy, Debug)]
+struct ActuatorLimit {
+    raw: (f64, f64),
+    port: (f64, f64),
 }
 
 impl<'a> Runner<'a> {
@@ -353,9 +295,9 @@ impl<'a> Runner<'a> {
         binding: Binding,
         cfg: RunConfig,
     ) -> Result<Runner<'a>, StartError> {
-        if !(cfg.rate_hz.is_finite() && cfg.rate_hz > 0.0) {
+        if !(cfg.rate_hz.is_finite() && (1e-3..=1e6).contains(&cfg.rate_hz)) {
             return Err(StartError::Config(format!(
-                "the rate must be a positive number of Hz, not {}",
+                "the rate must be between 0.001 and 1000000 Hz, not {}",
                 cfg.rate_hz
             )));
         }
@@ -388,6 +330,30 @@ impl<'a> Runner<'a> {
         if !errors.is_empty() {
             return Err(StartError::Binding(errors));
         }
+        // The actuators' own limits, in raw and in port units: a command is clamped to them
+        // even where the port states no `limit`.
+        let actuator_limits: Vec<Option<ActuatorLimit>> = binding
+            .outputs
+            .iter()
+            .map(|b| {
+                let (lo, hi) = hw.describe()[b.resource].limit?;
+                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                    return None;
+                }
+                let back = |raw: f64| {
+                    let v = (raw - b.offset) / b.scale;
+                    if b.invert { -v } else { v }
+                };
+                let (a, c) = (back(lo), back(hi));
+                if !(a.is_finite() && c.is_finite()) {
+                    return None;
+                }
+                Some(ActuatorLimit {
+                    raw: (lo, hi),
+                    port: (a.min(c), a.max(c)),
+                })
+            })
+            .collect();
         let sensors: Vec<usize> = binding.inputs.iter().map(|b| b.resource).collect();
         let commands: Vec<usize> = binding.outputs.iter().map(|b| b.resource).collect();
         hw.configure(&sensors, &commands)
@@ -427,6 +393,7 @@ impl<'a> Runner<'a> {
             latched: None,
             counters: Counters::new(),
             holds,
+            actuator_limits,
         })
     }
 
@@ -609,13 +576,21 @@ impl<'a> Runner<'a> {
                 let step = rate * dt;
                 v = v.clamp(self.last_good[j] - step, self.last_good[j] + step);
             }
-            let raw = self.binding.outputs[j].to_raw(v);
+            let mut raw = self.binding.outputs[j].to_raw(v);
             if !raw.is_finite() {
                 return Err(Fault::NonFiniteCommand {
                     port: Arc::clone(&self.out_names[j]),
                     tick,
                     value: raw,
                 });
+            }
+            // The actuator's own limit holds even where the port states none; the frame
+            // records what was sent.
+            if let Some(a) = self.actuator_limits[j]
+                && !(a.raw.0..=a.raw.1).contains(&raw)
+            {
+                raw = raw.clamp(a.raw.0, a.raw.1);
+                v = v.clamp(a.port.0, a.port.1);
             }
             self.staged[j] = v;
             self.commands[j] = raw;
@@ -657,8 +632,9 @@ impl<'a> Runner<'a> {
                 stopped = Some("stop request");
                 break;
             }
+            // Lockstep time from the exact rate (the `Duration` period is rounded to whole ns).
             let t = if self.cfg.lockstep {
-                self.counters.ticks as f64 * period.as_secs_f64()
+                self.counters.ticks as f64 * (1.0 / self.cfg.rate_hz)
             } else {
                 let offset = at(k);
                 if max_wall.is_some_and(|w| offset >= w) {
@@ -675,7 +651,7 @@ impl<'a> Runner<'a> {
             if let Err(f) = r {
                 fault = Some(f);
             } else if self.cfg.lockstep {
-                self.hw.advance(period.as_secs_f64());
+                self.hw.advance(1.0 / self.cfg.rate_hz);
             } else {
                 // The tick of period k must finish before the start of period k + 1.
                 let now = Instant::now();
@@ -716,7 +692,7 @@ impl<'a> Runner<'a> {
         }
         let elapsed = start.elapsed();
         let seconds = if self.cfg.lockstep {
-            self.counters.ticks as f64 * period.as_secs_f64()
+            self.counters.ticks as f64 * (1.0 / self.cfg.rate_hz)
         } else {
             elapsed.as_secs_f64()
         };

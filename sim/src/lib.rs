@@ -8,7 +8,8 @@
 //! * every hinge or slide joint `j`: sensors `j/position`, `j/velocity` (rad, rad/s or m, m/s)
 //!   and `j/effort` (the actuator force on the joint); a command `j/effort` (a `motor`
 //!   actuator), `j/position` (a `position` actuator) or `j/velocity` (a `velocity` actuator),
-//!   limited by the actuator's `ctrlrange`;
+//!   limited by the actuator's `ctrlrange`; every named actuator also as `actuator/<name>`
+//!   (a voltage-driven `general` actuator only so); `monitor/<port>` for recorded outputs;
 //! * every MJCF sensor `s`: `sensor/s` if it has one value; `sensor/s/x|y|z` for three
 //!   (force, gyro, accelerometer, ...); `sensor/s/roll|pitch|yaw` for a `framequat`.
 

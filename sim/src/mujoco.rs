@@ -84,6 +84,11 @@ impl MujocoRobot {
                     opts.torso
                 )
             })?;
+        if torso_body == 0 {
+            return Err(
+                "the robot file's `torso` must be a body of the robot, not the world".into(),
+            );
+        }
         let mut foot_geoms = Vec::new();
         for f in &opts.feet {
             let g = model
@@ -126,8 +131,9 @@ impl MujocoRobot {
     }
 
     /// Holds the command `resource` at `value` for the whole run (the robot file's `[fixed]`),
-    /// inside the actuator's limit. A fixed command cannot also be bound to a port.
-    pub fn fix(&mut self, resource: &str, value: f64) -> Result<(), String> {
+    /// inside the actuator's limit. A fixed command cannot also be bound to a port. Returns
+    /// whether it replaced a value fixed earlier for the same actuator (under either name).
+    pub fn fix(&mut self, resource: &str, value: f64) -> Result<bool, String> {
         let found = self
             .resources
             .iter()
@@ -146,14 +152,16 @@ impl MujocoRobot {
             ));
         };
         if !value.is_finite() || r.limit.is_some_and(|(lo, hi)| value < lo || value > hi) {
+            let (lo, hi) = r.limit.unwrap_or((f64::NAN, f64::NAN));
             return Err(format!(
-                "fixed command `{resource}` = {value}: outside its limit {:?}",
-                r.limit
+                "fixed command `{resource}` = {value}: outside its limit {lo}..{hi}"
             ));
         }
+        let before = self.fixed.len();
         self.fixed.retain(|&(b, _)| b != a);
+        let replaced = self.fixed.len() < before;
         self.fixed.push((a, value));
-        Ok(())
+        Ok(replaced)
     }
 
     /// The body's state after each tick, readable while a runner drives this robot.
@@ -429,7 +437,19 @@ impl Hardware for MujocoRobot {
             match self.sources[r] {
                 Source::Ctrl(a) if self.fixed.iter().any(|&(b, _)| b == a) => {
                     return Err(HwError(format!(
-                        "`{}` is a fixed command of the robot file; it cannot also be bound",
+                        "`{}` is held by a fixed command (`[fixed]` or `--fixed`); it cannot also \
+                         be bound",
+                        self.resources[r].name
+                    )));
+                }
+                Source::Ctrl(a) if self.commands.contains(&Some(a)) => {
+                    // The same actuator under its two names (`j/effort` and `actuator/<name>`).
+                    let other = commands
+                        .iter()
+                        .find(|&&o| matches!(self.sources[o], Source::Ctrl(b) if b == a))
+                        .map_or("", |&o| self.resources[o].name.as_str());
+                    return Err(HwError(format!(
+                        "`{}` and `{other}` are the same actuator: bind it to one output only",
                         self.resources[r].name
                     )));
                 }
@@ -451,9 +471,10 @@ impl Hardware for MujocoRobot {
         for &(a, v) in &self.fixed {
             ctrl[a] = v;
         }
-        // Sensors and contacts of the initial state.
-        self.data.forward();
+        // Sensors and contacts of the initial state; a warning MuJoCo gives here is a fault too.
+        crate::warnings::take();
         self.warnings = std::array::from_fn(|k| self.data.warning()[k].number);
+        self.data.forward();
         if let Some(why) = self.instability() {
             self.fault = Some(why);
         }

@@ -1,11 +1,17 @@
 //! MuJoCo's warnings, captured. By default MuJoCo prints a warning to stdout and appends it to a
 //! `MUJOCO_LOG.TXT` in the working folder; here the process-wide handler keeps the last message
-//! instead, and [`crate::MujocoRobot`] puts it into the fault it raises.
+//! of the calling thread instead (MuJoCo warns on the thread that steps, so simulations on other
+//! threads do not mix their messages), and [`crate::MujocoRobot`] puts it into the fault it
+//! raises. The text is best effort: MuJoCo calls the hook on a warning's first occurrence in a
+//! run only; the warning counters, not the text, decide the fault.
 
+use std::cell::RefCell;
 use std::ffi::{CStr, c_char};
-use std::sync::{Mutex, Once};
+use std::sync::Once;
 
-static LAST: Mutex<Option<String>> = Mutex::new(None);
+thread_local! {
+    static LAST: RefCell<Option<String>> = const { RefCell::new(None) };
+}
 static INSTALL: Once = Once::new();
 
 unsafe extern "C" fn on_warning(msg: *const c_char) {
@@ -17,9 +23,7 @@ unsafe extern "C" fn on_warning(msg: *const c_char) {
         .to_string_lossy()
         .trim()
         .to_string();
-    if let Ok(mut last) = LAST.lock() {
-        *last = Some(text);
-    }
+    LAST.with(|l| *l.borrow_mut() = Some(text));
 }
 
 /// Routes MuJoCo's warnings here (once per process).
@@ -34,7 +38,7 @@ pub fn install() {
     });
 }
 
-/// The last warning MuJoCo gave, taken (so each is reported once).
+/// The last warning MuJoCo gave on this thread, taken (so each is reported once).
 pub fn take() -> Option<String> {
-    LAST.lock().ok().and_then(|mut l| l.take())
+    LAST.with(|l| l.borrow_mut().take())
 }

@@ -516,3 +516,29 @@ pub(super) fn outputs_default_to_safe_limp_unless_they_command_a_position() {
     assert!(report.fault.is_some());
     assert_eq!(hw.safe_stops, vec![vec![0.0]]);
 }
+
+#[test]
+pub(super) fn the_actuators_limit_holds_where_the_port_states_none() {
+    // No `limit` on the port; the mock joint takes at most 5 N m.
+    let src = "circuit Big { input theta = 0 { unit \"rad\" }
+                 output torque = 100 { unit \"N*m\", mode effort, safe 0 } }";
+    let mut c = circuit(src);
+    let mut hw = MockRobot::new(1, 5.0);
+    hw.keep_history = true;
+    let binding = bind(c.inputs(), c.outputs(), hw.describe(), &entries()).expect("binding");
+    let mut sent = Vec::new();
+    let report = Runner::new(c.as_mut(), &mut hw, binding, lockstep(10))
+        .expect("runner")
+        .run(&|| false, &mut |_, _, _, s| sent.extend(s.map(|s| s[0])));
+    assert!(report.fault.is_none(), "{report}");
+    assert!(!hw.written.is_empty());
+    assert!(
+        hw.written.iter().flatten().all(|&v| v == 5.0),
+        "{:?}",
+        hw.written
+    );
+    assert!(
+        sent.iter().take(10).all(|&v| v == 5.0),
+        "the record shows what was sent: {sent:?}"
+    );
+}

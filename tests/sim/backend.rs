@@ -270,5 +270,31 @@ fn a_fixed_command_is_held_for_the_run_and_cannot_also_be_bound() {
         .position(|r| r.name == "swing/effort" && r.kind != ResourceKind::Sensor)
         .unwrap();
     let e = hw.configure(&[], &[swing]).unwrap_err();
-    assert!(e.0.contains("is a fixed command"), "{}", e.0);
+    assert!(e.0.contains("is held by a fixed command"), "{}", e.0);
+}
+
+#[test]
+fn one_actuator_under_both_its_names_is_refused() {
+    let mut hw = MujocoRobot::new(PENDULUM, &options(1)).unwrap();
+    let find = |hw: &MujocoRobot, n: &str| {
+        hw.describe()
+            .iter()
+            .position(|r| r.name == n && r.kind != ResourceKind::Sensor)
+            .unwrap()
+    };
+    let (a, b) = (find(&hw, "swing/effort"), find(&hw, "actuator/swing"));
+    let e = hw.configure(&[], &[a, b]).unwrap_err();
+    assert!(
+        e.0.contains("`actuator/swing` and `swing/effort` are the same actuator"),
+        "{}",
+        e.0
+    );
+}
+
+#[test]
+fn the_torso_cannot_be_the_world() {
+    let mut o = options(1);
+    o.torso = "world".into();
+    let e = MujocoRobot::new(PENDULUM, &o).err().unwrap();
+    assert!(e.contains("must be a body of the robot"), "{e}");
 }

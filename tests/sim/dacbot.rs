@@ -221,3 +221,44 @@ fn a_faster_treadmill_makes_the_gait_step_faster() {
 // 0.0083 / 0.0118 / 0.0137, half of it, and slower than on flat ground (0.023); and the adaptive
 // CPG's tracking of that rhythm: over 60 s its frequency is 0.0009 / 0.0096 / 0.0141 against the
 // hip's 0.0086 / 0.0118 / 0.0153 (it fails at 0.09 m/s).
+
+/// `--fixed` overrides the robot file's `[fixed]` for the same actuator under either of its
+/// names (`actuator/belt` in the file, `belt/velocity` on the command line).
+#[test]
+fn a_fixed_command_on_the_command_line_overrides_the_robot_file() {
+    let robot = crate::support::root()
+        .join("robots/dacbot/treadmill.toml")
+        .display()
+        .to_string();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            REFLEX,
+            "--robot",
+            robot.as_str(),
+            "--duration",
+            "3",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let (code, out, err) = cli(&args);
+        assert_eq!(code, 0, "{err}");
+        out.lines().last().unwrap().to_string()
+    };
+    let file = run(&[]);
+    let by_joint = run(&["--fixed", "belt/velocity=0"]);
+    let by_actuator = run(&["--fixed", "actuator/belt=0"]);
+    let strip = |s: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+        for k in ["wall_time_s", "real_time_factor"] {
+            v[k] = serde_json::Value::Null;
+        }
+        v
+    };
+    assert_eq!(strip(&by_joint), strip(&by_actuator));
+    assert_ne!(
+        strip(&file),
+        strip(&by_joint),
+        "the override changed nothing"
+    );
+}

@@ -315,3 +315,31 @@ fn robot_file_and_flag_mistakes_are_clear_errors() {
         "{err}"
     );
 }
+
+#[test]
+fn absurd_rates_in_a_robot_file_are_errors_not_crashes() {
+    let robot = crate::support::root().join(ROBOT).display().to_string();
+    let dir = std::env::temp_dir().join(format!("spinal-rates-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(&robot).unwrap();
+    for (from, to, says) in [
+        (
+            "control_hz = 1000",
+            "control_hz = 1e-20",
+            "`control_hz` must be between",
+        ),
+        (
+            "physics_hz = 2000",
+            "physics_hz = 1e300",
+            "`physics_hz` must be between",
+        ),
+    ] {
+        let bad = dir.join("robot.toml");
+        std::fs::write(&bad, text.replace(from, to)).unwrap();
+        let bad = bad.display().to_string();
+        let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", bad.as_str(), "--duration", "1"]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -24,18 +24,17 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
-    let mut robot = match crate::robot_file::read(&a.robot) {
+    let robot = match crate::robot_file::read(&a.robot) {
         Ok(r) => r,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
             return 1;
         }
     };
+    let mut fixed = Vec::new();
     for f in &a.fixed {
         match crate::split_assignment(f, "--fixed") {
-            Ok((res, v)) => {
-                robot.fixed.insert(res, v);
-            }
+            Ok(x) => fixed.push(x),
             Err(e) => return usage(stderr, &e),
         }
     }
@@ -63,6 +62,7 @@ pub fn sim_cmd(
         terrain,
         duration_s: a.duration,
         holds,
+        fixed,
     };
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
     // The progress line rewrites itself with `\r`: only on a terminal.
