@@ -66,6 +66,8 @@ struct Units<'c> {
     /// Report mismatches (only in the final round).
     report: bool,
     diags: Vec<Diagnostic>,
+    /// Declared units by their text, parsed once (a node array repeats the same few).
+    parsed: std::collections::HashMap<String, U>,
 }
 
 fn declared(text: &Option<String>) -> U {
@@ -76,6 +78,19 @@ fn declared(text: &Option<String>) -> U {
 }
 
 impl Units<'_> {
+    /// [`declared`], parsing each distinct text once.
+    fn declared(&mut self, text: &Option<String>) -> U {
+        let Some(t) = text else {
+            return U::Unknown;
+        };
+        if let Some(u) = self.parsed.get(t) {
+            return u.clone();
+        }
+        let u = declared(text);
+        self.parsed.insert(t.clone(), u.clone());
+        u
+    }
+
     fn mismatch(&mut self, span: Span, what: &str, parts: &[(Span, &Unit)]) {
         if !self.report {
             return;
@@ -242,9 +257,9 @@ impl Units<'_> {
             // `dt` and `t` are seconds only in `d(x)/dt` (below): as values they stay unknown,
             // so that `sin(2 * pi * t)` in a circuit without units stays valid.
             ExprKind::Param(p) if p == ir.dt_param() => U::Unknown,
-            ExprKind::Param(p) => declared(&ir.params[p].unit),
-            ExprKind::Input(i) => declared(&ir.inputs[i].meta.unit),
-            ExprKind::State(s) => declared(&ir.states[s].unit),
+            ExprKind::Param(p) => self.declared(&ir.params[p].unit),
+            ExprKind::Input(i) => self.declared(&ir.inputs[i].meta.unit),
+            ExprKind::State(s) => self.declared(&ir.states[s].unit),
             ExprKind::Value(v) => self.value_memo[v.index()].clone().unwrap_or(U::Unknown),
             ExprKind::Time => U::Unknown,
             ExprKind::DelayRead { delay, .. } => {
@@ -368,6 +383,7 @@ pub(super) fn check(ir: &FlatCircuit, value_order: &[ValueId], diags: &mut Vec<D
         delay_memo: vec![None; ir.delays.len()],
         report: false,
         diags: Vec::new(),
+        parsed: std::collections::HashMap::new(),
     };
     // Round 1 learns the units of delay-line sources (reads of a delay are unknown until then);
     // round 2 checks everything with them.
