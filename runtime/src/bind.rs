@@ -92,6 +92,8 @@ fn nearest(name: &str, names: &[&str]) -> String {
     };
     let mut sorted: Vec<&str> = names.to_vec();
     sorted.sort_unstable();
+    // A joint's `j/position` may be both a sensor and a command: list a name once.
+    sorted.dedup();
     s.push_str(&format!("valid: {}", sorted.join(", ")));
     s
 }

@@ -286,12 +286,10 @@ fn robot_file_and_flag_mistakes_are_clear_errors() {
     let (code, _, err) = run(&["--sensor-fault", "fz[0]=5"]);
     assert_eq!(code, 2);
     assert!(err.contains("expected PORT=VALUE@T"), "{err}");
+    // A usage error (exit 2) naming the input, with the nearest names.
     let (code, _, err) = run(&["--sensor-fault", "knee=5@1"]);
-    assert_eq!(code, 1);
-    assert!(
-        err.contains("sensor fault on `knee`: the circuit has no such input"),
-        "{err}"
-    );
+    assert_eq!(code, 2);
+    assert!(err.contains("the circuit has no input `knee`"), "{err}");
     let (code, _, err) = run(&["--set", "k_tsx=0"]);
     assert_eq!(code, 2);
     assert!(

@@ -47,6 +47,20 @@ pub fn sim_cmd(
     else {
         return 1;
     };
+    for h in &holds {
+        if !circuit.inputs().iter().any(|p| p.name == h.port) {
+            let inputs: Vec<String> = circuit.inputs().iter().map(|p| p.name.clone()).collect();
+            let hint =
+                spinal_compiler::suggest::hint(&h.port, "inputs", &inputs).unwrap_or_default();
+            return usage(
+                stderr,
+                &format!(
+                    "`--sensor-fault`: the circuit has no input `{}`; {hint}",
+                    h.port
+                ),
+            );
+        }
+    }
     let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
     match param_sets(&a.sets, &names) {
         Ok(sets) => sets.into_iter().for_each(|(i, v)| circuit.set_param(i, v)),
