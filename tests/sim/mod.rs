@@ -3,6 +3,7 @@
 
 mod backend;
 mod dacbot;
+mod gait;
 mod quadruped;
 
 use std::collections::BTreeMap;

@@ -1,0 +1,113 @@
+//! The gait numbers of the report from synthetic bodies with a known answer.
+
+use spinal_sim::BodySample;
+use spinal_sim::gait::GaitRecorder;
+
+/// A walk sampled every `dt`: foot `k` is down while `(t / period - phase[k]) mod 1 < duty`,
+/// the torso moves at `speed`; `bounce` adds a 10 ms lift in every stance (chatter).
+fn walk(
+    period: f64,
+    phase: &[f64],
+    duty: f64,
+    speed: f64,
+    seconds: f64,
+    bounce: bool,
+) -> GaitRecorder {
+    let dt = 0.001;
+    let feet: Vec<String> = (0..phase.len()).map(|k| format!("f{k}")).collect();
+    let mut g = GaitRecorder::new(&feet, 0.05, 0.02);
+    let n = (seconds / dt).round() as usize;
+    for i in 0..=n {
+        let t = i as f64 * dt;
+        let contact = phase
+            .iter()
+            .map(|&p| {
+                let c = (t / period - p).rem_euclid(1.0);
+                let down = c < duty;
+                let chatter = bounce && (c - duty / 2.0).abs() * period < 0.005;
+                down && !chatter
+            })
+            .collect();
+        g.push(&BodySample {
+            t,
+            pos: [speed * t, 0.0, 0.2],
+            rpy: [0.0, 0.01 * (t * 7.0).sin(), 0.0],
+            contact,
+            torso_contact: false,
+        });
+    }
+    g
+}
+
+#[test]
+fn a_trot_gives_its_period_phases_duty_and_swing_order() {
+    let r = walk(0.8, &[0.0, 0.5, 0.5, 0.0], 0.6, 0.5, 20.0, false).finish();
+    assert!((r.period_s.unwrap() - 0.8).abs() < 1e-9, "{r:?}");
+    let ph: Vec<f64> = r.phase.iter().map(|(_, p)| *p).collect();
+    for (got, want) in ph.iter().zip([0.0, 0.5, 0.5, 0.0]) {
+        let d = (got - want).rem_euclid(1.0);
+        assert!(d.min(1.0 - d) < 0.01, "phases {ph:?}");
+    }
+    for (_, d) in &r.duty {
+        assert!((d - 0.6).abs() < 0.01, "{:?}", r.duty);
+    }
+    assert!(
+        (r.distance_m - 10.0).abs() < 1e-9 && (r.mean_speed_mps - 0.5).abs() < 1e-9,
+        "{r:?}"
+    );
+    assert!(!r.fell);
+    // Lift-offs between two of f0's: f0 and f3 together, then f1 and f2 half a cycle later.
+    assert_eq!(r.swing_order.len(), 4, "{:?}", r.swing_order);
+    assert!(
+        r.swing_order[..2].contains(&"f0".to_string())
+            && r.swing_order[..2].contains(&"f3".to_string())
+    );
+}
+
+#[test]
+fn a_short_bounce_in_stance_is_not_a_step() {
+    let clean = walk(0.8, &[0.0, 0.5], 0.6, 0.3, 10.0, false).finish();
+    let bouncy = walk(0.8, &[0.0, 0.5], 0.6, 0.3, 10.0, true).finish();
+    assert_eq!(clean.period_s, bouncy.period_s);
+    assert_eq!(clean.swing_order, bouncy.swing_order);
+}
+
+#[test]
+fn a_low_torso_or_a_torso_on_the_ground_is_a_fall() {
+    let feet = vec!["f".to_string()];
+    let mut g = GaitRecorder::new(&feet, 0.1, 0.02);
+    for (i, z) in [0.3, 0.2, 0.09, 0.3].iter().enumerate() {
+        g.push(&BodySample {
+            t: i as f64 * 0.01,
+            pos: [0.0, 0.0, *z],
+            rpy: [0.0; 3],
+            contact: vec![true],
+            torso_contact: false,
+        });
+    }
+    let r = g.finish();
+    assert!(r.fell && r.fell_at_s == Some(0.02), "{r:?}");
+    let mut g = GaitRecorder::new(&feet, 0.0, 0.02);
+    g.push(&BodySample {
+        t: 0.0,
+        pos: [0.0, 0.0, 0.3],
+        rpy: [0.0; 3],
+        contact: vec![true],
+        torso_contact: false,
+    });
+    g.push(&BodySample {
+        t: 0.5,
+        pos: [0.0, 0.0, 0.3],
+        rpy: [0.0; 3],
+        contact: vec![true],
+        torso_contact: true,
+    });
+    assert_eq!(g.finish().fell_at_s, Some(0.5));
+}
+
+#[test]
+fn a_standing_robot_has_no_cycle() {
+    let r = walk(0.8, &[0.0, 0.5], 1.1, 0.0, 5.0, false).finish();
+    assert_eq!(r.period_s, None);
+    assert!(r.swing_order.is_empty() && r.phase.is_empty());
+}
