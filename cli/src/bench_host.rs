@@ -170,51 +170,70 @@ fn ring(n: usize) -> Ring {
     }
 }
 
-/// The timed loop over one baseline; `inline(always)` so each ISA entry point below gets its
-/// own copy compiled with its features.
-#[inline(always)]
-fn timed(b: Baseline, steps: u64) -> f64 {
-    let t = Instant::now();
-    match b {
-        Baseline::Quad4 => {
-            let mut q = quad4();
-            let mut out = [0.0; 4];
-            for _ in 0..steps {
-                quad4_step(black_box(&mut q), &mut out);
-            }
-            black_box(out);
+/// The timed loops, one set per instruction set: the step is a real call per tick, as in a
+/// controller (state in memory between ticks, like the JIT's buffers), compiled with the
+/// features of its entry point.
+macro_rules! timing {
+    ($name:ident, $quad4:ident, $ring:ident, $so2:ident $(, $feature:literal)?) => {
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn $quad4(s: &mut Quad4, out: &mut [f64; 4]) {
+            quad4_step(s, out)
         }
-        Baseline::Ring(n) => {
-            let mut r = ring(n);
-            let mut acc = 0.0;
-            for _ in 0..steps {
-                acc += ring_step(black_box(&mut r));
-            }
-            black_box(acc);
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn $ring(s: &mut Ring) -> f64 {
+            ring_step(s)
         }
-        Baseline::So2 => {
-            let mut s = So2 { o1: 0.1, o2: 0.0 };
-            let mut acc = 0.0;
-            for _ in 0..steps {
-                acc += so2_step(black_box(&mut s));
-            }
-            black_box(acc);
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn $so2(s: &mut So2) -> f64 {
+            so2_step(s)
         }
-    }
-    t.elapsed().as_nanos() as f64 / steps as f64
+        $(#[target_feature(enable = $feature)])?
+        fn $name(b: Baseline, steps: u64) -> f64 {
+            let t = Instant::now();
+            match b {
+                Baseline::Quad4 => {
+                    let mut q = quad4();
+                    let mut out = [0.0; 4];
+                    for _ in 0..steps {
+                        $quad4(black_box(&mut q), &mut out);
+                    }
+                    black_box(out);
+                }
+                Baseline::Ring(n) => {
+                    let mut r = ring(n);
+                    let mut acc = 0.0;
+                    for _ in 0..steps {
+                        acc += $ring(black_box(&mut r));
+                    }
+                    black_box(acc);
+                }
+                Baseline::So2 => {
+                    let mut s = So2 { o1: 0.1, o2: 0.0 };
+                    let mut acc = 0.0;
+                    for _ in 0..steps {
+                        acc += $so2(black_box(&mut s));
+                    }
+                    black_box(acc);
+                }
+            }
+            t.elapsed().as_nanos() as f64 / steps as f64
+        }
+    };
 }
 
+timing!(timed, quad4_portable, ring_portable, so2_portable);
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn timed_avx2(b: Baseline, steps: u64) -> f64 {
-    timed(b, steps)
-}
+timing!(timed_avx2, quad4_avx2, ring_avx2, so2_avx2, "avx2");
 
 /// Times the host-CPU baseline: ns/step and the instruction set it ran with.
 pub fn time(b: Baseline, steps: u64) -> (f64, &'static str) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: `timed_avx2` only needs AVX2, which the CPU was just found to support.
+        // SAFETY: `timed_avx2` and the steps it calls only need AVX2, which the CPU was just
+        // found to support.
         return (unsafe { timed_avx2(b, steps) }, "avx2");
     }
     (timed(b, steps), "x86-64 baseline")
