@@ -219,6 +219,22 @@ fn a_terrain_is_pasted_into_the_world_body() {
     assert!(floor < body, "{s}");
     let e = spinal_sim::scene::compose(robot, "<mujoco/>").unwrap_err();
     assert!(e.contains("no `<worldbody>"), "{e}");
+    // Attributes on the tag, a tag inside a comment, and what a terrain may not bring.
+    let robot2 = "<mujoco><!-- <worldbody> is below --><worldbody childclass=\"r\"><body name=\"b\"/></worldbody></mujoco>";
+    let s = spinal_sim::scene::compose(robot2, terrain).unwrap();
+    assert!(
+        s.find("childclass").unwrap() < s.find("name=\"floor\"").unwrap(),
+        "{s}"
+    );
+    assert!(
+        s.find("name=\"floor\"").unwrap() < s.find("name=\"b\"").unwrap(),
+        "{s}"
+    );
+    let with_asset = "<mujoco><asset><texture name=\"t\" type=\"2d\" builtin=\"checker\" width=\"8\" height=\"8\"/></asset><worldbody><geom type=\"plane\" size=\"1 1 1\"/></worldbody></mujoco>";
+    let e = spinal_sim::scene::compose(robot, with_asset).unwrap_err();
+    assert!(e.contains("outside its `<worldbody>`"), "{e}");
+    let e = spinal_sim::scene::compose(robot, "<mujoco><worldbody><geom/></mujoco>").unwrap_err();
+    assert!(e.contains("not closed"), "{e}");
 }
 
 #[test]
