@@ -17,6 +17,9 @@ use std::process::Command;
 
 const VERSION: &str = "3.17.0";
 const LIB: &str = "libmujoco.so.3.17.0";
+/// SHA-256 of `libmujoco.so.3.17.0` in the x86-64 manylinux wheels (the same file in the wheel
+/// of every Python version).
+const LIB_SHA256_X86_64: &str = "23496b023ee80fb61ab71167e94bc649f9941710fde96b18bb8204fb332523ad";
 
 fn main() {
     println!("cargo::rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
@@ -118,6 +121,7 @@ fn fetch_wheel() -> Result<PathBuf, String> {
             ));
         }
         let part = lib_dir.join(format!("{LIB}.part"));
+        verify(&part)?;
         std::fs::rename(&part, &lib).map_err(|e| e.to_string())?;
     }
     let link = lib_dir.join("libmujoco.so");
@@ -126,4 +130,25 @@ fn fetch_wheel() -> Result<PathBuf, String> {
             .map_err(|e| format!("cannot link `{}`: {e}", link.display()))?;
     }
     Ok(lib_dir)
+}
+
+/// Checks the unpacked library against the pinned hash (x86-64; other targets are not pinned).
+fn verify(path: &Path) -> Result<(), String> {
+    if std::env::var("CARGO_CFG_TARGET_ARCH").as_deref() != Ok("x86_64") {
+        println!("cargo::warning=MuJoCo {VERSION} from PyPI is not hash-checked on this target");
+        return Ok(());
+    }
+    let out = Command::new("python3")
+        .args(["-c", "import hashlib, sys; print(hashlib.sha256(open(sys.argv[1], 'rb').read()).hexdigest())"])
+        .arg(path)
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    let got = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    if got != LIB_SHA256_X86_64 {
+        let _ = std::fs::remove_file(path);
+        return Err(format!(
+            "the downloaded `{LIB}` has SHA-256 {got}, not the pinned {LIB_SHA256_X86_64}"
+        ));
+    }
+    Ok(())
 }
