@@ -18,6 +18,7 @@
 //! { unit "rad" }` does not.
 
 use spinal_grammar::{Code, Diagnostic, Span};
+use std::rc::Rc;
 
 use crate::ir::{
     BinaryOp, EntityRef, ExprId, ExprKind, FlatCircuit, Func, UnaryOp, UpdateKind, ValueId,
@@ -31,18 +32,18 @@ enum U {
     Unknown,
     /// A number literal: a pure number in products, the other side's unit in sums.
     Literal,
-    Known(Unit),
+    Known(Rc<Unit>),
     /// Known dimensions times a literal factor (`hip_deg * pi / 180`): the scale is not known,
     /// so only the dimensions are checked, and a declaration may fix the scale.
-    Scaled(Unit),
+    Scaled(Rc<Unit>),
 }
 
 impl U {
     /// The unit and whether its scale is known.
     fn unit(&self) -> Option<(&Unit, bool)> {
         match self {
-            U::Known(u) => Some((u, true)),
-            U::Scaled(u) => Some((u, false)),
+            U::Known(u) => Some((&**u, true)),
+            U::Scaled(u) => Some((&**u, false)),
             _ => None,
         }
     }
@@ -72,7 +73,7 @@ struct Units<'c> {
 
 fn declared(text: &Option<String>) -> U {
     match text.as_deref().map(Unit::parse) {
-        Some(Ok(u)) => U::Known(u),
+        Some(Ok(u)) => U::Known(Rc::new(u)),
         _ => U::Unknown,
     }
 }
@@ -179,11 +180,12 @@ impl Units<'_> {
     /// Units of a sum-like operation: all known ones must agree.
     fn same(&mut self, e: ExprId, what: &str, ops: &[ExprId]) -> U {
         let units: Vec<(ExprId, U)> = ops.iter().map(|&o| (o, self.get(o))).collect();
-        let known: Vec<(Span, Unit, bool)> = units
+        let known: Vec<(Span, Rc<Unit>, bool)> = units
             .iter()
-            .filter_map(|(o, u)| {
-                u.unit()
-                    .map(|(u, k)| (self.ir.exprs[*o].span, u.clone(), k))
+            .filter_map(|(o, u)| match u {
+                U::Known(r) => Some((self.ir.exprs[*o].span, Rc::clone(r), true)),
+                U::Scaled(r) => Some((self.ir.exprs[*o].span, Rc::clone(r), false)),
+                _ => None,
             })
             .collect();
         let clash = known.iter().enumerate().any(|(i, a)| {
@@ -193,7 +195,7 @@ impl Units<'_> {
         });
         if clash {
             let span = self.ir.exprs[e].span;
-            let parts: Vec<(Span, &Unit)> = known.iter().map(|(s, u, _)| (*s, u)).collect();
+            let parts: Vec<(Span, &Unit)> = known.iter().map(|(s, u, _)| (*s, &**u)).collect();
             self.mismatch(span, what, &parts);
             return U::Unknown;
         }
@@ -203,8 +205,8 @@ impl Units<'_> {
             return U::Unknown;
         }
         match known.iter().find(|k| k.2).or(known.first()) {
-            Some((_, u, true)) => U::Known(u.clone()),
-            Some((_, u, false)) => U::Scaled(u.clone()),
+            Some((_, u, true)) => U::Known(Rc::clone(u)),
+            Some((_, u, false)) => U::Scaled(Rc::clone(u)),
             None => U::Literal,
         }
     }
@@ -224,9 +226,9 @@ impl Units<'_> {
         let yu = y.unit().map_or_else(Unit::one, |u| u.0.clone());
         let u = if divide { xu.div(&yu) } else { xu.mul(&yu) };
         if scale_known {
-            U::Known(u)
+            U::Known(Rc::new(u))
         } else {
-            U::Scaled(u)
+            U::Scaled(Rc::new(u))
         }
     }
 
@@ -290,9 +292,9 @@ impl Units<'_> {
             ExprKind::Call1 { func, arg } => match func {
                 Func::Abs | Func::Floor | Func::Ceil | Func::Round => self.get(arg),
                 Func::Sqrt => match self.get(arg) {
-                    U::Scaled(u) => u.sqrt().map_or(U::Unknown, U::Scaled),
+                    U::Scaled(u) => u.sqrt().map_or(U::Unknown, |r| U::Scaled(Rc::new(r))),
                     U::Known(u) => match u.sqrt() {
-                        Some(r) => U::Known(r),
+                        Some(r) => U::Known(Rc::new(r)),
                         None => {
                             let span = ir.exprs[e].span;
                             self.mismatch(
@@ -315,10 +317,10 @@ impl Units<'_> {
                 ),
                 _ => match (self.get(a), &ir.exprs[b].kind) {
                     (U::Known(u), ExprKind::Const(n)) if n.fract() == 0.0 && n.abs() <= 64.0 => {
-                        U::Known(u.powi(*n as i32))
+                        U::Known(Rc::new(u.powi(*n as i32)))
                     }
                     (U::Scaled(u), ExprKind::Const(n)) if n.fract() == 0.0 && n.abs() <= 64.0 => {
-                        U::Scaled(u.powi(*n as i32))
+                        U::Scaled(Rc::new(u.powi(*n as i32)))
                     }
                     (U::Known(u) | U::Scaled(u), _) if !u.is_number() => U::Unknown,
                     (x, _) => x,
@@ -342,11 +344,11 @@ impl Units<'_> {
                 continue;
             };
             let want = match up.kind {
-                UpdateKind::Next => x.clone(),
+                UpdateKind::Next => (*x).clone(),
                 UpdateKind::Ode { coef } => {
                     let c = match coef.map(|c| self.get(c)) {
                         None | Some(U::Literal) => Unit::one(),
-                        Some(U::Known(c)) => c,
+                        Some(U::Known(c)) => (*c).clone(),
                         Some(U::Scaled(_) | U::Unknown) => continue,
                     };
                     c.mul(&x).div(&Unit::seconds())
