@@ -482,7 +482,14 @@ impl<'a> Lowerer<'a> {
         if let Some(n) = len {
             self.record_array(format!("{}{}", fr.prefix, name.name), n, &starts);
         }
-        self.declare_name(fr, name, Sym::Node { len, insts });
+        self.declare_name(
+            fr,
+            name,
+            Sym::Node {
+                len,
+                insts: insts.into(),
+            },
+        );
     }
 
     /// Records a node array if its instances own regular, contiguous state and parameter ranges.

@@ -36,10 +36,11 @@ pub(crate) enum Sym {
         ty: Ty,
         is_let: bool,
     },
-    /// Child instances (indices into `Lowerer::instances`).
+    /// Child instances (indices into `Lowerer::instances`). Shared, so that looking a node
+    /// array up (a clone of its symbol) does not copy its instance list.
     Node {
         len: Option<usize>,
-        insts: Vec<usize>,
+        insts: Rc<[usize]>,
     },
     Delay(DelayId),
     /// Variant names; `E.V` is the index of `V`.
