@@ -68,7 +68,7 @@ struct Units<'c> {
     report: bool,
     diags: Vec<Diagnostic>,
     /// Declared units by their text, parsed once (a node array repeats the same few).
-    parsed: std::collections::HashMap<String, U>,
+    parsed: rustc_hash::FxHashMap<String, U>,
 }
 
 fn declared(text: &Option<String>) -> U {
@@ -385,7 +385,7 @@ pub(super) fn check(ir: &FlatCircuit, value_order: &[ValueId], diags: &mut Vec<D
         delay_memo: vec![None; ir.delays.len()],
         report: false,
         diags: Vec::new(),
-        parsed: std::collections::HashMap::new(),
+        parsed: rustc_hash::FxHashMap::default(),
     };
     // Round 1 learns the units of delay-line sources (reads of a delay are unknown until then);
     // round 2 checks everything with them.

@@ -19,7 +19,7 @@ mod load;
 mod ports;
 mod rates;
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use cranelift_entity::PrimaryMap;
@@ -105,7 +105,7 @@ pub(crate) struct InstanceInfo<'a> {
     pub inputs: BTreeMap<&'a str, PortRef>,
     pub outputs: BTreeMap<&'a str, PortRef>,
     /// Span of the wiring that set each input element, to report double wiring.
-    pub wired: HashMap<(&'a str, usize), Span>,
+    pub wired: rustc_hash::FxHashMap<(&'a str, usize), Span>,
 }
 
 /// One port of a child instance: a value, or one value per element of an array port.
@@ -280,7 +280,7 @@ impl<'a> Lowerer<'a> {
             circuit: circuit.name.name.as_str(),
             inputs: BTreeMap::new(),
             outputs: BTreeMap::new(),
-            wired: HashMap::new(),
+            wired: rustc_hash::FxHashMap::default(),
         });
 
         // Pass 1: declare every name.
