@@ -10,7 +10,7 @@ use spinal_compiler::instance::Backend;
 #[command(
     name = "spinal",
     version,
-    about = "Neural locomotion controllers: check, run, JIT-compile, test and drive .circuit files"
+    about = "Neural locomotion controllers: check, run, JIT-compile, test, drive, simulate and sweep .circuit files"
 )]
 pub struct Cli {
     #[command(subcommand)]

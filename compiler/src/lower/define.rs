@@ -48,12 +48,7 @@ impl<'a> Lowerer<'a> {
                 meta,
             } => {
                 let pm = self.port_meta(fr, name, meta, true);
-                // The symbol this declaration made (not an earlier one of the same name).
-                let sym = fr
-                    .syms
-                    .get(name.name.as_str())
-                    .filter(|(_, s)| *s == name.span)
-                    .map(|s| s.0.clone());
+                let sym = fr.own(name);
                 if let Some(Sym::RootInput { ids, .. }) = &sym {
                     for &id in ids {
                         self.ir.inputs[id].meta = pm.clone();
@@ -112,11 +107,7 @@ impl<'a> Lowerer<'a> {
                 meta,
             } => {
                 let pm = self.port_meta(fr, name, meta, false);
-                let own = fr
-                    .syms
-                    .get(name.name.as_str())
-                    .filter(|(_, s)| *s == name.span)
-                    .map(|s| s.0.clone());
+                let own = fr.own(name);
                 let var = index_var(index.as_ref());
                 let Some(Sym::Value { ids, .. }) = own else {
                     // Lowered once, for the errors inside it.

@@ -110,6 +110,14 @@ impl<'a> Frame<'a> {
         }
     }
 
+    /// The symbol the declaration of `name` made (not an earlier one of the same name).
+    pub fn own(&self, name: &ast::Ident) -> Option<Sym> {
+        self.syms
+            .get(name.name.as_str())
+            .filter(|(_, s)| *s == name.span)
+            .map(|s| s.0.clone())
+    }
+
     pub fn loop_var(&self, name: &str) -> Option<f64> {
         self.loops
             .iter()
