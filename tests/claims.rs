@@ -174,6 +174,166 @@ fn hopf_period_and_duty_factor() {
     }
 }
 
+// ------------------------------------------------------------------ crab hexapod CPG (§2.2, §2.6)
+
+const CRAB: &str = "circuits/robots/crab_hexapod.circuit";
+
+/// §2.2: phi(leg) = (3 - segment) (1 - beta) + 1/2 (left legs), mod 1; legs 1..6.
+fn crab_phase_table(beta: f64) -> [f64; 6] {
+    std::array::from_fn(|i| {
+        let (segment, left) = ((i / 2 + 1) as f64, if i % 2 == 0 { 0.5 } else { 0.0 });
+        ((3.0 - segment) * (1.0 - beta) + left).rem_euclid(1.0)
+    })
+}
+
+/// Swing onsets (downward zero crossings of `osc_y[leg]`), in steps.
+fn crab_swing_onsets(r: &Run) -> Vec<Vec<usize>> {
+    (0..6)
+        .map(|i| {
+            let y = r.col(&format!("osc_y[{i}]"));
+            (1..y.len())
+                .filter(|&k| y[k - 1] >= 0.0 && y[k] < 0.0)
+                .collect()
+        })
+        .collect()
+}
+
+/// Per cycle of leg 6 starting at or after `from`: (onset, period, the largest phase error of
+/// any leg against the table, in cycles).
+fn crab_phase_errors(r: &Run, beta: f64, from: usize) -> Vec<(usize, usize, f64)> {
+    let on = crab_swing_onsets(r);
+    let phi = crab_phase_table(beta);
+    let six: Vec<usize> = on[5].iter().copied().filter(|&k| k >= from).collect();
+    six.windows(2)
+        .map(|w| {
+            let (a, period) = (w[0], w[1] - w[0]);
+            let err = (0..5)
+                .map(|i| {
+                    let k = on[i]
+                        .iter()
+                        .find(|&&k| 2 * k + period >= 2 * a)
+                        .expect("onset");
+                    let lag = (*k as f64 - a as f64) / period as f64;
+                    ((lag - phi[i] + 0.5).rem_euclid(1.0) - 0.5).abs()
+                })
+                .fold(0.0, f64::max);
+            (a, period, err)
+        })
+        .collect()
+}
+
+#[test]
+fn crab_swing_time_is_fixed_and_stance_grows_with_beta() {
+    // §2.6 claim 2 (§2.1: T_sw = pi / omega_sw = 0.5 s, T_st = T_sw beta / (1 - beta)); beta = 1/2
+    // gives equal swing and stance. Measured per leg over the last four cycles of a locked run,
+    // within 3 % (the switch's finite steepness and the coupling shift the SIM periods of §2.3 by
+    // up to 1.6 %).
+    let mut last_stance = 0.0;
+    for beta in [0.5, 2.0 / 3.0, 0.75, 5.0 / 6.0] {
+        let t_sw = 0.5;
+        let t_st = t_sw * beta / (1.0 - beta);
+        let steps = ((t_sw + t_st) * 1000.0 * 6.0) as usize;
+        let r = run(CRAB, &[("beta", beta), ("reflexes", 0.0)], steps, no_inputs);
+        for leg in 0..6 {
+            // Complete swing and stance intervals of the last four cycles, from the edges of
+            // swing_cmd (1 while y < 0).
+            let s = r.tail(&format!("swing_cmd[{leg}]"), steps * 2 / 3);
+            let edges: Vec<(usize, bool)> = (1..s.len())
+                .filter(|&k| s[k] != s[k - 1])
+                .map(|k| (k, s[k] > 0.5))
+                .collect();
+            let (mut swings, mut stances) = (Vec::new(), Vec::new());
+            for w in edges.windows(2) {
+                let d = (w[1].0 - w[0].0) as f64 * 0.001;
+                if w[0].1 {
+                    swings.push(d)
+                } else {
+                    stances.push(d)
+                }
+            }
+            assert!(
+                swings.len() >= 3 && stances.len() >= 3,
+                "beta {beta}: {edges:?}"
+            );
+            let swing = measure::mean(&swings);
+            let stance = measure::mean(&stances);
+            assert!(
+                (swing - t_sw).abs() / t_sw < 0.03,
+                "beta {beta} leg {}: swing {swing} s",
+                leg + 1
+            );
+            assert!(
+                (stance - t_st).abs() / t_st < 0.03,
+                "beta {beta} leg {}: stance {stance} s",
+                leg + 1
+            );
+            assert!(
+                stance > last_stance,
+                "beta {beta}: stance {stance} s does not grow"
+            );
+        }
+        last_stance = t_st * 0.97;
+    }
+}
+
+#[test]
+fn crab_beta_switch_converges_within_cycles() {
+    // §2.6 claim 3 [SIM]: from the random start at beta = 1/2, beta -> 2/3 at t = 20 s; the
+    // largest leg-phase error against the 2/3 table is 0.15 / 0.06 / 0.03 / 0.01 cycles in the
+    // 2nd / 3rd / 4th / 5th cycle after the switch and < 0.002 from the 7th; the period goes
+    // 1.62 -> 1.58 -> 1.53 -> 1.51 -> 1.50 s. Bounds: those errors with a third of headroom,
+    // and the period falling monotonically to 1.496 s (the locked 2/3 period of §2.3).
+    let c = compile(CRAB);
+    let beta_cmd = instantiate(
+        &c.sources,
+        &c.checked,
+        &[],
+        Backend::Jit(JitOptions::default()),
+    )
+    .expect("jit")
+    .inputs()
+    .iter()
+    .position(|p| p.name == "beta_cmd")
+    .expect("input beta_cmd");
+    let r = run(
+        CRAB,
+        &[("locked_start", 0.0), ("reflexes", 0.0)],
+        40_000,
+        |step, inp| {
+            inp[beta_cmd] = if step <= 20_000 { 0.5 } else { 2.0 / 3.0 };
+        },
+    );
+    let after = crab_phase_errors(&r, 2.0 / 3.0, 20_001);
+    let bounds = [(2, 0.20), (3, 0.09), (4, 0.045), (5, 0.02)];
+    for (cycle, bound) in bounds {
+        let (_, _, err) = after[cycle - 1];
+        assert!(
+            err < bound,
+            "cycle {cycle} after the switch: phase error {err}"
+        );
+    }
+    for (cycle, &(_, period, err)) in after.iter().enumerate().skip(6) {
+        assert!(err < 0.003, "cycle {}: phase error {err}", cycle + 1);
+        assert!(
+            (period as f64 - 1496.0).abs() <= 2.0,
+            "cycle {}: period {period}",
+            cycle + 1
+        );
+    }
+    for w in after[..5].windows(2) {
+        assert!(
+            w[1].1 <= w[0].1,
+            "the period should fall after the switch: {after:?}"
+        );
+    }
+    // Before the switch the tripod had locked (§2.2 row 1).
+    let before = crab_phase_errors(&r, 0.5, 16_000);
+    assert!(
+        before.iter().take(3).all(|&(_, _, e)| e < 0.003),
+        "{before:?}"
+    );
+}
+
 // ------------------------------------------------------------------ SO(2) (§3.1)
 
 #[test]

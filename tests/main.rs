@@ -8,6 +8,7 @@ mod bench_checkpoints;
 mod claims;
 mod cli;
 mod diagnostics;
+mod fit;
 mod fuzz_regressions;
 mod ir;
 mod jit;

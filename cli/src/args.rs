@@ -45,6 +45,31 @@ pub enum Command {
     /// Run one circuit for many parameter sets on every core and measure each: one CSV row per
     /// instance (the parameters, then the metrics).
     Sweep(SweepArgs),
+    /// Fit each leg's 2-8-3 network to its inverse kinematics along the intended foot path
+    /// (a leg geometry file such as robots/crab/legs.toml); prints the fit error per leg and
+    /// writes the weight files that `load("...csv")` reads.
+    Fit(FitArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    /// The leg geometry file (TOML): link lengths, mounts, neutral foot points, stride and lift
+    pub geometry: PathBuf,
+    /// Write the weight files into this folder (without it, only the errors are printed)
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// File name prefix: PREFIX_w1.csv, PREFIX_b1.csv, PREFIX_w2.csv, PREFIX_b2.csv, PREFIX_dq_dz.csv
+    #[arg(long, default_value = "legs")]
+    pub prefix: String,
+    /// Samples per limit cycle
+    #[arg(long, default_value_t = 120)]
+    pub samples: usize,
+    /// Independent seeded starts per leg (the best is kept)
+    #[arg(long, default_value_t = 4)]
+    pub starts: u64,
+    /// Levenberg-Marquardt iterations per start
+    #[arg(long, default_value_t = 200)]
+    pub iterations: usize,
 }
 
 #[derive(clap::Args, Debug)]

@@ -60,6 +60,7 @@ pub fn run_with(
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
+        Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
     }
 }
 

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod check;
 pub mod drive;
 pub mod fake_robot;
+pub mod fit;
 pub mod run;
 pub mod sim;
 pub mod sweep;
