@@ -278,31 +278,20 @@ fn crab_swing_time_is_fixed_and_stance_grows_with_beta() {
 
 #[test]
 fn crab_beta_switch_converges_within_cycles() {
-    // §2.6 claim 3 [SIM]: from the random start at beta = 1/2, beta -> 2/3 at t = 20 s; the
+    // §2.6 claim 3 [SIM]: from the random start at beta = 1/2, beta -> 2/3 at t = 20 s (the
+    // circuit's `beta_next` and `switch_at`); the
     // largest leg-phase error against the 2/3 table is 0.15 / 0.06 / 0.03 / 0.01 cycles in the
     // 2nd / 3rd / 4th / 5th cycle after the switch and < 0.002 from the 7th; the period goes
     // 1.62 -> 1.58 -> 1.53 -> 1.51 -> 1.50 s. Bounds: those errors with a third of headroom,
     // and the period falling monotonically to 1.496 s (the locked 2/3 period of §2.3).
-    let c = compile(CRAB);
-    let beta_cmd = instantiate(
-        &c.sources,
-        &c.checked,
-        &[],
-        Backend::Jit(JitOptions::default()),
-    )
-    .expect("jit")
-    .inputs()
-    .iter()
-    .position(|p| p.name == "beta_cmd")
-    .expect("input beta_cmd");
-    let r = run(
-        CRAB,
-        &[("locked_start", 0.0), ("reflexes", 0.0)],
-        40_000,
-        |step, inp| {
-            inp[beta_cmd] = if step <= 20_000 { 0.5 } else { 2.0 / 3.0 };
-        },
-    );
+    let switch = [
+        ("locked_start", 0.0),
+        ("reflexes", 0.0),
+        ("beta", 0.5),
+        ("beta_next", 2.0 / 3.0),
+        ("switch_at", 20.0),
+    ];
+    let r = run(CRAB, &switch, 40_000, no_inputs);
     let after = crab_phase_errors(&r, 2.0 / 3.0, 20_001);
     let bounds = [(2, 0.20), (3, 0.09), (4, 0.045), (5, 0.02)];
     for (cycle, bound) in bounds {

@@ -57,10 +57,17 @@ fn bad_geometry_files_are_reported() {
     let text = std::fs::read_to_string(root().join("robots/crab/legs.toml")).unwrap();
     let cases = [
         ("typo", text.replace("stride", "stryde"), "unknown field"),
-        ("negative", text.replace("tibia = 0.10", "tibia = -0.1"), "`tibia` must be a length > 0"),
+        (
+            "negative",
+            text.replace("tibia = 0.10", "tibia = -0.1"),
+            "`tibia` must be a length > 0",
+        ),
         (
             "unreachable",
-            text.replace("neutral = [0.22, 0.16, -0.08]", "neutral = [0.52, 0.16, -0.08]"),
+            text.replace(
+                "neutral = [0.22, 0.16, -0.08]",
+                "neutral = [0.52, 0.16, -0.08]",
+            ),
             "leg1 cannot reach",
         ),
     ];

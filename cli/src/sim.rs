@@ -66,6 +66,8 @@ impl SimReport {
             "min_torso_height_m": g.min_torso_height_m,
             "max_abs_pitch_rad": g.max_abs_pitch_rad,
             "max_abs_roll_rad": g.max_abs_roll_rad,
+            "pitch_std_rad": g.pitch_std_rad,
+            "roll_std_rad": g.roll_std_rad,
             "yaw_change_rad": g.yaw_change_rad,
             "fell": g.fell,
             "fell_at_s": g.fell_at_s,
@@ -101,8 +103,13 @@ impl std::fmt::Display for SimReport {
         )?;
         writeln!(
             f,
-            "posture      torso height >= {:.3} m, |pitch| <= {:.3} rad, |roll| <= {:.3} rad, yaw {:+.3} rad",
-            g.min_torso_height_m, g.max_abs_pitch_rad, g.max_abs_roll_rad, g.yaw_change_rad
+            "posture      torso height >= {:.3} m, |pitch| <= {:.3} rad (sd {:.4}), |roll| <= {:.3} rad (sd {:.4}), yaw {:+.3} rad",
+            g.min_torso_height_m,
+            g.max_abs_pitch_rad,
+            g.pitch_std_rad,
+            g.max_abs_roll_rad,
+            g.roll_std_rad,
+            g.yaw_change_rad
         )?;
         match g.fell_at_s {
             Some(t) => writeln!(f, "fell         yes, at {t:.3} s")?,

@@ -21,6 +21,9 @@ pub struct GaitReport {
     pub min_torso_height_m: f64,
     pub max_abs_pitch_rad: f64,
     pub max_abs_roll_rad: f64,
+    /// How much the torso's pitch and roll fluctuate: their standard deviations over the run.
+    pub pitch_std_rad: f64,
+    pub roll_std_rad: f64,
     pub yaw_change_rad: f64,
     /// The torso went below the fall height or touched the terrain.
     pub fell: bool,
@@ -61,6 +64,8 @@ pub struct GaitRecorder {
     min_z: f64,
     max_pitch: f64,
     max_roll: f64,
+    /// Per tick: n, and the sums of pitch, pitch², roll, roll².
+    attitude: (f64, [f64; 4]),
     fell_at: Option<f64>,
     state: Vec<Foot>,
 }
@@ -79,6 +84,7 @@ impl GaitRecorder {
             min_z: f64::INFINITY,
             max_pitch: 0.0,
             max_roll: 0.0,
+            attitude: (0.0, [0.0; 4]),
             fell_at: None,
             state: vec![Foot::default(); feet.len()],
         }
@@ -107,6 +113,15 @@ impl GaitRecorder {
         self.min_z = self.min_z.min(s.pos[2]);
         self.max_pitch = self.max_pitch.max(s.rpy[1].abs());
         self.max_roll = self.max_roll.max(s.rpy[0].abs());
+        let (n, sums) = &mut self.attitude;
+        *n += 1.0;
+        let (pitch, roll) = (s.rpy[1], s.rpy[0]);
+        for (acc, v) in sums
+            .iter_mut()
+            .zip([pitch, pitch * pitch, roll, roll * roll])
+        {
+            *acc += v;
+        }
         if self.fell_at.is_none() && (s.pos[2] < self.fall_height || s.torso_contact) {
             self.fell_at = Some(s.t);
         }
@@ -142,6 +157,14 @@ impl GaitRecorder {
             .map(|(n, f)| (n.clone(), if t > 0.0 { f.contact_time / t } else { 0.0 }))
             .collect();
         let (period, phase, order) = self.cycles(first.t + t / 2.0);
+        let (n, [p1, p2, r1, r2]) = self.attitude;
+        let std = |s1: f64, s2: f64| {
+            if n > 0.0 {
+                (s2 / n - (s1 / n) * (s1 / n)).max(0.0).sqrt()
+            } else {
+                0.0
+            }
+        };
         GaitReport {
             distance_m: distance,
             lateral_m: self.last.pos[1] - first.pos[1],
@@ -153,6 +176,8 @@ impl GaitRecorder {
             },
             max_abs_pitch_rad: self.max_pitch,
             max_abs_roll_rad: self.max_roll,
+            pitch_std_rad: std(p1, p2),
+            roll_std_rad: std(r1, r2),
             yaw_change_rad: self.yaw_unwrapped,
             fell: self.fell_at.is_some(),
             fell_at_s: self.fell_at,

@@ -164,6 +164,45 @@ impl MujocoRobot {
         Ok(replaced)
     }
 
+    /// Forward kinematics only (no dynamics, no time passes): with the named hinge or slide
+    /// joints at `angles` (the others where they are), the centre of `geom` in the frame of
+    /// `body`. For checking a model against the geometry its controller was fitted to.
+    pub fn geom_in_body(
+        &mut self,
+        angles: &[(&str, f64)],
+        geom: &str,
+        body: &str,
+    ) -> Result<[f64; 3], String> {
+        let m = self.data.model();
+        let find = |ty: MjtObj, name: &str, what: &str| {
+            m.name_to_id(ty, name)
+                .ok_or_else(|| format!("the model has no {what} `{name}`"))
+        };
+        let g = find(MjtObj::mjOBJ_GEOM, geom, "geom")?;
+        let b = find(MjtObj::mjOBJ_BODY, body, "body")?;
+        let mut at = Vec::with_capacity(angles.len());
+        for &(joint, q) in angles {
+            let j = find(MjtObj::mjOBJ_JOINT, joint, "joint")?;
+            let ty = m.jnt_type()[j];
+            if ty != mjtJoint::mjJNT_HINGE && ty != mjtJoint::mjJNT_SLIDE {
+                return Err(format!("joint `{joint}` is not a hinge or a slide"));
+            }
+            at.push((m.jnt_qposadr()[j] as usize, q));
+        }
+        let qpos = self.data.qpos_mut();
+        for (a, q) in at {
+            qpos[a] = q;
+        }
+        self.data.kinematics();
+        let d = &self.data;
+        let (p, o, r) = (d.geom_xpos()[g], d.xpos()[b], d.xmat()[b]);
+        let v = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+        // xmat is row-major body-to-world; its transpose maps world to body.
+        Ok(std::array::from_fn(|k| {
+            r[k] * v[0] + r[3 + k] * v[1] + r[6 + k] * v[2]
+        }))
+    }
+
     /// The body's state after each tick, readable while a runner drives this robot.
     pub fn probe(&self) -> BodyProbe {
         self.probe.clone()

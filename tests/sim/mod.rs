@@ -2,6 +2,7 @@
 //! their closed-loop claims (`quadruped`, `dacbot`).
 
 mod backend;
+mod crab;
 mod dacbot;
 mod gait;
 mod quadruped;
