@@ -22,7 +22,7 @@ fn shipped_crab_weights_are_what_the_fit_writes() {
         "crab",
     ]);
     assert_eq!(code, 0, "{stderr}");
-    for part in ["w1", "b1", "w2", "b2", "dq_dz"] {
+    for part in ["w1", "b1", "w2", "b2", "dq_dz", "neutral"] {
         let name = format!("crab_{part}.csv");
         let fresh = std::fs::read_to_string(out.join(&name)).unwrap();
         let shipped =

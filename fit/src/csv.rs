@@ -5,8 +5,8 @@
 use crate::LegFit;
 use crate::net::{HIDDEN, OUTPUTS};
 
-/// `(file name, contents)` for W1 (legs × 8 × 2), b1 (legs × 8), W2 (legs × 3 × 8), b2 (legs × 3)
-/// and dq_dz (legs × 3), named `<prefix>_w1.csv` and so on.
+/// `(file name, contents)` for W1 (legs × 8 × 2), b1 (legs × 8), W2 (legs × 3 × 8), b2 (legs × 3),
+/// dq_dz (legs × 3) and the neutral foot points (legs × 3), named `<prefix>_w1.csv` and so on.
 pub fn weight_files(prefix: &str, fits: &[LegFit], header: &str) -> Vec<(String, String)> {
     let block = |what: &str, rows: &dyn Fn(&LegFit) -> Vec<Vec<f64>>| {
         let mut s = format!("# {header}\n# {what}\n");
@@ -54,6 +54,13 @@ pub fn weight_files(prefix: &str, fits: &[LegFit], header: &str) -> Vec<(String,
             block(
                 "dq_dz: joint change (coxa, femur, tibia) per metre of foot height at the neutral point (rad/m), per leg",
                 &|f| vec![f.dq_dz.to_vec()],
+            ),
+        ),
+        (
+            format!("{prefix}_neutral.csv"),
+            block(
+                "neutral: each foot's neutral point (x, y, z), torso frame (m), as in the geometry file",
+                &|f| vec![f.neutral.to_vec()],
             ),
         ),
     ]

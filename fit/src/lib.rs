@@ -45,6 +45,8 @@ pub struct LegFit {
     /// Joint-angle change per metre of foot height at the neutral point (rad/m), for the
     /// reflexes' height levels (the controller adds `level * dq_dz` to the network's output).
     pub dq_dz: [f64; 3],
+    /// The foot's neutral point, torso frame (m): where the levels are measured.
+    pub neutral: [f64; 3],
     pub report: FitReport,
 }
 
@@ -81,6 +83,7 @@ fn fit_leg(g: &Geometry, leg: &Leg, opt: &FitOptions) -> Result<LegFit, Geometry
         name: leg.name.clone(),
         net,
         dq_dz,
+        neutral: leg.neutral,
         report,
     })
 }
