@@ -323,6 +323,49 @@ fn crab_beta_switch_converges_within_cycles() {
     );
 }
 
+// ------------------------------------------------------------------ AMOS gaits (§4.6, §4.10)
+
+#[test]
+fn amos_gaits_follow_from_p_through_the_delay_lines() {
+    // §4.10 claims 3 and 4, across all 18 motor signals (FTi released with fti_walk = 1 so that
+    // it oscillates too): for p = 4, 5, 8, 9 every signal has the period p(2p + 1) of the
+    // post-processed CPG, and leg i lags R2 by its delay over the period (§4.6: R1 tau, R0 2 tau,
+    // L2 tau_l, L1 tau + tau_l, L0 2 tau + tau_l; tau = 18, tau_l = 54), to 0.02 of a cycle:
+    // p = 4 the tripod {R0, R2, L1} / {R1, L0, L2}; p = 5 three pairs (tetrapod-like);
+    // p = 8 and 9 six distinct phases, hind to front on each side (wave).
+    // p = 6 is not here: from the reference code's start (1, 1), which its setPeriod also
+    // resets to, the scheme stabilises the period-2 divisor orbit (§4.2 table), and the motor
+    // signals stand still (reported in the closing note of issue 15).
+    let (tau, tau_l) = (18.0, 54.0);
+    let delay = [2.0 * tau, tau, 0.0, 2.0 * tau + tau_l, tau + tau_l, tau_l];
+    for p in [4.0, 5.0, 8.0, 9.0] {
+        let period = p * (2.0 * p + 1.0);
+        let sets = [("force_p", p), ("chaos_search", 0.0), ("fti_walk", 1.0)];
+        let r = run("circuits/robots/amos.circuit", &sets, 4000, no_inputs);
+        for joint in ["tc", "ctr", "fti"] {
+            let sig: Vec<Vec<f64>> = (0..6)
+                .map(|i| r.tail(&format!("{joint}[{i}]"), 2500))
+                .collect();
+            for (i, x) in sig.iter().enumerate() {
+                let t = measure::period(x).unwrap_or_else(|e| panic!("p {p} {joint}[{i}]: {e:?}"));
+                assert!(
+                    (t - period).abs() < 0.1,
+                    "p {p} {joint}[{i}]: period {t}, want {period}"
+                );
+                let lag = measure::phase_lag(&sig[2], x).unwrap();
+                let want = (delay[i] / period).rem_euclid(1.0);
+                let gap = (lag - want)
+                    .rem_euclid(1.0)
+                    .min((want - lag).rem_euclid(1.0));
+                assert!(
+                    gap < 0.02,
+                    "p {p} {joint}[{i}]: lags R2 by {lag}, the delays say {want}"
+                );
+            }
+        }
+    }
+}
+
 // ------------------------------------------------------------------ SO(2) (§3.1)
 
 #[test]
