@@ -335,7 +335,7 @@ fn amos_gaits_follow_from_p_through_the_delay_lines() {
     // p = 8 and 9 six distinct phases, hind to front on each side (wave).
     // p = 6 is not here: from the reference code's start (1, 1), which its setPeriod also
     // resets to, the scheme stabilises the period-2 divisor orbit (§4.2 table), and the motor
-    // signals stand still (reported in the closing note of issue 15).
+    // signals stand still (docs/models.md §4.7; amos.circuit uses 7 for S3's down-slope 6).
     let (tau, tau_l) = (18.0, 54.0);
     let delay = [2.0 * tau, tau, 0.0, 2.0 * tau + tau_l, tau + tau_l, tau_l];
     for p in [4.0, 5.0, 8.0, 9.0] {

@@ -22,7 +22,7 @@ fn shipped_crab_weights_are_what_the_fit_writes() {
         "crab",
     ]);
     assert_eq!(code, 0, "{stderr}");
-    for part in ["w1", "b1", "w2", "b2", "dq_dz", "neutral"] {
+    for part in ["w1", "b1", "w2", "b2", "dq_dz", "neutral", "path"] {
         let name = format!("crab_{part}.csv");
         let fresh = std::fs::read_to_string(out.join(&name)).unwrap();
         let shipped =
@@ -57,6 +57,26 @@ fn bad_geometry_files_are_reported() {
     let text = std::fs::read_to_string(root().join("robots/crab/legs.toml")).unwrap();
     let cases = [
         ("typo", text.replace("stride", "stryde"), "unknown field"),
+        (
+            "nan",
+            text.replace("lift = 0.03", "lift = nan"),
+            "`lift` must be a height >= 0",
+        ),
+        (
+            "side",
+            text.replacen("side = 1", "side = 0", 1),
+            "`side` must be 1 or -1",
+        ),
+        (
+            "twins",
+            text.replace("name = \"leg2\"", "name = \"leg1\""),
+            "two legs are named `leg1`",
+        ),
+        (
+            "no legs",
+            text[..text.find("[[leg]]").unwrap()].to_string(),
+            "missing field `leg`",
+        ),
         (
             "negative",
             text.replace("tibia = 0.10", "tibia = -0.1"),

@@ -58,7 +58,8 @@ pub struct FitArgs {
     /// Write the weight files into this folder (without it, only the errors are printed)
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// File name prefix: PREFIX_w1.csv, PREFIX_b1.csv, PREFIX_w2.csv, PREFIX_b2.csv, PREFIX_dq_dz.csv
+    /// File name prefix: PREFIX_w1.csv, PREFIX_b1.csv, PREFIX_w2.csv, PREFIX_b2.csv, PREFIX_dq_dz.csv,
+    /// PREFIX_neutral.csv, PREFIX_path.csv
     #[arg(long, default_value = "legs")]
     pub prefix: String,
     /// Samples per limit cycle

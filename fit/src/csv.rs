@@ -2,12 +2,18 @@
 //! printed with Rust's shortest round-trip formatting (the file holds exactly the fitted f64),
 //! `#` comments naming the leg of each block.
 
-use crate::LegFit;
 use crate::net::{HIDDEN, OUTPUTS};
+use crate::{Geometry, LegFit};
 
 /// `(file name, contents)` for W1 (legs × 8 × 2), b1 (legs × 8), W2 (legs × 3 × 8), b2 (legs × 3),
-/// dq_dz (legs × 3) and the neutral foot points (legs × 3), named `<prefix>_w1.csv` and so on.
-pub fn weight_files(prefix: &str, fits: &[LegFit], header: &str) -> Vec<(String, String)> {
+/// dq_dz (legs × 3), the neutral foot points (legs × 3) and the foot path (stride, lift), named
+/// `<prefix>_w1.csv` and so on.
+pub fn weight_files(
+    prefix: &str,
+    g: &Geometry,
+    fits: &[LegFit],
+    header: &str,
+) -> Vec<(String, String)> {
     let block = |what: &str, rows: &dyn Fn(&LegFit) -> Vec<Vec<f64>>| {
         let mut s = format!("# {header}\n# {what}\n");
         for f in fits {
@@ -20,7 +26,12 @@ pub fn weight_files(prefix: &str, fits: &[LegFit], header: &str) -> Vec<(String,
         }
         s
     };
+    let path = format!(
+        "# {header}\n# path: the foot path's stride and lift (m), as in the geometry file\n{:?}, {:?}\n",
+        g.stride, g.lift
+    );
     vec![
+        (format!("{prefix}_path.csv"), path),
         (
             format!("{prefix}_w1.csv"),
             block(

@@ -71,20 +71,37 @@ impl Geometry {
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
                 return Err(GeometryError::Invalid(format!(
-                    "`{name}` must be a length > 0, found {v}"
+                    "`{name}` must be a length > 0, found {v:e}"
                 )));
             }
         }
         if !(g.lift.is_finite() && g.lift >= 0.0) {
             return Err(GeometryError::Invalid(format!(
-                "`lift` must be a height >= 0, found {}",
+                "`lift` must be a height >= 0, found {:e}",
                 g.lift
             )));
         }
         if g.legs.is_empty() {
             return Err(GeometryError::Invalid("no `[[leg]]` tables".into()));
         }
-        for leg in &g.legs {
+        for (k, leg) in g.legs.iter().enumerate() {
+            if leg.name.is_empty()
+                || leg
+                    .name
+                    .chars()
+                    .any(|c| c.is_control() || c == ',' || c == '#')
+            {
+                return Err(GeometryError::Invalid(format!(
+                    "leg {}: a name must be non-empty, without control characters, commas or `#`",
+                    k + 1
+                )));
+            }
+            if g.legs[..k].iter().any(|o| o.name == leg.name) {
+                return Err(GeometryError::Invalid(format!(
+                    "two legs are named `{}`",
+                    leg.name
+                )));
+            }
             if leg.side != 1.0 && leg.side != -1.0 {
                 return Err(GeometryError::Invalid(format!(
                     "{}: `side` must be 1 or -1, found {}",
@@ -117,8 +134,8 @@ impl Geometry {
         let u = leg.side * (p[0] - leg.mount[0]);
         let v = leg.side * (p[1] - leg.mount[1]);
         let w = p[2] - leg.mount[2];
-        let q0 = v.atan2(u);
-        let r = u.hypot(v) - self.coxa;
+        let q0 = libm::atan2(v, u);
+        let r = libm::hypot(u, v) - self.coxa;
         let (l2, l3) = (self.femur, self.tibia);
         let d = (r * r + w * w - l2 * l2 - l3 * l3) / (2.0 * l2 * l3);
         if !(-1.0..=1.0).contains(&d) || r <= 0.0 {
@@ -127,17 +144,17 @@ impl Geometry {
                 point: p,
             });
         }
-        let q2 = d.acos();
-        let q1 = w.atan2(r) + (l3 * q2.sin()).atan2(l2 + l3 * q2.cos());
+        let q2 = libm::acos(d);
+        let q1 = libm::atan2(w, r) + libm::atan2(l3 * libm::sin(q2), l2 + l3 * libm::cos(q2));
         Ok([q0, q1, q2])
     }
 
     /// The foot centre (torso frame) for joint angles `q` — the inverse of [`Self::inverse`].
     pub fn forward(&self, leg: &Leg, q: [f64; 3]) -> [f64; 3] {
         let (l2, l3) = (self.femur, self.tibia);
-        let r = self.coxa + l2 * q[1].cos() + l3 * (q[1] - q[2]).cos();
-        let w = l2 * q[1].sin() + l3 * (q[1] - q[2]).sin();
-        let (u, v) = (r * q[0].cos(), r * q[0].sin());
+        let r = self.coxa + l2 * libm::cos(q[1]) + l3 * libm::cos(q[1] - q[2]);
+        let w = l2 * libm::sin(q[1]) + l3 * libm::sin(q[1] - q[2]);
+        let (u, v) = (r * libm::cos(q[0]), r * libm::sin(q[0]));
         [
             leg.mount[0] + leg.side * u,
             leg.mount[1] + leg.side * v,
@@ -175,7 +192,7 @@ mod tests {
         for leg in &g.legs {
             for k in 0..360 {
                 let th = (k as f64).to_radians();
-                let p = g.foot_target(leg, th.cos(), th.sin());
+                let p = g.foot_target(leg, libm::cos(th), libm::sin(th));
                 let q = g.inverse(leg, p).unwrap();
                 let back = g.forward(leg, q);
                 for i in 0..3 {

@@ -50,9 +50,22 @@ pub struct LegFit {
     pub report: FitReport,
 }
 
-/// Fits every leg of `g`. The error is measured on the unit cycle at ten times the training
+/// Fits every leg of `g` (deterministic on every platform: the trigonometry is `libm`'s, the
+/// linear algebra plain scalar code in a fixed order). The error is measured on the unit cycle at ten times the training
 /// density (phases between the training samples).
 pub fn fit_all(g: &Geometry, opt: &FitOptions) -> Result<Vec<LegFit>, GeometryError> {
+    let radii_ok = !opt.radii.is_empty() && opt.radii.iter().all(|r| r.is_finite() && *r > 0.0);
+    if opt.samples < 8
+        || opt.samples > 10_000
+        || !radii_ok
+        || opt.starts == 0
+        || opt.iterations == 0
+    {
+        return Err(GeometryError::Invalid(
+            "fit options: 8..=10000 samples, at least one positive radius, starts and iterations >= 1"
+                .into(),
+        ));
+    }
     g.legs
         .iter()
         .map(|leg| fit_leg(g, leg, opt))
@@ -64,7 +77,7 @@ fn fit_leg(g: &Geometry, leg: &Leg, opt: &FitOptions) -> Result<LegFit, Geometry
         (0..n)
             .map(|k| {
                 let th = std::f64::consts::TAU * k as f64 / n as f64;
-                let (s, c) = th.sin_cos();
+                let (s, c) = (libm::sin(th), libm::cos(th));
                 Ok(([c, s], g.joint_targets(leg, c, s)?))
             })
             .collect()

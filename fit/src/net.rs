@@ -46,7 +46,7 @@ impl Net {
 
     fn hidden(&self, inp: [f64; 2]) -> [f64; HIDDEN] {
         std::array::from_fn(|n| {
-            (self.w1[n][0] * inp[0] + self.w1[n][1] * inp[1] + self.b1[n]).tanh()
+            libm::tanh(self.w1[n][0] * inp[0] + self.w1[n][1] * inp[1] + self.b1[n])
         })
     }
 

@@ -166,7 +166,8 @@ impl MujocoRobot {
 
     /// Forward kinematics only (no dynamics, no time passes): with the named hinge or slide
     /// joints at `angles` (the others where they are), the centre of `geom` in the frame of
-    /// `body`. For checking a model against the geometry its controller was fitted to.
+    /// `body`. For checking a model against the geometry its controller was fitted to. The
+    /// robot's joint positions are restored afterwards (a run can follow).
     pub fn geom_in_body(
         &mut self,
         angles: &[(&str, f64)],
@@ -175,6 +176,9 @@ impl MujocoRobot {
     ) -> Result<[f64; 3], String> {
         let m = self.data.model();
         let find = |ty: MjtObj, name: &str, what: &str| {
+            if name.contains('\0') {
+                return Err(format!("a {what} name cannot contain NUL: {name:?}"));
+            }
             m.name_to_id(ty, name)
                 .ok_or_else(|| format!("the model has no {what} `{name}`"))
         };
@@ -182,6 +186,9 @@ impl MujocoRobot {
         let b = find(MjtObj::mjOBJ_BODY, body, "body")?;
         let mut at = Vec::with_capacity(angles.len());
         for &(joint, q) in angles {
+            if !q.is_finite() {
+                return Err(format!("joint `{joint}`: the angle {q} is not finite"));
+            }
             let j = find(MjtObj::mjOBJ_JOINT, joint, "joint")?;
             let ty = m.jnt_type()[j];
             if ty != mjtJoint::mjJNT_HINGE && ty != mjtJoint::mjJNT_SLIDE {
@@ -189,6 +196,7 @@ impl MujocoRobot {
             }
             at.push((m.jnt_qposadr()[j] as usize, q));
         }
+        let saved = self.data.qpos().to_vec();
         let qpos = self.data.qpos_mut();
         for (a, q) in at {
             qpos[a] = q;
@@ -198,9 +206,10 @@ impl MujocoRobot {
         let (p, o, r) = (d.geom_xpos()[g], d.xpos()[b], d.xmat()[b]);
         let v = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
         // xmat is row-major body-to-world; its transpose maps world to body.
-        Ok(std::array::from_fn(|k| {
-            r[k] * v[0] + r[3 + k] * v[1] + r[6 + k] * v[2]
-        }))
+        let local = std::array::from_fn(|k| r[k] * v[0] + r[3 + k] * v[1] + r[6 + k] * v[2]);
+        self.data.qpos_mut().copy_from_slice(&saved);
+        self.data.kinematics();
+        Ok(local)
     }
 
     /// The body's state after each tick, readable while a runner drives this robot.

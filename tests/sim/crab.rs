@@ -1,7 +1,7 @@
 //! The crab-like hexapod walking in MuJoCo (docs/models.md §2.6, claims 1, 2, 4 and 6), through
 //! `spinal sim` as a user runs it, and the model checked against the geometry its leg networks
 //! were fitted to. Ranges come from §2.2–2.6 with tolerances chosen from the mechanism (stated
-//! at each); the closing note of issue 14 gives the measured numbers beside them.
+//! at each); robots/crab/README.md gives the measured numbers beside them.
 
 use std::collections::BTreeMap;
 
@@ -162,7 +162,7 @@ fn beta_alone_sets_the_gait_and_the_speed() {
 /// edge with every foot) without a fall, its heading within 0.35 rad (20°) and its sideways
 /// drift within 0.2 m of the straight path; the obstacle reflex fires on the books and a leg
 /// that climbs one raises its level. With the reflexes off it must not fall either (it does
-/// veer: see the closing note). The claim's comparison (pitch and roll fluctuate less WITH the
+/// veer: see robots/crab/README.md). The claim's comparison (pitch and roll fluctuate less WITH the
 /// reflexes) is NOT reproduced on this robot: robots/crab/README.md ("Claims") gives the
 /// numbers and what was tried; no test asserts it until it holds.
 #[test]

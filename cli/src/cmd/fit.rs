@@ -8,8 +8,8 @@ use crate::args::FitArgs;
 use crate::usage;
 
 pub fn fit_cmd(a: FitArgs, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
-    if a.samples < 8 || a.samples > 100_000 {
-        return usage(stderr, "`--samples` must be between 8 and 100000");
+    if a.samples < 8 || a.samples > 10_000 {
+        return usage(stderr, "`--samples` must be between 8 and 10000");
     }
     if a.starts == 0 || a.starts > 1000 || a.iterations == 0 || a.iterations > 100_000 {
         return usage(
@@ -76,7 +76,7 @@ pub fn fit_cmd(a: FitArgs, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i3
         a.starts,
         a.iterations
     );
-    for (name, body) in csv::weight_files(&a.prefix, &fits, &header) {
+    for (name, body) in csv::weight_files(&a.prefix, &geometry, &fits, &header) {
         let path = dir.join(&name);
         if let Err(e) = std::fs::write(&path, body) {
             let _ = writeln!(stderr, "error: cannot write {}: {e}", path.display());
