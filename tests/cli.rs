@@ -527,3 +527,50 @@ fn a_std_path_never_leaves_the_standard_library() {
     assert!(err.contains("outside the standard library"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `spinal graph`: DOT on stdout with a node array collapsed to one box with its count, the
+/// wiring as edge labels and the imported circuit's file as a cluster; `-o x.svg` writes a
+/// self-contained SVG; a circuit with errors is reported, not drawn.
+#[test]
+fn graph_draws_instances_ports_and_wiring() {
+    let (code, dot, err) = cli(&["graph", "circuits/bench/ring1000.circuit"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(dot.starts_with("digraph \"Ring1000\" {"), "{dot}");
+    assert!(dot.contains("osc[N]: Matsuoka ×N"), "{dot}");
+    assert!(
+        dot.contains("label=\"feed_e = w_c * osc[(i + N - 1) % N].y_e"),
+        "{dot}"
+    );
+    assert!(
+        dot.contains("subgraph cluster_0") && dot.contains("std/neurons/matsuoka.circuit"),
+        "{dot}"
+    );
+    assert!(dot.contains("torque0"), "{dot}");
+    let svg = std::env::temp_dir().join(format!("spinal-graph-{}.svg", std::process::id()));
+    let (code, out, err) = cli(&[
+        "graph",
+        "circuits/robots/kimura_quadruped.circuit",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("nodes") && out.contains("edges"), "{out}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+    assert!(text.trim_end().ends_with("</svg>"));
+    for label in ["legs[4]: Matsuoka ×4", "hip[4]", "torque[4]", "flexor[4]"] {
+        assert!(text.contains(label), "{label} missing from the SVG");
+    }
+    assert_eq!(
+        text.matches("<rect").count(),
+        20 + 1,
+        "one box per node and the background"
+    );
+    std::fs::remove_file(&svg).ok();
+    let bad = std::env::temp_dir().join(format!("spinal-graph-bad-{}.circuit", std::process::id()));
+    std::fs::write(&bad, "circuit A { output o = nope }\n").unwrap();
+    let (code, _, err) = cli(&["graph", bad.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("nope"), "{err}");
+    std::fs::remove_file(&bad).ok();
+}

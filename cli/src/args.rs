@@ -49,6 +49,22 @@ pub enum Command {
     /// (a leg geometry file such as robots/crab/legs.toml); prints the fit error per leg and
     /// writes the weight files that `load("...csv")` reads.
     Fit(FitArgs),
+    /// Draw a circuit: its node instances (node arrays as one box with their count), ports,
+    /// values and the wiring between them, as Graphviz DOT (stdout) or SVG (`-o FILE.svg`,
+    /// laid out by spinal itself; no Graphviz needed).
+    Graph(GraphArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GraphArgs {
+    /// The .circuit file
+    pub file: PathBuf,
+    /// Which circuit of the file (default: the last one)
+    #[arg(long)]
+    pub circuit: Option<String>,
+    /// Write here instead of stdout; `.svg` writes SVG, anything else DOT
+    #[arg(short = 'o', long = "out")]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]

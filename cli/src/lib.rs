@@ -61,6 +61,7 @@ pub fn run_with(
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
+        Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),
     }
 }
 

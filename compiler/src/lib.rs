@@ -17,6 +17,7 @@ pub mod codegen;
 pub mod differential;
 pub mod fold;
 pub mod fuzzing;
+pub mod graph;
 pub mod instance;
 pub mod interp;
 pub mod ir;

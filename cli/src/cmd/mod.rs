@@ -6,6 +6,7 @@ pub mod check;
 pub mod drive;
 pub mod fake_robot;
 pub mod fit;
+pub mod graph;
 pub mod run;
 pub mod sim;
 pub mod sweep;
