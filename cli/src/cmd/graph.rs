@@ -16,7 +16,6 @@ pub fn graph_cmd(
 ) -> i32 {
     let opts = Options {
         circuit: a.circuit.clone(),
-        ..Options::default()
     };
     // A circuit with errors is reported, not drawn.
     if compile_or_report(&a.file, loader, &opts, stderr).is_none() {
