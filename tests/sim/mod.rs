@@ -1,6 +1,7 @@
 //! Simulated robots: the MuJoCo backend (`backend`) and `spinal sim` with the seed robots and
 //! their closed-loop claims (`quadruped`, `dacbot`).
 
+mod amos;
 mod backend;
 mod crab;
 mod dacbot;
