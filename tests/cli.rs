@@ -574,3 +574,105 @@ fn graph_draws_instances_ports_and_wiring() {
     assert!(err.contains("nope"), "{err}");
     std::fs::remove_file(&bad).ok();
 }
+
+/// `spinal plot`: time series straight from a circuit (SVG, the same bytes twice), a phase
+/// portrait as PNG, a gait diagram from a sim-style record, and clear errors for a column that
+/// is not there, a gait without contacts, or an output that is neither SVG nor PNG.
+#[test]
+fn plot_draws_series_portraits_and_gaits() {
+    let dir = std::env::temp_dir().join(format!("spinal-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("m.svg");
+    let svg_s = svg.to_str().unwrap();
+    let args = [
+        "plot",
+        "circuits/neurons/matsuoka.circuit",
+        "--steps",
+        "4000",
+        "-o",
+        svg_s,
+    ];
+    let (code, out, err) = cli(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("wrote"), "{out}");
+    let first = std::fs::read_to_string(&svg).unwrap();
+    assert!(first.starts_with("<svg") && first.contains("y_e") && first.contains("torque"));
+    assert!(
+        first.contains("<polyline") || first.contains("<path"),
+        "no curve drawn"
+    );
+    let (code, _, _) = cli(&args);
+    assert_eq!(code, 0);
+    assert_eq!(
+        first,
+        std::fs::read_to_string(&svg).unwrap(),
+        "the same SVG twice"
+    );
+
+    let png = dir.join("h.png");
+    let (code, _, err) = cli(&[
+        "plot",
+        "circuits/neurons/hopf.circuit",
+        "--steps",
+        "2000",
+        "--xy",
+        "x,y",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+
+    let rec = dir.join("rec.csv");
+    std::fs::write(
+        &rec,
+        "t,torso_x,contact_LF,contact_RF\n0.1,0,1,0\n0.2,0,1,1\n0.3,0,0,1\n0.4,0,1,0\n",
+    )
+    .unwrap();
+    let gait = dir.join("g.svg");
+    let (code, _, err) = cli(&[
+        "plot",
+        rec.to_str().unwrap(),
+        "--gait",
+        "-o",
+        gait.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&gait).unwrap();
+    assert!(text.contains("LF") && text.contains("RF"), "feet labelled");
+
+    let (code, _, err) = cli(&[
+        "plot",
+        rec.to_str().unwrap(),
+        "--columns",
+        "nope",
+        "-o",
+        gait.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("no column `nope`") && err.contains("torso_x"),
+        "{err}"
+    );
+    let plain = dir.join("plain.csv");
+    std::fs::write(&plain, "t,a\n0,1\n1,2\n").unwrap();
+    let (code, _, err) = cli(&[
+        "plot",
+        plain.to_str().unwrap(),
+        "--gait",
+        "-o",
+        gait.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("contact_"), "{err}");
+    let (code, _, err) = cli(&[
+        "plot",
+        plain.to_str().unwrap(),
+        "-o",
+        dir.join("x.jpg").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains(".svg or a .png"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -53,6 +53,36 @@ pub enum Command {
     /// values and the wiring between them, as Graphviz DOT (stdout) or SVG (`-o FILE.svg`,
     /// laid out by spinal itself; no Graphviz needed).
     Graph(GraphArgs),
+    /// Plot a trace: time series (one panel per output or output array), a phase portrait
+    /// (`--xy a,b`) or a gait diagram of a sim record (`--gait`), as SVG or PNG. SOURCE is the
+    /// CSV of `spinal run` or `spinal sim --record`, a `spinal test` snapshot, or a .circuit
+    /// (run for `--steps`).
+    Plot(PlotArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PlotArgs {
+    /// A CSV trace, a .snap file, or a .circuit to run
+    pub source: PathBuf,
+    /// The picture: FILE.svg or FILE.png
+    #[arg(short = 'o', long = "out")]
+    pub out: PathBuf,
+    /// Panels: columns separated by commas share a panel, panels by `;` (default: one panel per
+    /// output or output array)
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// A phase portrait: the second column against the first
+    #[arg(long, value_name = "X,Y", conflicts_with_all = ["columns", "gait"])]
+    pub xy: Option<String>,
+    /// A gait diagram: the `contact_<foot>` columns of a `spinal sim --record` file
+    #[arg(long)]
+    pub gait: bool,
+    /// For a .circuit: how many steps to run
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u64,
+    /// For a .circuit: a parameter value (repeatable)
+    #[arg(long = "set", value_name = "P=V")]
+    pub sets: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -10,6 +10,7 @@ mod cmd;
 pub mod drive;
 mod fs_loader;
 pub mod fuzzing;
+pub mod plot;
 pub mod robot_file;
 pub mod sim;
 pub mod std_lib;
@@ -62,6 +63,7 @@ pub fn run_with(
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
         Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),
+        Command::Plot(a) => cmd::plot::plot_cmd(a, loader, stdout, stderr),
     }
 }
 

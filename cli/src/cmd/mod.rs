@@ -7,6 +7,7 @@ pub mod drive;
 pub mod fake_robot;
 pub mod fit;
 pub mod graph;
+pub mod plot;
 pub mod run;
 pub mod sim;
 pub mod sweep;
