@@ -7,6 +7,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+/// The most rows a picture draws (a longer trace is thinned evenly).
+pub const MAX_ROWS: usize = 2000;
+
 /// Named columns of numbers (empty or unparsable fields read as NaN and are not drawn).
 #[derive(Clone, Debug, Default)]
 pub struct Table {
@@ -44,7 +47,25 @@ impl Table {
         if cols.first().is_none_or(|c| c.is_empty()) {
             return Err("the file has no rows".into());
         }
-        Ok(Table { names, cols })
+        Ok(Table { names, cols }.thinned(MAX_ROWS))
+    }
+
+    /// Every k-th row, so that at most `max` remain (a picture needs no more).
+    fn thinned(self, max: usize) -> Table {
+        let n = self.cols[0].len();
+        if n <= max {
+            return self;
+        }
+        let k = n.div_ceil(max);
+        let cols = self
+            .cols
+            .iter()
+            .map(|c| c.iter().step_by(k).copied().collect())
+            .collect();
+        Table {
+            names: self.names,
+            cols,
+        }
     }
 
     pub fn col(&self, name: &str) -> Result<&[f64], String> {

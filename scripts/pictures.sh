@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Regenerates docs/pictures/: a plot of every library circuit (run with its defaults) and a gait
+# diagram of every simulated robot. Usage: scripts/pictures.sh  (builds the release binary).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p spinal-cli
+spinal=target/release/spinal
+out=docs/pictures
+mkdir -p "$out"
+steps_of() {
+    case "$1" in
+        matsuoka|quad4|ring1000) echo 8000 ;;
+        hopf) echo 4000 ;;
+        adaptive_so2) echo 30000 ;;
+        *) echo 1500 ;;
+    esac
+}
+for f in circuits/neurons/*.circuit circuits/modules/*.circuit circuits/bench/*.circuit; do
+    name=$(basename "$f" .circuit)
+    "$spinal" plot "$f" --steps "$(steps_of "$name")" -o "$out/$name.svg"
+done
+"$spinal" plot circuits/neurons/hopf.circuit --steps 4000 --xy x,y -o "$out/hopf_portrait.svg"
+rec=$(mktemp)
+trap 'rm -f "$rec"' EXIT
+sim() {
+    local name=$1 circuit=$2 robot=$3
+    shift 3
+    "$spinal" sim "$circuit" --robot "$robot" --record "$rec" "$@" > /dev/null
+    "$spinal" plot "$rec" --gait -o "$out/${name}_gait.svg"
+}
+sim quadruped circuits/robots/kimura_quadruped.circuit robots/quadruped/robot.toml --duration 5
+sim dacbot circuits/robots/dacbot_reflex.circuit robots/dacbot/robot.toml --duration 5
+sim crab circuits/robots/crab_hexapod.circuit robots/crab/robot.toml --duration 8
+sim amos circuits/robots/amos.circuit robots/amos/robot.toml --duration 8 --set force_p=4
+echo "wrote $(ls "$out" | wc -l) pictures into $out"
