@@ -4,34 +4,12 @@
 
 use std::collections::BTreeMap;
 
-use crate::support::{cli, root};
-
 const CIRCUIT: &str = "circuits/robots/amos.circuit";
 const ROBOT: &str = "robots/amos/robot.toml";
 
 fn sim(extra: &[&str]) -> (serde_json::Value, BTreeMap<String, Vec<f64>>) {
-    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let robot = root().join(ROBOT).display().to_string();
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = std::env::temp_dir().join(format!("spinal-amos-{}-{n}.csv", std::process::id()));
-    let p = path.display().to_string();
-    let mut args = vec![
-        "sim",
-        CIRCUIT,
-        "--robot",
-        robot.as_str(),
-        "--json",
-        "--record",
-        p.as_str(),
-    ];
-    args.extend_from_slice(extra);
-    let (code, out, err) = cli(&args);
-    assert_eq!(code, 0, "spinal sim {extra:?} failed:\n{out}\n{err}");
-    let last = out.lines().last().expect("a report");
-    let v = serde_json::from_str(last).unwrap_or_else(|e| panic!("not JSON ({e}): {last}"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let _ = std::fs::remove_file(&path);
-    (v, super::columns(&text))
+    let (v, rec) = super::sim_run(CIRCUIT, ROBOT, extra, true);
+    (v, rec.expect("a record"))
 }
 
 fn num(v: &serde_json::Value, key: &str) -> f64 {

@@ -7,33 +7,14 @@ use std::collections::BTreeMap;
 
 use spinal_sim::{MujocoRobot, SimOptions};
 
-use crate::support::{cli, root};
+use crate::support::root;
 
 const CIRCUIT: &str = "circuits/robots/crab_hexapod.circuit";
 const ROBOT: &str = "robots/crab/robot.toml";
 
 /// `spinal sim` on the crab with extra flags; the report's JSON line (and the record, if asked).
 fn sim(extra: &[&str], record: bool) -> (serde_json::Value, Option<BTreeMap<String, Vec<f64>>>) {
-    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let robot = root().join(ROBOT).display().to_string();
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = std::env::temp_dir().join(format!("spinal-crab-{}-{n}.csv", std::process::id()));
-    let p = path.display().to_string();
-    let mut args = vec!["sim", CIRCUIT, "--robot", robot.as_str(), "--json"];
-    if record {
-        args.extend(["--record", p.as_str()]);
-    }
-    args.extend_from_slice(extra);
-    let (code, out, err) = cli(&args);
-    assert_eq!(code, 0, "spinal sim {extra:?} failed:\n{out}\n{err}");
-    let last = out.lines().last().expect("a report");
-    let v = serde_json::from_str(last).unwrap_or_else(|e| panic!("not JSON ({e}): {last}"));
-    let rec = record.then(|| {
-        let text = std::fs::read_to_string(&path).unwrap();
-        let _ = std::fs::remove_file(&path);
-        super::columns(&text)
-    });
-    (v, rec)
+    super::sim_run(CIRCUIT, ROBOT, extra, record)
 }
 
 fn num(v: &serde_json::Value, key: &str) -> f64 {

@@ -28,3 +28,33 @@ pub fn columns(text: &str) -> BTreeMap<String, Vec<f64>> {
     }
     cols
 }
+
+/// `spinal sim CIRCUIT --robot ROBOT --json [--record] EXTRA...` in-process; the report's JSON
+/// line and, with `record`, the record file's columns.
+pub fn sim_run(
+    circuit: &str,
+    robot: &str,
+    extra: &[&str],
+    record: bool,
+) -> (serde_json::Value, Option<BTreeMap<String, Vec<f64>>>) {
+    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let robot = crate::support::root().join(robot).display().to_string();
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("spinal-sim-{}-{n}.csv", std::process::id()));
+    let p = path.display().to_string();
+    let mut args = vec!["sim", circuit, "--robot", robot.as_str(), "--json"];
+    if record {
+        args.extend(["--record", p.as_str()]);
+    }
+    args.extend_from_slice(extra);
+    let (code, out, err) = crate::support::cli(&args);
+    assert_eq!(code, 0, "spinal sim {extra:?} failed:\n{out}\n{err}");
+    let last = out.lines().last().expect("a report");
+    let v = serde_json::from_str(last).unwrap_or_else(|e| panic!("not JSON ({e}): {last}"));
+    let rec = record.then(|| {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        columns(&text)
+    });
+    (v, rec)
+}
