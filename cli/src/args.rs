@@ -10,7 +10,7 @@ use spinal_compiler::instance::Backend;
 #[command(
     name = "spinal",
     version,
-    about = "Neural locomotion controllers: check, run, JIT-compile, test, drive, simulate and sweep .circuit files"
+    about = "Neural locomotion controllers: check, run, JIT-compile, test, drive, simulate, sweep, draw and plot .circuit files; fit leg networks"
 )]
 pub struct Cli {
     #[command(subcommand)]
