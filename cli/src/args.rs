@@ -58,6 +58,9 @@ pub enum Command {
     /// CSV of `spinal run` or `spinal sim --record`, a `spinal test` snapshot, or a .circuit
     /// (run for `--steps`).
     Plot(PlotArgs),
+    /// Serve the Language Server Protocol on stdin/stdout for an editor: diagnostics as you
+    /// type, hover, go to definition, document symbols (editors/vscode/ starts it).
+    Lsp,
 }
 
 #[derive(clap::Args, Debug)]

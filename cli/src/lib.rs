@@ -10,6 +10,7 @@ mod cmd;
 pub mod drive;
 mod fs_loader;
 pub mod fuzzing;
+pub mod lsp;
 pub mod plot;
 pub mod robot_file;
 pub mod sim;
@@ -64,6 +65,16 @@ pub fn run_with(
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
         Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),
         Command::Plot(a) => cmd::plot::plot_cmd(a, loader, stdout, stderr),
+        Command::Lsp => {
+            let stdin = std::io::stdin();
+            match lsp::serve(&mut stdin.lock(), stdout, None) {
+                Ok(()) => 0,
+                Err(e) => {
+                    let _ = writeln!(stderr, "error: spinal lsp: {e}");
+                    1
+                }
+            }
+        }
     }
 }
 

@@ -1,0 +1,503 @@
+//! `spinal lsp`: a language server over JSON-RPC (lsp-server's framing, lsp-types' names). It
+//! compiles each open document with the compiler's own front end as it changes and publishes
+//! every diagnostic with its code and related spans; it answers hover (a declaration's doc
+//! comment, its kind and default), go to definition (names in the circuit, circuits across
+//! imports) and document symbols. [`serve`] runs over any reader and writer: stdio for editors,
+//! in-memory buffers for the tests.
+
+use std::collections::HashMap;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use lsp_server::{Message, Notification, Request, Response};
+use lsp_types::notification::Notification as _;
+use lsp_types::request::Request as _;
+use serde_json::{Value, json};
+use spinal_compiler::pipeline::{self, Options};
+use spinal_compiler::sources::{Loader, SourceMap};
+use spinal_grammar::Span;
+use spinal_grammar::ast::{self, StmtKind};
+
+use crate::FsLoader;
+
+/// The open documents over the file system: imports of an open file see its unsaved text.
+struct Overlay<'a> {
+    docs: &'a HashMap<PathBuf, String>,
+    fs: FsLoader,
+}
+
+impl Loader for Overlay<'_> {
+    fn load(&mut self, path: &Path) -> std::io::Result<Vec<u8>> {
+        match self.docs.get(path) {
+            Some(t) => Ok(t.clone().into_bytes()),
+            None => self.fs.load(path),
+        }
+    }
+    fn resolve_import(&mut self, from: &Path, target: &str) -> PathBuf {
+        self.fs.resolve_import(from, target)
+    }
+}
+
+/// `file:///a/b%20c.circuit` -> `/a/b c.circuit`.
+fn uri_to_path(uri: &str) -> Option<PathBuf> {
+    let rest = uri.strip_prefix("file://")?;
+    let mut out = Vec::new();
+    let b = rest.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+fn path_to_uri(p: &Path) -> String {
+    let mut s = String::from("file://");
+    for c in p.to_string_lossy().chars() {
+        match c {
+            ' ' => s.push_str("%20"),
+            '%' => s.push_str("%25"),
+            c => s.push(c),
+        }
+    }
+    s
+}
+
+/// LSP position (line, UTF-16 column) of a byte offset.
+fn position(text: &str, offset: usize) -> Value {
+    let offset = text.floor_char_boundary(offset.min(text.len()));
+    let before = &text[..offset];
+    let line = before.bytes().filter(|&b| b == b'\n').count();
+    let start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let character: usize = before[start..].chars().map(char::len_utf16).sum();
+    json!({ "line": line, "character": character })
+}
+
+fn range(text: &str, span: Span) -> Value {
+    json!({ "start": position(text, span.start as usize), "end": position(text, span.end as usize) })
+}
+
+/// The byte offset of an LSP position.
+fn offset_of(text: &str, line: u64, character: u64) -> usize {
+    let mut off = 0;
+    for (n, l) in text.split_inclusive('\n').enumerate() {
+        if n as u64 == line {
+            let mut units = 0u64;
+            for (i, c) in l.char_indices() {
+                if units >= character {
+                    return off + i;
+                }
+                units += c.len_utf16() as u64;
+            }
+            return off + l.trim_end_matches('\n').len();
+        }
+        off += l.len();
+    }
+    text.len()
+}
+
+/// The identifier around a byte offset.
+fn word_at(text: &str, offset: usize) -> Option<String> {
+    let is_id = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    let offset = text.floor_char_boundary(offset.min(text.len()));
+    let start = text[..offset]
+        .rfind(|c: char| !is_id(c))
+        .map(|i| i + 1)
+        .unwrap_or(0);
+    let end = text[offset..]
+        .find(|c: char| !is_id(c))
+        .map(|i| offset + i)
+        .unwrap_or(text.len());
+    (start < end).then(|| text[start..end].to_string())
+}
+
+/// A declaration: where, what kind, its docs and a one-line summary.
+struct Decl {
+    source: u32,
+    span: Span,
+    kind: &'static str,
+    docs: Vec<String>,
+    summary: String,
+}
+
+fn stmt_name(s: &ast::Stmt) -> Option<(&ast::Ident, &'static str)> {
+    Some(match &s.kind {
+        StmtKind::Param { name, .. } => (name, "param"),
+        StmtKind::Const { name, .. } => (name, "const"),
+        StmtKind::Input { name, .. } => (name, "input"),
+        StmtKind::Output { name, .. } => (name, "output"),
+        StmtKind::State { name, .. } => (name, "state"),
+        StmtKind::Let { name, .. } => (name, "let"),
+        StmtKind::Node { name, .. } => (name, "node"),
+        StmtKind::Delay { name, .. } => (name, "delay"),
+        StmtKind::Enum { name, .. } => (name, "enum"),
+        _ => return None,
+    })
+}
+
+fn first_line(sources: &SourceMap, span: Span) -> String {
+    let text = sources
+        .get(span.source)
+        .map(|f| f.text.as_str())
+        .unwrap_or("");
+    let s = text
+        .get(span.start as usize..span.end as usize)
+        .unwrap_or("");
+    s.lines().next().unwrap_or("").trim().to_string()
+}
+
+fn collect_stmts<'a>(body: &'a [ast::Stmt], out: &mut Vec<&'a ast::Stmt>) {
+    for s in body {
+        match &s.kind {
+            StmtKind::For { body, .. } | StmtKind::Then(body) => collect_stmts(body, out),
+            _ => out.push(s),
+        }
+    }
+}
+
+/// Finds the declaration of `name` as seen from byte `offset` of the root file: a name of the
+/// circuit or test around it, else a circuit of any parsed file.
+fn find_decl(
+    sources: &SourceMap,
+    files: &[spinal_compiler::lower::ParsedFile],
+    offset: usize,
+    name: &str,
+) -> Option<Decl> {
+    let root = files.first()?;
+    let within = |sp: Span| (sp.start as usize) <= offset && offset <= sp.end as usize;
+    let bodies = root
+        .ast
+        .circuits
+        .iter()
+        .filter(|c| within(c.span))
+        .map(|c| &c.body)
+        .chain(
+            root.ast
+                .tests
+                .iter()
+                .filter(|t| within(t.span))
+                .map(|t| &t.body),
+        );
+    for body in bodies {
+        let mut stmts = Vec::new();
+        collect_stmts(body, &mut stmts);
+        for s in stmts {
+            if let Some((id, kind)) = stmt_name(s)
+                && id.name == name
+            {
+                return Some(Decl {
+                    source: root.id,
+                    span: id.span,
+                    kind,
+                    docs: s.docs.clone(),
+                    summary: first_line(sources, s.span),
+                });
+            }
+        }
+    }
+    for f in files {
+        for c in &f.ast.circuits {
+            if c.name.name == name {
+                return Some(Decl {
+                    source: f.id,
+                    span: c.name.span,
+                    kind: "circuit",
+                    docs: c.docs.clone(),
+                    summary: format!("circuit {} — {}", c.name.name, f.path.display()),
+                });
+            }
+        }
+    }
+    None
+}
+
+struct Server {
+    docs: HashMap<PathBuf, String>,
+    std_root: Option<PathBuf>,
+}
+
+impl Server {
+    fn loader(&self) -> Overlay<'_> {
+        Overlay {
+            docs: &self.docs,
+            fs: match &self.std_root {
+                Some(r) => FsLoader::rooted(r.clone()),
+                None => FsLoader::from_env(),
+            },
+        }
+    }
+
+    /// Every diagnostic of the document, as LSP diagnostics (those pointing into other files
+    /// are shown at the top of the document with their location as related information).
+    fn diagnostics(&self, path: &Path) -> Vec<Value> {
+        let mut loader = self.loader();
+        let Err(f) = pipeline::compile(path, &mut loader, &Options::default()) else {
+            return Vec::new();
+        };
+        let root_text = self.docs.get(path).cloned().unwrap_or_default();
+        let mut out = Vec::new();
+        for d in &f.diags {
+            let primary = d.labels.iter().find(|l| l.primary).or(d.labels.first());
+            let in_doc = primary
+                .is_some_and(|l| f.sources.get(l.span.source).is_some_and(|s| s.path == path));
+            let rng = match (primary, in_doc) {
+                (Some(l), true) => range(&root_text, l.span),
+                _ => {
+                    json!({ "start": { "line": 0, "character": 0 }, "end": { "line": 0, "character": 0 } })
+                }
+            };
+            let related: Vec<Value> = d
+                .labels
+                .iter()
+                .filter(|l| !(l.primary && in_doc))
+                .filter_map(|l| {
+                    let src = f.sources.get(l.span.source)?;
+                    Some(json!({
+                        "location": { "uri": path_to_uri(&src.path), "range": range(&src.text, l.span) },
+                        "message": if l.message.is_empty() { d.message.clone() } else { l.message.clone() },
+                    }))
+                })
+                .collect();
+            let mut message = d.message.clone();
+            for h in &d.hints {
+                message.push_str(&format!("\nhelp: {h}"));
+            }
+            out.push(json!({
+                "range": rng,
+                "severity": if d.severity == spinal_grammar::Severity::Error { 1 } else { 2 },
+                "code": d.code.as_str(),
+                "source": "spinal",
+                "message": message,
+                "relatedInformation": related,
+            }));
+        }
+        out
+    }
+
+    fn publish(&self, path: &Path, out: &mut dyn Write) -> std::io::Result<()> {
+        let n = Notification::new(
+            lsp_types::notification::PublishDiagnostics::METHOD.to_string(),
+            json!({ "uri": path_to_uri(path), "diagnostics": self.diagnostics(path) }),
+        );
+        write_msg(out, Message::Notification(n))
+    }
+
+    fn parsed(&self, path: &Path) -> (SourceMap, Vec<spinal_compiler::lower::ParsedFile>) {
+        let mut loader = self.loader();
+        let (sources, files, _) = pipeline::parse_all(path, &mut loader);
+        (sources, files)
+    }
+
+    fn at(&self, params: &Value) -> Option<(PathBuf, usize, String)> {
+        let path = uri_to_path(params["textDocument"]["uri"].as_str()?)?;
+        let text = self.docs.get(&path)?;
+        let p = &params["position"];
+        let off = offset_of(text, p["line"].as_u64()?, p["character"].as_u64()?);
+        let word = word_at(text, off)?;
+        Some((path, off, word))
+    }
+
+    fn hover(&self, params: &Value) -> Value {
+        let Some((path, off, word)) = self.at(params) else {
+            return Value::Null;
+        };
+        let (sources, files) = self.parsed(&path);
+        let Some(d) = find_decl(&sources, &files, off, &word) else {
+            return Value::Null;
+        };
+        let mut md = format!("```spinal\n{}\n```\n({})", d.summary, d.kind);
+        if !d.docs.is_empty() {
+            md.push_str("\n\n");
+            md.push_str(
+                &d.docs
+                    .iter()
+                    .map(|l| l.trim())
+                    .collect::<Vec<_>>()
+                    .join("\n"),
+            );
+        }
+        json!({ "contents": { "kind": "markdown", "value": md } })
+    }
+
+    fn definition(&self, params: &Value) -> Value {
+        let Some((path, off, word)) = self.at(params) else {
+            return Value::Null;
+        };
+        let (sources, files) = self.parsed(&path);
+        let Some(d) = find_decl(&sources, &files, off, &word) else {
+            return Value::Null;
+        };
+        let Some(src) = sources.get(d.source) else {
+            return Value::Null;
+        };
+        json!({ "uri": path_to_uri(&src.path), "range": range(&src.text, d.span) })
+    }
+
+    fn symbols(&self, params: &Value) -> Value {
+        let Some(path) = params["textDocument"]["uri"].as_str().and_then(uri_to_path) else {
+            return Value::Null;
+        };
+        let (sources, files) = self.parsed(&path);
+        let (Some(root), Some(text)) = (files.first(), self.docs.get(&path)) else {
+            return json!([]);
+        };
+        let _ = sources;
+        // LSP SymbolKind numbers: Class 5, Field 8, Constant 14, Variable 13, Object 19, Method 6.
+        let kind_no = |k: &str| match k {
+            "param" | "const" => 14,
+            "input" | "output" => 8,
+            "node" => 19,
+            _ => 13,
+        };
+        let children = |body: &[ast::Stmt]| {
+            let mut stmts = Vec::new();
+            collect_stmts(body, &mut stmts);
+            stmts
+                .into_iter()
+                .filter_map(|s| stmt_name(s).map(|(id, k)| (s, id, k)))
+                .map(|(s, id, k)| {
+                    json!({ "name": id.name, "detail": k, "kind": kind_no(k),
+                            "range": range(text, s.span), "selectionRange": range(text, id.span) })
+                })
+                .collect::<Vec<_>>()
+        };
+        let mut out: Vec<Value> = root
+            .ast
+            .circuits
+            .iter()
+            .map(|c| {
+                json!({ "name": c.name.name, "detail": "circuit", "kind": 5, "range": range(text, c.span),
+                        "selectionRange": range(text, c.name.span), "children": children(&c.body) })
+            })
+            .collect();
+        out.extend(root.ast.tests.iter().map(|t| {
+            json!({ "name": t.name.name, "detail": "test", "kind": 6, "range": range(text, t.span),
+                    "selectionRange": range(text, t.name.span), "children": children(&t.body) })
+        }));
+        Value::Array(out)
+    }
+}
+
+fn write_msg(out: &mut dyn Write, m: Message) -> std::io::Result<()> {
+    struct W<'a>(&'a mut dyn Write);
+    impl Write for W<'_> {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.write(b)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            self.0.flush()
+        }
+    }
+    m.write(&mut W(out))
+}
+
+fn respond(out: &mut dyn Write, req: &Request, result: Value) -> std::io::Result<()> {
+    write_msg(
+        out,
+        Message::Response(Response::new_ok(req.id.clone(), result)),
+    )
+}
+
+/// Serves until `exit` (or the end of the input). `std_root`: resolve files relative to this
+/// folder (tests); `None`: the file system as the CLI sees it.
+pub fn serve(
+    input: &mut dyn BufRead,
+    output: &mut dyn Write,
+    std_root: Option<PathBuf>,
+) -> Result<(), String> {
+    struct R<'a>(&'a mut dyn BufRead);
+    impl std::io::Read for R<'_> {
+        fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
+            self.0.read(b)
+        }
+    }
+    impl BufRead for R<'_> {
+        fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+            self.0.fill_buf()
+        }
+        fn consume(&mut self, n: usize) {
+            self.0.consume(n)
+        }
+    }
+    let mut input = R(input);
+    let mut s = Server {
+        docs: HashMap::new(),
+        std_root,
+    };
+    let io = |e: std::io::Error| e.to_string();
+    while let Some(msg) = Message::read(&mut input).map_err(io)? {
+        match msg {
+            Message::Request(req) => {
+                let result = match req.method.as_str() {
+                    lsp_types::request::Initialize::METHOD => json!({
+                        "capabilities": {
+                            "textDocumentSync": 1,
+                            "hoverProvider": true,
+                            "definitionProvider": true,
+                            "documentSymbolProvider": true,
+                        },
+                        "serverInfo": { "name": "spinal", "version": env!("CARGO_PKG_VERSION") },
+                    }),
+                    lsp_types::request::HoverRequest::METHOD => s.hover(&req.params),
+                    lsp_types::request::GotoDefinition::METHOD => s.definition(&req.params),
+                    lsp_types::request::DocumentSymbolRequest::METHOD => s.symbols(&req.params),
+                    lsp_types::request::Shutdown::METHOD => Value::Null,
+                    _ => {
+                        let r = Response::new_err(
+                            req.id.clone(),
+                            lsp_server::ErrorCode::MethodNotFound as i32,
+                            format!("spinal lsp does not handle `{}`", req.method),
+                        );
+                        write_msg(output, Message::Response(r)).map_err(io)?;
+                        continue;
+                    }
+                };
+                respond(output, &req, result).map_err(io)?;
+            }
+            Message::Notification(n) => match n.method.as_str() {
+                lsp_types::notification::Exit::METHOD => return Ok(()),
+                lsp_types::notification::DidOpenTextDocument::METHOD => {
+                    let doc = &n.params["textDocument"];
+                    if let (Some(p), Some(t)) = (
+                        doc["uri"].as_str().and_then(uri_to_path),
+                        doc["text"].as_str(),
+                    ) {
+                        s.docs.insert(p.clone(), t.to_string());
+                        s.publish(&p, output).map_err(io)?;
+                    }
+                }
+                lsp_types::notification::DidChangeTextDocument::METHOD => {
+                    let p = n.params["textDocument"]["uri"]
+                        .as_str()
+                        .and_then(uri_to_path);
+                    let t = n.params["contentChanges"]
+                        .as_array()
+                        .and_then(|c| c.last())
+                        .and_then(|c| c["text"].as_str());
+                    if let (Some(p), Some(t)) = (p, t) {
+                        s.docs.insert(p.clone(), t.to_string());
+                        s.publish(&p, output).map_err(io)?;
+                    }
+                }
+                lsp_types::notification::DidCloseTextDocument::METHOD => {
+                    if let Some(p) = n.params["textDocument"]["uri"]
+                        .as_str()
+                        .and_then(uri_to_path)
+                    {
+                        s.docs.remove(&p);
+                    }
+                }
+                _ => {}
+            },
+            Message::Response(_) => {}
+        }
+        output.flush().map_err(io)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,115 @@
+//! `spinal lsp` end to end: JSON-RPC messages framed as an editor sends them, through
+//! `spinal_cli::lsp::serve` (the function `spinal lsp` runs on stdio), and the framed answers.
+
+use serde_json::{Value, json};
+
+fn frame(v: &Value) -> String {
+    let body = v.to_string();
+    format!("Content-Length: {}\r\n\r\n{body}", body.len())
+}
+
+fn unframe(mut bytes: &[u8]) -> Vec<Value> {
+    let mut out = Vec::new();
+    while !bytes.is_empty() {
+        let text = std::str::from_utf8(bytes).unwrap();
+        let head_end = text.find("\r\n\r\n").expect("a header");
+        let len: usize = text[..head_end]
+            .lines()
+            .find_map(|l| l.strip_prefix("Content-Length: "))
+            .expect("Content-Length")
+            .trim()
+            .parse()
+            .unwrap();
+        let start = head_end + 4;
+        out.push(serde_json::from_slice(&bytes[start..start + len]).unwrap());
+        bytes = &bytes[start + len..];
+    }
+    out
+}
+
+#[test]
+fn diagnostics_as_you_type_hover_definition_and_symbols() {
+    let dir = std::env::temp_dir().join(format!("spinal-lsp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("osc.circuit");
+    let uri = format!("file://{}", path.display());
+    let broken = "import \"std/neurons/matsuoka\"\ncircuit Osc {\n    /// Mutual inhibition gain.\n    param w = -2.0\n    node m = Matsuoka()\n    m.feed_e = w * m.y_f\n    output torque = m.torqeu\n}\n";
+    let fixed = broken.replace("m.torqeu", "m.torque");
+    let msgs = [
+        json!({"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}}),
+        json!({"jsonrpc": "2.0", "method": "initialized", "params": {}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": broken}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didChange", "params": {"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": fixed}]}}),
+        json!({"jsonrpc": "2.0", "id": 2, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 5, "character": 16}}}),
+        json!({"jsonrpc": "2.0", "id": 3, "method": "textDocument/definition", "params": {"textDocument": {"uri": uri}, "position": {"line": 4, "character": 15}}}),
+        json!({"jsonrpc": "2.0", "id": 4, "method": "textDocument/documentSymbol", "params": {"textDocument": {"uri": uri}}}),
+        json!({"jsonrpc": "2.0", "id": 5, "method": "textDocument/rename", "params": {}}),
+        json!({"jsonrpc": "2.0", "id": 6, "method": "shutdown"}),
+        json!({"jsonrpc": "2.0", "method": "exit"}),
+    ];
+    let input: String = msgs.iter().map(frame).collect();
+    let mut reader = std::io::Cursor::new(input.into_bytes());
+    let mut out = Vec::new();
+    spinal_cli::lsp::serve(&mut reader, &mut out, None).unwrap();
+    let replies = unframe(&out);
+    let by_id = |id: i64| {
+        replies
+            .iter()
+            .find(|m| m["id"] == id)
+            .unwrap_or_else(|| panic!("no reply {id}: {replies:?}"))
+    };
+    assert_eq!(by_id(1)["result"]["capabilities"]["hoverProvider"], true);
+    let published: Vec<&Value> = replies
+        .iter()
+        .filter(|m| m["method"] == "textDocument/publishDiagnostics")
+        .collect();
+    assert_eq!(published.len(), 2, "{replies:?}");
+    // The broken file: an error with its code, on the misspelt port, with a hint.
+    let d = &published[0]["params"]["diagnostics"][0];
+    assert!(d["code"].as_str().unwrap().starts_with('E'), "{d}");
+    assert_eq!(d["range"]["start"]["line"], 6, "{d}");
+    assert!(d["message"].as_str().unwrap().contains("torqeu"), "{d}");
+    // Fixed: no diagnostics left.
+    assert_eq!(
+        published[1]["params"]["diagnostics"],
+        json!([]),
+        "{:?}",
+        published[1]
+    );
+    // Hover on `w` in line 5: its doc comment and its declaration.
+    let hover = by_id(2)["result"]["contents"]["value"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        hover.contains("Mutual inhibition gain.") && hover.contains("param w = -2.0"),
+        "{hover}"
+    );
+    // Definition of `Matsuoka`: the standard library's file.
+    let def = &by_id(3)["result"];
+    assert!(
+        def["uri"]
+            .as_str()
+            .unwrap()
+            .ends_with("neurons/matsuoka.circuit"),
+        "{def}"
+    );
+    // Symbols: the circuit with its declarations.
+    let syms = &by_id(4)["result"][0];
+    assert_eq!(syms["name"], "Osc");
+    let names: Vec<&str> = syms["children"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["w", "m", "torque"]);
+    // An unknown request is an error reply, not a crash.
+    assert!(
+        by_id(5)["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("rename")
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
