@@ -44,6 +44,10 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
         json!({"jsonrpc": "2.0", "id": 3, "method": "textDocument/definition", "params": {"textDocument": {"uri": uri}, "position": {"line": 4, "character": 15}}}),
         json!({"jsonrpc": "2.0", "id": 4, "method": "textDocument/documentSymbol", "params": {"textDocument": {"uri": uri}}}),
         json!({"jsonrpc": "2.0", "id": 5, "method": "textDocument/rename", "params": {}}),
+        json!({"jsonrpc": "2.0", "id": 7, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 5, "character": 6}}}),
+        json!({"jsonrpc": "2.0", "id": 8, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 0, "character": 8}}}),
+        json!({"jsonrpc": "2.0", "id": 9, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 6, "character": 20}}}),
+        json!({"jsonrpc": "2.0", "id": 10, "method": "textDocument/references", "params": {"textDocument": {"uri": uri}, "position": {"line": 3, "character": 10}, "context": {"includeDeclaration": true}}}),
         json!({"jsonrpc": "2.0", "id": 6, "method": "shutdown"}),
         json!({"jsonrpc": "2.0", "method": "exit"}),
     ];
@@ -111,5 +115,38 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
             .unwrap()
             .contains("rename")
     );
+    let labels = |id: i64| -> Vec<String> {
+        by_id(id)["result"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["label"].as_str().unwrap().to_string())
+            .collect()
+    };
+    // After `m.`: the Matsuoka node's ports.
+    let ports = labels(7);
+    for p in ["feed_e", "feed_f", "y_e", "y_f", "torque"] {
+        assert!(ports.iter().any(|l| l == p), "{p} missing from {ports:?}");
+    }
+    assert!(!ports.iter().any(|l| l == "w"), "{ports:?}");
+    // In `import "`: the standard library.
+    assert!(
+        labels(8).iter().any(|l| l == "std/neurons/hopf"),
+        "{:?}",
+        labels(8)
+    );
+    // Elsewhere: names in scope, circuits, built-ins.
+    let scope = labels(9);
+    for n in ["w", "m", "Matsuoka", "tanh", "param"] {
+        assert!(scope.iter().any(|l| l == n), "{n} missing from {scope:?}");
+    }
+    // References of `w`: its declaration and its use, not the `w` inside comments.
+    let refs = by_id(10)["result"].as_array().unwrap();
+    let lines: Vec<i64> = refs
+        .iter()
+        .filter(|r| r["uri"] == uri)
+        .map(|r| r["range"]["start"]["line"].as_i64().unwrap())
+        .collect();
+    assert_eq!(lines, [3, 5], "{refs:?}");
     std::fs::remove_dir_all(&dir).ok();
 }

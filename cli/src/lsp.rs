@@ -1,8 +1,9 @@
 //! `spinal lsp`: a language server over JSON-RPC (lsp-server's framing, lsp-types' names). It
 //! compiles each open document with the compiler's own front end as it changes and publishes
 //! every diagnostic with its code and related spans; it answers hover (a declaration's doc
-//! comment, its kind and default), go to definition (names in the circuit, circuits across
-//! imports) and document symbols. [`serve`] runs over any reader and writer: stdio for editors,
+//! comment, its kind and declaration), go to definition (names in the circuit, circuits across
+//! imports), find references, completion (names in scope, a node's ports after `.`, library
+//! circuits in `import "`) and document symbols. [`serve`] runs over any reader and writer: stdio for editors,
 //! in-memory buffers for the tests.
 
 use std::collections::HashMap;
@@ -115,6 +116,40 @@ fn word_at(text: &str, offset: usize) -> Option<String> {
         .map(|i| offset + i)
         .unwrap_or(text.len());
     (start < end).then(|| text[start..end].to_string())
+}
+
+/// Byte ranges of `word` as a whole identifier, skipping comments and strings.
+fn word_occurrences(text: &str, word: &str) -> Vec<(usize, usize)> {
+    let b = text.as_bytes();
+    let is_id = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
+            i = text[i..].find('\n').map(|k| i + k).unwrap_or(b.len());
+        } else if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
+            i = text[i + 2..]
+                .find("*/")
+                .map(|k| i + k + 4)
+                .unwrap_or(b.len());
+        } else if b[i] == b'"' {
+            i = text[i + 1..]
+                .find('"')
+                .map(|k| i + k + 2)
+                .unwrap_or(b.len());
+        } else if is_id(b[i]) {
+            let start = i;
+            while i < b.len() && is_id(b[i]) {
+                i += 1;
+            }
+            if &text[start..i] == word {
+                out.push((start, i));
+            }
+        } else {
+            i += 1;
+        }
+    }
+    out
 }
 
 /// A declaration: where, what kind, its docs and a one-line summary.
@@ -339,6 +374,204 @@ impl Server {
         json!({ "uri": path_to_uri(&src.path), "range": range(&src.text, d.span) })
     }
 
+    /// Completion: after `import "`, the standard library's circuits; after `node.`, that node's
+    /// ports; otherwise the names declared in the circuit around the cursor, the circuits in
+    /// scope, the built-in functions and the keywords.
+    fn completion(&self, params: &Value) -> Value {
+        let Some(path) = params["textDocument"]["uri"].as_str().and_then(uri_to_path) else {
+            return Value::Null;
+        };
+        let Some(text) = self.docs.get(&path) else {
+            return Value::Null;
+        };
+        let p = &params["position"];
+        let (Some(line), Some(ch)) = (p["line"].as_u64(), p["character"].as_u64()) else {
+            return Value::Null;
+        };
+        let off = offset_of(text, line, ch);
+        let line_start = text[..off].rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let before = &text[line_start..off];
+        let item = |label: String, kind: u32, detail: &str| json!({ "label": label, "kind": kind, "detail": detail });
+        // LSP CompletionItemKind: Module 9, Field 5, Variable 6, Class 7, Function 3, Keyword 14.
+        if before.trim_start().starts_with("import") && before.matches('"').count() == 1 {
+            let items: Vec<Value> = crate::std_lib::circuits()
+                .map(|c| {
+                    item(
+                        c.trim_end_matches(".circuit").to_string(),
+                        9,
+                        "standard library",
+                    )
+                })
+                .collect();
+            return Value::Array(items);
+        }
+        let (sources, files) = self.parsed(&path);
+        let _ = &sources;
+        if let Some(stem) = before.strip_suffix('.') {
+            let node = stem
+                .rsplit(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '[' || c == ']'))
+                .next()
+                .unwrap_or("");
+            let node = node.split('[').next().unwrap_or("");
+            return Value::Array(
+                self.ports_of(&files, off, node)
+                    .into_iter()
+                    .map(|(n, k)| item(n, 5, k))
+                    .collect(),
+            );
+        }
+        let mut items = Vec::new();
+        if let Some(root) = files.first() {
+            let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
+            for body in root
+                .ast
+                .circuits
+                .iter()
+                .filter(|c| within(c.span))
+                .map(|c| &c.body)
+                .chain(
+                    root.ast
+                        .tests
+                        .iter()
+                        .filter(|t| within(t.span))
+                        .map(|t| &t.body),
+                )
+            {
+                let mut stmts = Vec::new();
+                collect_stmts(body, &mut stmts);
+                items.extend(
+                    stmts
+                        .iter()
+                        .filter_map(|s| stmt_name(s))
+                        .map(|(id, k)| item(id.name.clone(), 6, k)),
+                );
+            }
+        }
+        for f in &files {
+            items.extend(
+                f.ast
+                    .circuits
+                    .iter()
+                    .map(|c| item(c.name.name.clone(), 7, "circuit")),
+            );
+        }
+        for f in [
+            "tanh", "exp", "log", "sin", "cos", "sigmoid", "abs", "sqrt", "floor", "ceil", "round",
+            "min", "max", "pow", "clamp", "sum", "rising", "falling", "latch", "since", "pulse",
+            "deriv", "load",
+        ] {
+            items.push(item(f.into(), 3, "built-in"));
+        }
+        for k in [
+            "param",
+            "const",
+            "input",
+            "output",
+            "state",
+            "let",
+            "node",
+            "delay",
+            "enum",
+            "for",
+            "in",
+            "then",
+            "if",
+            "else",
+            "and",
+            "or",
+            "not",
+            "true",
+            "false",
+            "dt",
+            "integrator",
+            "import",
+            "circuit",
+            "test",
+            "expect",
+        ] {
+            items.push(item(k.into(), 14, "keyword"));
+        }
+        Value::Array(items)
+    }
+
+    /// The inputs and outputs of the circuit that node `node` (declared around `off`) instantiates.
+    fn ports_of(
+        &self,
+        files: &[spinal_compiler::lower::ParsedFile],
+        off: usize,
+        node: &str,
+    ) -> Vec<(String, &'static str)> {
+        let Some(root) = files.first() else {
+            return Vec::new();
+        };
+        let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
+        let mut circuit = None;
+        for body in root
+            .ast
+            .circuits
+            .iter()
+            .filter(|c| within(c.span))
+            .map(|c| &c.body)
+            .chain(
+                root.ast
+                    .tests
+                    .iter()
+                    .filter(|t| within(t.span))
+                    .map(|t| &t.body),
+            )
+        {
+            let mut stmts = Vec::new();
+            collect_stmts(body, &mut stmts);
+            for s in stmts {
+                if let StmtKind::Node {
+                    name, circuit: c, ..
+                } = &s.kind
+                    && name.name == node
+                {
+                    circuit = Some(c.name.clone());
+                }
+            }
+        }
+        let Some(circuit) = circuit else {
+            return Vec::new();
+        };
+        let Some(c) = files
+            .iter()
+            .flat_map(|f| &f.ast.circuits)
+            .find(|c| c.name.name == circuit)
+        else {
+            return Vec::new();
+        };
+        let mut stmts = Vec::new();
+        collect_stmts(&c.body, &mut stmts);
+        stmts
+            .into_iter()
+            .filter_map(|s| match &s.kind {
+                StmtKind::Input { name, .. } => Some((name.name.clone(), "input")),
+                StmtKind::Output { name, .. } => Some((name.name.clone(), "output")),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Every whole-word occurrence of the name under the cursor in the open documents and the
+    /// files they import, outside comments and strings.
+    fn references(&self, params: &Value) -> Value {
+        let Some((path, _, word)) = self.at(params) else {
+            return Value::Null;
+        };
+        let (sources, _) = self.parsed(&path);
+        let mut out = Vec::new();
+        for f in &sources.files {
+            let text = self.docs.get(&f.path).unwrap_or(&f.text);
+            for (start, end) in word_occurrences(text, &word) {
+                let sp = Span::new(0, start, end);
+                out.push(json!({ "uri": path_to_uri(&f.path), "range": range(text, sp) }));
+            }
+        }
+        Value::Array(out)
+    }
+
     fn symbols(&self, params: &Value) -> Value {
         let Some(path) = params["textDocument"]["uri"].as_str().and_then(uri_to_path) else {
             return Value::Null;
@@ -441,12 +674,16 @@ pub fn serve(
                             "hoverProvider": true,
                             "definitionProvider": true,
                             "documentSymbolProvider": true,
+                            "referencesProvider": true,
+                            "completionProvider": { "triggerCharacters": [".", "\""] },
                         },
                         "serverInfo": { "name": "spinal", "version": env!("CARGO_PKG_VERSION") },
                     }),
                     lsp_types::request::HoverRequest::METHOD => s.hover(&req.params),
                     lsp_types::request::GotoDefinition::METHOD => s.definition(&req.params),
                     lsp_types::request::DocumentSymbolRequest::METHOD => s.symbols(&req.params),
+                    lsp_types::request::Completion::METHOD => s.completion(&req.params),
+                    lsp_types::request::References::METHOD => s.references(&req.params),
                     lsp_types::request::Shutdown::METHOD => Value::Null,
                     _ => {
                         let r = Response::new_err(
