@@ -48,6 +48,7 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
         json!({"jsonrpc": "2.0", "id": 8, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 0, "character": 8}}}),
         json!({"jsonrpc": "2.0", "id": 9, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 6, "character": 20}}}),
         json!({"jsonrpc": "2.0", "id": 10, "method": "textDocument/references", "params": {"textDocument": {"uri": uri}, "position": {"line": 3, "character": 10}, "context": {"includeDeclaration": true}}}),
+        json!({"jsonrpc": "2.0", "id": 11, "method": "textDocument/formatting", "params": {"textDocument": {"uri": uri}, "options": {"tabSize": 4, "insertSpaces": true}}}),
         json!({"jsonrpc": "2.0", "id": 6, "method": "shutdown"}),
         json!({"jsonrpc": "2.0", "method": "exit"}),
     ];
@@ -148,5 +149,14 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
         .map(|r| r["range"]["start"]["line"].as_i64().unwrap())
         .collect();
     assert_eq!(lines, [3, 5], "{refs:?}");
+    // Formatting: the fixed document is already in the canonical layout except the import's
+    // spacing; the edit replaces the whole text with `spinal fmt`'s.
+    let edits = by_id(11)["result"].as_array().unwrap().clone();
+    let formatted = spinal_grammar::format::format(&fixed).unwrap();
+    if formatted == fixed {
+        assert!(edits.is_empty());
+    } else {
+        assert_eq!(edits[0]["newText"], formatted);
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

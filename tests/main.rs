@@ -10,6 +10,7 @@ mod cli;
 mod diagnostics;
 mod editor;
 mod fit;
+mod format;
 mod fuzz_regressions;
 mod ir;
 mod jit;

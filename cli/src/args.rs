@@ -61,6 +61,19 @@ pub enum Command {
     /// Serve the Language Server Protocol on stdin/stdout for an editor: diagnostics as you
     /// type, hover, go to definition, document symbols (editors/vscode/ starts it).
     Lsp,
+    /// Rewrite .circuit files (files or folders, recursively) in the canonical layout, keeping
+    /// every comment; `--check` only reports the files that would change (exit 1 if any).
+    Fmt(FmtArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FmtArgs {
+    /// .circuit files or folders
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Change nothing; list the files that are not formatted and exit 1 if there are any
+    #[arg(long)]
+    pub check: bool,
 }
 
 #[derive(clap::Args, Debug)]

@@ -65,6 +65,7 @@ pub fn run_with(
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
         Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),
         Command::Plot(a) => cmd::plot::plot_cmd(a, loader, stdout, stderr),
+        Command::Fmt(a) => cmd::fmt::fmt_cmd(a, stdout, stderr),
         Command::Lsp => {
             let stdin = std::io::stdin();
             match lsp::serve(&mut stdin.lock(), stdout, None) {

@@ -3,7 +3,7 @@
 //! every diagnostic with its code and related spans; it answers hover (a declaration's doc
 //! comment, its kind and declaration), go to definition (names in the circuit, circuits across
 //! imports), find references, completion (names in scope, a node's ports after `.`, library
-//! circuits in `import "`) and document symbols. [`serve`] runs over any reader and writer: stdio for editors,
+//! circuits in `import "`), document symbols and formatting (`spinal fmt`'s layout). [`serve`] runs over any reader and writer: stdio for editors,
 //! in-memory buffers for the tests.
 
 use std::collections::HashMap;
@@ -572,6 +572,22 @@ impl Server {
         Value::Array(out)
     }
 
+    /// Formatting: one edit replacing the document with `spinal fmt`'s layout (none if the
+    /// document does not parse: its diagnostics say why).
+    fn formatting(&self, params: &Value) -> Value {
+        let Some(path) = params["textDocument"]["uri"].as_str().and_then(uri_to_path) else {
+            return Value::Null;
+        };
+        let Some(text) = self.docs.get(&path) else {
+            return Value::Null;
+        };
+        match spinal_grammar::format::format(text) {
+            Ok(f) if f == *text => json!([]),
+            Ok(f) => json!([{ "range": range(text, Span::new(0, 0, text.len())), "newText": f }]),
+            Err(_) => Value::Null,
+        }
+    }
+
     fn symbols(&self, params: &Value) -> Value {
         let Some(path) = params["textDocument"]["uri"].as_str().and_then(uri_to_path) else {
             return Value::Null;
@@ -675,6 +691,7 @@ pub fn serve(
                             "definitionProvider": true,
                             "documentSymbolProvider": true,
                             "referencesProvider": true,
+                            "documentFormattingProvider": true,
                             "completionProvider": { "triggerCharacters": [".", "\""] },
                         },
                         "serverInfo": { "name": "spinal", "version": env!("CARGO_PKG_VERSION") },
@@ -684,6 +701,7 @@ pub fn serve(
                     lsp_types::request::DocumentSymbolRequest::METHOD => s.symbols(&req.params),
                     lsp_types::request::Completion::METHOD => s.completion(&req.params),
                     lsp_types::request::References::METHOD => s.references(&req.params),
+                    lsp_types::request::Formatting::METHOD => s.formatting(&req.params),
                     lsp_types::request::Shutdown::METHOD => Value::Null,
                     _ => {
                         let r = Response::new_err(

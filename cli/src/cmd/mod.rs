@@ -6,6 +6,7 @@ pub mod check;
 pub mod drive;
 pub mod fake_robot;
 pub mod fit;
+pub mod fmt;
 pub mod graph;
 pub mod plot;
 pub mod run;
