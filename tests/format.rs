@@ -136,3 +136,19 @@ fn fmt_rewrites_checks_and_reports_errors() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 200, .. Default::default() })]
+
+    /// Generated circuits (the JIT-vs-interpreter generator, with events): formatting keeps the
+    /// tree and is idempotent.
+    #[test]
+    fn generated_circuits_keep_their_tree(seed in 1u64..u64::MAX, events: bool) {
+        let src = crate::jit::Gen { s: seed, events }.circuit();
+        let before = spinal_grammar::parse(0, &src).unwrap();
+        let once = spinal_grammar::format::format(&src).unwrap();
+        let after = spinal_grammar::parse(0, &once).unwrap_or_else(|d| panic!("{d:?}\n{once}"));
+        proptest::prop_assert_eq!(without_spans(&before), without_spans(&after), "{}", once);
+        proptest::prop_assert_eq!(spinal_grammar::format::format(&once).unwrap(), once.clone());
+    }
+}

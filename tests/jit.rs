@@ -300,11 +300,11 @@ fn parameters_change_without_recompiling() {
 
 // ---------------------------------------------------------------- random circuits
 
-struct Gen {
-    s: u64,
+pub(crate) struct Gen {
+    pub(crate) s: u64,
     /// Event functions and `deriv` are run-time, and may only be read in first-phase updates
     /// (E0331 elsewhere): on only while generating such an update.
-    events: bool,
+    pub(crate) events: bool,
 }
 
 impl Gen {
@@ -389,7 +389,7 @@ impl Gen {
         }
     }
 
-    fn circuit(&mut self) -> String {
+    pub(crate) fn circuit(&mut self) -> String {
         let n_states = 1 + self.below(5) as usize;
         let n_params = 1 + self.below(3) as usize;
         let n_lets = self.below(4) as usize;
