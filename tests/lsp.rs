@@ -160,3 +160,37 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Hover on a state shows its update equation; a request before any document is a null result.
+#[test]
+fn hover_shows_a_states_equation() {
+    let dir = std::env::temp_dir().join(format!("spinal-lsp-state-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let uri = format!("file://{}", dir.join("c.circuit").display());
+    let text = "circuit C {\n    /// a counter\n    state x = 0\n    x(t+1) = x + 1\n    output o = x\n}\n";
+    let msgs = [
+        json!({"jsonrpc": "2.0", "id": 1, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 2, "character": 10}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": text}}}),
+        json!({"jsonrpc": "2.0", "id": 2, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 4, "character": 15}}}),
+        json!({"jsonrpc": "2.0", "method": "exit"}),
+    ];
+    let input: String = msgs.iter().map(frame).collect();
+    let mut out = Vec::new();
+    spinal_cli::lsp::serve(
+        &mut std::io::Cursor::new(input.into_bytes()),
+        &mut out,
+        None,
+    )
+    .unwrap();
+    let replies = unframe(&out);
+    let by_id = |id: i64| replies.iter().find(|m| m["id"] == id).unwrap();
+    assert_eq!(by_id(1)["result"], Value::Null);
+    let hover = by_id(2)["result"]["contents"]["value"].as_str().unwrap();
+    assert!(
+        hover.contains("state x = 0")
+            && hover.contains("x(t+1) = x + 1")
+            && hover.contains("a counter"),
+        "{hover}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -118,6 +118,32 @@ fn word_at(text: &str, offset: usize) -> Option<String> {
     (start < end).then(|| text[start..end].to_string())
 }
 
+/// The `d(x)/dt = ...` and `x(t+1) = ...` statements of state `name` in the circuit around `off`.
+fn state_equations(
+    sources: &SourceMap,
+    files: &[spinal_compiler::lower::ParsedFile],
+    off: usize,
+    name: &str,
+) -> Vec<String> {
+    let Some(root) = files.first() else {
+        return Vec::new();
+    };
+    let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
+    let mut out = Vec::new();
+    for c in root.ast.circuits.iter().filter(|c| within(c.span)) {
+        let mut stmts = Vec::new();
+        collect_stmts(&c.body, &mut stmts);
+        for s in stmts {
+            if let StmtKind::Ode { target, .. } | StmtKind::Next { target, .. } = &s.kind
+                && target.segments[0].name.name == name
+            {
+                out.push(first_line(sources, s.span));
+            }
+        }
+    }
+    out
+}
+
 /// Byte ranges of `word` as a whole identifier, skipping comments and strings.
 fn word_occurrences(text: &str, word: &str) -> Vec<(usize, usize)> {
     let b = text.as_bytes();
@@ -347,6 +373,17 @@ impl Server {
             return Value::Null;
         };
         let mut md = format!("```spinal\n{}\n```\n({})", d.summary, d.kind);
+        // A state: its update equations. A parameter: its resolved value.
+        if d.kind == "state" {
+            for eq in state_equations(&sources, &files, off, &word) {
+                md.push_str(&format!("\n\n`{eq}`"));
+            }
+        }
+        if d.kind == "param"
+            && let Some(v) = self.param_value(&path, &word)
+        {
+            md.push_str(&format!("\n\nvalue: `{v}`"));
+        }
         if !d.docs.is_empty() {
             md.push_str("\n\n");
             md.push_str(
@@ -358,6 +395,22 @@ impl Server {
             );
         }
         json!({ "contents": { "kind": "markdown", "value": md } })
+    }
+
+    /// The value a root-circuit parameter resolves to (its default evaluated), if the document
+    /// compiles.
+    fn param_value(&self, path: &Path, name: &str) -> Option<f64> {
+        let mut loader = self.loader();
+        let c = pipeline::compile(path, &mut loader, &Options::default()).ok()?;
+        let circ = spinal_compiler::instance::instantiate(
+            &c.sources,
+            &c.checked,
+            &[],
+            spinal_compiler::instance::Backend::Interp,
+        )
+        .ok()?;
+        let i = circ.params().iter().position(|p| p.name == name)?;
+        circ.param_values().get(i).copied()
     }
 
     fn definition(&self, params: &Value) -> Value {
