@@ -194,6 +194,14 @@ pub struct SimArgs {
     /// End with the report as one JSON object on the last line of stdout
     #[arg(long)]
     pub json: bool,
+    /// Hot reload: recompile the circuit when its file is saved and swap it in between two
+    /// ticks, keeping every state whose path still exists (the ports must stay the same)
+    #[arg(long)]
+    pub watch: bool,
+    /// A scripted hot swap: at tick T, swap in the circuit of FILE (as `--watch` would on a
+    /// save; repeatable)
+    #[arg(long = "swap-to", value_name = "FILE@T")]
+    pub swap_to: Vec<String>,
     /// Execution backend of the circuit
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,
@@ -239,6 +247,13 @@ pub struct DriveArgs {
     /// Ramp commands up over this many seconds
     #[arg(long, default_value_t = 0.0)]
     pub soft_start: f64,
+    /// Hot reload: recompile the circuit when its file is saved and swap it in between two
+    /// ticks, keeping every state whose path still exists (the ports must stay the same)
+    #[arg(long)]
+    pub watch: bool,
+    /// A scripted hot swap: at tick T, swap in the circuit of FILE (repeatable)
+    #[arg(long = "swap-to", value_name = "FILE@T")]
+    pub swap_to: Vec<String>,
     /// Execution backend of the circuit
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,

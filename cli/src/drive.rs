@@ -292,8 +292,21 @@ pub fn drive(
     hw: &mut dyn Hardware,
     entries: &[BindEntry],
     cfg: RunConfig,
+    record: Option<&mut dyn Write>,
+    status: &mut dyn Write,
+) -> Result<Report, StartError> {
+    drive_with(circuit, hw, entries, cfg, record, status, None)
+}
+
+/// [`drive`] with a hook called after every tick with its index (hot reload polls there).
+pub fn drive_with(
+    circuit: &mut dyn Circuit,
+    hw: &mut dyn Hardware,
+    entries: &[BindEntry],
+    cfg: RunConfig,
     mut record: Option<&mut dyn Write>,
     status: &mut dyn Write,
+    mut on_tick: Option<&mut dyn FnMut(u64)>,
 ) -> Result<Report, StartError> {
     let binding = bind::bind(circuit.inputs(), circuit.outputs(), hw.describe(), entries)
         .map_err(StartError::Binding)?;
@@ -318,6 +331,9 @@ pub fn drive(
     let mut report = runner.run(
         &|| signals.load(Ordering::SeqCst) != baseline,
         &mut |tick, t, received, sent| {
+            if let Some(f) = on_tick.as_mut() {
+                f(tick);
+            }
             if let Some(w) = record.as_mut() {
                 use std::fmt::Write as _;
                 line.clear();

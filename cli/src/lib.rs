@@ -12,6 +12,7 @@ mod fs_loader;
 pub mod fuzzing;
 pub mod lsp;
 pub mod plot;
+pub mod reload;
 pub mod robot_file;
 pub mod sim;
 pub mod std_lib;

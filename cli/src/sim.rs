@@ -160,6 +160,8 @@ pub struct SimRun<'a> {
     pub holds: Vec<spinal_runtime::run::SensorHold>,
     /// `--fixed RESOURCE=V`, applied after (over) the robot file's `[fixed]`.
     pub fixed: Vec<(String, f64)>,
+    /// Called after every tick with its index (hot reload polls its file here).
+    pub on_tick: Option<&'a mut dyn FnMut(u64)>,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -252,9 +254,13 @@ pub fn simulate(
     let every = (r.control_hz.round() as u64).max(1);
     let n_out = out_names.len();
     let mut line = String::new();
+    let mut on_tick = run.on_tick;
     let report = runner.run(
         &|| signals.load(Ordering::SeqCst) != baseline,
         &mut |tick, _t, received, sent| {
+            if let Some(f) = on_tick.as_mut() {
+                f(tick);
+            }
             let body = probe.get();
             gait.push(&body);
             if let Some(w) = record.as_mut() {

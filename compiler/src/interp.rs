@@ -660,6 +660,17 @@ impl CircuitTrait for Interp {
             }
         }
     }
+    fn state_names(&self) -> &[String] {
+        &self.prog.layout.slot_names
+    }
+    fn state_values(&self) -> &[f64] {
+        &self.state
+    }
+    fn set_state_value(&mut self, slot: usize, value: f64) {
+        if let Some(s) = self.state.get_mut(slot) {
+            *s = value;
+        }
+    }
     fn check_finite(&self) -> Result<(), StepError> {
         match self.state.iter().position(|v| !v.is_finite()) {
             None => Ok(()),

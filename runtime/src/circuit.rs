@@ -46,4 +46,15 @@ pub trait Circuit {
     fn step(&mut self, inputs: &[f64], outputs: &mut [f64]);
     /// The first non-finite state, if any (checked by runners after a step, not inside it).
     fn check_finite(&self) -> Result<(), StepError>;
+    /// Names of the state slots (states by path, delay lines' heads and buffers), in the order
+    /// of [`Circuit::state_values`]; used to carry state into a recompiled instance (hot
+    /// reload). Default: none.
+    fn state_names(&self) -> &[String] {
+        &[]
+    }
+    fn state_values(&self) -> &[f64] {
+        &[]
+    }
+    /// Sets one state slot, between steps.
+    fn set_state_value(&mut self, _slot: usize, _value: f64) {}
 }

@@ -7,6 +7,7 @@ mod crab;
 mod dacbot;
 mod gait;
 mod quadruped;
+mod reload;
 
 use std::collections::BTreeMap;
 

@@ -44,10 +44,25 @@ pub fn drive_cmd(
             return 1;
         }
     };
-    let Some(mut circuit) =
-        crate::instantiate_or_report(&compiled, backend_of(a.backend, OptArg::None), stderr)
-    else {
+    let backend = backend_of(a.backend, OptArg::None);
+    let Some(circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {
         return 1;
+    };
+    let swaps = match crate::reload::parse_swaps(&a.swap_to) {
+        Ok(s) => s,
+        Err(e) => return crate::usage(stderr, &e),
+    };
+    // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
+    let reloading = a.watch || !swaps.is_empty();
+    let (mut reloadable, mut session, mut plain) = if reloading {
+        let (r, w) = crate::reload::Watcher::new(a.circuit.clone(), circuit, backend, Vec::new());
+        (
+            Some(r),
+            Some(crate::reload::Session::new(w, swaps, a.watch)),
+            None,
+        )
+    } else {
+        (None, None, Some(circuit))
     };
     // Lockstep: simulated time, i.e. a number of ticks; real time: the wall clock.
     let cfg = spinal_runtime::run::RunConfig {
@@ -65,7 +80,23 @@ pub fn drive_cmd(
     };
     let entries = crate::drive::entries(&manifest);
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
-    match crate::drive::drive(circuit.as_mut(), hw.as_mut(), &entries, cfg, rec, stderr) {
+    let running: &mut dyn spinal_runtime::Circuit = match (reloadable.as_mut(), plain.as_mut()) {
+        (Some(r), _) => r,
+        (None, Some(c)) => c.as_mut(),
+        (None, None) => unreachable!("one of the two is set"),
+    };
+    let mut hook = |tick: u64| {
+        if let Some(s) = session.as_mut() {
+            s.after_tick(tick, loader);
+        }
+    };
+    let on_tick: Option<&mut dyn FnMut(u64)> = if reloading { Some(&mut hook) } else { None };
+    let result =
+        crate::drive::drive_with(running, hw.as_mut(), &entries, cfg, rec, stderr, on_tick);
+    for m in session.iter().flat_map(|s| &s.log) {
+        let _ = writeln!(stdout, "reload       {}", m.lines().next().unwrap_or(""));
+    }
+    match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");
             match (&report.fault, report.stopped) {

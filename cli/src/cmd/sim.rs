@@ -42,10 +42,13 @@ pub fn sim_cmd(
     let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
         return 1;
     };
-    let Some(mut circuit) =
-        crate::instantiate_or_report(&compiled, backend_of(a.backend, OptArg::None), stderr)
-    else {
+    let backend = backend_of(a.backend, OptArg::None);
+    let Some(mut circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {
         return 1;
+    };
+    let swaps = match crate::reload::parse_swaps(&a.swap_to) {
+        Ok(s) => s,
+        Err(e) => return usage(stderr, &e),
     };
     for h in &holds {
         if !circuit.inputs().iter().any(|p| p.name == h.port) {
@@ -62,11 +65,30 @@ pub fn sim_cmd(
         }
     }
     let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
-    match param_sets(&a.sets, &names) {
-        Ok(sets) => sets.into_iter().for_each(|(i, v)| circuit.set_param(i, v)),
+    let sets = match param_sets(&a.sets, &names) {
+        Ok(sets) => sets,
         Err(e) => return usage(stderr, &e),
-    }
+    };
+    let named_sets: Vec<(String, f64)> = sets.iter().map(|&(i, v)| (names[i].clone(), v)).collect();
+    sets.into_iter().for_each(|(i, v)| circuit.set_param(i, v));
     circuit.reset();
+    // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
+    let reloading = a.watch || !swaps.is_empty();
+    let (mut reloadable, mut session, mut plain) = if reloading {
+        let (r, w) = crate::reload::Watcher::new(a.circuit.clone(), circuit, backend, named_sets);
+        (
+            Some(r),
+            Some(crate::reload::Session::new(w, swaps, a.watch)),
+            None,
+        )
+    } else {
+        (None, None, Some(circuit))
+    };
+    let mut hook = |tick: u64| {
+        if let Some(s) = session.as_mut() {
+            s.after_tick(tick, loader);
+        }
+    };
     let Ok(mut file) = crate::record_file(a.record.as_deref(), stderr) else {
         return 1;
     };
@@ -77,6 +99,7 @@ pub fn sim_cmd(
         duration_s: a.duration,
         holds,
         fixed,
+        on_tick: if reloading { Some(&mut hook) } else { None },
     };
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
     // The progress line rewrites itself with `\r`: only on a terminal.
@@ -86,7 +109,15 @@ pub fn sim_cmd(
     } else {
         &mut quiet
     };
-    let result = crate::sim::simulate(circuit.as_mut(), run, rec, status);
+    let running: &mut dyn spinal_runtime::Circuit = match (reloadable.as_mut(), plain.as_mut()) {
+        (Some(r), _) => r,
+        (None, Some(c)) => c.as_mut(),
+        (None, None) => unreachable!("one of the two is set"),
+    };
+    let result = crate::sim::simulate(running, run, rec, status);
+    for m in session.iter().flat_map(|s| &s.log) {
+        let _ = writeln!(stdout, "reload       {}", m.lines().next().unwrap_or(""));
+    }
     match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");

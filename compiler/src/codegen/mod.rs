@@ -649,6 +649,17 @@ impl CircuitTrait for JitCircuit {
         let n_out = outputs.len().min(self.outputs.len());
         outputs[..n_out].copy_from_slice(&self.outputs[..n_out]);
     }
+    fn state_names(&self) -> &[String] {
+        &self.layout.slot_names
+    }
+    fn state_values(&self) -> &[f64] {
+        &self.state[..self.layout.n_state]
+    }
+    fn set_state_value(&mut self, slot: usize, value: f64) {
+        if slot < self.layout.n_state {
+            self.state[slot] = value;
+        }
+    }
     fn check_finite(&self) -> Result<(), StepError> {
         // Only the layout's slots: the loop scratch after them mirrors committed states.
         let n = self.layout.n_state;

@@ -21,6 +21,9 @@ use spinal_grammar::ast::{self, StmtKind};
 
 use crate::FsLoader;
 
+mod text;
+use text::{offset_of, path_to_uri, range, uri_to_path, word_at, word_occurrences};
+
 /// The open documents over the file system: imports of an open file see its unsaved text.
 struct Overlay<'a> {
     docs: &'a HashMap<PathBuf, String>,
@@ -37,85 +40,6 @@ impl Loader for Overlay<'_> {
     fn resolve_import(&mut self, from: &Path, target: &str) -> PathBuf {
         self.fs.resolve_import(from, target)
     }
-}
-
-/// `file:///a/b%20c.circuit` -> `/a/b c.circuit`.
-fn uri_to_path(uri: &str) -> Option<PathBuf> {
-    let rest = uri.strip_prefix("file://")?;
-    let mut out = Vec::new();
-    let b = rest.as_bytes();
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(b[i]);
-            i += 1;
-        }
-    }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
-}
-
-fn path_to_uri(p: &Path) -> String {
-    let mut s = String::from("file://");
-    for c in p.to_string_lossy().chars() {
-        match c {
-            ' ' => s.push_str("%20"),
-            '%' => s.push_str("%25"),
-            c => s.push(c),
-        }
-    }
-    s
-}
-
-/// LSP position (line, UTF-16 column) of a byte offset.
-fn position(text: &str, offset: usize) -> Value {
-    let offset = text.floor_char_boundary(offset.min(text.len()));
-    let before = &text[..offset];
-    let line = before.bytes().filter(|&b| b == b'\n').count();
-    let start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let character: usize = before[start..].chars().map(char::len_utf16).sum();
-    json!({ "line": line, "character": character })
-}
-
-fn range(text: &str, span: Span) -> Value {
-    json!({ "start": position(text, span.start as usize), "end": position(text, span.end as usize) })
-}
-
-/// The byte offset of an LSP position.
-fn offset_of(text: &str, line: u64, character: u64) -> usize {
-    let mut off = 0;
-    for (n, l) in text.split_inclusive('\n').enumerate() {
-        if n as u64 == line {
-            let mut units = 0u64;
-            for (i, c) in l.char_indices() {
-                if units >= character {
-                    return off + i;
-                }
-                units += c.len_utf16() as u64;
-            }
-            return off + l.trim_end_matches('\n').len();
-        }
-        off += l.len();
-    }
-    text.len()
-}
-
-/// The identifier around a byte offset.
-fn word_at(text: &str, offset: usize) -> Option<String> {
-    let is_id = |c: char| c.is_ascii_alphanumeric() || c == '_';
-    let offset = text.floor_char_boundary(offset.min(text.len()));
-    let start = text[..offset]
-        .rfind(|c: char| !is_id(c))
-        .map(|i| i + 1)
-        .unwrap_or(0);
-    let end = text[offset..]
-        .find(|c: char| !is_id(c))
-        .map(|i| offset + i)
-        .unwrap_or(text.len());
-    (start < end).then(|| text[start..end].to_string())
 }
 
 /// The `d(x)/dt = ...` and `x(t+1) = ...` statements of state `name` in the circuit around `off`.
@@ -139,40 +63,6 @@ fn state_equations(
             {
                 out.push(first_line(sources, s.span));
             }
-        }
-    }
-    out
-}
-
-/// Byte ranges of `word` as a whole identifier, skipping comments and strings.
-fn word_occurrences(text: &str, word: &str) -> Vec<(usize, usize)> {
-    let b = text.as_bytes();
-    let is_id = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'/' && b.get(i + 1) == Some(&b'/') {
-            i = text[i..].find('\n').map(|k| i + k).unwrap_or(b.len());
-        } else if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
-            i = text[i + 2..]
-                .find("*/")
-                .map(|k| i + k + 4)
-                .unwrap_or(b.len());
-        } else if b[i] == b'"' {
-            i = text[i + 1..]
-                .find('"')
-                .map(|k| i + k + 2)
-                .unwrap_or(b.len());
-        } else if is_id(b[i]) {
-            let start = i;
-            while i < b.len() && is_id(b[i]) {
-                i += 1;
-            }
-            if &text[start..i] == word {
-                out.push((start, i));
-            }
-        } else {
-            i += 1;
         }
     }
     out

@@ -1,0 +1,289 @@
+//! Hot reload (`spinal sim --watch`, `spinal drive --watch`): a [`Reloadable`] circuit stands in
+//! for the running one; [`Watcher`] recompiles the file when it is saved and, if the port table
+//! is unchanged, hands the new instance over with a slot-to-slot map of the states whose paths
+//! still exist. The swap happens at the start of the next step — between two ticks, none
+//! skipped or doubled — and copies those states across without allocating; new states start at
+//! their initial values. An edit that does not compile, or that changes a port, leaves the old
+//! circuit running and says why.
+
+use std::cell::RefCell;
+use std::path::PathBuf;
+use std::rc::Rc;
+use std::time::SystemTime;
+
+use spinal_compiler::instance::{Backend, instantiate};
+use spinal_compiler::pipeline::{self, Options};
+use spinal_compiler::sources::Loader;
+use spinal_runtime::{Circuit, PortInfo, StepError};
+
+/// A replacement waiting for the next step: the instance and (new slot, old slot) pairs.
+type Pending = Option<(Box<dyn Circuit>, Vec<(usize, usize)>)>;
+
+/// What the running circuit and the watcher share.
+#[derive(Default)]
+struct Shared {
+    pending: Pending,
+    /// The instance replaced by the last swap, dropped by the watcher (not inside a step).
+    retired: Option<Box<dyn Circuit>>,
+    /// Swaps done (the watcher reports them).
+    swaps: u64,
+}
+
+/// The running circuit, replaceable between steps.
+pub struct Reloadable {
+    current: Box<dyn Circuit>,
+    shared: Rc<RefCell<Shared>>,
+}
+
+impl Circuit for Reloadable {
+    fn inputs(&self) -> &[PortInfo] {
+        self.current.inputs()
+    }
+    fn outputs(&self) -> &[PortInfo] {
+        self.current.outputs()
+    }
+    fn params(&self) -> &[PortInfo] {
+        self.current.params()
+    }
+    fn param_values(&self) -> &[f64] {
+        self.current.param_values()
+    }
+    fn set_param(&mut self, index: usize, value: f64) {
+        self.current.set_param(index, value)
+    }
+    fn reset(&mut self) {
+        self.current.reset()
+    }
+    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        let next = self.shared.borrow_mut().pending.take();
+        if let Some((mut new, map)) = next {
+            let old = self.current.state_values();
+            for &(n, o) in &map {
+                new.set_state_value(n, old[o]);
+            }
+            let old = std::mem::replace(&mut self.current, new);
+            let mut sh = self.shared.borrow_mut();
+            sh.retired = Some(old);
+            sh.swaps += 1;
+        }
+        self.current.step(inputs, outputs)
+    }
+    fn check_finite(&self) -> Result<(), StepError> {
+        self.current.check_finite()
+    }
+    fn state_names(&self) -> &[String] {
+        self.current.state_names()
+    }
+    fn state_values(&self) -> &[f64] {
+        self.current.state_values()
+    }
+    fn set_state_value(&mut self, slot: usize, value: f64) {
+        self.current.set_state_value(slot, value)
+    }
+}
+
+/// Same ports: names, kinds and every attribute (units, limits, modes, safe values).
+fn same_ports(a: &[PortInfo], b: &[PortInfo]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            x.name == y.name
+                && x.kind == y.kind
+                && format!("{:?}", x.meta) == format!("{:?}", y.meta)
+        })
+}
+
+/// Watches a circuit file and prepares replacements for a [`Reloadable`].
+pub struct Watcher {
+    path: PathBuf,
+    backend: Backend,
+    sets: Vec<(String, f64)>,
+    modified: Option<SystemTime>,
+    shared: Rc<RefCell<Shared>>,
+    /// The state names and parameter values of the instance running (or about to).
+    names: Vec<String>,
+    params: Vec<(String, f64)>,
+    inputs: Vec<PortInfo>,
+    outputs: Vec<PortInfo>,
+}
+
+fn mtime(p: &std::path::Path) -> Option<SystemTime> {
+    std::fs::metadata(p).and_then(|m| m.modified()).ok()
+}
+
+fn params_of(c: &dyn Circuit) -> Vec<(String, f64)> {
+    c.params()
+        .iter()
+        .map(|p| p.name.clone())
+        .zip(c.param_values().iter().copied())
+        .collect()
+}
+
+impl Watcher {
+    /// Wraps `circuit` (compiled from `path`; `sets` are the `--set` values, applied again to
+    /// every new instance) into a [`Reloadable`] and its watcher.
+    pub fn new(
+        path: PathBuf,
+        circuit: Box<dyn Circuit>,
+        backend: Backend,
+        sets: Vec<(String, f64)>,
+    ) -> (Reloadable, Watcher) {
+        let shared = Rc::new(RefCell::new(Shared::default()));
+        let w = Watcher {
+            modified: mtime(&path),
+            names: circuit.state_names().to_vec(),
+            params: params_of(circuit.as_ref()),
+            inputs: circuit.inputs().to_vec(),
+            outputs: circuit.outputs().to_vec(),
+            path,
+            backend,
+            sets,
+            shared: Rc::clone(&shared),
+        };
+        (
+            Reloadable {
+                current: circuit,
+                shared,
+            },
+            w,
+        )
+    }
+
+    /// Swaps done so far.
+    pub fn swaps(&self) -> u64 {
+        self.shared.borrow().swaps
+    }
+
+    /// If the file changed since the last look, recompiles it and, when the ports are the
+    /// same, queues the new instance for the next step. Returns what happened, if anything.
+    pub fn poll(&mut self, tick: u64, loader: &mut dyn Loader) -> Option<String> {
+        self.shared.borrow_mut().retired = None;
+        let now = mtime(&self.path);
+        if now == self.modified {
+            return None;
+        }
+        self.modified = now;
+        Some(self.reload(tick, loader))
+    }
+
+    /// From now on watches `path` instead, and reloads it at once (a scripted swap).
+    pub fn swap_to(&mut self, path: PathBuf, tick: u64, loader: &mut dyn Loader) -> String {
+        self.modified = mtime(&path);
+        self.path = path;
+        self.reload(tick, loader)
+    }
+
+    /// Recompiles now (whatever the file's time) and queues the result; the message says
+    /// what changed or why nothing did.
+    pub fn reload(&mut self, tick: u64, loader: &mut dyn Loader) -> String {
+        let shown = self.path.display();
+        let c = match pipeline::compile(&self.path, loader, &Options::default()) {
+            Ok(c) => c,
+            Err(f) => {
+                return format!(
+                    "tick {tick}: {shown} does not compile; the running circuit stays:\n{}",
+                    spinal_compiler::render::render_all(&f.diags, &f.sources)
+                );
+            }
+        };
+        let mut new = match instantiate(&c.sources, &c.checked, &[], self.backend) {
+            Ok(n) => n,
+            Err(e) => return format!("tick {tick}: {shown}: {e}; the running circuit stays"),
+        };
+        if !same_ports(new.inputs(), &self.inputs) || !same_ports(new.outputs(), &self.outputs) {
+            return format!(
+                "tick {tick}: {shown} changed its ports (names, kinds or attributes); a hot reload keeps the port table, so the running circuit stays (restart to take the new ports)"
+            );
+        }
+        for (name, v) in &self.sets {
+            if let Some(i) = new.params().iter().position(|p| &p.name == name) {
+                new.set_param(i, *v);
+            }
+        }
+        new.reset();
+        let new_names = new.state_names().to_vec();
+        let map: Vec<(usize, usize)> = new_names
+            .iter()
+            .enumerate()
+            .filter_map(|(n, name)| self.names.iter().position(|o| o == name).map(|o| (n, o)))
+            .collect();
+        let kept = map.len();
+        let fresh = new_names.iter().filter(|n| !self.names.contains(n)).count();
+        let gone = self.names.iter().filter(|o| !new_names.contains(o)).count();
+        let new_params = params_of(new.as_ref());
+        let mut changed = Vec::new();
+        for (name, v) in &new_params {
+            match self.params.iter().find(|(n, _)| n == name) {
+                Some((_, old)) if old.to_bits() != v.to_bits() => {
+                    changed.push(format!("{name} {old} -> {v}"))
+                }
+                None => changed.push(format!("{name} = {v} (new)")),
+                _ => {}
+            }
+        }
+        self.names = new_names;
+        self.params = new_params;
+        self.shared.borrow_mut().pending = Some((new, map));
+        let mut msg = format!(
+            "tick {tick}: reloaded {shown}: {kept} state slots kept, {fresh} new (at their initial values), {gone} gone"
+        );
+        if !changed.is_empty() {
+            msg.push_str(&format!("; parameters: {}", changed.join(", ")));
+        }
+        msg
+    }
+}
+
+/// `--swap-to FILE@T` values.
+pub fn parse_swaps(v: &[String]) -> Result<Vec<(PathBuf, u64)>, String> {
+    v.iter()
+        .map(|s| {
+            s.rsplit_once('@')
+                .and_then(|(f, t)| Some((PathBuf::from(f), t.parse::<u64>().ok()?)))
+                .ok_or_else(|| {
+                    format!("`--swap-to {s}`: write FILE@TICK, e.g. `--swap-to new.circuit@5000`")
+                })
+        })
+        .collect()
+}
+
+/// A run's hot reload: the watcher, the scripted swaps, and what happened (also printed to
+/// stderr as it happens).
+pub struct Session {
+    watcher: Watcher,
+    swaps: Vec<(PathBuf, u64)>,
+    watch: bool,
+    last_look: std::time::Instant,
+    pub log: Vec<String>,
+}
+
+impl Session {
+    pub fn new(watcher: Watcher, swaps: Vec<(PathBuf, u64)>, watch: bool) -> Session {
+        Session {
+            watcher,
+            swaps,
+            watch,
+            last_look: std::time::Instant::now(),
+            log: Vec::new(),
+        }
+    }
+
+    /// After tick `tick`: a scripted swap due at the next tick, or (with `--watch`, every 0.2 s
+    /// of wall time) a saved file, is queued for the next step.
+    pub fn after_tick(&mut self, tick: u64, loader: &mut dyn Loader) {
+        let next = tick + 1;
+        let mut msgs = Vec::new();
+        for (f, at) in &self.swaps {
+            if *at == next {
+                msgs.push(self.watcher.swap_to(f.clone(), next, loader));
+            }
+        }
+        if self.watch && self.last_look.elapsed().as_secs_f64() >= 0.2 {
+            self.last_look = std::time::Instant::now();
+            msgs.extend(self.watcher.poll(next, loader));
+        }
+        for m in msgs {
+            eprintln!("{m}");
+            self.log.push(m);
+        }
+    }
+}
