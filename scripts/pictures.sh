@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates docs/pictures/: a plot of every library circuit (run with its defaults) and a gait
-# diagram of every simulated robot. Usage: scripts/pictures.sh  (builds the release binary).
+# Regenerates docs/pictures/: a plot of every library circuit (run with its defaults), a gait
+# diagram of every simulated robot and the graph of every robot controller. Usage: scripts/pictures.sh  (builds the release binary).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p spinal-cli
@@ -20,6 +20,10 @@ for f in circuits/neurons/*.circuit circuits/modules/*.circuit circuits/bench/*.
     "$spinal" plot "$f" --steps "$(steps_of "$name")" -o "$out/$name.svg"
 done
 "$spinal" plot circuits/neurons/hopf.circuit --steps 4000 --xy x,y -o "$out/hopf_portrait.svg"
+for c in kimura_quadruped dacbot crab_hexapod amos; do
+    "$spinal" graph "circuits/robots/$c.circuit" -o "$out/${c}_graph.svg"
+done
+"$spinal" graph circuits/bench/quad4.circuit --expand -o "$out/quad4_graph_expanded.svg"
 rec=$(mktemp)
 trap 'rm -f "$rec"' EXIT
 sim() {

@@ -567,6 +567,13 @@ fn graph_draws_instances_ports_and_wiring() {
         "one box per node and the background"
     );
     std::fs::remove_file(&svg).ok();
+    // Expanded: the elements of a node array, and the ring's neighbour edges between them.
+    let (code, dot, err) = cli(&["graph", "circuits/bench/quad4.circuit", "--expand"]);
+    assert_eq!(code, 0, "{err}");
+    for leg in 0..4 {
+        assert!(dot.contains(&format!("label=\"legs[{leg}]\"")), "{dot}");
+    }
+    assert!(dot.matches(" -> ").count() >= 12, "{dot}");
     let bad = std::env::temp_dir().join(format!("spinal-graph-bad-{}.circuit", std::process::id()));
     std::fs::write(&bad, "circuit A { output o = nope }\n").unwrap();
     let (code, _, err) = cli(&["graph", bad.to_str().unwrap()]);

@@ -111,6 +111,13 @@ pub struct GraphArgs {
     /// Write here instead of stdout; `.svg` writes SVG, anything else DOT
     #[arg(short = 'o', long = "out")]
     pub out: Option<PathBuf>,
+    /// Every element of every node array as its own node (from the flattened circuit)
+    #[arg(long)]
+    pub expand: bool,
+    /// For an SVG: lay out with Graphviz's `dot` when it is installed (tidier for large
+    /// circuits); without it, spinal's own layout is used and a note says so
+    #[arg(long)]
+    pub dot: bool,
 }
 
 #[derive(clap::Args, Debug)]

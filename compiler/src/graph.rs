@@ -619,3 +619,124 @@ impl Graph {
         s
     }
 }
+
+/// The instance a flattened path belongs to: `legs[2].cx` -> `legs[2]`; a root-level name is
+/// its own node.
+fn owner(path: &str) -> String {
+    match path.rfind('.') {
+        Some(i) => path[..i].to_string(),
+        None => path.to_string(),
+    }
+}
+
+/// The expanded graph: every element of every node array its own node, from the flattened IR
+/// (`spinal graph --expand`); an edge wherever one instance reads another's states or values.
+pub fn expanded(checked: &crate::check::Checked) -> Graph {
+    use crate::ir::ExprKind as E;
+    let ir = checked.ir();
+    let mut g = Graph {
+        name: ir.name.clone(),
+        nodes: Vec::new(),
+        edges: Vec::new(),
+        clusters: Vec::new(),
+    };
+    let mut by_name: BTreeMap<String, usize> = BTreeMap::new();
+    let node =
+        |g: &mut Graph, by: &mut BTreeMap<String, usize>, name: String, kind: Kind| -> usize {
+            if let Some(&i) = by.get(&name) {
+                return i;
+            }
+            by.insert(name.clone(), g.nodes.len());
+            g.nodes.push(GNode {
+                label: name.clone(),
+                name,
+                kind,
+                cluster: None,
+            });
+            g.nodes.len() - 1
+        };
+    let kind_of = |p: &str| {
+        if p.contains('.') {
+            Kind::Instance
+        } else {
+            Kind::Value
+        }
+    };
+    for i in ir.inputs.values() {
+        node(&mut g, &mut by_name, i.name.clone(), Kind::Input);
+    }
+    // What an expression reads, not looking inside other values.
+    let reads = |root: crate::ir::ExprId| {
+        let mut out: Vec<String> = Vec::new();
+        let mut stack = vec![root];
+        while let Some(e) = stack.pop() {
+            let name = match ir.exprs[e].kind {
+                E::State(s) => Some(owner(&ir.states[s].path)),
+                E::Value(v) => Some(owner(&ir.values[v].path)),
+                E::Input(i) => Some(ir.inputs[i].name.clone()),
+                _ => None,
+            };
+            match name {
+                Some(n) => {
+                    if !out.contains(&n) {
+                        out.push(n);
+                    }
+                }
+                None => stack.extend(ir.operands(e)),
+            }
+        }
+        out
+    };
+    let link = |g: &mut Graph,
+                by: &mut BTreeMap<String, usize>,
+                to: String,
+                to_kind: Kind,
+                e: crate::ir::ExprId| {
+        let t = node(g, by, to, to_kind);
+        for src in reads(e) {
+            let k = if by.contains_key(&src) {
+                g.nodes[by[&src]].kind
+            } else {
+                kind_of(&src)
+            };
+            let f = node(g, by, src, k);
+            if f != t && !g.edges.iter().any(|x| x.from == f && x.to == t) {
+                g.edges.push(GEdge {
+                    from: f,
+                    to: t,
+                    label: String::new(),
+                });
+            }
+        }
+    };
+    for s in ir.states.values() {
+        if let Some(u) = &s.update {
+            link(
+                &mut g,
+                &mut by_name,
+                owner(&s.path),
+                kind_of(&s.path),
+                u.rhs,
+            );
+        }
+    }
+    // An output's own value is drawn as the output port.
+    let of_outputs: Vec<crate::ir::ValueId> = ir.outputs.values().map(|o| o.value).collect();
+    for (id, v) in ir.values.iter() {
+        if let (Some(e), false) = (v.expr, of_outputs.contains(&id)) {
+            link(&mut g, &mut by_name, owner(&v.path), kind_of(&v.path), e);
+        }
+    }
+    for o in ir.outputs.values() {
+        let name = format!("output {}", o.name);
+        match ir.values[o.value].expr {
+            Some(e) => link(&mut g, &mut by_name, name.clone(), Kind::Output, e),
+            None => {
+                node(&mut g, &mut by_name, name.clone(), Kind::Output);
+            }
+        }
+        let t = by_name[&name];
+        g.nodes[t].label = o.name.clone();
+    }
+    g
+}

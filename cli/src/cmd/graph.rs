@@ -18,11 +18,16 @@ pub fn graph_cmd(
         circuit: a.circuit.clone(),
     };
     // A circuit with errors is reported, not drawn.
-    if compile_or_report(&a.file, loader, &opts, stderr).is_none() {
+    let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
         return 1;
-    }
+    };
     let (sources, files, _) = pipeline::parse_all(&a.file, loader);
-    let g = match graph::build(&sources, &files, a.circuit.as_deref()) {
+    let built = if a.expand {
+        Ok(graph::expanded(&compiled.checked))
+    } else {
+        graph::build(&sources, &files, a.circuit.as_deref())
+    };
+    let g = match built {
         Ok(g) => g,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
@@ -33,7 +38,20 @@ pub fn graph_cmd(
         .out
         .as_ref()
         .is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")));
-    let text = if svg { g.to_svg() } else { g.to_dot() };
+    let text = match (svg, a.dot) {
+        (true, true) => match graphviz(&g.to_dot()) {
+            Some(t) => t,
+            None => {
+                let _ = writeln!(
+                    stderr,
+                    "note: Graphviz's `dot` is not installed; drawn with spinal's own layout"
+                );
+                g.to_svg()
+            }
+        },
+        (true, false) => g.to_svg(),
+        (false, _) => g.to_dot(),
+    };
     match &a.out {
         None => {
             let _ = write!(stdout, "{text}");
@@ -56,4 +74,21 @@ pub fn graph_cmd(
             }
         },
     }
+}
+
+/// `dot -Tsvg` on the DOT text, if Graphviz is installed and succeeds.
+fn graphviz(dot: &str) -> Option<String> {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new("dot")
+        .arg("-Tsvg")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    child.stdin.take()?.write_all(dot.as_bytes()).ok()?;
+    let out = child.wait_with_output().ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
 }
