@@ -194,3 +194,59 @@ fn hover_shows_a_states_equation() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The binary itself over stdio: `spinal lsp` started as an editor starts it, a broken file
+/// opened and fixed, then shut down (the binary cargo builds beside this test).
+#[test]
+fn the_binary_serves_over_stdio() {
+    use std::io::{Read, Write};
+    // This test's own executable is target/<profile>/deps/…; build the binary beside it (a
+    // no-op when it is up to date) so the test never runs a stale one.
+    let exe = std::env::current_exe().unwrap();
+    let profile_dir = exe.parent().and_then(|d| d.parent()).unwrap().to_path_buf();
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut build = std::process::Command::new(cargo);
+    build.args(["build", "-q", "-p", "spinal-cli", "--bin", "spinal"]);
+    if profile_dir.file_name().is_some_and(|n| n == "release") {
+        build.arg("--release");
+    }
+    let status = build.current_dir(crate::support::root()).status().unwrap();
+    assert!(status.success(), "building the spinal binary failed");
+    let bin = profile_dir.join("spinal");
+    assert!(bin.exists(), "no `spinal` binary at {}", bin.display());
+    let mut child = std::process::Command::new(&bin)
+        .arg("lsp")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let uri = "file:///nonexistent/dir/a.circuit";
+    let msgs = [
+        json!({"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": "circuit A {\n    output o = nope\n}\n"}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didChange", "params": {"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": "circuit A {\n    output o = 1\n}\n"}]}}),
+        json!({"jsonrpc": "2.0", "id": 2, "method": "shutdown"}),
+        json!({"jsonrpc": "2.0", "method": "exit"}),
+    ];
+    let mut stdin = child.stdin.take().unwrap();
+    for m in &msgs {
+        stdin.write_all(frame(m).as_bytes()).unwrap();
+    }
+    drop(stdin);
+    let mut out = Vec::new();
+    child.stdout.take().unwrap().read_to_end(&mut out).unwrap();
+    assert!(child.wait().unwrap().success());
+    let replies = unframe(&out);
+    let diags: Vec<&Value> = replies
+        .iter()
+        .filter(|m| m["method"] == "textDocument/publishDiagnostics")
+        .collect();
+    assert_eq!(diags.len(), 2, "{replies:?}");
+    assert_eq!(
+        diags[0]["params"]["diagnostics"][0]["code"], "E0201",
+        "{:?}",
+        diags[0]
+    );
+    assert_eq!(diags[1]["params"]["diagnostics"], json!([]));
+    assert!(replies.iter().any(|m| m["id"] == 2), "no reply to shutdown");
+}
