@@ -36,4 +36,11 @@ sim quadruped circuits/robots/kimura_quadruped.circuit robots/quadruped/robot.to
 sim dacbot circuits/robots/dacbot_reflex.circuit robots/dacbot/robot.toml --duration 5
 sim crab circuits/robots/crab_hexapod.circuit robots/crab/robot.toml --duration 8
 sim amos circuits/robots/amos.circuit robots/amos/robot.toml --duration 8 --set force_p=4
+# Hot reload while the quadruped walks: k_tsr halved at tick 10000 (docs/hot-reload.md).
+tuned=$(mktemp --suffix=.circuit)
+sed 's/param k_tsr = 0.9277/param k_tsr = 0.4638/' circuits/robots/kimura_quadruped.circuit > "$tuned"
+"$spinal" sim circuits/robots/kimura_quadruped.circuit --robot robots/quadruped/robot.toml --duration 20 \
+    --swap-to "$tuned@10000" --record "$rec" > /dev/null 2>&1
+rm -f "$tuned"
+"$spinal" plot "$rec" --columns 'torso_x;hip[0],hip[1];torque[0],torque[1]' -o "$out/hot_reload_quadruped.svg"
 echo "wrote $(ls "$out" | wc -l) pictures into $out"
