@@ -152,3 +152,16 @@ proptest::proptest! {
         proptest::prop_assert_eq!(spinal_grammar::format::format(&once).unwrap(), once.clone());
     }
 }
+
+/// Cases the parser's grammar makes delicate: an ODE coefficient must stay a primary, and a
+/// range starting with `1.` keeps the space before `..` (`1...2` reads as `1 .. .2`).
+#[test]
+fn delicate_spellings_survive() {
+    let src = "circuit B {\n    param k = 2\n    state x = 1\n    (k ^ 2) * d(x)/dt = -x\n    output o = x { range 0. .. 3 }\n}\n";
+    let before = spinal_grammar::parse(0, src).unwrap();
+    let once = spinal_grammar::format::format(src).unwrap();
+    let after = spinal_grammar::parse(0, &once).unwrap_or_else(|d| panic!("{d:?}\n{once}"));
+    assert_eq!(without_spans(&before), without_spans(&after), "{once}");
+    assert!(once.contains("(k ^ 2) * d(x)/dt"), "{once}");
+    assert_eq!(spinal_grammar::format::format(&once).unwrap(), once);
+}

@@ -161,17 +161,22 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Hover on a state shows its update equation; a request before any document is a null result.
+/// Hover on a state shows its update equation; a request before `initialize` is refused, one
+/// before the document is open is a null result; a cursor beside non-ASCII text is fine.
 #[test]
 fn hover_shows_a_states_equation() {
     let dir = std::env::temp_dir().join(format!("spinal-lsp-state-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let uri = format!("file://{}", dir.join("c.circuit").display());
-    let text = "circuit C {\n    /// a counter\n    state x = 0\n    x(t+1) = x + 1\n    output o = x\n}\n";
+    let text = "circuit C {\n    /// a counter\n    state x = 0 // µs 🙂\n    x(t+1) = x + 1\n    output o = x\n}\n";
     let msgs = [
+        json!({"jsonrpc": "2.0", "id": 0, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 2, "character": 10}}}),
+        json!({"jsonrpc": "2.0", "id": 9, "method": "initialize", "params": {"capabilities": {}}}),
         json!({"jsonrpc": "2.0", "id": 1, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 2, "character": 10}}}),
         json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": text}}}),
         json!({"jsonrpc": "2.0", "id": 2, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 4, "character": 15}}}),
+        json!({"jsonrpc": "2.0", "id": 3, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 2, "character": 20}}}),
+        json!({"jsonrpc": "2.0", "id": 4, "method": "textDocument/definition", "params": {"textDocument": {"uri": uri}, "position": {"line": 2, "character": 9999}}}),
         json!({"jsonrpc": "2.0", "method": "exit"}),
     ];
     let input: String = msgs.iter().map(frame).collect();
@@ -184,6 +189,7 @@ fn hover_shows_a_states_equation() {
     .unwrap();
     let replies = unframe(&out);
     let by_id = |id: i64| replies.iter().find(|m| m["id"] == id).unwrap();
+    assert_eq!(by_id(0)["error"]["code"], -32002, "{:?}", by_id(0));
     assert_eq!(by_id(1)["result"], Value::Null);
     let hover = by_id(2)["result"]["contents"]["value"].as_str().unwrap();
     assert!(
@@ -192,6 +198,8 @@ fn hover_shows_a_states_equation() {
             && hover.contains("a counter"),
         "{hover}"
     );
+    // Beside the non-ASCII comment: answered (no name there), no panic.
+    assert!(replies.iter().any(|m| m["id"] == 3) && replies.iter().any(|m| m["id"] == 4));
     std::fs::remove_dir_all(&dir).ok();
 }
 

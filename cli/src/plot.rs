@@ -29,6 +29,12 @@ impl Table {
         let mut lines = body.lines().filter(|l| !l.trim().is_empty());
         let header = lines.next().ok_or("the file has no header line")?;
         let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+        if names.iter().all(|n| n.parse::<f64>().is_ok()) {
+            return Err(
+                "the first line is numbers: it must name the columns (a header such as `t,x,y`)"
+                    .into(),
+            );
+        }
         let mut cols = vec![Vec::new(); names.len()];
         for (n, l) in lines.enumerate() {
             let fields: Vec<&str> = l.split(',').collect();
@@ -108,8 +114,12 @@ pub enum Picture {
 /// sharing a panel; at most 8 panels.
 pub fn default_panels(t: &Table) -> Vec<Vec<String>> {
     let mut groups: Vec<(String, Vec<String>)> = Vec::new();
-    for n in &t.names {
-        if ["t", "step"].contains(&n.as_str()) || n.starts_with("contact_") {
+    for (n, c) in t.names.iter().zip(&t.cols) {
+        // Time, contacts (the gait diagram's) and columns with no number (text) are not drawn.
+        if ["t", "step"].contains(&n.as_str())
+            || n.starts_with("contact_")
+            || c.iter().all(|v| v.is_nan())
+        {
             continue;
         }
         let base = n.split('[').next().unwrap_or(n).to_string();

@@ -233,15 +233,26 @@ impl Watcher {
     }
 }
 
-/// `--swap-to FILE@T` values.
+/// `--swap-to FILE@T` values: the file must exist and T be at least 1 (a swap happens between
+/// two ticks).
 pub fn parse_swaps(v: &[String]) -> Result<Vec<(PathBuf, u64)>, String> {
     v.iter()
         .map(|s| {
-            s.rsplit_once('@')
+            let (f, t) = s
+                .rsplit_once('@')
                 .and_then(|(f, t)| Some((PathBuf::from(f), t.parse::<u64>().ok()?)))
                 .ok_or_else(|| {
                     format!("`--swap-to {s}`: write FILE@TICK, e.g. `--swap-to new.circuit@5000`")
-                })
+                })?;
+            if t == 0 {
+                return Err(format!(
+                    "`--swap-to {s}`: a swap happens between two ticks, so at tick 1 or later"
+                ));
+            }
+            if !f.is_file() {
+                return Err(format!("`--swap-to {s}`: no file {}", f.display()));
+            }
+            Ok((f, t))
         })
         .collect()
 }
@@ -257,6 +268,20 @@ pub struct Session {
 }
 
 impl Session {
+    /// Scripted swaps the run ended before, as messages.
+    pub fn not_reached(&self, ticks: u64) -> Vec<String> {
+        self.swaps
+            .iter()
+            .filter(|(_, at)| *at >= ticks)
+            .map(|(f, at)| {
+                format!(
+                    "--swap-to {}@{at}: not reached (the run ended after {ticks} ticks)",
+                    f.display()
+                )
+            })
+            .collect()
+    }
+
     pub fn new(watcher: Watcher, swaps: Vec<(PathBuf, u64)>, watch: bool) -> Session {
         Session {
             watcher,

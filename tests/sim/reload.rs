@@ -109,6 +109,38 @@ fn a_swap_needs_file_at_tick() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("FILE@TICK"), "{err}");
+    let circuit = root().join(CIRCUIT).display().to_string();
+    let at0 = format!("{circuit}@0");
+    let (code, _, err) =
+        crate::support::cli(&["sim", CIRCUIT, "--robot", robot.as_str(), "--swap-to", &at0]);
+    assert_eq!(code, 2);
+    assert!(err.contains("tick 1 or later"), "{err}");
+    let (code, _, err) = crate::support::cli(&[
+        "sim",
+        CIRCUIT,
+        "--robot",
+        robot.as_str(),
+        "--swap-to",
+        "nope.circuit@5",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no file nope.circuit"), "{err}");
+    let late = format!("{circuit}@999999");
+    let (code, out, err) = crate::support::cli(&[
+        "sim",
+        CIRCUIT,
+        "--robot",
+        robot.as_str(),
+        "--duration",
+        "1",
+        "--swap-to",
+        &late,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("not reached (the run ended after 1000 ticks)"),
+        "{out}"
+    );
 }
 
 /// The same on the mock robot (`spinal drive --lockstep --swap-to`): a swap to the same circuit

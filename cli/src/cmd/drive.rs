@@ -96,6 +96,11 @@ pub fn drive_cmd(
     for m in session.iter().flat_map(|s| &s.log) {
         let _ = writeln!(stdout, "reload       {}", m.lines().next().unwrap_or(""));
     }
+    if let (Some(s), Ok(r)) = (session.as_ref(), result.as_ref()) {
+        for m in s.not_reached(r.ticks) {
+            let _ = writeln!(stdout, "reload       {m}");
+        }
+    }
     match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");

@@ -618,6 +618,7 @@ pub fn serve(
         }
     }
     let mut input = R(input);
+    let mut initialized = false;
     let mut s = Server {
         docs: HashMap::new(),
         std_root,
@@ -626,6 +627,18 @@ pub fn serve(
     while let Some(msg) = Message::read(&mut input).map_err(io)? {
         match msg {
             Message::Request(req) => {
+                let is_init = req.method == lsp_types::request::Initialize::METHOD;
+                if !initialized && !is_init {
+                    let r = Response::new_err(
+                        req.id.clone(),
+                        lsp_server::ErrorCode::ServerNotInitialized as i32,
+                        "the first request must be `initialize`".into(),
+                    );
+                    write_msg(output, Message::Response(r)).map_err(io)?;
+                    output.flush().map_err(io)?;
+                    continue;
+                }
+                initialized |= is_init;
                 let result = match req.method.as_str() {
                     lsp_types::request::Initialize::METHOD => json!({
                         "capabilities": {

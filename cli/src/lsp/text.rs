@@ -74,9 +74,12 @@ pub(super) fn offset_of(text: &str, line: u64, character: u64) -> usize {
 pub(super) fn word_at(text: &str, offset: usize) -> Option<String> {
     let is_id = |c: char| c.is_ascii_alphanumeric() || c == '_';
     let offset = text.floor_char_boundary(offset.min(text.len()));
+    // The byte after the last non-identifier character (which may be several bytes long).
     let start = text[..offset]
-        .rfind(|c: char| !is_id(c))
-        .map(|i| i + 1)
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !is_id(c))
+        .map(|(i, c)| i + c.len_utf8())
         .unwrap_or(0);
     let end = text[offset..]
         .find(|c: char| !is_id(c))

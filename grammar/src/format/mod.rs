@@ -237,9 +237,12 @@ impl Printer<'_> {
     }
 
     fn range(&self, r: &ast::Range) -> Doc {
+        // `1. ..2` keeps its space: `1...2` would read as `1 .. .2`.
+        let start_ends_in_dot = matches!(r.start.kind, ExprKind::Number(_))
+            && self.slice(r.start.span).trim_end().ends_with('.');
         cat(vec![
             self.expr(&r.start, 6),
-            text(".."),
+            text(if start_ends_in_dot { " .." } else { ".." }),
             self.expr(&r.end, 6),
         ])
     }
@@ -433,7 +436,8 @@ impl Printer<'_> {
             StmtKind::Ode { coef, target, rhs } => {
                 let mut head = Vec::new();
                 if let Some(c) = coef {
-                    head.extend([self.expr(c, 9), text(" * ")]);
+                    // The grammar takes a primary there (`ode_coef = { primary }`).
+                    head.extend([self.expr(c, 10), text(" * ")]);
                 }
                 head.extend([text("d("), self.path(target), text(")/dt")]);
                 self.assigned(cat(head), self.expr(rhs, 0))
@@ -757,7 +761,7 @@ pub fn format(src: &str) -> Result<String, Diagnostic> {
         items.push(Item { start, end, doc });
     }
     items.sort_by_key(|it| it.start);
-    // Top-level items are separated by one blank line, except consecutive imports.
+    // Top-level items keep the blank lines the source had between them (at most one).
     let seq = p.sequence(items, 0, src.len());
     let mut out = render(&cat(seq), 0);
     out = out
