@@ -10,18 +10,19 @@ use crate::support::cli;
 const CIRCUIT: &str = "circuits/robots/kimura_quadruped.circuit";
 const ROBOT: &str = "robots/quadruped/robot.toml";
 
-/// `spinal sim` on the quadruped for 20 s with extra flags; the report's JSON line.
-fn sim(extra: &[&str]) -> serde_json::Value {
-    let robot = crate::support::root().join(ROBOT).display().to_string();
-    let mut args = vec!["sim", CIRCUIT, "--robot", robot.as_str(), "--json"];
+/// `extra`, with 20 s unless it says how long.
+fn twenty_seconds<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = Vec::new();
     if !extra.contains(&"--duration") {
         args.extend(["--duration", "20"]);
     }
     args.extend_from_slice(extra);
-    let (code, out, err) = cli(&args);
-    assert_eq!(code, 0, "spinal sim {extra:?} failed:\n{out}\n{err}");
-    let last = out.lines().last().expect("a report");
-    serde_json::from_str(last).unwrap_or_else(|e| panic!("not JSON ({e}): {last}"))
+    args
+}
+
+/// `spinal sim` on the quadruped for 20 s with extra flags; the report's JSON line.
+fn sim(extra: &[&str]) -> serde_json::Value {
+    super::sim_run(CIRCUIT, ROBOT, &twenty_seconds(extra), false).0
 }
 
 fn num(v: &serde_json::Value, key: &str) -> f64 {
@@ -42,16 +43,9 @@ fn phase_gap(a: f64, b: f64) -> f64 {
 
 /// A record file as named columns.
 fn record(extra: &[&str]) -> BTreeMap<String, Vec<f64>> {
-    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = std::env::temp_dir().join(format!("spinal-quad-{}-{n}.csv", std::process::id()));
-    let p = path.display().to_string();
-    let mut args = vec!["--record", p.as_str()];
-    args.extend_from_slice(extra);
-    let _ = sim(&args);
-    let text = std::fs::read_to_string(&path).unwrap();
-    let _ = std::fs::remove_file(&path);
-    super::columns(&text)
+    super::sim_run(CIRCUIT, ROBOT, &twenty_seconds(extra), true)
+        .1
+        .expect("a record")
 }
 
 /// Flat ground, every reflex on: a trot at ≥ 0.3 m/s (S0-2: ≈ 0.6 m/s at a 0.8 s period;

@@ -42,6 +42,32 @@ impl Loader for Overlay<'_> {
     }
 }
 
+/// The statements (loops and phases flattened) of the root file's circuits and tests that
+/// contain byte `off`: what is in scope at the cursor.
+fn stmts_around(files: &[spinal_compiler::lower::ParsedFile], off: usize) -> Vec<&ast::Stmt> {
+    let Some(root) = files.first() else {
+        return Vec::new();
+    };
+    let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
+    let bodies = root
+        .ast
+        .circuits
+        .iter()
+        .filter(|c| within(c.span))
+        .map(|c| &c.body);
+    let tests = root
+        .ast
+        .tests
+        .iter()
+        .filter(|t| within(t.span))
+        .map(|t| &t.body);
+    let mut out = Vec::new();
+    for body in bodies.chain(tests) {
+        collect_stmts(body, &mut out);
+    }
+    out
+}
+
 /// The `d(x)/dt = ...` and `x(t+1) = ...` statements of state `name` in the circuit around `off`.
 fn state_equations(
     sources: &SourceMap,
@@ -49,23 +75,17 @@ fn state_equations(
     off: usize,
     name: &str,
 ) -> Vec<String> {
-    let Some(root) = files.first() else {
-        return Vec::new();
-    };
-    let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
-    let mut out = Vec::new();
-    for c in root.ast.circuits.iter().filter(|c| within(c.span)) {
-        let mut stmts = Vec::new();
-        collect_stmts(&c.body, &mut stmts);
-        for s in stmts {
-            if let StmtKind::Ode { target, .. } | StmtKind::Next { target, .. } = &s.kind
-                && target.segments[0].name.name == name
+    stmts_around(files, off)
+        .into_iter()
+        .filter_map(|s| match &s.kind {
+            StmtKind::Ode { target, .. } | StmtKind::Next { target, .. }
+                if target.segments[0].name.name == name =>
             {
-                out.push(first_line(sources, s.span));
+                Some(first_line(sources, s.span))
             }
-        }
-    }
-    out
+            _ => None,
+        })
+        .collect()
 }
 
 /// A declaration: where, what kind, its docs and a one-line summary.
@@ -121,35 +141,17 @@ fn find_decl(
     name: &str,
 ) -> Option<Decl> {
     let root = files.first()?;
-    let within = |sp: Span| (sp.start as usize) <= offset && offset <= sp.end as usize;
-    let bodies = root
-        .ast
-        .circuits
-        .iter()
-        .filter(|c| within(c.span))
-        .map(|c| &c.body)
-        .chain(
-            root.ast
-                .tests
-                .iter()
-                .filter(|t| within(t.span))
-                .map(|t| &t.body),
-        );
-    for body in bodies {
-        let mut stmts = Vec::new();
-        collect_stmts(body, &mut stmts);
-        for s in stmts {
-            if let Some((id, kind)) = stmt_name(s)
-                && id.name == name
-            {
-                return Some(Decl {
-                    source: root.id,
-                    span: id.span,
-                    kind,
-                    docs: s.docs.clone(),
-                    summary: first_line(sources, s.span),
-                });
-            }
+    for s in stmts_around(files, offset) {
+        if let Some((id, kind)) = stmt_name(s)
+            && id.name == name
+        {
+            return Some(Decl {
+                source: root.id,
+                span: id.span,
+                kind,
+                docs: s.docs.clone(),
+                summary: first_line(sources, s.span),
+            });
         }
     }
     for f in files {
@@ -363,33 +365,11 @@ impl Server {
                     .collect(),
             );
         }
-        let mut items = Vec::new();
-        if let Some(root) = files.first() {
-            let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
-            for body in root
-                .ast
-                .circuits
-                .iter()
-                .filter(|c| within(c.span))
-                .map(|c| &c.body)
-                .chain(
-                    root.ast
-                        .tests
-                        .iter()
-                        .filter(|t| within(t.span))
-                        .map(|t| &t.body),
-                )
-            {
-                let mut stmts = Vec::new();
-                collect_stmts(body, &mut stmts);
-                items.extend(
-                    stmts
-                        .iter()
-                        .filter_map(|s| stmt_name(s))
-                        .map(|(id, k)| item(id.name.clone(), 6, k)),
-                );
-            }
-        }
+        let mut items: Vec<Value> = stmts_around(&files, off)
+            .into_iter()
+            .filter_map(stmt_name)
+            .map(|(id, k)| item(id.name.clone(), 6, k))
+            .collect();
         for f in &files {
             items.extend(
                 f.ast
@@ -444,37 +424,15 @@ impl Server {
         off: usize,
         node: &str,
     ) -> Vec<(String, &'static str)> {
-        let Some(root) = files.first() else {
-            return Vec::new();
-        };
-        let within = |sp: Span| (sp.start as usize) <= off && off <= sp.end as usize;
-        let mut circuit = None;
-        for body in root
-            .ast
-            .circuits
-            .iter()
-            .filter(|c| within(c.span))
-            .map(|c| &c.body)
-            .chain(
-                root.ast
-                    .tests
-                    .iter()
-                    .filter(|t| within(t.span))
-                    .map(|t| &t.body),
-            )
-        {
-            let mut stmts = Vec::new();
-            collect_stmts(body, &mut stmts);
-            for s in stmts {
-                if let StmtKind::Node {
-                    name, circuit: c, ..
-                } = &s.kind
-                    && name.name == node
-                {
-                    circuit = Some(c.name.clone());
+        let circuit = stmts_around(files, off)
+            .into_iter()
+            .rev()
+            .find_map(|s| match &s.kind {
+                StmtKind::Node { name, circuit, .. } if name.name == node => {
+                    Some(circuit.name.clone())
                 }
-            }
-        }
+                _ => None,
+            });
         let Some(circuit) = circuit else {
             return Vec::new();
         };

@@ -263,6 +263,28 @@ impl Printer<'_> {
         cat(v)
     }
 
+    /// `input|output|state|let name[index]: ty = value { meta }`.
+    fn port_like(
+        &self,
+        keyword: &str,
+        name: &ast::Ident,
+        index: &Option<ast::IndexDim>,
+        ty: &Option<ast::Ty>,
+        value: Option<&ast::Expr>,
+        meta: &[ast::MetaItem],
+    ) -> Doc {
+        let head = cat(vec![
+            text(format!("{keyword} {}", name.name)),
+            self.index(index),
+            text(Self::ty(ty)),
+        ]);
+        let decl = match value {
+            Some(e) => self.assigned(head, self.expr(e, 0)),
+            None => head,
+        };
+        cat(vec![decl, self.meta(meta)])
+    }
+
     /// `name = value`: a long value breaks inside itself, never right after the `=`.
     fn assigned(&self, head: Doc, value: Doc) -> Doc {
         cat(vec![head, text(" = "), value])
@@ -297,64 +319,27 @@ impl Printer<'_> {
                 ty,
                 default,
                 meta,
-            } => {
-                let head = cat(vec![
-                    text(format!("input {}", n(name))),
-                    self.index(index),
-                    text(Self::ty(ty)),
-                ]);
-                let d = match default {
-                    Some(e) => self.assigned(head, self.expr(e, 0)),
-                    None => head,
-                };
-                cat(vec![d, self.meta(meta)])
-            }
+            } => self.port_like("input", name, index, ty, default.as_ref(), meta),
             StmtKind::Output {
                 name,
                 index,
                 value,
                 meta,
-            } => {
-                let head = cat(vec![text(format!("output {}", n(name))), self.index(index)]);
-                cat(vec![
-                    self.assigned(head, self.expr(value, 0)),
-                    self.meta(meta),
-                ])
-            }
+            } => self.port_like("output", name, index, &None, Some(value), meta),
             StmtKind::State {
                 name,
                 index,
                 ty,
                 init,
                 meta,
-            } => {
-                let head = cat(vec![
-                    text(format!("state {}", n(name))),
-                    self.index(index),
-                    text(Self::ty(ty)),
-                ]);
-                cat(vec![
-                    self.assigned(head, self.expr(init, 0)),
-                    self.meta(meta),
-                ])
-            }
+            } => self.port_like("state", name, index, ty, Some(init), meta),
             StmtKind::Let {
                 name,
                 index,
                 ty,
                 value,
                 meta,
-            } => {
-                let head = cat(vec![
-                    text(format!("let {}", n(name))),
-                    self.index(index),
-                    text(Self::ty(ty)),
-                ]);
-                cat(vec![
-                    self.assigned(head, self.expr(value, 0)),
-                    self.meta(meta),
-                ])
-            }
+            } => self.port_like("let", name, index, ty, Some(value), meta),
             StmtKind::Node {
                 name,
                 index,
