@@ -9,6 +9,7 @@ mod claims;
 mod cli;
 mod diagnostics;
 mod editor;
+mod export;
 mod fit;
 mod format;
 mod fuzz_regressions;

@@ -53,6 +53,14 @@ pub enum Command {
     /// values and the wiring between them, as Graphviz DOT (stdout) or SVG (`-o FILE.svg`,
     /// laid out by spinal itself; no Graphviz needed).
     Graph(GraphArgs),
+    /// Compile a circuit ahead of time for a robot computer: an object file (`NAME.o`), its C
+    /// header (`NAME.h`: state and parameter structs, init/prepare/step, the port table, the
+    /// schema hash, parameter defaults) and `spinal_math.c`; link them into a C or C++ program.
+    Build(BuildArgs),
+    /// Package a circuit as an FMI 3.0 co-simulation unit (FMU) for Modelica, Simulink, Dymola or
+    /// fmpy: model description, an x86-64 Linux binary (linked with the system's `cc`) and the
+    /// circuit's source. The communication step is a multiple of the circuit's `dt`.
+    ExportFmu(ExportFmuArgs),
     /// Plot a trace: time series (one panel per output or output array), a phase portrait
     /// (`--xy a,b`) or a gait diagram of a sim record (`--gait`), as SVG or PNG. SOURCE is the
     /// CSV of `spinal run` or `spinal sim --record`, a `spinal test` snapshot, or a .circuit
@@ -118,6 +126,50 @@ pub struct GraphArgs {
     /// circuits); without it, spinal's own layout is used and a note says so
     #[arg(long)]
     pub dot: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct BuildArgs {
+    /// The .circuit file
+    pub file: PathBuf,
+    /// Which circuit of the file (default: the last one)
+    #[arg(long)]
+    pub circuit: Option<String>,
+    /// The machine the artefact runs on
+    #[arg(long, value_enum, default_value = "x86_64")]
+    pub target: TargetArg,
+    /// Write the files into this folder (created if missing)
+    #[arg(short = 'o', long = "out", default_value = ".")]
+    pub out: PathBuf,
+    /// Symbol prefix and file stem (a C identifier; default: the circuit's name in lower case)
+    #[arg(long)]
+    pub name: Option<String>,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TargetArg {
+    #[value(name = "x86_64", alias = "x86-64")]
+    X86_64,
+    #[value(name = "aarch64", alias = "arm64")]
+    Aarch64,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ExportFmuArgs {
+    /// The .circuit file
+    pub file: PathBuf,
+    /// Which circuit of the file (default: the last one)
+    #[arg(long)]
+    pub circuit: Option<String>,
+    /// The FMU to write (default: NAME.fmu in the current folder)
+    #[arg(short = 'o', long = "out")]
+    pub out: Option<PathBuf>,
+    /// Model identifier (a C identifier; default: the circuit's name in lower case)
+    #[arg(long)]
+    pub name: Option<String>,
+    /// The C compiler that links the FMU's shared library (default: `$CC`, else `cc`)
+    #[arg(long)]
+    pub cc: Option<String>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -65,6 +65,8 @@ pub fn run_with(
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
         Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),
+        Command::Build(a) => cmd::build::build_cmd(a, loader, stdout, stderr),
+        Command::ExportFmu(a) => cmd::fmu::export_fmu_cmd(a, loader, stdout, stderr),
         Command::Plot(a) => cmd::plot::plot_cmd(a, loader, stdout, stderr),
         Command::Fmt(a) => cmd::fmt::fmt_cmd(a, stdout, stderr),
         Command::Lsp => {

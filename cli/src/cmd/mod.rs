@@ -2,10 +2,12 @@
 //! and returns the exit code.
 
 pub mod bench;
+pub mod build;
 pub mod check;
 pub mod drive;
 pub mod fake_robot;
 pub mod fit;
+pub mod fmu;
 pub mod fmt;
 pub mod graph;
 pub mod plot;

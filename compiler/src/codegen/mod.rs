@@ -9,8 +9,10 @@
 
 mod emit;
 mod hoist;
+mod init;
 mod loops;
 mod math;
+pub mod object;
 mod reroll;
 mod step;
 
@@ -160,10 +162,75 @@ pub fn compile(
         jb.symbol(*name, math::math_address(name));
     }
     let mut module = JITModule::new(jb);
+    let d = define(&mut module, checked, layout, opts, &EntryPoints::Jit)?;
+    let t2 = Instant::now();
+    module
+        .finalize_definitions()
+        .map_err(|e| CodegenError(e.to_string()))?;
+    let mut times = d.times;
+    times.cranelift_s += t2.elapsed().as_secs_f64();
+    let prepare_ptr = module.get_finalized_function(d.prepare);
+    let step_ptr = module.get_finalized_function(d.step);
+    // SAFETY: both pointers are finalized functions of `module` with exactly these signatures
+    // (`prepare_signature`, `step_signature`, the platform's default C calling convention).
+    let (prepare, step) = unsafe {
+        (
+            std::mem::transmute::<*const u8, PrepareFn>(prepare_ptr),
+            std::mem::transmute::<*const u8, StepFn>(step_ptr),
+        )
+    };
+    Ok(JitCode {
+        module: Some(module),
+        step,
+        prepare,
+        n_hoisted: d.n_hoisted,
+        n_scratch: d.n_scratch,
+        fingerprint: LayoutFingerprint::of(checked, layout, d.n_hoisted, d.n_scratch),
+        loops: d.loops,
+        clif: d.clif,
+        asm: d.asm,
+        times,
+    })
+}
+
+/// Which entry points [`define`] emits, under which names.
+pub(crate) enum EntryPoints {
+    /// `spinal_prepare(params)` (hoisted values only) and `spinal_step`, local to a JIT module;
+    /// parameter defaults and initial states are computed by the host (`params::compute`).
+    Jit,
+    /// `{prefix}_prepare(params)` (parameter defaults for the entries not pinned, then the
+    /// hoisted values), `{prefix}_step`, `{prefix}_init(state, params)` and
+    /// `{prefix}_outputs(state, inputs, outputs, params)` (the outputs of the current state),
+    /// exported from an object file that runs without a Spinal process beside it.
+    Aot { prefix: String },
+}
+
+/// The entry points [`define`] put into a module, and what they were built with.
+pub(crate) struct Defined {
+    pub prepare: FuncId,
+    pub step: FuncId,
+    pub n_hoisted: usize,
+    pub n_scratch: usize,
+    pub loops: Vec<(String, u32)>,
+    pub clif: String,
+    pub asm: String,
+    pub times: CodegenTimes,
+}
+
+/// Emits a circuit's entry points into `module`, a JIT or an object module: the one lowering
+/// from checked IR to Cranelift IR that both back ends share.
+pub(crate) fn define<M: Module>(
+    module: &mut M,
+    checked: &Checked,
+    layout: &Layout,
+    opts: &JitOptions,
+    entries: &EntryPoints,
+) -> Result<Defined, CodegenError> {
     let ptr = module.target_config().pointer_type();
     let cc = module.target_config().default_call_conv;
+    let used = math::used_math(checked.ir());
     let mut math_ids: Vec<(&'static str, FuncId)> = Vec::new();
-    for (name, arity) in MATH_IMPORTS {
+    for (name, arity) in MATH_IMPORTS.iter().filter(|(n, _)| used.contains(n)) {
         let mut sig = ir::Signature::new(cc);
         for _ in 0..*arity {
             sig.params.push(ir::AbiParam::new(ir::types::F64));
@@ -182,26 +249,33 @@ pub fn compile(
     let hoisted = Hoisted::plan(checked, layout, &groups);
     let n_scratch = reroll::scratch_len(&groups) as usize;
     let ir = checked.ir();
+    let n_state_total = layout.n_state + n_scratch;
+    let pinned_offset = 8 * (ir.params.len() + hoisted.n as usize);
     let value_names: HashMap<crate::ir::ExprId, String> = ir
         .values
         .values()
         .filter_map(|v| v.expr.map(|e| (ir.resolve(e), v.path.clone())))
         .collect();
+    let (prefix, linkage, which_all): (&str, Linkage, &[&str]) = match entries {
+        EntryPoints::Jit => ("spinal", Linkage::Local, &["prepare", "step"]),
+        EntryPoints::Aot { prefix } => (prefix, Linkage::Export, &["prepare", "step", "init", "outputs"]),
+    };
+    let aot = matches!(entries, EntryPoints::Aot { .. });
     let mut fctx = FunctionBuilderContext::new();
     let mut ctx = module.make_context();
     let mut times = CodegenTimes::default();
     let mut clif = String::new();
     let mut asm = String::new();
     let mut ids = Vec::new();
-    for which in ["prepare", "step"] {
+    for &which in which_all {
         let t0 = Instant::now();
-        let sig = if which == "step" {
-            step::step_signature(ptr, cc)
-        } else {
-            step::prepare_signature(ptr, cc)
+        let sig = match which {
+            "step" | "outputs" => step::step_signature(ptr, cc),
+            "init" => init::init_signature(ptr, cc),
+            _ => step::prepare_signature(ptr, cc),
         };
         let id = module
-            .declare_function(&format!("spinal_{which}"), Linkage::Local, &sig)
+            .declare_function(&format!("{prefix}_{which}"), linkage, &sig)
             .map_err(|e| CodegenError(e.to_string()))?;
         ctx.func.signature = sig;
         ctx.func.name = UserFuncName::user(0, id.as_u32());
@@ -213,19 +287,20 @@ pub fn compile(
             b.switch_to_block(block);
             b.seal_block(block);
             let params: Vec<ir::Value> = b.block_params(block).to_vec();
-            let used = math::used_math(ir);
             let mut refs = HashMap::new();
             for (name, id) in &math_ids {
-                if used.contains(name) {
-                    refs.insert(*name, module.declare_func_in_func(*id, b.func));
-                }
+                refs.insert(*name, module.declare_func_in_func(*id, b.func));
             }
             let math = MathRefs { refs };
-            let (mem, mem_ro) = step::mem_flags();
-            let (state, inputs, outputs, pbuf) = if which == "step" {
-                (params[0], params[1], params[2], params[3])
-            } else {
-                (params[0], params[0], params[0], params[0])
+            let (mem, mut mem_ro) = step::mem_flags();
+            if aot && which == "prepare" {
+                // The AOT `prepare` writes parameters before it reads them again.
+                mem_ro = mem;
+            }
+            let (state, inputs, outputs, pbuf) = match which {
+                "step" | "outputs" => (params[0], params[1], params[2], params[3]),
+                "init" => (params[0], params[1], params[1], params[1]),
+                _ => (params[0], params[0], params[0], params[0]),
             };
             let zero = b.ins().f64const(0.0);
             let mut em = Emitter {
@@ -251,10 +326,16 @@ pub fn compile(
                 held: HashMap::new(),
                 held_ids: Vec::new(),
             };
-            if which == "step" {
-                step::emit_step(&mut em, &groups, layout.n_state as u32);
-            } else {
-                step::emit_prepare(&mut em, &groups);
+            match which {
+                "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),
+                "init" => init::emit_init(&mut em, n_state_total as i64),
+                "outputs" => step::emit_outputs_only(&mut em),
+                _ => {
+                    if aot {
+                        init::emit_defaults(&mut em, &checked.param_order, pinned_offset as i32);
+                    }
+                    step::emit_prepare(&mut em, &groups);
+                }
             }
             b.ins().return_(&[]);
             b.finalize(module.target_config());
@@ -268,34 +349,17 @@ pub fn compile(
             .define_function(id, &mut ctx)
             .map_err(|e| CodegenError(format!("{e:?}")))?;
         if let Some(v) = ctx.compiled_code().and_then(|c| c.vcode.as_ref()) {
-            asm.push_str(&format!("; spinal_{which}\n{v}\n"));
+            asm.push_str(&format!("; {prefix}_{which}\n{v}\n"));
         }
         module.clear_context(&mut ctx);
         times.cranelift_s += t1.elapsed().as_secs_f64();
         ids.push(id);
     }
-    let t2 = Instant::now();
-    module
-        .finalize_definitions()
-        .map_err(|e| CodegenError(e.to_string()))?;
-    times.cranelift_s += t2.elapsed().as_secs_f64();
-    let prepare_ptr = module.get_finalized_function(ids[0]);
-    let step_ptr = module.get_finalized_function(ids[1]);
-    // SAFETY: both pointers are finalized functions of `module` with exactly these signatures
-    // (`prepare_signature`, `step_signature`, the platform's default C calling convention).
-    let (prepare, step) = unsafe {
-        (
-            std::mem::transmute::<*const u8, PrepareFn>(prepare_ptr),
-            std::mem::transmute::<*const u8, StepFn>(step_ptr),
-        )
-    };
-    Ok(JitCode {
-        module: Some(module),
-        step,
-        prepare,
+    Ok(Defined {
+        prepare: ids[0],
+        step: ids[1],
         n_hoisted: hoisted.n as usize,
         n_scratch,
-        fingerprint: LayoutFingerprint::of(checked, layout, hoisted.n as usize, n_scratch),
         loops: groups
             .iter()
             .map(|g| (g.array.path.clone(), g.array.n))

@@ -115,7 +115,6 @@ pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>, groups: &[LoopGroup]) {
 /// scratch region that starts at state slot `scratch_base`.
 pub(super) fn emit_step(em: &mut Emitter<'_, '_>, groups: &[LoopGroup], scratch_base: u32) {
     let ir = em.ir;
-    let layout = em.layout;
     let params = em.params;
     let dt = em.load(params, 0, true);
     let tick = em.load_cached(Buf::State, TICK_SLOT as u32);
@@ -190,6 +189,25 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>, groups: &[LoopGroup], scratch_
     em.clear();
     em.overrides.clear();
     em.time = em.b.ins().fmul(tick1, dt);
+    emit_outputs(em);
+}
+
+/// Body of the AOT `outputs(state, inputs, outputs, params)`: the outputs and probes of the
+/// current state, exactly as the end of `step` computes them (an artefact's outputs before
+/// its first step).
+pub(super) fn emit_outputs_only(em: &mut Emitter<'_, '_>) {
+    let params = em.params;
+    let dt = em.load(params, 0, true);
+    let tick = em.load_cached(Buf::State, TICK_SLOT as u32);
+    em.time = em.b.ins().fmul(tick, dt);
+    emit_outputs(em);
+}
+
+/// Stores every output port, then every probe, from the current evaluation context.
+fn emit_outputs(em: &mut Emitter<'_, '_>) {
+    let ir = em.ir;
+    let layout = em.layout;
+    let params = em.params;
     let outputs_ptr = em.outputs;
     for (k, o) in ir.outputs.values().enumerate() {
         let e = ir.values[o.value].expr;

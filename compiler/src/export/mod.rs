@@ -1,0 +1,79 @@
+//! Artefacts for running a circuit without Spinal: an ahead-of-time object with its C header
+//! (`spinal build`), and the text of an FMI 3.0 co-simulation unit (`spinal export-fmu`).
+//!
+//! Everything here is bytes and text; writing files, calling the C compiler and zipping live
+//! in the CLI. The object comes from [`crate::codegen::object`], the one lowering the JIT uses.
+
+pub mod c_names;
+pub mod fmi;
+pub mod header;
+
+use crate::check::Checked;
+use crate::codegen::CodegenError;
+use crate::codegen::object::{ObjectCode, Target, compile_object};
+use crate::layout::Layout;
+
+/// An object file, the C header that describes it, and the C file of the math functions it
+/// imports.
+pub struct Artefact {
+    /// The symbol prefix and file stem (`quad4` → `quad4.o`, `quad4.h`, `quad4_step`).
+    pub prefix: String,
+    pub target: Target,
+    pub object: ObjectCode,
+    pub header: String,
+    /// `spinal_math.c`: the imported `spinal_*` functions over the C library's libm.
+    pub math_c: String,
+    pub layout: Layout,
+    pub param_defaults: Vec<f64>,
+}
+
+/// Compiles `checked` for `target`. `prefix` must be a C identifier ([`c_names::is_c_identifier`]);
+/// `source` names the circuit's file in the header's comment.
+pub fn build(
+    checked: &Checked,
+    target: Target,
+    prefix: &str,
+    source: &str,
+) -> Result<Artefact, CodegenError> {
+    if !c_names::is_c_identifier(prefix) {
+        return Err(CodegenError(format!(
+            "`{prefix}` is not a C identifier (letters, digits and `_`, not starting with a digit)"
+        )));
+    }
+    let layout = Layout::new(checked, &[]);
+    let object = compile_object(checked, &layout, target, prefix)?;
+    let param_defaults = defaults(checked);
+    let header = header::header(&header::HeaderInput {
+        checked,
+        layout: &layout,
+        object: &object,
+        prefix,
+        source,
+        target,
+        param_defaults: &param_defaults,
+    });
+    let math_c = header::math_source(&object.imports);
+    Ok(Artefact {
+        prefix: prefix.to_string(),
+        target,
+        object,
+        header,
+        math_c,
+        layout,
+        param_defaults,
+    })
+}
+
+/// Every parameter's default value.
+pub fn defaults(checked: &Checked) -> Vec<f64> {
+    let n = checked.ir().params.len();
+    let mut out = vec![0.0; n];
+    crate::params::compute(checked, &vec![None; n], &mut out, &mut Vec::new());
+    out
+}
+
+/// A C identifier from a circuit name: `Quad4` → `quad4`, `Kimura-Quadruped` →
+/// `kimura_quadruped`.
+pub fn default_prefix(circuit_name: &str) -> String {
+    c_names::identifier(&circuit_name.to_lowercase())
+}
