@@ -17,6 +17,7 @@ pub mod robot_file;
 pub mod sim;
 pub mod std_lib;
 pub mod sweep;
+mod zip;
 
 use std::ffi::OsString;
 use std::io::Write;

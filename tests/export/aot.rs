@@ -109,6 +109,8 @@ fn compare(
     for &(i, v) in sets {
         interp.set_param(i, v);
     }
+    // The initial state from the pinned parameters, as the harness's init after prepare.
+    interp.reset();
     let steps = chaotic_steps(file).unwrap_or(STEPS);
     let ins = inputs(file, &interp, steps);
     let n_in = interp.inputs().len();
@@ -242,4 +244,68 @@ fn aarch64_objects_reproduce_the_interpreter_under_qemu() {
         &cc,
         Some(&[qemu.as_str(), "-L", "/usr/aarch64-linux-gnu"]),
     );
+}
+
+#[test]
+fn pinned_parameters_and_derived_defaults_follow_the_interpreter() {
+    // `b` defaults to a function of `a`; pinning `a` must move `b` (prepare evaluates the
+    // defaults in dependency order), and the initial state reads both.
+    let dir = scratch("derived-src");
+    let file = dir.join("derived.circuit");
+    std::fs::write(
+        &file,
+        "circuit Derived {\n    dt = 0.01\n    param a = 2\n    param b = a * 3 + 1\n    param tau = b / 10\n    state x = b\n    tau * d(x)/dt = a - x\n    output y = x\n    output bb = b\n}\n",
+    )
+    .unwrap();
+    let cc = tool("cc", "gcc");
+    let c = compare(&file, "x86_64", &cc, None, &[(1, 5.0)]);
+    assert_eq!(c.differing, 0, "pinned `a`: {} values differ", c.differing);
+    // A library circuit with a hoisted factor (dt / tau) recomputed after the pin.
+    let c = compare(
+        Path::new("circuits/bench/quad4.circuit"),
+        "x86_64",
+        &cc,
+        None,
+        &[(6, 0.3), (9, -1.5)],
+    );
+    assert_eq!(c.differing, 0, "quad4 with two pinned parameters");
+}
+
+#[test]
+fn the_deploy_example_loop_runs_on_aarch64_and_matches_spinal_run() {
+    // docs/deploy.md's worked example, exactly as the document builds it.
+    let cc = tool("aarch64-linux-gnu-gcc", "gcc-aarch64-linux-gnu");
+    let qemu = tool("qemu-aarch64", "qemu-user");
+    let dir = scratch("deploy-example");
+    let dir_s = dir.to_string_lossy().into_owned();
+    let file = "circuits/robots/kimura_quadruped.circuit";
+    let (code, out, err) = support::cli(&["build", file, "--target", "aarch64", "-o", &dir_s]);
+    assert_eq!(code, 0, "{out}{err}");
+    let exe = dir.join("loop");
+    run(Command::new(cc)
+        .args(["-O2", "-Wall", "-Werror", "-I", &dir_s])
+        .arg(support::root().join("examples/deploy/kimura_loop.c"))
+        .arg(dir.join("kimura_quadruped.o"))
+        .arg(dir.join("spinal_math.c"))
+        .arg("-lm")
+        .arg("-o")
+        .arg(&exe));
+    let o = run(Command::new(qemu)
+        .args(["-L", "/usr/aarch64-linux-gnu"])
+        .arg(&exe));
+    let printed = String::from_utf8_lossy(&o.stdout).into_owned();
+    let (code, trace, err) = support::cli(&["run", file, "--steps", "2000"]);
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<&str> = trace.lines().collect();
+    let mut n = 0;
+    for line in printed.lines() {
+        let f: Vec<&str> = line.split(' ').collect();
+        let step: usize = f[0].parse().unwrap();
+        assert_eq!(f[1], "torque[0]");
+        let got: f64 = f[2].parse().unwrap();
+        let want: f64 = rows[step].split(',').nth(2).unwrap().parse().unwrap();
+        assert_eq!(got.to_bits(), want.to_bits(), "step {step}: {got} vs {want}");
+        n += 1;
+    }
+    assert_eq!(n, 4, "the loop printed:\n{printed}");
 }

@@ -1,0 +1,165 @@
+//! `spinal export-fmu` units, validated and simulated by fmpy (PyPI), against `spinal run` on
+//! the interpreter with the same parameter and input values.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use super::{run, scratch};
+use crate::support;
+
+/// The Python that has fmpy: `$SPINAL_PYTHON`, else the virtual environment
+/// `scripts/setup.sh` makes (`target/pyenv`), else `python3`.
+fn python() -> PathBuf {
+    let venv = support::root().join("target/pyenv/bin/python");
+    let py = std::env::var_os("SPINAL_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| if venv.is_file() { venv } else { "python3".into() });
+    let ok = Command::new(&py)
+        .args(["-c", "import fmpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        ok,
+        "fmpy is not importable from `{}`, so the FMU tests cannot run. Install it with \
+         `scripts/setup.sh` (a virtual environment in target/pyenv with fmpy from PyPI); the \
+         README's test command `scripts/test.sh` does this first",
+        py.display()
+    );
+    py
+}
+
+/// Exports `file`, simulates it with fmpy for `steps` steps (`every` circuit steps per
+/// communication step; 0: fmpy's choice) and compares every output at every communication
+/// point with `spinal run --backend interp`. Returns the largest difference.
+fn compare(
+    file: &str,
+    steps: usize,
+    every: usize,
+    sets: &[(&str, f64)],
+    inputs: &[(&str, f64)],
+) -> f64 {
+    let stem = Path::new(file).file_stem().unwrap().to_string_lossy().into_owned();
+    let dir = scratch(&format!("fmu-{stem}"));
+    let fmu = dir.join(format!("{stem}.fmu"));
+    let fmu_s = fmu.to_string_lossy().into_owned();
+    let (code, out, err) = support::cli(&["export-fmu", file, "-o", &fmu_s]);
+    assert_eq!(code, 0, "export-fmu {file}: {out}{err}");
+    assert!(out.contains("FMI 3.0 co-simulation"), "{out}");
+
+    let mut args: Vec<String> = vec![
+        "run".into(),
+        file.into(),
+        "--backend".into(),
+        "interp".into(),
+        "--steps".into(),
+        steps.to_string(),
+    ];
+    for (n, v) in sets {
+        args.extend(["--set".into(), format!("{n}={v:?}")]);
+    }
+    for (n, v) in inputs {
+        args.extend(["--input".into(), format!("{n}={v:?}")]);
+    }
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, trace, err) = support::cli(&argv);
+    assert_eq!(code, 0, "spinal run {file}: {err}");
+    let dt: f64 = trace.lines().nth(1).unwrap().split(',').nth(1).unwrap().parse().unwrap();
+
+    let starts: serde_json::Map<String, serde_json::Value> = sets
+        .iter()
+        .chain(inputs)
+        .map(|(n, v)| (n.to_string(), serde_json::json!(v)))
+        .collect();
+    let csv = dir.join("fmpy.csv");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("export/fmpy_check.py");
+    let o = run(Command::new(python())
+        .arg(script)
+        .arg(&fmu)
+        .arg(format!("{:?}", dt * steps as f64))
+        .arg(serde_json::Value::Object(starts).to_string())
+        .arg(&csv)
+        .arg(every.to_string()));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("refused a step of 1.5 dt"), "{said}");
+
+    let fmpy_rows: Vec<Vec<f64>> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let spinal_rows: Vec<Vec<f64>> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(1).map(|x| x.parse().unwrap()).collect())
+        .collect();
+    // fmpy's rows: t = 0 (the initial outputs), then one per communication step of `stride`
+    // circuit steps; spinal's: steps 1..=N.
+    let stride = steps / (fmpy_rows.len() - 1);
+    assert_eq!(
+        stride * (fmpy_rows.len() - 1),
+        steps,
+        "fmpy returned {} rows for {steps} steps",
+        fmpy_rows.len()
+    );
+    if every > 0 {
+        assert_eq!(stride, every);
+    }
+    let mut max_diff = 0.0f64;
+    for (k, got) in fmpy_rows.iter().enumerate().skip(1) {
+        let want = &spinal_rows[k * stride - 1];
+        assert_eq!(got.len(), want.len(), "columns of {file}");
+        assert!(
+            (got[0] - want[0]).abs() < 1e-9 * want[0].abs().max(1.0),
+            "time at step {}",
+            k * stride
+        );
+        for (g, w) in got[1..].iter().zip(&want[1..]) {
+            let d = (g - w).abs();
+            max_diff = max_diff.max(if d.is_nan() { f64::INFINITY } else { d });
+        }
+    }
+    max_diff
+}
+
+#[test]
+fn quad4_fmu_matches_spinal_run_bit_for_bit() {
+    // No math function: the FMU and the interpreter agree exactly.
+    let d = compare(
+        "circuits/bench/quad4.circuit",
+        2000,
+        1,
+        &[("legs[0].tau", 0.3)],
+        &[],
+    );
+    assert_eq!(d, 0.0, "quad4 FMU vs spinal run");
+}
+
+#[test]
+fn kimura_fmu_with_inputs_matches_spinal_run() {
+    let d = compare(
+        "circuits/robots/kimura_quadruped.circuit",
+        2000,
+        0,
+        &[],
+        &[("hip[0]", 0.1), ("fz[2]", 30.0), ("pitch", -0.05)],
+    );
+    assert_eq!(d, 0.0, "kimura_quadruped FMU vs spinal run");
+    // The inputs reach the circuit: without them the trace is another.
+    let file = "circuits/robots/kimura_quadruped.circuit";
+    let (_, plain, _) = support::cli(&["run", file, "--steps", "300"]);
+    let (_, driven, _) = support::cli(&[
+        "run", file, "--steps", "300", "--input", "hip[0]=0.1", "--input", "fz[2]=30.0",
+        "--input", "pitch=-0.05",
+    ]);
+    assert_ne!(plain, driven);
+}
+
+#[test]
+fn dacbot_fmu_matches_spinal_run_within_the_libm_bound() {
+    // tanh and friends come from the C library in the FMU: within the bound of
+    // export::aot::LIBM_BOUND.
+    let d = compare("circuits/robots/dacbot.circuit", 3000, 0, &[], &[]);
+    eprintln!("dacbot FMU vs spinal run: max |diff| {d:e}");
+    assert!(d <= 1e-9, "dacbot FMU vs spinal run: {d:e}");
+}

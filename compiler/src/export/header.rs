@@ -61,11 +61,11 @@ pub fn header(h: &HeaderInput<'_>) -> String {
  *     for (;;) {{                     // every p.value[0] = dt seconds:
  *         // in[k] = ...;            // inputs, in the order of {p}_input_ports
  *         {p}_step(&s, in, out, &p);
- *         // if ({p}_check_outputs(out) >= 0) -> send the port's safe command instead
+ *         // if ({p}_guard_outputs(out) >= 0) -> send the ports' safe commands instead
  *     }}
  *
  * The step computes commands; enforcing limits and safe states is the calling loop's job
- * ({p}_check_outputs and the port tables give what it needs). Functions are reentrant: every
+ * ({p}_guard_outputs and the port tables give what it needs). Functions are reentrant: every
  * instance is its own {p}_state; a {p}_params may be shared.
  */
 #ifndef SPINAL_{up}_H
@@ -162,13 +162,20 @@ static inline void {p}_set_param({p}_params *p, size_t index, double value) {{
     let _ = write!(
         s,
         "
-/* The first output that is not finite or lies outside its port's limit, or -1 if none. */
-static inline int {p}_check_outputs(const double *outputs) {{
+/* The runner's first output guard: -1 if every output is finite, after clamping each to its
+ * port's limit; else the index of the first output that is not finite (send every port's safe
+ * command then). Slew limits and soft start need the previous commands: the loop's job. */
+static inline int {p}_guard_outputs(double *outputs) {{
     for (int k = 0; k < {up}_N_OUTPUTS; k++) {{
         double v = outputs[k];
         const spinal_port *q = &{p}_output_ports[k];
-        if (!isfinite(v) || (!isnan(q->lo) && v < q->lo) || (!isnan(q->hi) && v > q->hi)) {{
+        if (!isfinite(v)) {{
             return k;
+        }}
+        if (!isnan(q->lo) && v < q->lo) {{
+            outputs[k] = q->lo;
+        }} else if (!isnan(q->hi) && v > q->hi) {{
+            outputs[k] = q->hi;
         }}
     }}
     return -1;

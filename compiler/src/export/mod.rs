@@ -72,8 +72,29 @@ pub fn defaults(checked: &Checked) -> Vec<f64> {
     out
 }
 
-/// A C identifier from a circuit name: `Quad4` → `quad4`, `Kimura-Quadruped` →
-/// `kimura_quadruped`.
+/// A C identifier from a circuit name, in snake case: `Quad4` → `quad4`, `KimuraQuadruped` →
+/// `kimura_quadruped`, `AdaptiveSo2` → `adaptive_so2`, `SO2` → `so2`.
 pub fn default_prefix(circuit_name: &str) -> String {
-    c_names::identifier(&circuit_name.to_lowercase())
+    let mut snake = String::new();
+    let mut prev: Option<char> = None;
+    for c in circuit_name.chars() {
+        if c.is_ascii_uppercase() && prev.is_some_and(|p| p.is_ascii_lowercase() || p.is_ascii_digit()) {
+            snake.push('_');
+        }
+        snake.push(c.to_ascii_lowercase());
+        prev = Some(c);
+    }
+    c_names::identifier(&snake)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn prefixes_are_snake_case() {
+        assert_eq!(super::default_prefix("Quad4"), "quad4");
+        assert_eq!(super::default_prefix("KimuraQuadruped"), "kimura_quadruped");
+        assert_eq!(super::default_prefix("AdaptiveSo2"), "adaptive_so2");
+        assert_eq!(super::default_prefix("SO2"), "so2");
+        assert_eq!(super::default_prefix("Ring1000"), "ring1000");
+    }
 }

@@ -1,0 +1,401 @@
+/* The FMI 3.0 co-simulation interface over a Spinal ahead-of-time artefact.
+ *
+ * Written for Spinal from the FMI 3.0 standard's function list; compiled by `spinal export-fmu`
+ * together with the circuit's object (NAME.o), its header and spinal_math.c into the FMU's
+ * shared library. `fmu_config.h` names the artefact:
+ *     #define P(x)  NAME_##x        the artefact's symbols and types
+ *     #define UP(x) NAME_UPPER_##x  its sizes
+ *     #define FMU_TOKEN "..."       the instantiation token of modelDescription.xml
+ *
+ * Value references: 0 time, then the parameters (1 .. N_PARAMS, parameter 0 is dt), then the
+ * inputs, then the outputs, each in the header's order.
+ *
+ * A parameter set to a value different from its current one is pinned (the header's
+ * NAME_set_param); parameters never set follow their defaults, which may depend on other
+ * parameters. `dt` is fixed: settable only before initialization. doStep takes any positive
+ * multiple of dt and runs that many circuit steps; it fails with fmi3Error if an output is
+ * not finite. */
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmu_config.h"
+
+typedef void *fmi3Instance;
+typedef void *fmi3InstanceEnvironment;
+typedef void *fmi3FMUState;
+typedef uint32_t fmi3ValueReference;
+typedef double fmi3Float64;
+typedef bool fmi3Boolean;
+typedef const char *fmi3String;
+typedef uint8_t fmi3Byte;
+typedef int fmi3Status;
+typedef void (*fmi3LogMessageCallback)(fmi3InstanceEnvironment env, fmi3Status status,
+                                       fmi3String category, fmi3String message);
+
+enum { fmi3OK = 0, fmi3Warning = 1, fmi3Discard = 2, fmi3Error = 3, fmi3Fatal = 4 };
+
+#define EXPORT __attribute__((visibility("default")))
+
+#define N_PARAMS UP(N_PARAMS)
+#define N_INPUTS UP(N_INPUTS)
+#define N_OUTPUTS UP(N_OUTPUTS)
+#define VR_PARAMS 1u
+#define VR_INPUTS (VR_PARAMS + N_PARAMS)
+#define VR_OUTPUTS (VR_INPUTS + N_INPUTS)
+#define VR_END (VR_OUTPUTS + N_OUTPUTS)
+
+enum mode { INSTANTIATED, INITIALIZATION, STEP, TERMINATED };
+
+/* Everything an FMU state snapshot copies. */
+typedef struct {
+    P(params) p;
+    P(state) s;
+    double in[N_INPUTS + 1];
+    double out[N_OUTPUTS + 1];
+    double time;
+    long long steps;
+    enum mode mode;
+} snapshot;
+
+typedef struct {
+    snapshot x;
+    bool logging;
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+    char name[128];
+} instance;
+
+static void say(instance *c, fmi3Status status, const char *msg) {
+    if (c->log && (c->logging || status >= fmi3Error)) {
+        c->log(c->env, status, status >= fmi3Error ? "logStatusError" : "logEvents", msg);
+    }
+}
+
+static void start(snapshot *x) {
+    P(defaults)(&x->p);
+    for (int k = 0; k < N_INPUTS; k++) {
+        x->in[k] = P(input_ports)[k].default_value;
+    }
+    memset(x->out, 0, sizeof x->out);
+    x->time = 0.0;
+    x->steps = 0;
+    x->mode = INSTANTIATED;
+}
+
+EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
+
+EXPORT fmi3Status fmi3SetDebugLogging(fmi3Instance i, fmi3Boolean on, size_t n,
+                                      const fmi3String categories[]) {
+    (void)n;
+    (void)categories;
+    ((instance *)i)->logging = on;
+    return fmi3OK;
+}
+
+EXPORT fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
+    fmi3Boolean logging, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
+    fmi3LogMessageCallback log, void *intermediateUpdate) {
+    (void)resources;
+    (void)visible;
+    (void)earlyReturnAllowed;
+    (void)required;
+    (void)nRequired;
+    (void)intermediateUpdate;
+    instance probe = {.log = log, .env = env, .logging = logging};
+    if (token == NULL || strcmp(token, FMU_TOKEN) != 0) {
+        say(&probe, fmi3Error, "instantiation token does not match modelDescription.xml");
+        return NULL;
+    }
+    if (eventModeUsed) {
+        say(&probe, fmi3Error, "this FMU has no event mode (hasEventMode=\"false\")");
+        return NULL;
+    }
+    instance *c = calloc(1, sizeof *c);
+    if (c == NULL) {
+        return NULL;
+    }
+    c->log = log;
+    c->env = env;
+    c->logging = logging;
+    snprintf(c->name, sizeof c->name, "%s", name ? name : "");
+    start(&c->x);
+    return c;
+}
+
+EXPORT void fmi3FreeInstance(fmi3Instance i) { free(i); }
+
+EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance i, fmi3Boolean toleranceDefined,
+                                              fmi3Float64 tolerance, fmi3Float64 startTime,
+                                              fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+    (void)toleranceDefined;
+    (void)tolerance;
+    (void)stopTimeDefined;
+    (void)stopTime;
+    instance *c = i;
+    if (c->x.mode != INSTANTIATED) {
+        say(c, fmi3Error, "fmi3EnterInitializationMode: not in the instantiated state");
+        return fmi3Error;
+    }
+    c->x.time = startTime;
+    c->x.mode = INITIALIZATION;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance i) {
+    instance *c = i;
+    if (c->x.mode != INITIALIZATION) {
+        say(c, fmi3Error, "fmi3ExitInitializationMode: not in initialization mode");
+        return fmi3Error;
+    }
+    P(init)(&c->x.s, &c->x.p);
+    P(outputs)(&c->x.s, c->x.in, c->x.out, &c->x.p);
+    c->x.mode = STEP;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance i) {
+    instance *c = i;
+    return c->x.mode == STEP ? fmi3OK : fmi3Error;
+}
+
+EXPORT fmi3Status fmi3Terminate(fmi3Instance i) {
+    ((instance *)i)->x.mode = TERMINATED;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3Reset(fmi3Instance i) {
+    start(&((instance *)i)->x);
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3GetFloat64(fmi3Instance i, const fmi3ValueReference vr[], size_t nvr,
+                                 fmi3Float64 values[], size_t nValues) {
+    instance *c = i;
+    if (nValues < nvr) {
+        return fmi3Error;
+    }
+    for (size_t k = 0; k < nvr; k++) {
+        fmi3ValueReference r = vr[k];
+        if (r == 0) {
+            values[k] = c->x.time;
+        } else if (r < VR_INPUTS) {
+            values[k] = c->x.p.value[r - VR_PARAMS];
+        } else if (r < VR_OUTPUTS) {
+            values[k] = c->x.in[r - VR_INPUTS];
+        } else if (r < VR_END) {
+            values[k] = c->x.out[r - VR_OUTPUTS];
+        } else {
+            say(c, fmi3Error, "fmi3GetFloat64: unknown value reference");
+            return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3SetFloat64(fmi3Instance i, const fmi3ValueReference vr[], size_t nvr,
+                                 const fmi3Float64 values[], size_t nValues) {
+    instance *c = i;
+    if (nValues < nvr) {
+        return fmi3Error;
+    }
+    for (size_t k = 0; k < nvr; k++) {
+        fmi3ValueReference r = vr[k];
+        double v = values[k];
+        if (r >= VR_PARAMS && r < VR_INPUTS) {
+            size_t index = r - VR_PARAMS;
+            if (index == 0 && c->x.mode != INSTANTIATED && c->x.mode != INITIALIZATION) {
+                say(c, fmi3Error, "dt is fixed: set it before initialization");
+                return fmi3Error;
+            }
+            if (index == 0 && !(v > 0.0 && v < INFINITY)) {
+                say(c, fmi3Error, "dt must be a positive number of seconds");
+                return fmi3Error;
+            }
+            if (memcmp(&v, &c->x.p.value[index], sizeof v) != 0) {
+                P(set_param)(&c->x.p, index, v);
+            }
+        } else if (r >= VR_INPUTS && r < VR_OUTPUTS) {
+            c->x.in[r - VR_INPUTS] = v;
+        } else {
+            say(c, fmi3Error, "fmi3SetFloat64: only parameters and inputs can be set");
+            return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
+                             fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                             fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
+                             fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    instance *c = i;
+    *eventHandlingNeeded = false;
+    *terminateSimulation = false;
+    *earlyReturn = false;
+    *lastSuccessfulTime = c->x.time;
+    if (c->x.mode != STEP) {
+        say(c, fmi3Error, "fmi3DoStep: not in step mode");
+        return fmi3Error;
+    }
+    double dt = c->x.p.value[0];
+    double n = nearbyint(h / dt);
+    if (!(n >= 1.0) || fabs(n * dt - h) > 1e-9 * dt) {
+        char msg[160];
+        snprintf(msg, sizeof msg,
+                 "communication step %.17g s is not a positive multiple of the circuit's dt "
+                 "%.17g s", h, dt);
+        say(c, fmi3Error, msg);
+        return fmi3Error;
+    }
+    for (long long k = 0; k < (long long)n; k++) {
+        P(step)(&c->x.s, c->x.in, c->x.out, &c->x.p);
+        c->x.steps++;
+        for (int j = 0; j < N_OUTPUTS; j++) {
+            if (!isfinite(c->x.out[j])) {
+                char msg[200];
+                snprintf(msg, sizeof msg, "output %s is %g at step %lld (t = %.17g s)",
+                         P(output_ports)[j].name, c->x.out[j], c->x.steps,
+                         t + (double)(k + 1) * dt);
+                say(c, fmi3Error, msg);
+                return fmi3Error;
+            }
+        }
+    }
+    c->x.time = t + h;
+    *lastSuccessfulTime = c->x.time;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3GetFMUState(fmi3Instance i, fmi3FMUState *state) {
+    instance *c = i;
+    snapshot *x = *state ? *state : malloc(sizeof *x);
+    if (x == NULL) {
+        return fmi3Error;
+    }
+    *x = c->x;
+    *state = x;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3SetFMUState(fmi3Instance i, fmi3FMUState state) {
+    if (state == NULL) {
+        return fmi3Error;
+    }
+    ((instance *)i)->x = *(snapshot *)state;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance i, fmi3FMUState *state) {
+    (void)i;
+    free(*state);
+    *state = NULL;
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance i, fmi3FMUState state, size_t *size) {
+    (void)i;
+    (void)state;
+    *size = sizeof(snapshot);
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance i, fmi3FMUState state, fmi3Byte bytes[],
+                                        size_t size) {
+    (void)i;
+    if (size < sizeof(snapshot)) {
+        return fmi3Error;
+    }
+    memcpy(bytes, state, sizeof(snapshot));
+    return fmi3OK;
+}
+
+EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte bytes[], size_t size,
+                                          fmi3FMUState *state) {
+    (void)i;
+    if (size != sizeof(snapshot)) {
+        return fmi3Error;
+    }
+    snapshot *x = malloc(sizeof *x);
+    if (x == NULL) {
+        return fmi3Error;
+    }
+    memcpy(x, bytes, sizeof *x);
+    *state = x;
+    return fmi3OK;
+}
+
+/* Interfaces and variable types this FMU does not have. Each fails with fmi3Error (or returns
+ * NULL); extra arguments are ignored, which the C calling conventions allow. */
+#define UNSUPPORTED(name)                                                                     \
+    EXPORT fmi3Status name(fmi3Instance i) {                                                  \
+        if (i) {                                                                              \
+            say(i, fmi3Error, #name ": not supported by a Spinal co-simulation FMU");        \
+        }                                                                                     \
+        return fmi3Error;                                                                     \
+    }
+
+EXPORT fmi3Instance fmi3InstantiateModelExchange(void) { return NULL; }
+EXPORT fmi3Instance fmi3InstantiateScheduledExecution(void) { return NULL; }
+
+UNSUPPORTED(fmi3EnterEventMode)
+UNSUPPORTED(fmi3GetFloat32)
+UNSUPPORTED(fmi3GetInt8)
+UNSUPPORTED(fmi3GetUInt8)
+UNSUPPORTED(fmi3GetInt16)
+UNSUPPORTED(fmi3GetUInt16)
+UNSUPPORTED(fmi3GetInt32)
+UNSUPPORTED(fmi3GetUInt32)
+UNSUPPORTED(fmi3GetInt64)
+UNSUPPORTED(fmi3GetUInt64)
+UNSUPPORTED(fmi3GetBoolean)
+UNSUPPORTED(fmi3GetString)
+UNSUPPORTED(fmi3GetBinary)
+UNSUPPORTED(fmi3GetClock)
+UNSUPPORTED(fmi3SetFloat32)
+UNSUPPORTED(fmi3SetInt8)
+UNSUPPORTED(fmi3SetUInt8)
+UNSUPPORTED(fmi3SetInt16)
+UNSUPPORTED(fmi3SetUInt16)
+UNSUPPORTED(fmi3SetInt32)
+UNSUPPORTED(fmi3SetUInt32)
+UNSUPPORTED(fmi3SetInt64)
+UNSUPPORTED(fmi3SetUInt64)
+UNSUPPORTED(fmi3SetBoolean)
+UNSUPPORTED(fmi3SetString)
+UNSUPPORTED(fmi3SetBinary)
+UNSUPPORTED(fmi3SetClock)
+UNSUPPORTED(fmi3GetNumberOfVariableDependencies)
+UNSUPPORTED(fmi3GetVariableDependencies)
+UNSUPPORTED(fmi3GetDirectionalDerivative)
+UNSUPPORTED(fmi3GetAdjointDerivative)
+UNSUPPORTED(fmi3EnterConfigurationMode)
+UNSUPPORTED(fmi3ExitConfigurationMode)
+UNSUPPORTED(fmi3GetIntervalDecimal)
+UNSUPPORTED(fmi3GetIntervalFraction)
+UNSUPPORTED(fmi3GetShiftDecimal)
+UNSUPPORTED(fmi3GetShiftFraction)
+UNSUPPORTED(fmi3SetIntervalDecimal)
+UNSUPPORTED(fmi3SetIntervalFraction)
+UNSUPPORTED(fmi3SetShiftDecimal)
+UNSUPPORTED(fmi3SetShiftFraction)
+UNSUPPORTED(fmi3EvaluateDiscreteStates)
+UNSUPPORTED(fmi3UpdateDiscreteStates)
+UNSUPPORTED(fmi3EnterContinuousTimeMode)
+UNSUPPORTED(fmi3CompletedIntegratorStep)
+UNSUPPORTED(fmi3SetTime)
+UNSUPPORTED(fmi3SetContinuousStates)
+UNSUPPORTED(fmi3GetContinuousStateDerivatives)
+UNSUPPORTED(fmi3GetEventIndicators)
+UNSUPPORTED(fmi3GetContinuousStates)
+UNSUPPORTED(fmi3GetNominalsOfContinuousStates)
+UNSUPPORTED(fmi3GetNumberOfEventIndicators)
+UNSUPPORTED(fmi3GetNumberOfContinuousStates)
+UNSUPPORTED(fmi3GetOutputDerivatives)
+UNSUPPORTED(fmi3ActivateModelPartition)

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs what the test suite needs beyond the Rust toolchain and Python (idempotent):
+#   * Debian's aarch64 cross compiler and qemu-user, for the `spinal build --target aarch64`
+#     tests (tests/export/aot.rs), and a C compiler for the x86-64 and FMU tests;
+#   * fmpy (PyPI, pinned) in a virtual environment, target/pyenv, for the FMU tests.
+# MuJoCo comes with the sim crate's build (docs/simulation.md).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+need=()
+command -v cc >/dev/null || need+=(gcc libc6-dev)
+command -v aarch64-linux-gnu-gcc >/dev/null || need+=(gcc-aarch64-linux-gnu libc6-dev-arm64-cross)
+command -v qemu-aarch64 >/dev/null || need+=(qemu-user)
+if ((${#need[@]})); then
+    echo "setup: installing ${need[*]} (Debian packages)"
+    sudo=""
+    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+fi
+
+if ! target/pyenv/bin/python -c "import fmpy" 2>/dev/null; then
+    echo "setup: installing fmpy into target/pyenv"
+    python3 -m venv target/pyenv
+    target/pyenv/bin/python -m pip install -q --disable-pip-version-check fmpy==0.3.32
+fi
