@@ -35,7 +35,8 @@ pub fn archive(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>, String> {
         let size = fits(data.len())?;
         let crc = crc32(data);
         let n = name.as_bytes();
-        let name_len = u16::try_from(n.len()).map_err(|_| format!("entry name too long: {name}"))?;
+        let name_len =
+            u16::try_from(n.len()).map_err(|_| format!("entry name too long: {name}"))?;
         let mut header = Vec::new();
         header.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
         header.extend_from_slice(&20u16.to_le_bytes()); // version needed: 2.0

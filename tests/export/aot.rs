@@ -304,7 +304,11 @@ fn the_deploy_example_loop_runs_on_aarch64_and_matches_spinal_run() {
         assert_eq!(f[1], "torque[0]");
         let got: f64 = f[2].parse().unwrap();
         let want: f64 = rows[step].split(',').nth(2).unwrap().parse().unwrap();
-        assert_eq!(got.to_bits(), want.to_bits(), "step {step}: {got} vs {want}");
+        assert_eq!(
+            got.to_bits(),
+            want.to_bits(),
+            "step {step}: {got} vs {want}"
+        );
         n += 1;
     }
     assert_eq!(n, 4, "the loop printed:\n{printed}");

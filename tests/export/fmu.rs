@@ -13,7 +13,13 @@ fn python() -> PathBuf {
     let venv = support::root().join("target/pyenv/bin/python");
     let py = std::env::var_os("SPINAL_PYTHON")
         .map(PathBuf::from)
-        .unwrap_or_else(|| if venv.is_file() { venv } else { "python3".into() });
+        .unwrap_or_else(|| {
+            if venv.is_file() {
+                venv
+            } else {
+                "python3".into()
+            }
+        });
     let ok = Command::new(&py)
         .args(["-c", "import fmpy"])
         .output()
@@ -38,7 +44,11 @@ fn compare(
     sets: &[(&str, f64)],
     inputs: &[(&str, f64)],
 ) -> f64 {
-    let stem = Path::new(file).file_stem().unwrap().to_string_lossy().into_owned();
+    let stem = Path::new(file)
+        .file_stem()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
     let dir = scratch(&format!("fmu-{stem}"));
     let fmu = dir.join(format!("{stem}.fmu"));
     let fmu_s = fmu.to_string_lossy().into_owned();
@@ -63,7 +73,15 @@ fn compare(
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let (code, trace, err) = support::cli(&argv);
     assert_eq!(code, 0, "spinal run {file}: {err}");
-    let dt: f64 = trace.lines().nth(1).unwrap().split(',').nth(1).unwrap().parse().unwrap();
+    let dt: f64 = trace
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
 
     let starts: serde_json::Map<String, serde_json::Value> = sets
         .iter()
@@ -149,8 +167,16 @@ fn kimura_fmu_with_inputs_matches_spinal_run() {
     let file = "circuits/robots/kimura_quadruped.circuit";
     let (_, plain, _) = support::cli(&["run", file, "--steps", "300"]);
     let (_, driven, _) = support::cli(&[
-        "run", file, "--steps", "300", "--input", "hip[0]=0.1", "--input", "fz[2]=30.0",
-        "--input", "pitch=-0.05",
+        "run",
+        file,
+        "--steps",
+        "300",
+        "--input",
+        "hip[0]=0.1",
+        "--input",
+        "fz[2]=30.0",
+        "--input",
+        "pitch=-0.05",
     ]);
     assert_ne!(plain, driven);
 }

@@ -39,12 +39,14 @@ pub fn export_fmu_cmd(
         Err(e) => return report(e, stderr),
     };
     let id = artefact.prefix.clone();
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("{id}.fmu")));
-    let cc = a
-        .cc
+    let out = a
+        .out
         .clone()
-        .or_else(|| std::env::var("CC").ok().filter(|c| !c.is_empty()))
-        .unwrap_or_else(|| "cc".to_string());
+        .unwrap_or_else(|| PathBuf::from(format!("{id}.fmu")));
+    let cc =
+        a.cc.clone()
+            .or_else(|| std::env::var("CC").ok().filter(|c| !c.is_empty()))
+            .unwrap_or_else(|| "cc".to_string());
     let work = match WorkDir::new() {
         Ok(w) => w,
         Err(e) => {

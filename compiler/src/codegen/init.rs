@@ -39,10 +39,9 @@ pub(super) fn emit_defaults(em: &mut Emitter<'_, '_>, order: &[ParamId], pinned_
         let default = em.value(ir.params[p].default);
         let given = em.load(params, idx, false);
         let flags = em.mem;
-        let pinned = em
-            .b
-            .ins()
-            .uload8(types::I32, flags, params, pinned_offset + idx as i32);
+        let pinned =
+            em.b.ins()
+                .uload8(types::I32, flags, params, pinned_offset + idx as i32);
         let v = em.b.ins().select(pinned, given, default);
         em.store(params, idx, v);
         // Later defaults and the hoisted values read the parameter's final value.

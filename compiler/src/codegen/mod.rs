@@ -258,7 +258,11 @@ pub(crate) fn define<M: Module>(
         .collect();
     let (prefix, linkage, which_all): (&str, Linkage, &[&str]) = match entries {
         EntryPoints::Jit => ("spinal", Linkage::Local, &["prepare", "step"]),
-        EntryPoints::Aot { prefix } => (prefix, Linkage::Export, &["prepare", "step", "init", "outputs"]),
+        EntryPoints::Aot { prefix } => (
+            prefix,
+            Linkage::Export,
+            &["prepare", "step", "init", "outputs"],
+        ),
     };
     let aot = matches!(entries, EntryPoints::Aot { .. });
     let mut fctx = FunctionBuilderContext::new();

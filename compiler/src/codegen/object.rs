@@ -74,7 +74,13 @@ fn target_isa(
         .map_err(|e| err(&e))?;
     let mut ib = cranelift_codegen::isa::lookup_by_name(target.triple()).map_err(|e| err(&e))?;
     if target == Target::X86_64 {
-        for f in ["has_sse3", "has_ssse3", "has_sse41", "has_sse42", "has_popcnt"] {
+        for f in [
+            "has_sse3",
+            "has_ssse3",
+            "has_sse41",
+            "has_sse42",
+            "has_popcnt",
+        ] {
             ib.enable(f).map_err(|e| err(&e))?;
         }
     }

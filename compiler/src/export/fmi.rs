@@ -145,7 +145,11 @@ pub fn model_description(a: &Artefact, model_name: &str, circuit_file: &str) -> 
     );
     let mut vr = 1u32;
     for (k, (name, unit)) in params.iter().enumerate() {
-        let unit = if k == 0 { Some("s".to_string()) } else { unit.clone() };
+        let unit = if k == 0 {
+            Some("s".to_string())
+        } else {
+            unit.clone()
+        };
         let _ = writeln!(
             s,
             "    <Float64 name=\"{}\" valueReference=\"{vr}\" causality=\"parameter\" variability=\"{}\" start=\"{}\"{}{}/>",

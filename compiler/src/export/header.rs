@@ -288,9 +288,7 @@ pub fn math_source(imports: &[&str]) -> String {
             "spinal_log" => "double spinal_log(double x) { return log(x); }",
             "spinal_sin" => "double spinal_sin(double x) { return sin(x); }",
             "spinal_cos" => "double spinal_cos(double x) { return cos(x); }",
-            "spinal_sigmoid" => {
-                "double spinal_sigmoid(double x) { return 1.0 / (1.0 + exp(-x)); }"
-            }
+            "spinal_sigmoid" => "double spinal_sigmoid(double x) { return 1.0 / (1.0 + exp(-x)); }",
             // C's round() rounds half away from zero, like spinal_runtime::math::round.
             "spinal_round" => "double spinal_round(double x) { return round(x); }",
             "spinal_pow" => "double spinal_pow(double x, double y) { return pow(x, y); }",

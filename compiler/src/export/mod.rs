@@ -78,7 +78,9 @@ pub fn default_prefix(circuit_name: &str) -> String {
     let mut snake = String::new();
     let mut prev: Option<char> = None;
     for c in circuit_name.chars() {
-        if c.is_ascii_uppercase() && prev.is_some_and(|p| p.is_ascii_lowercase() || p.is_ascii_digit()) {
+        if c.is_ascii_uppercase()
+            && prev.is_some_and(|p| p.is_ascii_lowercase() || p.is_ascii_digit())
+        {
             snake.push('_');
         }
         snake.push(c.to_ascii_lowercase());
