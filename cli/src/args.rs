@@ -141,7 +141,7 @@ pub struct BuildArgs {
     /// Write the files into this folder (created if missing)
     #[arg(short = 'o', long = "out", default_value = ".")]
     pub out: PathBuf,
-    /// Symbol prefix and file stem (a C identifier; default: the circuit's name in lower case)
+    /// Symbol prefix and file stem (a C identifier; default: the circuit's name in snake case, `KimuraQuadruped` → `kimura_quadruped`)
     #[arg(long)]
     pub name: Option<String>,
 }
@@ -164,7 +164,7 @@ pub struct ExportFmuArgs {
     /// The FMU to write (default: NAME.fmu in the current folder)
     #[arg(short = 'o', long = "out")]
     pub out: Option<PathBuf>,
-    /// Model identifier (a C identifier; default: the circuit's name in lower case)
+    /// Model identifier (a C identifier; default: the circuit's name in snake case, `KimuraQuadruped` → `kimura_quadruped`)
     #[arg(long)]
     pub name: Option<String>,
     /// The C compiler that links the FMU's shared library (default: `$CC`, else `cc`)
