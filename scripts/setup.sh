@@ -2,7 +2,9 @@
 # Installs what the test suite needs beyond the Rust toolchain and Python (idempotent):
 #   * Debian's aarch64 cross compiler and qemu-user, for the `spinal build --target aarch64`
 #     tests (tests/export/aot.rs), and a C compiler for the x86-64 and FMU tests;
-#   * fmpy (PyPI, pinned) in a virtual environment, target/pyenv, for the FMU tests.
+#   * a virtual environment, target/pyenv, with python/requirements-test.txt (pinned, PyPI):
+#     fmpy for the FMU tests; maturin, pytest, NumPy, Gymnasium, Ray and matplotlib for the
+#     Python package (python/).
 # MuJoCo comes with the sim crate's build (docs/simulation.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,8 +21,8 @@ if ((${#need[@]})); then
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
 
-if ! target/pyenv/bin/python -c "import fmpy" 2>/dev/null; then
-    echo "setup: installing fmpy into target/pyenv"
+if ! target/pyenv/bin/python -c "import fmpy, maturin, pytest, numpy, gymnasium, ray, matplotlib" 2>/dev/null; then
+    echo "setup: installing python/requirements-test.txt into target/pyenv"
     python3 -m venv target/pyenv
-    target/pyenv/bin/python -m pip install -q --disable-pip-version-check fmpy==0.3.32
+    target/pyenv/bin/python -m pip install -q --disable-pip-version-check -r python/requirements-test.txt
 fi

@@ -151,6 +151,9 @@ impl std::fmt::Display for SimReport {
     }
 }
 
+/// Called after every tick with its index and the body after it.
+pub type TickHook<'a> = dyn FnMut(u64, &spinal_sim::body::BodySample) + 'a;
+
 /// What a run needs besides the circuit.
 pub struct SimRun<'a> {
     pub robot: &'a RobotFile,
@@ -160,8 +163,11 @@ pub struct SimRun<'a> {
     pub holds: Vec<spinal_runtime::run::SensorHold>,
     /// `--fixed RESOURCE=V`, applied after (over) the robot file's `[fixed]`.
     pub fixed: Vec<(String, f64)>,
-    /// Called after every tick with its index (hot reload polls its file here).
-    pub on_tick: Option<&'a mut dyn FnMut(u64)>,
+    /// Called after every tick with its index and the body's state after it (hot reload polls
+    /// its file here; the Python package's Gymnasium environment hands control back to Python).
+    pub on_tick: Option<&'a mut TickHook<'a>>,
+    /// Ends the run early when it returns true (checked before every tick), besides Ctrl-C.
+    pub stop: Option<&'a (dyn Fn() -> bool + 'a)>,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -255,13 +261,14 @@ pub fn simulate(
     let n_out = out_names.len();
     let mut line = String::new();
     let mut on_tick = run.on_tick;
+    let stop_early = run.stop;
     let report = runner.run(
-        &|| signals.load(Ordering::SeqCst) != baseline,
+        &|| signals.load(Ordering::SeqCst) != baseline || stop_early.is_some_and(|f| f()),
         &mut |tick, _t, received, sent| {
-            if let Some(f) = on_tick.as_mut() {
-                f(tick);
-            }
             let body = probe.get();
+            if let Some(f) = on_tick.as_mut() {
+                f(tick, &body);
+            }
             gait.push(&body);
             if let Some(w) = record.as_mut() {
                 use std::fmt::Write as _;

@@ -84,7 +84,7 @@ pub fn sim_cmd(
     } else {
         (None, None, Some(circuit))
     };
-    let mut hook = |tick: u64| {
+    let mut hook = |tick: u64, _: &spinal_sim::body::BodySample| {
         if let Some(s) = session.as_mut() {
             s.after_tick(tick, loader);
         }
@@ -100,6 +100,7 @@ pub fn sim_cmd(
         holds,
         fixed,
         on_tick: if reloading { Some(&mut hook) } else { None },
+        stop: None,
     };
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
     // The progress line rewrites itself with `\r`: only on a terminal.

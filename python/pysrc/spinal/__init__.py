@@ -1,0 +1,40 @@
+"""Spinal from Python: neural locomotion controllers as `.circuit` files, compiled to native step
+functions.
+
+    >>> import spinal
+    >>> c = spinal.compile("circuits/bench/quad4.circuit")
+    >>> trace = c.run(1000)                # a whole run in Rust; NumPy arrays out
+    >>> trace["torque_lf"][:3]
+    >>> spinal.sweep(spinal.compile("circuits/neurons/matsuoka.circuit", circuit="Matsuoka"),
+    ...              params={"w_fe": numpy.linspace(-0.5, -5, 46)}, steps=40000,
+    ...              metrics=["amplitude(torque) from 20000"])
+
+* `compile(path_or_source, backend="jit")` -> `Circuit` (ports, parameters, `run`, `step`);
+* `sweep(circuit, params, steps, metrics)`: every parameter set on every core;
+* `simulate(circuit, robot, ...)`: a closed-loop run on a simulated robot, its report;
+* `SimSession`: the same run, handed back to Python every few ticks;
+* `spinal.gym.RobotEnv`: a Gymnasium environment over a simulated robot;
+* `spinal.ray.sweep_sim`: closed-loop runs split into Ray tasks.
+
+Errors in a circuit raise `CircuitError`, whose message is the rendered diagnostic.
+"""
+
+from ._spinal import (
+    Circuit,
+    CircuitError,
+    SimSession,
+    __version__,
+    compile,
+    simulate,
+    sweep,
+)
+
+__all__ = [
+    "Circuit",
+    "CircuitError",
+    "SimSession",
+    "__version__",
+    "compile",
+    "simulate",
+    "sweep",
+]

@@ -1,0 +1,91 @@
+"""Type stubs of the Rust core (`python/src`)."""
+
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class CircuitError(ValueError):
+    """A circuit that does not compile; the message is the rendered diagnostic."""
+
+Port = dict[str, Any]  # name, kind ("num" | "bool"), default, unit, range, limit
+
+class Circuit:
+    """A compiled circuit: one running instance on the JIT or the interpreter."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def backend(self) -> str: ...
+    @property
+    def inputs(self) -> list[Port]: ...
+    @property
+    def outputs(self) -> list[Port]: ...
+    @property
+    def params(self) -> dict[str, float]: ...
+    @property
+    def dt(self) -> float: ...
+    def set_param(self, name: str, value: float) -> None: ...
+    def reset(self) -> None: ...
+    def state(self) -> dict[str, float]: ...
+    def step(self, inputs: Mapping[str, float] | None = None) -> npt.NDArray[np.float64]: ...
+    def run(
+        self,
+        steps: int,
+        inputs: Mapping[str, float | Sequence[float] | npt.NDArray[np.float64]] | None = None,
+        set: Mapping[str, float] | None = None,
+    ) -> dict[str, npt.NDArray[np.float64]]: ...
+
+def compile(
+    path_or_source: str,
+    backend: str = "jit",
+    circuit: str | None = None,
+    probes: Sequence[str] | None = None,
+) -> Circuit: ...
+def sweep(
+    circuit: Circuit,
+    params: Mapping[str, Sequence[float] | npt.NDArray[np.float64]],
+    steps: int,
+    metrics: Sequence[str],
+    threads: int | None = None,
+) -> dict[str, Any]: ...
+def simulate(
+    circuit: str,
+    robot: str,
+    terrain: str | None = None,
+    duration: float = 10.0,
+    set: Mapping[str, float] | None = None,
+    backend: str = "jit",
+) -> dict[str, Any]: ...
+
+class SimSession:
+    def __init__(
+        self,
+        circuit: str,
+        robot: str,
+        terrain: str | None = None,
+        duration: float = 10.0,
+        set: Mapping[str, float] | None = None,
+        backend: str = "jit",
+        ticks_per_step: int = 10,
+    ) -> None: ...
+    def observe(self) -> dict[str, Any] | None: ...
+    def advance(
+        self,
+        params: Mapping[str, float] | None = None,
+        offsets: Mapping[str, float] | None = None,
+    ) -> dict[str, Any] | None: ...
+    def close(self) -> None: ...
+    def report(self) -> dict[str, Any] | None: ...
+    @property
+    def input_names(self) -> list[str]: ...
+    @property
+    def output_names(self) -> list[str]: ...
+    @property
+    def param_names(self) -> list[str]: ...
+    @property
+    def feet(self) -> list[str]: ...
+    @property
+    def tick_s(self) -> float: ...

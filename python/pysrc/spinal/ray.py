@@ -1,0 +1,77 @@
+"""Closed-loop parameter sweeps split into Ray tasks.
+
+    >>> import ray, spinal.ray
+    >>> ray.init()                      # or ray.init(address="auto") on a cluster
+    >>> rows = spinal.ray.sweep_sim("circuits/robots/kimura_quadruped.circuit",
+    ...                             "robots/quadruped/robot.toml",
+    ...                             params={"k_tsr": [0.5, 0.9277, 1.5]}, duration=10.0)
+    >>> [(r["params"]["k_tsr"], r["report"]["mean_speed_mps"]) for r in rows]
+
+Every parameter set of the Cartesian product of `params` (the first varying slowest) becomes one
+Ray task that runs `spinal.simulate` (a whole `spinal sim` run) and returns its report. The
+simulation is deterministic, so the rows are the same as `sweep_sim_local`'s, in the same
+order, whatever the cluster. Paths are read by the workers: on a cluster of several machines,
+start Ray with the project as its working directory (`ray.init(runtime_env={"working_dir":
+"."})`, see docs/python.md), so that every worker sees the circuit and robot files.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any, Mapping, Sequence
+
+import ray
+
+import spinal
+
+
+def _points(params: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
+    names = list(params)
+    return [dict(zip(names, map(float, vals))) for vals in itertools.product(*params.values())]
+
+
+@ray.remote
+def _simulate(circuit: str, robot: str, terrain: str | None, duration: float,
+              point: dict[str, float], fixed: dict[str, float], backend: str) -> dict[str, Any]:
+    return spinal.simulate(circuit, robot, terrain=terrain, duration=duration,
+                           set={**fixed, **point}, backend=backend)
+
+
+def sweep_sim(
+    circuit: str,
+    robot: str,
+    params: Mapping[str, Sequence[float]],
+    duration: float = 10.0,
+    terrain: str | None = None,
+    set: Mapping[str, float] | None = None,
+    backend: str = "jit",
+) -> list[dict[str, Any]]:
+    """One Ray task per parameter set; returns `[{"params": {...}, "report": {...}}, ...]`."""
+    points = _points(params)
+    fixed = dict(set or {})
+    futures = [
+        _simulate.remote(circuit, robot, terrain, duration, p, fixed, backend) for p in points
+    ]
+    reports = ray.get(futures)
+    return [{"params": p, "report": r} for p, r in zip(points, reports)]
+
+
+def sweep_sim_local(
+    circuit: str,
+    robot: str,
+    params: Mapping[str, Sequence[float]],
+    duration: float = 10.0,
+    terrain: str | None = None,
+    set: Mapping[str, float] | None = None,
+    backend: str = "jit",
+) -> list[dict[str, Any]]:
+    """`sweep_sim` in this process, one run after the other (the reference for Ray's rows)."""
+    fixed = dict(set or {})
+    return [
+        {
+            "params": p,
+            "report": spinal.simulate(circuit, robot, terrain=terrain, duration=duration,
+                                      set={**fixed, **p}, backend=backend),
+        }
+        for p in _points(params)
+    ]

@@ -1,0 +1,389 @@
+//! `spinal.Circuit`: one compiled circuit instance, run from Python.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use spinal_compiler::instance::instantiate;
+use spinal_compiler::layout;
+use spinal_compiler::pipeline::Compiled;
+use spinal_runtime::{Circuit as CircuitTrait, PortInfo, PortKind};
+
+use crate::backend_of;
+
+/// A compiled circuit: one running instance on the JIT or the interpreter.
+///
+/// `run(steps, inputs=..., set=...)` resets it and runs a whole trace in Rust, returning NumPy
+/// arrays; `step(inputs)` advances it by one step for interactive use.
+#[pyclass(module = "spinal._spinal", unsendable)]
+pub struct Circuit {
+    pub(crate) compiled: Arc<Compiled>,
+    pub(crate) backend: String,
+    pub(crate) inner: Box<dyn CircuitTrait>,
+    outputs: Vec<f64>,
+    inputs: Vec<f64>,
+}
+
+fn port_dict<'py>(py: Python<'py>, p: &PortInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", &p.name)?;
+    d.set_item(
+        "kind",
+        if p.kind == PortKind::Bool {
+            "bool"
+        } else {
+            "num"
+        },
+    )?;
+    d.set_item("default", p.default)?;
+    d.set_item("unit", p.meta.unit.clone())?;
+    d.set_item("range", p.meta.range)?;
+    d.set_item("limit", p.meta.limit)?;
+    Ok(d)
+}
+
+impl Circuit {
+    pub(crate) fn new(compiled: Compiled, backend: &str, probes: Vec<String>) -> PyResult<Circuit> {
+        let ir = compiled.checked.ir();
+        let mut found = Vec::new();
+        for p in probes {
+            match layout::find_probe(ir, &p) {
+                Some(t) => found.push((p, t)),
+                None => {
+                    let hint =
+                        spinal_compiler::suggest::hint(&p, "paths", &layout::probe_names(ir))
+                            .unwrap_or_default();
+                    return Err(PyKeyError::new_err(format!(
+                        "probe `{p}`: no state or value has that path; {hint}"
+                    )));
+                }
+            }
+        }
+        let inner = instantiate(
+            &compiled.sources,
+            &compiled.checked,
+            &found,
+            backend_of(backend)?,
+        )
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let inputs = inner.inputs().iter().map(|i| i.default).collect();
+        let outputs = vec![0.0; inner.outputs().len()];
+        Ok(Circuit {
+            compiled: Arc::new(compiled),
+            backend: backend.to_string(),
+            inner,
+            outputs,
+            inputs,
+        })
+    }
+
+    pub(crate) fn param_index(&self, name: &str) -> PyResult<usize> {
+        let params = self.inner.params();
+        params.iter().position(|p| p.name == name).ok_or_else(|| {
+            let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
+            let hint =
+                spinal_compiler::suggest::hint(name, "parameters", &names).unwrap_or_default();
+            PyKeyError::new_err(format!("no parameter `{name}`; {hint}"))
+        })
+    }
+
+    fn set_params(&mut self, set: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let Some(set) = set else { return Ok(()) };
+        for (k, v) in set.iter() {
+            let name: String = k.extract()?;
+            let value: f64 = v.extract()?;
+            let i = self.param_index(&name)?;
+            if !value.is_finite() || (i == 0 && value <= 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "parameter `{name}` = {value}: must be finite{}",
+                    if i == 0 { " and positive" } else { "" }
+                )));
+            }
+            self.inner.set_param(i, value);
+        }
+        Ok(())
+    }
+
+    /// The input matrix (steps × inputs) of `run`: defaults, then every entry of `inputs`.
+    fn input_matrix(&self, steps: usize, inputs: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<f64>> {
+        let ports = self.inner.inputs();
+        let n = ports.len();
+        let mut m: Vec<f64> = Vec::with_capacity(steps * n);
+        for _ in 0..steps {
+            m.extend(ports.iter().map(|p| p.default));
+        }
+        let Some(inputs) = inputs else { return Ok(m) };
+        for (k, v) in inputs.iter() {
+            let name: String = k.extract()?;
+            let elements: Vec<usize> = match ports.iter().position(|p| p.name == name) {
+                Some(i) => vec![i],
+                None => {
+                    let names: Vec<String> = ports.iter().map(|p| p.name.clone()).collect();
+                    let e = spinal_runtime::port::array_elements(ports, &name);
+                    if e.is_empty() {
+                        let hint = spinal_compiler::suggest::hint(&name, "inputs", &names)
+                            .unwrap_or_default();
+                        return Err(PyKeyError::new_err(format!("no input `{name}`; {hint}")));
+                    }
+                    e
+                }
+            };
+            let w = elements.len();
+            let cols: Vec<Vec<f64>> = if let Ok(x) = v.extract::<f64>() {
+                vec![vec![x; steps]; w]
+            } else if let Ok(a) = v.extract::<PyReadonlyArray2<'_, f64>>() {
+                let a = a.as_array();
+                if a.shape() != [steps, w] {
+                    return Err(PyValueError::new_err(format!(
+                        "input `{name}`: a 2-D array must be steps x elements = {steps} x {w}, not {:?}",
+                        a.shape()
+                    )));
+                }
+                (0..w).map(|j| a.column(j).to_vec()).collect()
+            } else {
+                let a: Vec<f64> = match v.extract::<PyReadonlyArray1<'_, f64>>() {
+                    Ok(a) => a.as_array().to_vec(),
+                    Err(_) => v.extract::<Vec<f64>>().map_err(|_| {
+                        PyValueError::new_err(format!(
+                            "input `{name}`: a number, a 1-D array of one value per step, or \
+                             (an array port) one value per element or a steps x elements array"
+                        ))
+                    })?,
+                };
+                if w > 1 && a.len() == w && a.len() != steps {
+                    a.iter().map(|&x| vec![x; steps]).collect()
+                } else if a.len() == steps && w == 1 {
+                    vec![a]
+                } else {
+                    return Err(PyValueError::new_err(format!(
+                        "input `{name}`: {} values, expected one per step ({steps}){}",
+                        a.len(),
+                        if w > 1 {
+                            format!(" or one per element ({w})")
+                        } else {
+                            String::new()
+                        }
+                    )));
+                }
+            };
+            for (col, &i) in cols.iter().zip(&elements) {
+                for t in 0..steps {
+                    m[t * n + i] = col[t];
+                }
+            }
+        }
+        Ok(m)
+    }
+}
+
+#[pymethods]
+impl Circuit {
+    /// The circuit's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.compiled.checked.ir().name.clone()
+    }
+
+    /// "jit" or "interp".
+    #[getter]
+    fn backend(&self) -> String {
+        self.backend.clone()
+    }
+
+    /// Input ports: a list of dicts (name, kind, default, unit, range, limit).
+    #[getter]
+    fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for p in self.inner.inputs() {
+            l.append(port_dict(py, p)?)?;
+        }
+        Ok(l)
+    }
+
+    /// Output ports, then probes: a list of dicts like `inputs`.
+    #[getter]
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for p in self.inner.outputs() {
+            l.append(port_dict(py, p)?)?;
+        }
+        Ok(l)
+    }
+
+    /// Every parameter and its current value (`dt` first).
+    #[getter]
+    fn params(&self) -> HashMap<String, f64> {
+        self.inner
+            .params()
+            .iter()
+            .zip(self.inner.param_values())
+            .map(|(p, &v)| (p.name.clone(), v))
+            .collect()
+    }
+
+    /// The step in seconds (parameter `dt`).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.param_values()[0]
+    }
+
+    /// Pins a parameter; parameters whose defaults depend on it follow. Takes effect at once
+    /// (the state is kept: call `reset()` for initial values that depend on it).
+    fn set_param(&mut self, py: Python<'_>, name: &str, value: f64) -> PyResult<()> {
+        let d = PyDict::new(py);
+        d.set_item(name, value)?;
+        self.set_params(Some(&d))
+    }
+
+    /// Back to the initial state (pinned parameters stay).
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.inputs = self.inner.inputs().iter().map(|i| i.default).collect();
+    }
+
+    /// Every state slot by name (`<tick>` is the step counter).
+    fn state(&self) -> HashMap<String, f64> {
+        self.inner
+            .state_names()
+            .iter()
+            .cloned()
+            .zip(self.inner.state_values().iter().copied())
+            .collect()
+    }
+
+    /// step(inputs=None) -> numpy.ndarray
+    ///
+    /// One step. `inputs` maps input names to values; inputs not given keep their last value
+    /// (their default at first). Returns the outputs (then probes) after the step.
+    #[pyo3(signature = (inputs = None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        inputs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if let Some(inputs) = inputs {
+            let names: Vec<String> = self.inner.inputs().iter().map(|p| p.name.clone()).collect();
+            for (k, v) in inputs.iter() {
+                let name: String = k.extract()?;
+                let i = names.iter().position(|n| *n == name).ok_or_else(|| {
+                    let hint =
+                        spinal_compiler::suggest::hint(&name, "inputs", &names).unwrap_or_default();
+                    PyKeyError::new_err(format!("no input `{name}`; {hint}"))
+                })?;
+                self.inputs[i] = v.extract()?;
+            }
+        }
+        self.inner.step(&self.inputs, &mut self.outputs);
+        if let Err(e) = self.inner.check_finite() {
+            return Err(PyValueError::new_err(format!(
+                "`{}` became {} (the circuit produced a non-finite value)",
+                e.variable, e.value
+            )));
+        }
+        Ok(PyArray1::from_slice(py, &self.outputs))
+    }
+
+    /// run(steps, inputs=None, set=None) -> dict[str, numpy.ndarray]
+    ///
+    /// Resets the circuit, pins the parameters in `set` (they stay pinned), and runs `steps`
+    /// steps entirely in Rust. `inputs` maps input names to a number (held), a 1-D array with
+    /// one value per step, or, for an array port such as `hip`, one value per element or a
+    /// steps x elements array; inputs not given keep their defaults. Returns `{"t": times,
+    /// output or probe name: values, ...}`, one entry per step (the state after each step).
+    /// A non-finite value stops the run with a ValueError naming it and the step.
+    #[pyo3(signature = (steps, inputs = None, set = None))]
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        steps: usize,
+        inputs: Option<&Bound<'py, PyDict>>,
+        set: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if steps > 100_000_000 {
+            return Err(PyValueError::new_err("`steps` must be at most 100000000"));
+        }
+        self.set_params(set)?;
+        self.reset();
+        let m = self.input_matrix(steps, inputs)?;
+        let n_in = self.inner.inputs().len();
+        let n_out = self.inner.outputs().len();
+        let dt = self.dt();
+        let inner = &mut self.inner;
+        let outputs = &mut self.outputs;
+        // The whole run in Rust: no per-step Python work, one column per output, handed to
+        // NumPy without a copy. Outputs are checked every step, states every CHECK_EVERY steps
+        // (a scan of every state costs as much as a small circuit's step); a state found
+        // non-finite is located exactly by replaying the run (it is deterministic).
+        const CHECK_EVERY: usize = 64;
+        let mut columns: Vec<Vec<f64>> = (0..n_out).map(|_| Vec::with_capacity(steps)).collect();
+        let mut failed = None;
+        for t in 0..steps {
+            inner.step(&m[t * n_in..(t + 1) * n_in], outputs);
+            let mut finite = true;
+            for (col, &v) in columns.iter_mut().zip(outputs.iter()) {
+                col.push(v);
+                finite &= v.is_finite();
+            }
+            let checkpoint = t % CHECK_EVERY == CHECK_EVERY - 1 || t + 1 == steps;
+            if !finite {
+                failed = Some(t + 1);
+                break;
+            }
+            if checkpoint && inner.check_finite().is_err() {
+                // Replay to the first step whose state is not finite.
+                inner.reset();
+                let mut first = t + 1;
+                for k in 0..=t {
+                    inner.step(&m[k * n_in..(k + 1) * n_in], outputs);
+                    if inner.check_finite().is_err() {
+                        first = k + 1;
+                        break;
+                    }
+                }
+                failed = Some(first);
+                break;
+            }
+        }
+        if let Some(step) = failed {
+            let why = match self.inner.check_finite() {
+                Err(e) => format!("`{}` became {}", e.variable, e.value),
+                Ok(()) => {
+                    let k = self
+                        .outputs
+                        .iter()
+                        .position(|v| !v.is_finite())
+                        .unwrap_or(0);
+                    format!(
+                        "output `{}` became {}",
+                        self.inner.outputs()[k].name,
+                        self.outputs[k]
+                    )
+                }
+            };
+            return Err(PyValueError::new_err(format!(
+                "{why} at step {step}: the circuit produced a non-finite value"
+            )));
+        }
+        let out = PyDict::new(py);
+        let times: Vec<f64> = (1..=steps).map(|k| k as f64 * dt).collect();
+        out.set_item("t", times.into_pyarray(py))?;
+        for (p, col) in self.inner.outputs().iter().zip(columns) {
+            out.set_item(&p.name, col.into_pyarray(py))?;
+        }
+        Ok(out)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<spinal.Circuit {} on {}: {} inputs, {} outputs, {} parameters>",
+            self.compiled.checked.ir().name,
+            self.backend,
+            self.inner.inputs().len(),
+            self.inner.outputs().len(),
+            self.inner.params().len()
+        )
+    }
+}

@@ -1,0 +1,549 @@
+//! Closed-loop runs on a simulated robot from Python: [`simulate`] (a whole `spinal sim` run,
+//! its report as a dict) and [`SimSession`] (the same run handed back to Python every few
+//! ticks, for the Gymnasium environment).
+//!
+//! A session's simulation runs on a thread of its own, inside `spinal_cli::sim::simulate`:
+//! after every `ticks_per_step` ticks its tick hook sends the observation and waits for the
+//! next action. The MuJoCo model never leaves that thread; Python talks to it over channels.
+
+use std::cell::{Cell, RefCell};
+use std::collections::HashMap;
+use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+
+use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use spinal_cli::robot_file::{self, RobotFile};
+use spinal_cli::sim::{SimRun, simulate as sim_run};
+use spinal_compiler::instance::{Backend, instantiate};
+use spinal_compiler::pipeline::Compiled;
+use spinal_runtime::{Circuit, PortInfo, StepError};
+
+use crate::{backend_of, compile_any};
+
+fn read_robot(path: &str) -> PyResult<RobotFile> {
+    robot_file::read(std::path::Path::new(path)).map_err(PyValueError::new_err)
+}
+
+/// The parameter sets of a `set=` dict, by index, checked against the circuit's names.
+fn param_sets(c: &dyn Circuit, set: Option<&HashMap<String, f64>>) -> PyResult<Vec<(usize, f64)>> {
+    let names: Vec<String> = c.params().iter().map(|p| p.name.clone()).collect();
+    let mut out = Vec::new();
+    for (name, &v) in set.into_iter().flatten() {
+        let i = names.iter().position(|n| n == name).ok_or_else(|| {
+            let hint =
+                spinal_compiler::suggest::hint(name, "parameters", &names).unwrap_or_default();
+            PyKeyError::new_err(format!("no parameter `{name}`; {hint}"))
+        })?;
+        if !v.is_finite() || (i == 0 && v <= 0.0) {
+            return Err(PyValueError::new_err(format!("parameter `{name}` = {v}")));
+        }
+        out.push((i, v));
+    }
+    Ok(out)
+}
+
+fn instance(
+    compiled: &Compiled,
+    backend: Backend,
+    sets: &[(usize, f64)],
+) -> Result<Box<dyn Circuit>, String> {
+    let mut c = instantiate(&compiled.sources, &compiled.checked, &[], backend)
+        .map_err(|e| e.to_string())?;
+    for &(i, v) in sets {
+        c.set_param(i, v);
+    }
+    c.reset();
+    Ok(c)
+}
+
+/// simulate(circuit, robot, terrain=None, duration=10.0, set=None, backend="jit") -> dict
+///
+/// `spinal sim`: runs the circuit (a path or source) on the robot file's simulated robot for
+/// `duration` seconds of simulated time and returns the run report (distance, speed, posture,
+/// falls, duty factors, swing order, faults) as the dict of `spinal sim --json`.
+#[pyfunction]
+#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit"))]
+pub fn simulate(
+    py: Python<'_>,
+    circuit: &str,
+    robot: &str,
+    terrain: Option<String>,
+    duration: f64,
+    set: Option<HashMap<String, f64>>,
+    backend: &str,
+) -> PyResult<Py<PyAny>> {
+    if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
+        return Err(PyValueError::new_err(
+            "`duration` must be a positive number of seconds",
+        ));
+    }
+    let compiled = compile_any(circuit, None)?;
+    let backend = backend_of(backend)?;
+    let robot_file = read_robot(robot)?;
+    let probe = instance(&compiled, backend, &[]).map_err(PyRuntimeError::new_err)?;
+    let sets = param_sets(probe.as_ref(), set.as_ref())?;
+    drop(probe);
+    let terrain = terrain.unwrap_or_else(|| robot_file.terrain.clone());
+    let report = py.detach(|| {
+        let mut c = instance(&compiled, backend, &sets)?;
+        let run = SimRun {
+            robot: &robot_file,
+            robot_name: robot.to_string(),
+            terrain,
+            duration_s: duration,
+            holds: Vec::new(),
+            fixed: Vec::new(),
+            on_tick: None,
+            stop: None,
+        };
+        sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
+    });
+    let text = report.map_err(|e| PyRuntimeError::new_err(format!("{robot}: {e}")))?;
+    let json = py.import("json")?;
+    Ok(json.call_method1("loads", (text,))?.unbind())
+}
+
+/// What Python asks of the simulation thread.
+enum Command {
+    /// Run the next control period with these parameter pins and input offsets.
+    Step {
+        params: Vec<(usize, f64)>,
+        offsets: Vec<f64>,
+    },
+    Close,
+}
+
+/// What the simulation thread answers.
+enum Answer {
+    Observation(Observation),
+    /// The run ended (duration reached or stopped); the report or why it failed.
+    Finished(Result<String, String>),
+}
+
+struct Observation {
+    t: f64,
+    inputs: Vec<f64>,
+    outputs: Vec<f64>,
+    pos: [f64; 3],
+    rpy: [f64; 3],
+    contact: Vec<bool>,
+    torso_contact: bool,
+}
+
+/// Between the runner and the circuit: applies Python's parameter pins before a step, adds
+/// its input offsets, and keeps the last inputs and outputs as the observation.
+struct Steered {
+    inner: Box<dyn Circuit>,
+    shared: Rc<RefCell<Steering>>,
+    buf: Vec<f64>,
+}
+
+#[derive(Default)]
+struct Steering {
+    pins: Vec<(usize, f64)>,
+    offsets: Vec<f64>,
+    last_inputs: Vec<f64>,
+    last_outputs: Vec<f64>,
+}
+
+impl Circuit for Steered {
+    fn inputs(&self) -> &[PortInfo] {
+        self.inner.inputs()
+    }
+    fn outputs(&self) -> &[PortInfo] {
+        self.inner.outputs()
+    }
+    fn params(&self) -> &[PortInfo] {
+        self.inner.params()
+    }
+    fn param_values(&self) -> &[f64] {
+        self.inner.param_values()
+    }
+    fn set_param(&mut self, index: usize, value: f64) {
+        self.inner.set_param(index, value);
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) {
+        let mut s = self.shared.borrow_mut();
+        for (i, v) in std::mem::take(&mut s.pins) {
+            self.inner.set_param(i, v);
+        }
+        self.buf.clear();
+        self.buf.extend_from_slice(inputs);
+        for (b, o) in self.buf.iter_mut().zip(&s.offsets) {
+            *b += o;
+        }
+        self.inner.step(&self.buf, outputs);
+        s.last_inputs.clear();
+        s.last_inputs.extend_from_slice(inputs);
+        s.last_outputs.clear();
+        s.last_outputs.extend_from_slice(outputs);
+    }
+    fn check_finite(&self) -> Result<(), StepError> {
+        self.inner.check_finite()
+    }
+    fn state_names(&self) -> &[String] {
+        self.inner.state_names()
+    }
+    fn state_values(&self) -> &[f64] {
+        self.inner.state_values()
+    }
+    fn set_state_value(&mut self, slot: usize, value: f64) {
+        self.inner.set_state_value(slot, value);
+    }
+}
+
+struct Episode {
+    compiled: Arc<Compiled>,
+    backend: Backend,
+    sets: Vec<(usize, f64)>,
+    robot: RobotFile,
+    robot_name: String,
+    terrain: String,
+    duration: f64,
+    every: u64,
+}
+
+fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>) {
+    let circuit = match instance(&e.compiled, e.backend, &e.sets) {
+        Ok(c) => c,
+        Err(err) => {
+            let _ = answers.send(Answer::Finished(Err(err)));
+            return;
+        }
+    };
+    let n_in = circuit.inputs().len();
+    let shared = Rc::new(RefCell::new(Steering {
+        offsets: vec![0.0; n_in],
+        ..Default::default()
+    }));
+    let mut steered = Steered {
+        inner: circuit,
+        shared: Rc::clone(&shared),
+        buf: Vec::with_capacity(n_in),
+    };
+    let stop = Cell::new(false);
+    // The first control period runs before any command: reset's observation.
+    let mut hook = |tick: u64, body: &spinal_sim::BodySample| {
+        if stop.get() || !(tick + 1).is_multiple_of(e.every) {
+            return;
+        }
+        let obs = {
+            let s = shared.borrow();
+            Observation {
+                t: body.t,
+                inputs: s.last_inputs.clone(),
+                outputs: s.last_outputs.clone(),
+                pos: body.pos,
+                rpy: body.rpy,
+                contact: body.contact.clone(),
+                torso_contact: body.torso_contact,
+            }
+        };
+        if answers.send(Answer::Observation(obs)).is_err() {
+            stop.set(true);
+            return;
+        }
+        match commands.recv() {
+            Ok(Command::Step { params, offsets }) => {
+                let mut s = shared.borrow_mut();
+                s.pins = params;
+                s.offsets = offsets;
+            }
+            Ok(Command::Close) | Err(_) => stop.set(true),
+        }
+    };
+    let stop_fn = || stop.get();
+    let run = SimRun {
+        robot: &e.robot,
+        robot_name: e.robot_name.clone(),
+        terrain: e.terrain.clone(),
+        duration_s: e.duration,
+        holds: Vec::new(),
+        fixed: Vec::new(),
+        on_tick: Some(&mut hook),
+        stop: Some(&stop_fn),
+    };
+    let result = sim_run(&mut steered, run, None, &mut std::io::sink());
+    let _ = answers.send(Answer::Finished(result.map(|r| r.json().to_string())));
+}
+
+/// SimSession(circuit, robot, terrain=None, duration=10.0, set=None, backend="jit",
+///            ticks_per_step=10)
+///
+/// A closed-loop run on a simulated robot that hands control back to Python every
+/// `ticks_per_step` controller ticks (the Gymnasium environment's step). Starts at once and
+/// runs the first control period; `observe()` returns its observation, `advance(params,
+/// offsets)` runs the next period with parameters pinned (`{name: value}`) and offsets added
+/// to the circuit's inputs (`{input: offset}`, kept until changed). The run ends after
+/// `duration` seconds or `close()`.
+#[pyclass(module = "spinal._spinal", unsendable)]
+pub struct SimSession {
+    commands: Sender<Command>,
+    /// In a mutex only so that Python's thread state can be released while waiting.
+    answers: std::sync::Mutex<Receiver<Answer>>,
+    thread: Option<JoinHandle<()>>,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+    params: Vec<String>,
+    feet: Vec<String>,
+    tick_s: f64,
+    last: Option<Py<PyDict>>,
+    report: Option<String>,
+}
+
+impl SimSession {
+    fn receive(&mut self, py: Python<'_>) -> PyResult<Option<Py<PyDict>>> {
+        let answers = &self.answers;
+        let answer = py.detach(|| match answers.lock() {
+            Ok(rx) => rx.recv().map_err(|_| ()),
+            Err(_) => Err(()),
+        });
+        match answer {
+            Ok(Answer::Observation(o)) => {
+                let d = PyDict::new(py);
+                d.set_item("t", o.t)?;
+                d.set_item("inputs", numpy::PyArray1::from_vec(py, o.inputs))?;
+                d.set_item("outputs", numpy::PyArray1::from_vec(py, o.outputs))?;
+                d.set_item("position", o.pos.to_vec())?;
+                d.set_item("rpy", o.rpy.to_vec())?;
+                d.set_item("contact", o.contact)?;
+                d.set_item("torso_contact", o.torso_contact)?;
+                let d = d.unbind();
+                self.last = Some(d.clone_ref(py));
+                Ok(Some(d))
+            }
+            Ok(Answer::Finished(Ok(report))) => {
+                self.report = Some(report);
+                self.join();
+                Ok(None)
+            }
+            Ok(Answer::Finished(Err(e))) => {
+                self.join();
+                Err(PyRuntimeError::new_err(e))
+            }
+            Err(_) => {
+                self.join();
+                Ok(None)
+            }
+        }
+    }
+
+    fn join(&mut self) {
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+#[pymethods]
+impl SimSession {
+    #[new]
+    #[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", ticks_per_step = 10))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        circuit: &str,
+        robot: &str,
+        terrain: Option<String>,
+        duration: f64,
+        set: Option<HashMap<String, f64>>,
+        backend: &str,
+        ticks_per_step: u64,
+    ) -> PyResult<SimSession> {
+        if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
+            return Err(PyValueError::new_err(
+                "`duration` must be a positive number of seconds",
+            ));
+        }
+        if ticks_per_step == 0 {
+            return Err(PyValueError::new_err("`ticks_per_step` must be at least 1"));
+        }
+        let compiled = Arc::new(compile_any(circuit, None)?);
+        let backend_v = backend_of(backend)?;
+        let robot_file = read_robot(robot)?;
+        let probe = instance(&compiled, backend_v, &[]).map_err(PyRuntimeError::new_err)?;
+        let sets = param_sets(probe.as_ref(), set.as_ref())?;
+        let names = |ports: &[PortInfo]| ports.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
+        let (inputs, outputs, params) = (
+            names(probe.inputs()),
+            names(probe.outputs()),
+            names(probe.params()),
+        );
+        drop(probe);
+        let (ctx, crx) = channel();
+        let (atx, arx) = channel();
+        let feet = robot_file.feet.clone();
+        let tick_s = 1.0 / robot_file.control_hz;
+        let episode = Episode {
+            compiled,
+            backend: backend_v,
+            sets,
+            terrain: terrain.unwrap_or_else(|| robot_file.terrain.clone()),
+            robot_name: robot.to_string(),
+            robot: robot_file,
+            duration,
+            every: ticks_per_step,
+        };
+        let thread = std::thread::Builder::new()
+            .name("spinal-sim-session".into())
+            .spawn(move || run_episode(episode, crx, atx))
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the simulation: {e}")))?;
+        let mut session = SimSession {
+            commands: ctx,
+            answers: std::sync::Mutex::new(arx),
+            thread: Some(thread),
+            inputs,
+            outputs,
+            params,
+            feet,
+            tick_s,
+            last: None,
+            report: None,
+        };
+        if session.receive(py)?.is_none() {
+            return Err(PyRuntimeError::new_err(
+                "the simulation ended before its first control period",
+            ));
+        }
+        Ok(session)
+    }
+
+    /// The observation after the latest control period: a dict with `t`, `inputs` (the
+    /// circuit's inputs as the sensors gave them, before offsets), `outputs`, `position`,
+    /// `rpy`, `contact` (per foot) and `torso_contact`. None once the run has ended.
+    fn observe(&self, py: Python<'_>) -> Option<Py<PyDict>> {
+        self.last.as_ref().map(|d| d.clone_ref(py))
+    }
+
+    /// advance(params=None, offsets=None) -> dict | None
+    ///
+    /// Runs the next control period: `params` pins parameters (`{name: value}`; derived ones
+    /// follow), `offsets` are added to inputs (`{input: offset}`, replacing the previous
+    /// offsets; inputs not named get 0). Returns the new observation, or None when the run has
+    /// ended (then `report()` has the run report).
+    #[pyo3(signature = (params = None, offsets = None))]
+    fn advance(
+        &mut self,
+        py: Python<'_>,
+        params: Option<HashMap<String, f64>>,
+        offsets: Option<HashMap<String, f64>>,
+    ) -> PyResult<Option<Py<PyDict>>> {
+        if self.thread.is_none() {
+            self.last = None;
+            return Ok(None);
+        }
+        let mut pins = Vec::new();
+        for (name, v) in params.into_iter().flatten() {
+            let i = self
+                .params
+                .iter()
+                .position(|p| *p == name)
+                .ok_or_else(|| PyKeyError::new_err(format!("no parameter `{name}`")))?;
+            if !v.is_finite() || (i == 0) {
+                return Err(PyValueError::new_err(format!(
+                    "parameter `{name}` = {v}: must be finite (and `dt` cannot change)"
+                )));
+            }
+            pins.push((i, v));
+        }
+        let mut offs = vec![0.0; self.inputs.len()];
+        for (name, v) in offsets.into_iter().flatten() {
+            let i = self
+                .inputs
+                .iter()
+                .position(|p| *p == name)
+                .ok_or_else(|| PyKeyError::new_err(format!("no input `{name}`")))?;
+            if !v.is_finite() {
+                return Err(PyValueError::new_err(format!("offset of `{name}` = {v}")));
+            }
+            offs[i] = v;
+        }
+        if self
+            .commands
+            .send(Command::Step {
+                params: pins,
+                offsets: offs,
+            })
+            .is_err()
+        {
+            self.last = None;
+            return self.receive(py).map(|_| None);
+        }
+        let r = self.receive(py)?;
+        if r.is_none() {
+            self.last = None;
+        }
+        Ok(r)
+    }
+
+    /// Ends the run (the report is then available).
+    fn close(&mut self, py: Python<'_>) -> PyResult<()> {
+        if self.thread.is_some() {
+            let _ = self.commands.send(Command::Close);
+            while self.thread.is_some() {
+                self.receive(py)?;
+            }
+        }
+        self.last = None;
+        Ok(())
+    }
+
+    /// The run report (the dict of `spinal sim --json`) once the run has ended, else None.
+    fn report(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
+        match &self.report {
+            None => Ok(None),
+            Some(text) => {
+                let json = py.import("json")?;
+                Ok(Some(json.call_method1("loads", (text.as_str(),))?.unbind()))
+            }
+        }
+    }
+
+    /// Names of the circuit's inputs, outputs and parameters, and the robot's feet.
+    #[getter]
+    fn input_names(&self) -> Vec<String> {
+        self.inputs.clone()
+    }
+    #[getter]
+    fn output_names(&self) -> Vec<String> {
+        self.outputs.clone()
+    }
+    #[getter]
+    fn param_names(&self) -> Vec<String> {
+        self.params.clone()
+    }
+    #[getter]
+    fn feet(&self) -> Vec<String> {
+        self.feet.clone()
+    }
+    /// Seconds per controller tick.
+    #[getter]
+    fn tick_s(&self) -> f64 {
+        self.tick_s
+    }
+}
+
+impl Drop for SimSession {
+    fn drop(&mut self) {
+        let _ = self.commands.send(Command::Close);
+        // Drain the thread's answers so that it can finish; it stops at its next tick.
+        let rx = match self.answers.get_mut() {
+            Ok(rx) => rx,
+            Err(_) => return,
+        };
+        while let Ok(a) = rx.recv() {
+            if matches!(a, Answer::Finished(_)) {
+                break;
+            }
+            let _ = self.commands.send(Command::Close);
+        }
+        self.join();
+    }
+}

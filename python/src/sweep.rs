@@ -1,0 +1,150 @@
+//! `spinal.sweep`: `spinal_cli::sweep` from Python.
+
+use std::collections::HashMap;
+
+use numpy::IntoPyArray;
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use spinal_cli::sweep::{self as cli_sweep, Axis, Metric};
+use spinal_compiler::instance::instantiate;
+use spinal_compiler::layout::{self, Probe};
+
+use crate::backend_of;
+use crate::circuit::Circuit;
+
+/// sweep(circuit, params, steps, metrics, threads=None) -> dict[str, numpy.ndarray]
+///
+/// Runs `circuit` (a `Circuit`, on its backend) once for every parameter set of the Cartesian
+/// product of `params` (a dict from parameter names to sequences of values; the first varies
+/// slowest), `steps` steps each, on `threads` threads (default: every core), and measures each
+/// run with `metrics` — the measures of `expect` in a test block: `"period(y)"`,
+/// `"amplitude(torque) from 20000"`, `"correlation(a, b)"`, ... on outputs or any probe path.
+/// Returns one array per swept parameter and per metric (NaN where a metric could not be
+/// measured), and `"errors"`: for each metric, the first reason it could not be (or None).
+/// Parameters not swept follow their defaults; inputs keep theirs.
+#[pyfunction]
+#[pyo3(signature = (circuit, params, steps, metrics, threads = None))]
+pub fn sweep<'py>(
+    py: Python<'py>,
+    circuit: &Circuit,
+    params: &Bound<'py, PyDict>,
+    steps: u64,
+    metrics: Vec<String>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if steps == 0 || steps > 100_000_000 {
+        return Err(PyValueError::new_err(
+            "`steps` must be between 1 and 100000000",
+        ));
+    }
+    let metrics: Vec<Metric> = metrics
+        .iter()
+        .map(|m| cli_sweep::metric(m))
+        .collect::<Result<_, _>>()
+        .map_err(PyValueError::new_err)?;
+    if metrics.is_empty() {
+        return Err(PyValueError::new_err(
+            "give at least one metric, e.g. \"period(y)\"",
+        ));
+    }
+    let mut axes = Vec::new();
+    for (k, v) in params.iter() {
+        axes.push(Axis {
+            name: k.extract()?,
+            values: v.extract::<Vec<f64>>()?,
+        });
+    }
+    let total = cli_sweep::count(&axes);
+    if total == 0 || total > 10_000_000 {
+        return Err(PyValueError::new_err(format!(
+            "{total} parameter sets: between 1 and 10000000"
+        )));
+    }
+    let compiled = &circuit.compiled;
+    let ir = compiled.checked.ir();
+    let outputs: Vec<String> = layout::Layout::new(&compiled.checked, &[])
+        .outputs
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    let mut probes: Vec<(String, Probe)> = Vec::new();
+    let mut signals: Vec<Vec<usize>> = Vec::new();
+    for m in &metrics {
+        let mut ix = Vec::new();
+        for s in &m.signals {
+            if let Some(k) = outputs.iter().position(|o| o == s) {
+                ix.push(k);
+            } else if let Some(k) = probes.iter().position(|(p, _)| p == s) {
+                ix.push(outputs.len() + k);
+            } else if let Some(p) = layout::find_probe(ir, s) {
+                probes.push((s.clone(), p));
+                ix.push(outputs.len() + probes.len() - 1);
+            } else {
+                return Err(PyKeyError::new_err(format!(
+                    "metric `{}`: no output or path `{s}`",
+                    m.text
+                )));
+            }
+        }
+        signals.push(ix);
+    }
+    let mut param_ix = Vec::new();
+    for ax in &axes {
+        let i = circuit.param_index(&ax.name)?;
+        if i == 0 && ax.values.iter().any(|&v| v <= 0.0) {
+            return Err(PyValueError::new_err(
+                "`dt` must be a positive number of seconds",
+            ));
+        }
+        if ax.values.iter().any(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "`{}`: values must be finite",
+                ax.name
+            )));
+        }
+        param_ix.push(i);
+    }
+    let backend = backend_of(&circuit.backend)?;
+    let threads = threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, 256)
+        .min(total);
+    let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
+    let rows = py.detach(|| {
+        cli_sweep::run(
+            &make,
+            &axes,
+            &param_ix,
+            &metrics,
+            &signals,
+            steps,
+            threads,
+            &|_| {},
+        )
+    });
+    let out = PyDict::new(py);
+    for (a, ax) in axes.iter().enumerate() {
+        let col: Vec<f64> = (0..total).map(|k| cli_sweep::point(&axes, k)[a]).collect();
+        out.set_item(&ax.name, col.into_pyarray(py))?;
+    }
+    let mut errors: HashMap<String, Option<String>> = HashMap::new();
+    for (j, m) in metrics.iter().enumerate() {
+        let mut first = None;
+        let col: Vec<f64> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| match &r[j] {
+                Ok(v) => *v,
+                Err(e) => {
+                    first.get_or_insert_with(|| format!("instance {k}: {e}"));
+                    f64::NAN
+                }
+            })
+            .collect();
+        out.set_item(&m.text, col.into_pyarray(py))?;
+        errors.insert(m.text.clone(), first);
+    }
+    out.set_item("errors", errors)?;
+    Ok(out)
+}

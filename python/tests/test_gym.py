@@ -1,0 +1,65 @@
+"""spinal.gym.RobotEnv: Gymnasium's environment checker, determinism, and the reward."""
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from spinal.gym import RobotEnv
+
+CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
+ROBOT = "robots/quadruped/robot.toml"
+
+
+def make(**kw):
+    return RobotEnv(CIRCUIT, ROBOT, params={"k_tsr": (0.5, 1.5)}, inputs={"pitch": (-0.05, 0.05)},
+                    ticks_per_step=50, episode_s=2.0, **kw)
+
+
+def test_the_gymnasium_checker_passes(recwarn):
+    env = make()
+    check_env(env, skip_render_check=True)
+    env.close()
+    for w in recwarn.list:
+        print("checker warning:", w.message)
+
+
+def test_runs_are_deterministic_and_walk_forward():
+    env = make()
+    action = np.array([0.9277, 0.0])  # the paper's k_tsr, no pitch offset
+    runs = []
+    for _ in range(2):
+        obs, info = env.reset(seed=1)
+        assert obs.shape == env.observation_space.shape
+        rewards, done = [], False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(action)
+            rewards.append(reward)
+            done = terminated or truncated
+        runs.append((np.array(rewards), obs, info["position"]))
+    env.close()
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    rewards = runs[0][0]
+    assert len(rewards) == 39  # 2 s of 50-tick steps after reset's first period
+    assert np.all(np.isfinite(rewards))
+    # The quadruped walks forward (robots/quadruped/README.md): a positive mean speed.
+    assert runs[0][2][0] > 0.0 and rewards[10:].mean() > 0.0
+
+
+def test_an_action_changes_the_run():
+    env = make()
+    env.reset()
+    for _ in range(10):
+        a = env.step(np.array([0.9277, 0.0]))[0]
+    env.reset()
+    for _ in range(10):
+        b = env.step(np.array([0.5, 0.05]))[0]
+    env.close()
+    assert not np.array_equal(a, b)
+
+
+def test_bad_actions_are_refused_at_construction():
+    with pytest.raises(KeyError):
+        RobotEnv(CIRCUIT, ROBOT, params={"nope": (0, 1)})
+    with pytest.raises(ValueError):
+        RobotEnv(CIRCUIT, ROBOT)
