@@ -25,7 +25,9 @@ fn sources() -> Vec<PathBuf> {
         }
     }
     let mut out = Vec::new();
-    for d in ["grammar", "compiler", "runtime", "cli", "tests", "fuzz"] {
+    for d in [
+        "grammar", "compiler", "runtime", "sim", "fit", "cli", "python", "tests", "fuzz",
+    ] {
         walk(&root().join(d), &mut out);
     }
     out.sort();
@@ -222,6 +224,29 @@ const LONG_FILES: &[(&str, &str)] = &[(
 )];
 
 const MAX_LINES: usize = 800;
+
+/// Build outputs (a Python extension module, an object file) do not belong in the repository:
+/// no tracked file is larger than 2 MB.
+#[test]
+fn no_large_file_is_tracked() {
+    let out = std::process::Command::new("git")
+        .args(["ls-files", "-z"])
+        .current_dir(root())
+        .output()
+        .expect("git runs (the tests run in a checkout)");
+    assert!(out.status.success(), "git ls-files failed");
+    let mut bad = Vec::new();
+    for f in out.stdout.split(|&b| b == 0).filter(|f| !f.is_empty()) {
+        let f = String::from_utf8_lossy(f).into_owned();
+        let Ok(m) = std::fs::metadata(root().join(&f)) else {
+            continue;
+        };
+        if m.len() > 2_000_000 {
+            bad.push(format!("{f}: {} bytes (limit 2 MB)", m.len()));
+        }
+    }
+    assert_none(bad);
+}
 
 #[test]
 fn no_source_file_is_too_long() {

@@ -168,6 +168,9 @@ pub struct SimRun<'a> {
     pub on_tick: Option<&'a mut TickHook<'a>>,
     /// Ends the run early when it returns true (checked before every tick), besides Ctrl-C.
     pub stop: Option<&'a (dyn Fn() -> bool + 'a)>,
+    /// Install the process's Ctrl-C handler, so that Ctrl-C ends the run with its report (the
+    /// command line). An embedding that owns SIGINT itself (the Python package) says false.
+    pub ctrl_c: bool,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -237,8 +240,8 @@ pub fn simulate(
         holds: run.holds,
         ..Default::default()
     };
-    let signals = crate::drive::signal_count();
-    let baseline = signals.load(Ordering::SeqCst);
+    let signals = run.ctrl_c.then(crate::drive::signal_count);
+    let baseline = signals.map_or(0, |s| s.load(Ordering::SeqCst));
     let start = Instant::now();
     let mut runner = Runner::new(circuit, &mut hw, binding, cfg).map_err(|e| match e {
         StartError::Binding(errors) => binding_error(errors),
@@ -263,7 +266,10 @@ pub fn simulate(
     let mut on_tick = run.on_tick;
     let stop_early = run.stop;
     let report = runner.run(
-        &|| signals.load(Ordering::SeqCst) != baseline || stop_early.is_some_and(|f| f()),
+        &|| {
+            signals.is_some_and(|s| s.load(Ordering::SeqCst) != baseline)
+                || stop_early.is_some_and(|f| f())
+        },
         &mut |tick, _t, received, sent| {
             let body = probe.get();
             if let Some(f) = on_tick.as_mut() {

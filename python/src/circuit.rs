@@ -27,6 +27,12 @@ pub struct Circuit {
     inputs: Vec<f64>,
 }
 
+fn too_big(steps: usize, columns: usize) -> PyErr {
+    pyo3::exceptions::PyMemoryError::new_err(format!(
+        "{steps} steps x {columns} columns of float64 do not fit in memory: fewer steps"
+    ))
+}
+
 fn port_dict<'py>(py: Python<'py>, p: &PortInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("name", &p.name)?;
@@ -107,30 +113,35 @@ impl Circuit {
         Ok(())
     }
 
+    /// The input slots `name` stands for: one port, or every element of an array port.
+    fn input_elements(&self, name: &str) -> PyResult<Vec<usize>> {
+        let ports = self.inner.inputs();
+        if let Some(i) = ports.iter().position(|p| p.name == name) {
+            return Ok(vec![i]);
+        }
+        let e = spinal_runtime::port::array_elements(ports, name);
+        if e.is_empty() {
+            let names: Vec<String> = ports.iter().map(|p| p.name.clone()).collect();
+            let hint = spinal_compiler::suggest::hint(name, "inputs", &names).unwrap_or_default();
+            return Err(PyKeyError::new_err(format!("no input `{name}`; {hint}")));
+        }
+        Ok(e)
+    }
+
     /// The input matrix (steps × inputs) of `run`: defaults, then every entry of `inputs`.
     fn input_matrix(&self, steps: usize, inputs: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<f64>> {
         let ports = self.inner.inputs();
         let n = ports.len();
-        let mut m: Vec<f64> = Vec::with_capacity(steps * n);
+        let mut m: Vec<f64> = Vec::new();
+        m.try_reserve_exact(steps.saturating_mul(n))
+            .map_err(|_| too_big(steps, n))?;
         for _ in 0..steps {
             m.extend(ports.iter().map(|p| p.default));
         }
         let Some(inputs) = inputs else { return Ok(m) };
         for (k, v) in inputs.iter() {
             let name: String = k.extract()?;
-            let elements: Vec<usize> = match ports.iter().position(|p| p.name == name) {
-                Some(i) => vec![i],
-                None => {
-                    let names: Vec<String> = ports.iter().map(|p| p.name.clone()).collect();
-                    let e = spinal_runtime::port::array_elements(ports, &name);
-                    if e.is_empty() {
-                        let hint = spinal_compiler::suggest::hint(&name, "inputs", &names)
-                            .unwrap_or_default();
-                        return Err(PyKeyError::new_err(format!("no input `{name}`; {hint}")));
-                    }
-                    e
-                }
-            };
+            let elements = self.input_elements(&name)?;
             let w = elements.len();
             let cols: Vec<Vec<f64>> = if let Ok(x) = v.extract::<f64>() {
                 vec![vec![x; steps]; w]
@@ -153,20 +164,22 @@ impl Circuit {
                         ))
                     })?,
                 };
-                if w > 1 && a.len() == w && a.len() != steps {
-                    a.iter().map(|&x| vec![x; steps]).collect()
-                } else if a.len() == steps && w == 1 {
-                    vec![a]
-                } else {
-                    return Err(PyValueError::new_err(format!(
-                        "input `{name}`: {} values, expected one per step ({steps}){}",
-                        a.len(),
-                        if w > 1 {
-                            format!(" or one per element ({w})")
-                        } else {
-                            String::new()
-                        }
-                    )));
+                match (w, a.len()) {
+                    // A scalar port: one value per step.
+                    (1, n) if n == steps => vec![a],
+                    (1, n) => {
+                        return Err(PyValueError::new_err(format!(
+                            "input `{name}`: {n} values, expected one per step ({steps})"
+                        )));
+                    }
+                    // An array port: a 1-D sequence is one value per element, held.
+                    (w, n) if n == w => a.iter().map(|&x| vec![x; steps]).collect(),
+                    (w, n) => {
+                        return Err(PyValueError::new_err(format!(
+                            "input `{name}` is an array port of {w} elements: {n} values given; \
+                             give one value per element, or a {steps} x {w} array for values per step"
+                        )));
+                    }
                 }
             };
             for (col, &i) in cols.iter().zip(&elements) {
@@ -213,7 +226,7 @@ impl Circuit {
         Ok(l)
     }
 
-    /// Every parameter and its current value (`dt` first).
+    /// Every parameter and its current value (a dict; `dt` is the step).
     #[getter]
     fn params(&self) -> HashMap<String, f64> {
         self.inner
@@ -256,24 +269,35 @@ impl Circuit {
 
     /// step(inputs=None) -> numpy.ndarray
     ///
-    /// One step. `inputs` maps input names to values; inputs not given keep their last value
-    /// (their default at first). Returns the outputs (then probes) after the step.
+    /// One step. `inputs` maps input names to values (an array port: one number for every
+    /// element, or one per element); inputs not given keep their last value (their default at
+    /// first). Returns the outputs (then probes) after the step; a non-finite value raises.
     #[pyo3(signature = (inputs = None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         inputs: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        if let Some(inputs) = inputs {
-            let names: Vec<String> = self.inner.inputs().iter().map(|p| p.name.clone()).collect();
-            for (k, v) in inputs.iter() {
-                let name: String = k.extract()?;
-                let i = names.iter().position(|n| *n == name).ok_or_else(|| {
-                    let hint =
-                        spinal_compiler::suggest::hint(&name, "inputs", &names).unwrap_or_default();
-                    PyKeyError::new_err(format!("no input `{name}`; {hint}"))
-                })?;
-                self.inputs[i] = v.extract()?;
+        for (k, v) in inputs.into_iter().flatten() {
+            let name: String = k.extract()?;
+            let elements = self.input_elements(&name)?;
+            let values: Vec<f64> = match v.extract::<f64>() {
+                Ok(x) => vec![x; elements.len()],
+                Err(_) => v.extract::<Vec<f64>>().map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "input `{name}`: a number, or one value per element of an array port"
+                    ))
+                })?,
+            };
+            if values.len() != elements.len() {
+                return Err(PyValueError::new_err(format!(
+                    "input `{name}`: {} values for {} elements",
+                    values.len(),
+                    elements.len()
+                )));
+            }
+            for (&i, x) in elements.iter().zip(values) {
+                self.inputs[i] = x;
             }
         }
         self.inner.step(&self.inputs, &mut self.outputs);
@@ -281,6 +305,13 @@ impl Circuit {
             return Err(PyValueError::new_err(format!(
                 "`{}` became {} (the circuit produced a non-finite value)",
                 e.variable, e.value
+            )));
+        }
+        if let Some(k) = self.outputs.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "output `{}` became {} (the circuit produced a non-finite value)",
+                self.inner.outputs()[k].name,
+                self.outputs[k]
             )));
         }
         Ok(PyArray1::from_slice(py, &self.outputs))
@@ -314,11 +345,15 @@ impl Circuit {
         let inner = &mut self.inner;
         let outputs = &mut self.outputs;
         // The whole run in Rust: no per-step Python work, one column per output, handed to
-        // NumPy without a copy. Outputs are checked every step, states every CHECK_EVERY steps
-        // (a scan of every state costs as much as a small circuit's step); a state found
-        // non-finite is located exactly by replaying the run (it is deterministic).
-        const CHECK_EVERY: usize = 64;
-        let mut columns: Vec<Vec<f64>> = (0..n_out).map(|_| Vec::with_capacity(steps)).collect();
+        // NumPy without a copy. Every step's outputs and states are checked, as `spinal run`
+        // checks them.
+        let mut columns: Vec<Vec<f64>> = Vec::new();
+        for _ in 0..n_out {
+            let mut col = Vec::new();
+            col.try_reserve_exact(steps)
+                .map_err(|_| too_big(steps, n_out))?;
+            columns.push(col);
+        }
         let mut failed = None;
         for t in 0..steps {
             inner.step(&m[t * n_in..(t + 1) * n_in], outputs);
@@ -327,23 +362,8 @@ impl Circuit {
                 col.push(v);
                 finite &= v.is_finite();
             }
-            let checkpoint = t % CHECK_EVERY == CHECK_EVERY - 1 || t + 1 == steps;
-            if !finite {
+            if !finite || inner.check_finite().is_err() {
                 failed = Some(t + 1);
-                break;
-            }
-            if checkpoint && inner.check_finite().is_err() {
-                // Replay to the first step whose state is not finite.
-                inner.reset();
-                let mut first = t + 1;
-                for k in 0..=t {
-                    inner.step(&m[k * n_in..(k + 1) * n_in], outputs);
-                    if inner.check_finite().is_err() {
-                        first = k + 1;
-                        break;
-                    }
-                }
-                failed = Some(first);
                 break;
             }
         }

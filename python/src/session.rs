@@ -99,6 +99,8 @@ pub fn simulate(
             fixed: Vec::new(),
             on_tick: None,
             stop: None,
+            // Python keeps its own SIGINT handling (KeyboardInterrupt).
+            ctrl_c: false,
         };
         sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
     });
@@ -269,6 +271,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         fixed: Vec::new(),
         on_tick: Some(&mut hook),
         stop: Some(&stop_fn),
+        ctrl_c: false,
     };
     let result = sim_run(&mut steered, run, None, &mut std::io::sink());
     let _ = answers.send(Answer::Finished(result.map(|r| r.json().to_string())));
@@ -280,9 +283,10 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
 /// A closed-loop run on a simulated robot that hands control back to Python every
 /// `ticks_per_step` controller ticks (the Gymnasium environment's step). Starts at once and
 /// runs the first control period; `observe()` returns its observation, `advance(params,
-/// offsets)` runs the next period with parameters pinned (`{name: value}`) and offsets added
-/// to the circuit's inputs (`{input: offset}`, kept until changed). The run ends after
-/// `duration` seconds or `close()`.
+/// offsets)` runs the next period with parameters pinned (`{name: value}`, they stay pinned)
+/// and offsets added to the circuit's inputs (`{input: offset}` for this period; inputs not
+/// named get none). The run ends after `duration` seconds, at a fault (the report says which),
+/// or at `close()`. Ctrl-C is left to Python (KeyboardInterrupt between periods).
 #[pyclass(module = "spinal._spinal", unsendable)]
 pub struct SimSession {
     commands: Sender<Command>,
@@ -328,9 +332,12 @@ impl SimSession {
                 self.join();
                 Err(PyRuntimeError::new_err(e))
             }
+            // The thread ended without a word: it panicked.
             Err(_) => {
                 self.join();
-                Ok(None)
+                Err(PyRuntimeError::new_err(
+                    "the simulation thread stopped unexpectedly (an internal error)",
+                ))
             }
         }
     }

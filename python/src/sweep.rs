@@ -110,6 +110,15 @@ pub fn sweep<'py>(
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, 256)
         .min(total);
+    let n_signals: usize = metrics.iter().map(|m| m.signals.len()).sum();
+    let bytes = (steps as f64) * (n_signals as f64) * (threads as f64) * 8.0;
+    if bytes > 4.0 * (1u64 << 30) as f64 {
+        return Err(pyo3::exceptions::PyMemoryError::new_err(format!(
+            "{steps} steps x {n_signals} signals x {threads} threads needs {:.1} GiB of samples \
+             (at most 4): fewer steps or threads",
+            bytes / (1u64 << 30) as f64
+        )));
+    }
     let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
     let rows = py.detach(|| {
         cli_sweep::run(

@@ -109,3 +109,16 @@ def test_a_non_finite_state_behind_the_outputs_is_found_at_its_step():
     c = spinal.compile(src)
     with pytest.raises(ValueError, match=r"`x` became inf at step 4"):
         c.run(1000)
+
+
+def test_array_ports_take_one_value_per_element_or_a_steps_by_elements_array():
+    c = spinal.compile("circuits/robots/kimura_quadruped.circuit")
+    held = c.run(4, inputs={"hip": [0.1, 0.0, -0.1, 0.05]})  # 4 steps, 4 elements: per element
+    per_step = c.run(4, inputs={"hip": np.tile([0.1, 0.0, -0.1, 0.05], (4, 1))})
+    for k in held:
+        np.testing.assert_array_equal(held[k], per_step[k])
+    with pytest.raises(ValueError, match="array port of 4 elements"):
+        c.run(100, inputs={"hip": np.zeros(100)})
+    c.reset()
+    a = c.step({"hip": [0.1, 0.0, -0.1, 0.05]})
+    np.testing.assert_array_equal(a, [held[p["name"]][0] for p in c.outputs])

@@ -63,3 +63,17 @@ def test_bad_actions_are_refused_at_construction():
         RobotEnv(CIRCUIT, ROBOT, params={"nope": (0, 1)})
     with pytest.raises(ValueError):
         RobotEnv(CIRCUIT, ROBOT)
+
+
+def test_a_runner_fault_terminates_the_episode():
+    # A gain of 1e308 overflows a torque: the runner faults (no non-finite command reaches a
+    # motor) and the episode is terminated, not truncated, with the fault in the report.
+    env = RobotEnv(CIRCUIT, ROBOT, params={"k_tsr": (0.0, 1e308)}, ticks_per_step=50, episode_s=2.0)
+    env.reset()
+    for _ in range(40):
+        _, _, terminated, truncated, info = env.step(np.array([1e308]))
+        if terminated or truncated:
+            break
+    env.close()
+    assert terminated and not truncated
+    assert "was inf" in info["report"]["fault"]

@@ -313,3 +313,35 @@ fn the_deploy_example_loop_runs_on_aarch64_and_matches_spinal_run() {
     }
     assert_eq!(n, 4, "the loop printed:\n{printed}");
 }
+
+#[test]
+fn the_header_compiles_as_c_plus_plus() {
+    let cxx = tool("c++", "g++");
+    for file in [
+        "circuits/bench/quad4.circuit",
+        "circuits/robots/kimura_quadruped.circuit",
+        "circuits/robots/crab_hexapod.circuit",
+    ] {
+        let stem = Path::new(file)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let dir = scratch(&format!("cxx-{stem}"));
+        let dir_s = dir.to_string_lossy().into_owned();
+        let (code, out, err) = support::cli(&["build", file, "-o", &dir_s, "--name", "circuit"]);
+        assert_eq!(code, 0, "{out}{err}");
+        run(Command::new(&cxx)
+            .args([
+                "-std=c++17",
+                "-fsyntax-only",
+                "-Wall",
+                "-Werror",
+                "-x",
+                "c++",
+                "-I",
+                &dir_s,
+            ])
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("export/harness.c")));
+    }
+}

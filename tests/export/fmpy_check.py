@@ -27,6 +27,48 @@ with open(out, "w") as f:
     f.write(",".join(result.dtype.names) + "\n")
     for row in result:
         f.write(",".join(repr(float(x)) for x in row) + "\n")
+# Low-level checks on one instance (fmpy's FMI 3.0 wrapper over the shared library).
+from fmpy import extract  # noqa: E402
+from fmpy.fmi3 import FMU3Slave  # noqa: E402
+
+unzipped = extract(fmu)
+outputs = [v for v in md.modelVariables if v.causality == "output"]
+slave = FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="check")
+slave.instantiate()
+slave.enterInitializationMode()
+during = slave.getFloat64([v.valueReference for v in outputs])
+slave.exitInitializationMode()
+after = slave.getFloat64([v.valueReference for v in outputs])
+if during != after:
+    print("outputs in initialization mode differ from those after it:", during, after)
+    sys.exit(3)
+state = slave.getFMUState()
+for k in range(5):
+    slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+first = slave.getFloat64([v.valueReference for v in outputs])
+slave.setFMUState(state)
+for k in range(5):
+    slave.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+again = slave.getFloat64([v.valueReference for v in outputs])
+slave.freeFMUState(state)
+if first != again:
+    print("a restored FMU state does not replay:", first, again)
+    sys.exit(4)
+slave.terminate()
+slave.freeInstance()
+print("initialization-mode outputs and FMU state: ok")
+other = FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="late")
+other.instantiate()
+try:
+    other.enterInitializationMode(startTime=1.0)
+except Exception as e:
+    print("refused startTime 1:", e)
+else:
+    print("startTime 1 was accepted")
+    sys.exit(5)
+other.freeInstance()
 try:
     fmpy.simulate_fmu(fmu, stop_time=10 * dt, output_interval=1.5 * dt)
 except Exception as e:  # fmpy raises on the fmi3Error of doStep

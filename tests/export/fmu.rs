@@ -99,6 +99,11 @@ fn compare(
         .arg(every.to_string()));
     let said = String::from_utf8_lossy(&o.stdout);
     assert!(said.contains("refused a step of 1.5 dt"), "{said}");
+    assert!(
+        said.contains("initialization-mode outputs and FMU state: ok"),
+        "{said}"
+    );
+    assert!(said.contains("refused startTime 1"), "{said}");
 
     let fmpy_rows: Vec<Vec<f64>> = std::fs::read_to_string(&csv)
         .unwrap()

@@ -39,14 +39,26 @@ pub fn export_fmu_cmd(
         Err(e) => return report(e, stderr),
     };
     let id = artefact.prefix.clone();
+    // The interface code's own files sit beside the artefact's while linking.
+    if ["fmu_config", "fmi3_wrapper", "spinal_math"].contains(&id.as_str()) {
+        return crate::usage(
+            stderr,
+            &format!("`--name {id}`: the FMU's build uses that file name itself; choose another"),
+        );
+    }
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{id}.fmu")));
-    let cc =
+    // `--cc`, else `$CC`, else `cc`; a value such as `ccache gcc` is a command and arguments.
+    let cc_line =
         a.cc.clone()
-            .or_else(|| std::env::var("CC").ok().filter(|c| !c.is_empty()))
+            .or_else(|| std::env::var("CC").ok().filter(|c| !c.trim().is_empty()))
             .unwrap_or_else(|| "cc".to_string());
+    let cc: Vec<String> = cc_line.split_whitespace().map(String::from).collect();
+    if cc.is_empty() {
+        return crate::usage(stderr, "`--cc`: name a C compiler");
+    }
     let work = match WorkDir::new() {
         Ok(w) => w,
         Err(e) => {
@@ -71,16 +83,8 @@ pub fn export_fmu_cmd(
         ("modelDescription.xml".into(), description.into_bytes()),
         (format!("binaries/x86_64-linux/{id}.so"), lib),
     ];
-    let mut seen = std::collections::BTreeSet::new();
-    for f in &compiled.sources.files {
-        let name = f
-            .path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        if seen.insert(name.clone()) {
-            entries.push((format!("resources/{name}"), f.text.clone().into_bytes()));
-        }
+    for (name, text) in resource_names(&compiled.sources) {
+        entries.push((format!("resources/{name}"), text.into_bytes()));
     }
     let bytes = match crate::zip::archive(&entries) {
         Ok(b) => b,
@@ -107,19 +111,70 @@ pub fn export_fmu_cmd(
     0
 }
 
-/// A scratch folder removed on drop.
+/// Where each source file goes under `resources/`: its path relative to the root file's
+/// folder when it lies inside it (`legs/left.circuit`), else its name (standard-library files
+/// as `std/...`), made unique with a number if two would collide.
+fn resource_names(sources: &spinal_compiler::sources::SourceMap) -> Vec<(String, String)> {
+    let base = sources
+        .files
+        .first()
+        .and_then(|f| f.path.parent())
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let mut seen = std::collections::BTreeSet::new();
+    let mut out = Vec::new();
+    for f in &sources.files {
+        let rel = f.path.strip_prefix(&base).unwrap_or(&f.path);
+        let mut name: String = rel
+            .components()
+            .filter_map(|c| match c {
+                std::path::Component::Normal(s) => Some(s.to_string_lossy().into_owned()),
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+            .join("/");
+        if name.is_empty() {
+            name = "circuit.circuit".into();
+        }
+        let mut unique = name.clone();
+        let mut k = 2;
+        while !seen.insert(unique.clone()) {
+            unique = format!("{k}_{name}");
+            k += 1;
+        }
+        out.push((unique, f.text.clone()));
+    }
+    out
+}
+
+/// A scratch folder of this process's own, removed on drop.
 struct WorkDir(PathBuf);
 
 impl WorkDir {
     fn new() -> Result<WorkDir, String> {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.subsec_nanos())
-            .unwrap_or(0);
-        let d = std::env::temp_dir().join(format!("spinal-fmu-{}-{nanos}", std::process::id()));
-        std::fs::create_dir_all(&d)
-            .map_err(|e| format!("cannot create a scratch folder `{}`: {e}", d.display()))?;
-        Ok(WorkDir(d))
+        use std::sync::atomic::{AtomicU32, Ordering};
+        static COUNTER: AtomicU32 = AtomicU32::new(0);
+        for _ in 0..100 {
+            let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let nanos = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.subsec_nanos())
+                .unwrap_or(0);
+            let d =
+                std::env::temp_dir().join(format!("spinal-fmu-{}-{k}-{nanos}", std::process::id()));
+            // `create_dir`, not `create_dir_all`: a folder that exists is someone else's.
+            match std::fs::create_dir(&d) {
+                Ok(()) => return Ok(WorkDir(d)),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+                Err(e) => {
+                    return Err(format!(
+                        "cannot create a scratch folder `{}`: {e}",
+                        d.display()
+                    ));
+                }
+            }
+        }
+        Err("cannot create a scratch folder in the temporary directory".into())
     }
 }
 
@@ -130,7 +185,11 @@ impl Drop for WorkDir {
 }
 
 /// Writes the sources into `dir` and links the shared library; returns its bytes.
-fn link(dir: &Path, x: &spinal_compiler::export::Artefact, cc: &str) -> Result<Vec<u8>, String> {
+fn link(
+    dir: &Path,
+    x: &spinal_compiler::export::Artefact,
+    cc: &[String],
+) -> Result<Vec<u8>, String> {
     let p = &x.prefix;
     let config = fmi::config_header(x);
     let files: [(String, &[u8]); 5] = [
@@ -145,7 +204,9 @@ fn link(dir: &Path, x: &spinal_compiler::export::Artefact, cc: &str) -> Result<V
             .map_err(|e| format!("cannot write `{name}` into the scratch folder: {e}"))?;
     }
     let so = dir.join(format!("{p}.so"));
-    let result = Command::new(cc)
+    let cc_name = cc.join(" ");
+    let result = Command::new(&cc[0])
+        .args(&cc[1..])
         .current_dir(dir)
         .args([
             "-shared",
@@ -154,6 +215,8 @@ fn link(dir: &Path, x: &spinal_compiler::export::Artefact, cc: &str) -> Result<V
             "-std=c11",
             "-fvisibility=hidden",
             "-ffp-contract=off",
+            // The artefact's own symbols bind inside the library, never to a host's.
+            "-Wl,-Bsymbolic",
             "-o",
         ])
         .arg(&so)
@@ -163,12 +226,12 @@ fn link(dir: &Path, x: &spinal_compiler::export::Artefact, cc: &str) -> Result<V
         .output();
     match result {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(format!(
-            "export-fmu links the FMU's shared library with a C compiler, and `{cc}` was not found \
-             (install gcc or clang, or name one with --cc or $CC)"
+            "export-fmu links the FMU's shared library with a C compiler, and `{cc_name}` was not \
+             found (install gcc or clang, or name one with --cc or $CC)"
         )),
-        Err(e) => Err(format!("cannot run `{cc}`: {e}")),
+        Err(e) => Err(format!("cannot run `{cc_name}`: {e}")),
         Ok(o) if !o.status.success() => Err(format!(
-            "`{cc}` failed to link the FMU ({}):\n{}",
+            "`{cc_name}` failed to link the FMU ({}):\n{}",
             o.status,
             String::from_utf8_lossy(&o.stderr)
         )),

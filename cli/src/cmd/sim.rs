@@ -101,6 +101,7 @@ pub fn sim_cmd(
         fixed,
         on_tick: if reloading { Some(&mut hook) } else { None },
         stop: None,
+        ctrl_c: true,
     };
     let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
     // The progress line rewrites itself with `\r`: only on a terminal.

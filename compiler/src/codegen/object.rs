@@ -1,7 +1,8 @@
 //! Ahead-of-time compilation: the same entry points as the JIT ([`super::define`]), emitted into
 //! a relocatable ELF object for x86-64 or aarch64 Linux instead of executable memory.
 //!
-//! The object exports `{prefix}_prepare`, `{prefix}_step` and `{prefix}_init` (C ABI) and
+//! The object exports `{prefix}_prepare`, `{prefix}_step`, `{prefix}_init` and
+//! `{prefix}_outputs` (C ABI) and
 //! imports the pinned math functions it uses under their `spinal_*` names; the artefact's
 //! C header (`crate::export::header`) documents both.
 

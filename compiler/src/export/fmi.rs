@@ -138,10 +138,11 @@ pub fn model_description(a: &Artefact, model_name: &str, circuit_file: &str) -> 
         r#"  </UnitDefinitions>
   <DefaultExperiment startTime="0" stopTime="{stop}" stepSize="{dt}"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s" description="Simulation time"/>
+    <Float64 name="{time}" valueReference="0" causality="independent" variability="continuous" unit="s" description="Simulation time"/>
 "#,
         stop = num(dt * 1000.0),
         dt = num(dt),
+        time = xml(&time_name(a)),
     );
     let mut vr = 1u32;
     for (k, (name, unit)) in params.iter().enumerate() {
@@ -198,6 +199,23 @@ pub fn model_description(a: &Artefact, model_name: &str, circuit_file: &str) -> 
     }
     s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     s
+}
+
+/// `time`, unless a port or parameter already has that name (then `time_`, `time__`, ...).
+pub fn time_name(a: &Artefact) -> String {
+    let l = &a.layout;
+    let taken = |n: &str| {
+        l.params
+            .iter()
+            .chain(&l.inputs)
+            .chain(&l.outputs)
+            .any(|p| p.name == n)
+    };
+    let mut name = String::from("time");
+    while taken(&name) {
+        name.push('_');
+    }
+    name
 }
 
 fn unit_attr(p: &PortInfo) -> String {

@@ -12,9 +12,10 @@
  *
  * A parameter set to a value different from its current one is pinned (the header's
  * NAME_set_param); parameters never set follow their defaults, which may depend on other
- * parameters. `dt` is fixed: settable only before initialization. doStep takes any positive
- * multiple of dt and runs that many circuit steps; it fails with fmi3Error if an output is
- * not finite. */
+ * parameters. `dt` is fixed: settable until initialization ends. The circuit's own time
+ * starts at 0, so the FMU starts at startTime = 0. doStep takes any positive multiple of dt
+ * and runs that many circuit steps; it fails with fmi3Error if an output is not finite, and
+ * the instance then only accepts reset and free. */
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -50,8 +51,10 @@ enum { fmi3OK = 0, fmi3Warning = 1, fmi3Discard = 2, fmi3Error = 3, fmi3Fatal = 
 
 enum mode { INSTANTIATED, INITIALIZATION, STEP, TERMINATED };
 
-/* Everything an FMU state snapshot copies. */
+/* Everything an FMU state snapshot copies; `magic` marks a serialized one as this model's. */
+#define SNAPSHOT_MAGIC 0x5350494e414c4655ull /* "SPINALFU" */
 typedef struct {
+    unsigned long long magic;
     P(params) p;
     P(state) s;
     double in[N_INPUTS + 1];
@@ -69,13 +72,19 @@ typedef struct {
     char name[128];
 } instance;
 
-static void say(instance *c, fmi3Status status, const char *msg) {
-    if (c->log && (c->logging || status >= fmi3Error)) {
-        c->log(c->env, status, status >= fmi3Error ? "logStatusError" : "logEvents", msg);
+static void say_to(fmi3LogMessageCallback log, fmi3InstanceEnvironment env, bool logging,
+                   fmi3Status status, const char *msg) {
+    if (log && (logging || status >= fmi3Error)) {
+        log(env, status, status >= fmi3Error ? "logStatusError" : "logEvents", msg);
     }
 }
 
+static void say(instance *c, fmi3Status status, const char *msg) {
+    say_to(c->log, c->env, c->logging, status, msg);
+}
+
 static void start(snapshot *x) {
+    x->magic = SNAPSHOT_MAGIC;
     P(defaults)(&x->p);
     for (int k = 0; k < N_INPUTS; k++) {
         x->in[k] = P(input_ports)[k].default_value;
@@ -107,13 +116,14 @@ EXPORT fmi3Instance fmi3InstantiateCoSimulation(
     (void)required;
     (void)nRequired;
     (void)intermediateUpdate;
-    instance probe = {.log = log, .env = env, .logging = logging};
     if (token == NULL || strcmp(token, FMU_TOKEN) != 0) {
-        say(&probe, fmi3Error, "instantiation token does not match modelDescription.xml");
+        say_to(log, env, logging, fmi3Error,
+               "instantiation token does not match modelDescription.xml");
         return NULL;
     }
     if (eventModeUsed) {
-        say(&probe, fmi3Error, "this FMU has no event mode (hasEventMode=\"false\")");
+        say_to(log, env, logging, fmi3Error,
+               "this FMU has no event mode (hasEventMode=\"false\")");
         return NULL;
     }
     instance *c = calloc(1, sizeof *c);
@@ -140,6 +150,10 @@ EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance i, fmi3Boolean tolera
     instance *c = i;
     if (c->x.mode != INSTANTIATED) {
         say(c, fmi3Error, "fmi3EnterInitializationMode: not in the instantiated state");
+        return fmi3Error;
+    }
+    if (startTime != 0.0) {
+        say(c, fmi3Error, "the circuit's time starts at 0: use startTime = 0");
         return fmi3Error;
     }
     c->x.time = startTime;
@@ -189,6 +203,11 @@ EXPORT fmi3Status fmi3GetFloat64(fmi3Instance i, const fmi3ValueReference vr[], 
         } else if (r < VR_OUTPUTS) {
             values[k] = c->x.in[r - VR_INPUTS];
         } else if (r < VR_END) {
+            if (c->x.mode == INITIALIZATION) {
+                /* Outputs are calculated from the parameters and inputs set so far. */
+                P(init)(&c->x.s, &c->x.p);
+                P(outputs)(&c->x.s, c->x.in, c->x.out, &c->x.p);
+            }
             values[k] = c->x.out[r - VR_OUTPUTS];
         } else {
             say(c, fmi3Error, "fmi3GetFloat64: unknown value reference");
@@ -210,7 +229,7 @@ EXPORT fmi3Status fmi3SetFloat64(fmi3Instance i, const fmi3ValueReference vr[], 
         if (r >= VR_PARAMS && r < VR_INPUTS) {
             size_t index = r - VR_PARAMS;
             if (index == 0 && c->x.mode != INSTANTIATED && c->x.mode != INITIALIZATION) {
-                say(c, fmi3Error, "dt is fixed: set it before initialization");
+                say(c, fmi3Error, "dt is fixed: set it before initialization ends");
                 return fmi3Error;
             }
             if (index == 0 && !(v > 0.0 && v < INFINITY)) {
@@ -246,7 +265,9 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
     }
     double dt = c->x.p.value[0];
     double n = nearbyint(h / dt);
-    if (!(n >= 1.0) || fabs(n * dt - h) > 1e-9 * dt) {
+    /* A millionth of a step, plus the rounding of a master's t(k+1) - t(k). */
+    double tolerance = 1e-6 * dt + 8.0 * 2.220446049250313e-16 * fabs(t + h);
+    if (!isfinite(h) || !(n >= 1.0 && n <= 9007199254740992.0) || fabs(n * dt - h) > tolerance) {
         char msg[160];
         snprintf(msg, sizeof msg,
                  "communication step %.17g s is not a positive multiple of the circuit's dt "
@@ -264,6 +285,7 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
                          P(output_ports)[j].name, c->x.out[j], c->x.steps,
                          t + (double)(k + 1) * dt);
                 say(c, fmi3Error, msg);
+                c->x.mode = TERMINATED;
                 return fmi3Error;
             }
         }
@@ -285,7 +307,7 @@ EXPORT fmi3Status fmi3GetFMUState(fmi3Instance i, fmi3FMUState *state) {
 }
 
 EXPORT fmi3Status fmi3SetFMUState(fmi3Instance i, fmi3FMUState state) {
-    if (state == NULL) {
+    if (state == NULL || ((snapshot *)state)->magic != SNAPSHOT_MAGIC) {
         return fmi3Error;
     }
     ((instance *)i)->x = *(snapshot *)state;
@@ -327,6 +349,11 @@ EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte bytes[]
         return fmi3Error;
     }
     memcpy(x, bytes, sizeof *x);
+    if (x->magic != SNAPSHOT_MAGIC || x->mode < INSTANTIATED || x->mode > TERMINATED) {
+        free(x);
+        say(i, fmi3Error, "fmi3DeserializeFMUState: not a state of this model");
+        return fmi3Error;
+    }
     *state = x;
     return fmi3OK;
 }

@@ -1,7 +1,7 @@
 """Spinal from Python: neural locomotion controllers as `.circuit` files, compiled to native step
 functions.
 
-    >>> import spinal
+    >>> import numpy, spinal
     >>> c = spinal.compile("circuits/bench/quad4.circuit")
     >>> trace = c.run(1000)                # a whole run in Rust; NumPy arrays out
     >>> trace["torque_lf"][:3]

@@ -1,6 +1,6 @@
 """Type stubs of the Rust core (`python/src`)."""
 
-from typing import Any, Mapping, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -30,12 +30,12 @@ class Circuit:
     def set_param(self, name: str, value: float) -> None: ...
     def reset(self) -> None: ...
     def state(self) -> dict[str, float]: ...
-    def step(self, inputs: Mapping[str, float] | None = None) -> npt.NDArray[np.float64]: ...
+    def step(self, inputs: dict[str, float | Sequence[float]] | None = None) -> npt.NDArray[np.float64]: ...
     def run(
         self,
         steps: int,
-        inputs: Mapping[str, float | Sequence[float] | npt.NDArray[np.float64]] | None = None,
-        set: Mapping[str, float] | None = None,
+        inputs: dict[str, float | Sequence[float] | npt.NDArray[np.float64]] | None = None,
+        set: dict[str, float] | None = None,
     ) -> dict[str, npt.NDArray[np.float64]]: ...
 
 def compile(
@@ -46,7 +46,7 @@ def compile(
 ) -> Circuit: ...
 def sweep(
     circuit: Circuit,
-    params: Mapping[str, Sequence[float] | npt.NDArray[np.float64]],
+    params: dict[str, Sequence[float] | npt.NDArray[np.float64]],
     steps: int,
     metrics: Sequence[str],
     threads: int | None = None,
@@ -56,7 +56,7 @@ def simulate(
     robot: str,
     terrain: str | None = None,
     duration: float = 10.0,
-    set: Mapping[str, float] | None = None,
+    set: dict[str, float] | None = None,
     backend: str = "jit",
 ) -> dict[str, Any]: ...
 
@@ -67,15 +67,15 @@ class SimSession:
         robot: str,
         terrain: str | None = None,
         duration: float = 10.0,
-        set: Mapping[str, float] | None = None,
+        set: dict[str, float] | None = None,
         backend: str = "jit",
         ticks_per_step: int = 10,
     ) -> None: ...
     def observe(self) -> dict[str, Any] | None: ...
     def advance(
         self,
-        params: Mapping[str, float] | None = None,
-        offsets: Mapping[str, float] | None = None,
+        params: dict[str, float] | None = None,
+        offsets: dict[str, float] | None = None,
     ) -> dict[str, Any] | None: ...
     def close(self) -> None: ...
     def report(self) -> dict[str, Any] | None: ...

@@ -13,7 +13,8 @@ inputs (`inputs`: name -> (low, high)). The reward is the torso's forward speed 
 averaged over the step) unless `reward` is a callable `reward(previous, current)` of two
 observation dicts (`t`, `position`, `rpy`, `contact`, `inputs`, `outputs`). An episode ends
 (`terminated`) when the torso falls below the robot file's fall height or touches the ground,
-and is truncated after `episode_s` seconds. Each step runs `ticks_per_step` controller ticks.
+or when the runner faults (its report is then in `info["report"]`), and is truncated after
+`episode_s` seconds. Each step runs `ticks_per_step` controller ticks.
 """
 
 from __future__ import annotations
@@ -91,7 +92,9 @@ class RobotEnv(gymnasium.Env):
         self.observation_space = spaces.Box(
             -np.inf, np.inf, shape=(len(self._input_names),), dtype=np.float64
         )
-        self._fall_height = fall_height if fall_height is not None else _fall_height(robot)
+        robot_file = _robot_file(robot)
+        self._fall_height = fall_height if fall_height is not None else float(robot_file["fall_height"])
+        self._tick_s = 1.0 / float(robot_file["control_hz"])
         self._session: spinal.SimSession | None = None
         self._last: dict[str, Any] | None = None
 
@@ -105,7 +108,8 @@ class RobotEnv(gymnasium.Env):
             self._circuit,
             self._robot,
             terrain=self._terrain,
-            duration=self._episode_s + 1.0,
+            # Longer than the episode, so that truncation comes from `episode_s`.
+            duration=self._episode_s + 2.0 * self._ticks * self._tick_s + 1.0,
             set=self._set,
             backend=self._backend,
             ticks_per_step=self._ticks,
@@ -122,8 +126,14 @@ class RobotEnv(gymnasium.Env):
         offsets = {n: float(a[len(names) + k]) for k, n in enumerate(self._inputs)}
         current = self._session.advance(pins, offsets)
         if current is None:
-            # The run ended (its duration): the last observation stands.
-            return self._obs(self._last), 0.0, False, True, self._info(self._last)
+            # The run ended before this step: a fault (a non-finite value, an implausible or
+            # stale sensor, a simulator instability) ends the episode; otherwise the run's
+            # duration was reached. The last observation stands.
+            report = self._session.report() or {}
+            info = self._info(self._last)
+            info["report"] = report
+            failed = report.get("fault") is not None or bool(report.get("fell"))
+            return self._obs(self._last), 0.0, failed, not failed, info
         reward = float(self._reward(self._last, current))
         self._last = current
         fell = bool(current["torso_contact"]) or current["position"][2] < self._fall_height
@@ -150,8 +160,8 @@ class RobotEnv(gymnasium.Env):
         }
 
 
-def _fall_height(robot: str) -> float:
+def _robot_file(robot: str) -> dict[str, Any]:
     import tomllib
 
     with open(robot, "rb") as f:
-        return float(tomllib.load(f)["fall_height"])
+        return tomllib.load(f)
