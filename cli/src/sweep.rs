@@ -8,6 +8,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::measure;
 use spinal_runtime::Circuit;
 
@@ -190,6 +191,47 @@ impl Metric {
             Kind::PhaseLag => named(measure::phase_lag(x, &cols[1][a..b])),
         }
     }
+}
+
+/// The signals the metrics read: for each metric, the output index of each of its signals.
+/// Outputs are found by name; any other path becomes a probe recorded after the outputs
+/// (returned, to instantiate the circuit with). `Err`: a signal that names nothing.
+#[allow(clippy::type_complexity)]
+pub fn signals(
+    checked: &spinal_compiler::check::Checked,
+    metrics: &[Metric],
+) -> Result<(Vec<(String, Probe)>, Vec<Vec<usize>>), String> {
+    let ir = checked.ir();
+    let outputs: Vec<String> = layout::Layout::new(checked, &[])
+        .outputs
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    let mut probes: Vec<(String, Probe)> = Vec::new();
+    let mut signals: Vec<Vec<usize>> = Vec::new();
+    for m in metrics {
+        let mut ix = Vec::new();
+        for s in &m.signals {
+            if let Some(k) = outputs.iter().position(|o| o == s) {
+                ix.push(k);
+            } else if let Some(k) = probes.iter().position(|(p, _)| p == s) {
+                ix.push(outputs.len() + k);
+            } else if let Some(p) = layout::find_probe(ir, s) {
+                probes.push((s.clone(), p));
+                ix.push(outputs.len() + probes.len() - 1);
+            } else {
+                let mut names = outputs.clone();
+                names.extend(layout::probe_names(ir));
+                let hint = spinal_compiler::suggest::hint(s, "signals", &names).unwrap_or_default();
+                return Err(format!(
+                    "metric `{}`: no output or path `{s}`; {hint}",
+                    m.text
+                ));
+            }
+        }
+        signals.push(ix);
+    }
+    Ok((probes, signals))
 }
 
 /// One instance's row: its metrics (`Err`: why it could not be measured, or why the run stopped).

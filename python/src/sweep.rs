@@ -8,7 +8,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use spinal_cli::sweep::{self as cli_sweep, Axis, Metric};
 use spinal_compiler::instance::instantiate;
-use spinal_compiler::layout::{self, Probe};
 
 use crate::backend_of;
 use crate::circuit::Circuit;
@@ -62,33 +61,8 @@ pub fn sweep<'py>(
         )));
     }
     let compiled = &circuit.compiled;
-    let ir = compiled.checked.ir();
-    let outputs: Vec<String> = layout::Layout::new(&compiled.checked, &[])
-        .outputs
-        .iter()
-        .map(|p| p.name.clone())
-        .collect();
-    let mut probes: Vec<(String, Probe)> = Vec::new();
-    let mut signals: Vec<Vec<usize>> = Vec::new();
-    for m in &metrics {
-        let mut ix = Vec::new();
-        for s in &m.signals {
-            if let Some(k) = outputs.iter().position(|o| o == s) {
-                ix.push(k);
-            } else if let Some(k) = probes.iter().position(|(p, _)| p == s) {
-                ix.push(outputs.len() + k);
-            } else if let Some(p) = layout::find_probe(ir, s) {
-                probes.push((s.clone(), p));
-                ix.push(outputs.len() + probes.len() - 1);
-            } else {
-                return Err(PyKeyError::new_err(format!(
-                    "metric `{}`: no output or path `{s}`",
-                    m.text
-                )));
-            }
-        }
-        signals.push(ix);
-    }
+    let (probes, signals) =
+        cli_sweep::signals(&compiled.checked, &metrics).map_err(PyKeyError::new_err)?;
     let mut param_ix = Vec::new();
     for ax in &axes {
         let i = circuit.param_index(&ax.name)?;

@@ -3,7 +3,6 @@ use std::io::Write;
 use std::time::Instant;
 
 use spinal_compiler::instance::instantiate;
-use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
 
@@ -46,35 +45,10 @@ pub fn sweep_cmd(
         return 1;
     };
     let ir = compiled.checked.ir();
-    // Signals: outputs by name, anything else a probe recorded after the outputs.
-    let outputs: Vec<String> = {
-        let l = layout::Layout::new(&compiled.checked, &[]);
-        l.outputs.iter().map(|p| p.name.clone()).collect()
+    let (probes, signals) = match sweep::signals(&compiled.checked, &metrics) {
+        Ok(x) => x,
+        Err(e) => return usage(stderr, &e),
     };
-    let mut probes: Vec<(String, Probe)> = Vec::new();
-    let mut signals: Vec<Vec<usize>> = Vec::new();
-    for m in &metrics {
-        let mut ix = Vec::new();
-        for s in &m.signals {
-            if let Some(k) = outputs.iter().position(|o| o == s) {
-                ix.push(k);
-            } else if let Some(k) = probes.iter().position(|(p, _)| p == s) {
-                ix.push(outputs.len() + k);
-            } else if let Some(p) = layout::find_probe(ir, s) {
-                probes.push((s.clone(), p));
-                ix.push(outputs.len() + probes.len() - 1);
-            } else {
-                let mut names = outputs.clone();
-                names.extend(layout::probe_names(ir));
-                let hint = spinal_compiler::suggest::hint(s, "signals", &names).unwrap_or_default();
-                return usage(
-                    stderr,
-                    &format!("`--metric {}`: no output or path `{s}`; {hint}", m.text),
-                );
-            }
-        }
-        signals.push(ix);
-    }
     let param_names: Vec<String> = ir.params.values().map(|p| p.path.clone()).collect();
     let mut params = Vec::new();
     for ax in &axes {
