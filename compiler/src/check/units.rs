@@ -123,7 +123,7 @@ impl Units<'_> {
     /// Computes the unit of value `v` (its operands' values must be done: `value_order`).
     fn value(&mut self, v: ValueId) -> U {
         let val = &self.ir.values[v];
-        let decl = declared(&val.unit);
+        let decl = self.declared(&val.unit);
         let inferred = match val.expr {
             Some(e) => self.expr(e),
             None => U::Unknown,
@@ -340,7 +340,7 @@ impl Units<'_> {
     fn updates(&mut self) {
         let ir = self.ir;
         for (_, st) in ir.states.iter() {
-            let (Some(up), U::Known(x)) = (&st.update, declared(&st.unit)) else {
+            let (Some(up), U::Known(x)) = (&st.update, self.declared(&st.unit)) else {
                 continue;
             };
             let want = match up.kind {

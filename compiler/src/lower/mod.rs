@@ -75,6 +75,7 @@ pub fn lower(
         instances: Vec::new(),
         too_big: false,
         rate_ctx: Vec::new(),
+        valid_units: rustc_hash::FxHashSet::default(),
     };
     // Parameter 0 is always `dt`, defaulting to 1 ms unless the root circuit says otherwise.
     let dt_default = l.push(ExprKind::Const(0.001), Ty::Num, root.span);
@@ -127,6 +128,8 @@ pub(crate) struct Lowerer<'a> {
     too_big: bool,
     /// The rate context of each instance being lowered, innermost last (see `rates`).
     rate_ctx: Vec<rates::RateCtx>,
+    /// Unit texts already parsed and found valid (a node array repeats the same few).
+    valid_units: rustc_hash::FxHashSet<String>,
 }
 
 /// A lowered expression with its type; `None` type marks a poisoned (already reported) result.

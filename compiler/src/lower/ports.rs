@@ -256,6 +256,9 @@ impl Lowerer<'_> {
             }
         }
         let unit = meta_unit(meta)?;
+        if self.valid_units.contains(&unit) {
+            return Some(unit);
+        }
         if let Err(e) = crate::units::Unit::parse(&unit) {
             let span = meta
                 .iter()
@@ -268,6 +271,7 @@ impl Lowerer<'_> {
             ));
             return None;
         }
+        self.valid_units.insert(unit.clone());
         Some(unit)
     }
 }
