@@ -177,36 +177,51 @@ impl Units<'_> {
         self.get(root)
     }
 
-    /// Units of a sum-like operation: all known ones must agree.
+    /// Units of a sum-like operation (two or three operands): all known ones must agree.
     fn same(&mut self, e: ExprId, what: &str, ops: &[ExprId]) -> U {
-        let units: Vec<(ExprId, U)> = ops.iter().map(|&o| (o, self.get(o))).collect();
-        let known: Vec<(Span, Rc<Unit>, bool)> = units
-            .iter()
-            .filter_map(|(o, u)| match u {
-                U::Known(r) => Some((self.ir.exprs[*o].span, Rc::clone(r), true)),
-                U::Scaled(r) => Some((self.ir.exprs[*o].span, Rc::clone(r), false)),
-                _ => None,
-            })
-            .collect();
-        let clash = known.iter().enumerate().any(|(i, a)| {
-            known[i + 1..]
-                .iter()
-                .any(|b| !compatible((&a.1, a.2), (&b.1, b.2)))
-        });
+        // No allocation on the common path: this runs for every sum of a large circuit.
+        let mut units = [U::Literal, U::Literal, U::Literal];
+        for (slot, &o) in units.iter_mut().zip(ops) {
+            *slot = self.get(o);
+        }
+        let units = &units[..ops.len().min(3)];
+        let known = |u: &U| match u {
+            U::Known(r) => Some((Rc::clone(r), true)),
+            U::Scaled(r) => Some((Rc::clone(r), false)),
+            _ => None,
+        };
+        let mut clash = false;
+        for i in 0..units.len() {
+            for j in i + 1..units.len() {
+                if let (Some(a), Some(b)) = (known(&units[i]), known(&units[j]))
+                    && !compatible((&a.0, a.1), (&b.0, b.1))
+                {
+                    clash = true;
+                }
+            }
+        }
         if clash {
             let span = self.ir.exprs[e].span;
-            let parts: Vec<(Span, &Unit)> = known.iter().map(|(s, u, _)| (*s, &**u)).collect();
+            let owned: Vec<(Span, Rc<Unit>)> = ops
+                .iter()
+                .zip(units)
+                .filter_map(|(&o, u)| known(u).map(|(r, _)| (self.ir.exprs[o].span, r)))
+                .collect();
+            let parts: Vec<(Span, &Unit)> = owned.iter().map(|(s, u)| (*s, &**u)).collect();
             self.mismatch(span, what, &parts);
             return U::Unknown;
         }
         // Gradual: an operand of unknown unit makes the result unknown (it never causes an
         // error); literals take the unit of the others.
-        if units.iter().any(|(_, u)| matches!(u, U::Unknown)) {
+        if units.iter().any(|u| matches!(u, U::Unknown)) {
             return U::Unknown;
         }
-        match known.iter().find(|k| k.2).or(known.first()) {
-            Some((_, u, true)) => U::Known(Rc::clone(u)),
-            Some((_, u, false)) => U::Scaled(Rc::clone(u)),
+        let first_known = units.iter().find(|u| matches!(u, U::Known(_)));
+        let first_any = units
+            .iter()
+            .find(|u| matches!(u, U::Known(_) | U::Scaled(_)));
+        match first_known.or(first_any) {
+            Some(u) => u.clone(),
             None => U::Literal,
         }
     }
@@ -219,7 +234,12 @@ impl Units<'_> {
         if matches!(x, U::Literal) && matches!(y, U::Literal) {
             return U::Literal;
         }
-        // A literal factor keeps the dimensions but hides the scale.
+        // A literal factor keeps the dimensions but hides the scale (no new unit to build).
+        match (&x, &y, divide) {
+            (U::Literal, U::Known(u) | U::Scaled(u), false)
+            | (U::Known(u) | U::Scaled(u), U::Literal, _) => return U::Scaled(Rc::clone(u)),
+            _ => {}
+        }
         let literal = matches!(x, U::Literal) || matches!(y, U::Literal);
         let scale_known = !literal && x.unit().is_none_or(|u| u.1) && y.unit().is_none_or(|u| u.1);
         let xu = x.unit().map_or_else(Unit::one, |u| u.0.clone());
@@ -388,8 +408,9 @@ pub(super) fn check(ir: &FlatCircuit, value_order: &[ValueId], diags: &mut Vec<D
         parsed: rustc_hash::FxHashMap::default(),
     };
     // Round 1 learns the units of delay-line sources (reads of a delay are unknown until then);
-    // round 2 checks everything with them.
-    for round in 0..2 {
+    // round 2 checks everything with them. Without delay lines, round 1 would learn nothing.
+    let first_round = if ir.delays.is_empty() { 1 } else { 0 };
+    for round in first_round..2 {
         u.report = round == 1;
         u.memo.iter_mut().for_each(|m| *m = None);
         u.value_memo.iter_mut().for_each(|m| *m = None);
