@@ -82,7 +82,14 @@ impl<'a> Lowerer<'a> {
                         unit: unit.clone(),
                     }));
                 }
-                self.declare_name(fr, name, Sym::Param { shape, ids });
+                self.declare_name(
+                    fr,
+                    name,
+                    Sym::Param {
+                        shape: shape.into(),
+                        ids: ids.into(),
+                    },
+                );
             }
             K::Const { name, value } => {
                 let idx = fr.consts.len();
@@ -147,7 +154,7 @@ impl<'a> Lowerer<'a> {
                         name,
                         Sym::Value {
                             len,
-                            ids,
+                            ids: ids.into(),
                             ty,
                             is_let: false,
                         },
@@ -181,7 +188,7 @@ impl<'a> Lowerer<'a> {
                     name,
                     Sym::Value {
                         len,
-                        ids: ids.clone(),
+                        ids: ids.clone().into(),
                         ty: Ty::Num,
                         is_let: false,
                     },
@@ -230,7 +237,15 @@ impl<'a> Lowerer<'a> {
                         unit: unit.clone(),
                     }));
                 }
-                self.declare_name(fr, name, Sym::State { len, ids, ty });
+                self.declare_name(
+                    fr,
+                    name,
+                    Sym::State {
+                        len,
+                        ids: ids.into(),
+                        ty,
+                    },
+                );
             }
             K::Let {
                 name,
@@ -261,7 +276,7 @@ impl<'a> Lowerer<'a> {
                     name,
                     Sym::Value {
                         len,
-                        ids,
+                        ids: ids.into(),
                         ty,
                         is_let: true,
                     },

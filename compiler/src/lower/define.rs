@@ -50,7 +50,7 @@ impl<'a> Lowerer<'a> {
                 let pm = self.port_meta(fr, name, meta, true);
                 let sym = fr.own(name);
                 if let Some(Sym::RootInput { ids, .. }) = &sym {
-                    for &id in ids {
+                    for &id in ids.iter() {
                         self.ir.inputs[id].meta = pm.clone();
                     }
                 }

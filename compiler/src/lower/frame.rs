@@ -13,26 +13,26 @@ use crate::ir::{DelayId, InputId, ParamId, StateId, Ty, ValueId};
 pub(crate) enum Sym {
     /// A (possibly multi-dimensional) parameter array; `shape` is empty for a scalar.
     Param {
-        shape: Vec<usize>,
-        ids: Vec<ParamId>,
+        shape: Rc<[usize]>,
+        ids: Rc<[ParamId]>,
     },
     /// Index into `Frame::consts`.
     Const(usize),
     /// A root input, or an array of root inputs (`len` is `Some`), one IR input per element.
     RootInput {
         len: Option<usize>,
-        ids: Vec<InputId>,
+        ids: Rc<[InputId]>,
         ty: Ty,
     },
     State {
         len: Option<usize>,
-        ids: Vec<StateId>,
+        ids: Rc<[StateId]>,
         ty: Ty,
     },
     /// A `let` (array when `len` is `Some`), a node input seen from inside, or an output.
     Value {
         len: Option<usize>,
-        ids: Vec<ValueId>,
+        ids: Rc<[ValueId]>,
         ty: Ty,
         is_let: bool,
     },
