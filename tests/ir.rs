@@ -152,3 +152,31 @@ mod verifier {
         );
     }
 }
+
+/// The IR grows linearly with a node array's length (what `spinal bench` reports as bytes per
+/// instance): 4× the nodes, 4× the bytes, within 2 %.
+#[test]
+fn ir_memory_is_linear_in_the_node_count() {
+    let src =
+        std::fs::read_to_string(crate::support::root().join("circuits/bench/ring1000.circuit"))
+            .unwrap();
+    let bytes = |n: usize| {
+        let s = src.replace("const N = 1000", &format!("const N = {n}"));
+        let path =
+            std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ring{n}.circuit"));
+        std::fs::write(&path, s).unwrap();
+        let c = compile(&path.to_string_lossy());
+        c.checked.ir().heap_bytes() as f64
+    };
+    let (small, large) = (bytes(64), bytes(256));
+    let ratio = large / small;
+    assert!(
+        (ratio - 4.0).abs() < 0.08,
+        "256 vs 64 nodes: {ratio}x the bytes"
+    );
+    assert!(
+        large / 256.0 < 8_000.0,
+        "{} bytes per oscillator",
+        large / 256.0
+    );
+}

@@ -80,6 +80,8 @@ pub fn bench_cmd(
             "ns_per_step_interp": ns_interp,
             "ratio_interp_jit": ns_interp / ns_jit,
             "clif_insts": times.n_clif_insts,
+            "ir_bytes": ir.heap_bytes(),
+            "ir_exprs": ir.exprs.len(),
             "compile_ms": {
                 "parse": ms(compiled.times.parse_s),
                 "lower": ms(compiled.times.lower_s),
@@ -111,6 +113,21 @@ pub fn bench_cmd(
         ir.states.len(),
         times.n_clif_insts,
         opts.opt_level
+    );
+    let ir_bytes = ir.heap_bytes();
+    let instances: u64 = ir.arrays.iter().map(|x| u64::from(x.n)).sum();
+    let per_instance = if instances > 0 {
+        format!(
+            ", {} bytes per node-array instance",
+            ir_bytes as u64 / instances
+        )
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        stdout,
+        "IR: {ir_bytes} bytes ({} expressions){per_instance}",
+        ir.exprs.len()
     );
     let _ = writeln!(
         stdout,

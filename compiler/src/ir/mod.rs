@@ -556,3 +556,65 @@ impl FlatCircuit {
 }
 
 pub use cranelift_entity::EntityRef;
+
+impl FlatCircuit {
+    /// The memory the IR holds, in bytes: every entity's record plus the text of its path and
+    /// unit (an estimate from lengths, not allocator capacities). `spinal bench` reports it per
+    /// node instance, to show that it grows linearly with the node count.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let text = |s: &str| s.len();
+        let unit = |u: &Option<String>| u.as_deref().map_or(0, str::len);
+        let meta = |m: &spinal_runtime::PortMeta| {
+            m.unit.as_deref().map_or(0, str::len) + m.quantity.as_deref().map_or(0, str::len)
+        };
+        let params: usize = self
+            .params
+            .values()
+            .map(|p| size_of::<Param>() + text(&p.path) + unit(&p.unit))
+            .sum();
+        let inputs: usize = self
+            .inputs
+            .values()
+            .map(|i| size_of::<Input>() + text(&i.name) + meta(&i.meta))
+            .sum();
+        let outputs: usize = self
+            .outputs
+            .values()
+            .map(|o| size_of::<Output>() + text(&o.name) + meta(&o.meta))
+            .sum();
+        let states: usize = self
+            .states
+            .values()
+            .map(|s| size_of::<State>() + text(&s.path) + unit(&s.unit))
+            .sum();
+        let values: usize = self
+            .values
+            .values()
+            .map(|v| size_of::<Value>() + text(&v.path) + unit(&v.unit))
+            .sum();
+        let delays: usize = self
+            .delays
+            .values()
+            .map(|d| size_of::<Delay>() + text(&d.path))
+            .sum();
+        let arrays: usize = self
+            .arrays
+            .iter()
+            .map(|a| size_of::<NodeArray>() + text(&a.path))
+            .sum();
+        params
+            + inputs
+            + outputs
+            + states
+            + values
+            + delays
+            + self.exprs.len() * size_of::<Expr>()
+            + arrays
+            + self
+                .rates
+                .iter()
+                .map(|r| size_of::<Rate>() + text(&r.path))
+                .sum::<usize>()
+    }
+}
