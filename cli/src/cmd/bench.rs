@@ -116,14 +116,10 @@ pub fn bench_cmd(
     );
     let ir_bytes = ir.heap_bytes();
     let instances: u64 = ir.arrays.iter().map(|x| u64::from(x.n)).sum();
-    let per_instance = if instances > 0 {
-        format!(
-            ", {} bytes per node-array instance",
-            ir_bytes as u64 / instances
-        )
-    } else {
-        String::new()
-    };
+    let per_instance = (ir_bytes as u64)
+        .checked_div(instances)
+        .map(|b| format!(", {b} bytes per node-array instance"))
+        .unwrap_or_default();
     let _ = writeln!(
         stdout,
         "IR: {ir_bytes} bytes ({} expressions){per_instance}",
