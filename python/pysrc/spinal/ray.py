@@ -30,11 +30,14 @@ def _points(params: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
     return [dict(zip(names, map(float, vals))) for vals in itertools.product(*params.values())]
 
 
-@ray.remote
-def _simulate(circuit: str, robot: str, terrain: str | None, duration: float,
-              point: dict[str, float], fixed: dict[str, float], backend: str) -> dict[str, Any]:
+def _run_one(circuit: str, robot: str, terrain: str | None, duration: float,
+             point: dict[str, float], fixed: dict[str, float], backend: str) -> dict[str, Any]:
+    """One closed-loop run: the body of a Ray task and of the in-process reference alike."""
     return spinal.simulate(circuit, robot, terrain=terrain, duration=duration,
                            set={**fixed, **point}, backend=backend)
+
+
+_simulate = ray.remote(_run_one)
 
 
 def sweep_sim(
@@ -68,10 +71,6 @@ def sweep_sim_local(
     """`sweep_sim` in this process, one run after the other (the reference for Ray's rows)."""
     fixed = dict(set or {})
     return [
-        {
-            "params": p,
-            "report": spinal.simulate(circuit, robot, terrain=terrain, duration=duration,
-                                      set={**fixed, **p}, backend=backend),
-        }
+        {"params": p, "report": _run_one(circuit, robot, terrain, duration, p, fixed, backend)}
         for p in _points(params)
     ]
