@@ -1,6 +1,7 @@
 //! IR dumps of every library circuit (ring1000 as a summary: its full dump is 1,000 copies of
 //! the Matsuoka oscillator).
 
+use spinal_compiler::ir::EntityRef;
 use spinal_compiler::ir::display::dump;
 
 use crate::support::{compile, rel};
@@ -179,4 +180,32 @@ fn ir_memory_is_linear_in_the_node_count() {
         "{} bytes per oscillator",
         large / 256.0
     );
+}
+
+/// Long node arrays are stored strided (local state `j` of instance `q` at
+/// `1 + state_first + j*n + q`), so the JIT's vector loops load two instances with one load;
+/// short ones keep `StateId` order. Both are permutations the layout verifier accepts.
+#[test]
+fn long_node_arrays_are_stored_strided() {
+    use spinal_compiler::ir::verify::verify_layout;
+    use spinal_compiler::layout::Layout;
+    let ring = crate::support::compile("circuits/bench/ring1000.circuit");
+    let ir = ring.checked.ir();
+    let layout = Layout::new(&ring.checked, &[]);
+    assert_eq!(layout.strided.len(), 1);
+    let a = &layout.strided[0];
+    assert_eq!((a.n, a.states_per), (1000, 4));
+    for (s, st) in ir.states.iter() {
+        let i = s.index() as u32 - a.state_first;
+        let (q, j) = (i / a.states_per, i % a.states_per);
+        assert_eq!(layout.state_slot[s], 1 + a.state_first + j * a.n + q);
+        assert_eq!(layout.slot_names[layout.state_slot[s] as usize], st.path);
+    }
+    assert_eq!(verify_layout(ir, &layout), Ok(()));
+    let quad = crate::support::compile("circuits/bench/quad4.circuit");
+    let ql = Layout::new(&quad.checked, &[]);
+    assert!(ql.strided.is_empty());
+    for (s, _) in quad.checked.ir().states.iter() {
+        assert_eq!(ql.state_slot[s], 1 + s.index() as u32);
+    }
 }

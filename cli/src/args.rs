@@ -393,6 +393,10 @@ pub struct RunArgs {
     /// Cranelift optimisation level (JIT only)
     #[arg(long, value_enum, default_value_t = OptArg::None)]
     pub opt_level: OptArg,
+    /// Fold the parameter values into the JIT code as constants (the fastest step for one
+    /// parameter set; a parameter change recompiles, in milliseconds)
+    #[arg(long)]
+    pub specialize: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -228,6 +228,12 @@ timing!(timed, quad4_portable, ring_portable, so2_portable);
 #[cfg(target_arch = "x86_64")]
 timing!(timed_avx2, quad4_avx2, ring_avx2, so2_avx2, "avx2");
 
+/// Times the same baseline compiled for the portable x86-64 instruction set (SSE2: 128-bit
+/// vectors, the width Cranelift emits).
+pub fn time_sse2(b: Baseline, steps: u64) -> f64 {
+    timed(b, steps)
+}
+
 /// Times the host-CPU baseline: ns/step and the instruction set it ran with.
 pub fn time(b: Baseline, steps: u64) -> (f64, &'static str) {
     #[cfg(target_arch = "x86_64")]

@@ -4,16 +4,55 @@
 //! * `inputs[i]`   root input `InputId(i)`.
 //! * `outputs[i]`  root output `OutputId(i)`, then one slot per probe.
 //! * `state[0]`    the tick counter (steps taken, as an exact integer in f64);
-//!   then one slot per state in `StateId` order; then, per delay line, a head slot (next write
-//!   position) followed by `len` buffer slots.
+//!   then one slot per state in `StateId` order — except inside a *strided* node array (see
+//!   [`strided_arrays`]), whose states are stored local-state-major: local state `j` of
+//!   instance `q` at `1 + state_first + j*n + q`, so the JIT loads two instances' copies of a
+//!   state with one vector load; then, per delay line, a head slot (next write position)
+//!   followed by `len` buffer slots.
 
-use cranelift_entity::SecondaryMap;
+use cranelift_entity::{EntityRef, SecondaryMap};
 use spinal_runtime::{PortInfo, PortKind};
 
 use crate::check::Checked;
-use crate::ir::{DelayId, FlatCircuit, InputId, ParamId, StateId, Ty, ValueId};
+use crate::ir::{DelayId, FlatCircuit, InputId, NodeArray, ParamId, StateId, Ty, ValueId};
 
 pub const TICK_SLOT: usize = 0;
+
+/// Node arrays shorter than this keep `StateId` order and are never compiled as loops (short,
+/// latency-bound steps are faster unrolled).
+pub const MIN_STRIDED_LEN: u32 = 8;
+
+/// The node arrays whose states the layout stores strided (local-state-major): those with at
+/// least [`MIN_STRIDED_LEN`] instances and states, outside every sub-stepped block, and not
+/// inside another strided array (an outer array's stride already covers its inner arrays).
+/// Only these can become loops in the JIT.
+pub fn strided_arrays(ir: &FlatCircuit) -> Vec<NodeArray> {
+    let mut cand: Vec<&NodeArray> = ir
+        .arrays
+        .iter()
+        .filter(|a| a.n >= MIN_STRIDED_LEN && a.states_per > 0)
+        .filter(|a| {
+            let end = a.state_first + a.n * a.states_per;
+            !ir.rates
+                .iter()
+                .any(|r| r.states.start < end && a.state_first < r.states.end)
+        })
+        .collect();
+    // Outermost first: the widest state ranges.
+    cand.sort_by_key(|a| std::cmp::Reverse(a.n * a.states_per));
+    let mut out: Vec<NodeArray> = Vec::new();
+    for a in cand {
+        let end = a.state_first + a.n * a.states_per;
+        let overlaps = out
+            .iter()
+            .any(|o| a.state_first < o.state_first + o.n * o.states_per && o.state_first < end);
+        if !overlaps {
+            out.push(a.clone());
+        }
+    }
+    out.sort_by_key(|a| a.state_first);
+    out
+}
 
 /// Something a trace can record besides the outputs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +77,8 @@ pub struct Layout {
     pub n_ports: usize,
     pub probes: Vec<Probe>,
     pub params: Vec<PortInfo>,
+    /// The node arrays stored strided ([`strided_arrays`]).
+    pub strided: Vec<NodeArray>,
 }
 
 fn kind(t: Ty) -> PortKind {
@@ -50,11 +91,32 @@ fn kind(t: Ty) -> PortKind {
 impl Layout {
     pub fn new(checked: &Checked, probes: &[(String, Probe)]) -> Layout {
         let ir = checked.ir();
-        let mut slot_names = vec!["<tick>".to_string()];
+        let strided = strided_arrays(ir);
+        let mut slot_names = vec![String::new(); 1 + ir.states.len()];
+        slot_names[TICK_SLOT] = "<tick>".to_string();
         let mut state_slot = SecondaryMap::new();
+        let mut next_array = strided.iter().peekable();
+        let mut current: Option<&NodeArray> = None;
         for (s, st) in ir.states.iter() {
-            state_slot[s] = slot_names.len() as u32;
-            slot_names.push(st.path.clone());
+            let i = s.index() as u32;
+            if current.is_some_and(|a| i >= a.state_first + a.n * a.states_per) {
+                current = None;
+            }
+            if current.is_none() && next_array.peek().is_some_and(|a| a.state_first == i) {
+                current = next_array.next();
+            }
+            let slot = match current {
+                Some(a) => {
+                    let (q, j) = (
+                        (i - a.state_first) / a.states_per,
+                        (i - a.state_first) % a.states_per,
+                    );
+                    1 + a.state_first + j * a.n + q
+                }
+                None => 1 + i,
+            };
+            state_slot[s] = slot;
+            slot_names[slot as usize] = st.path.clone();
         }
         let mut delay_head = SecondaryMap::new();
         for (d, dl) in ir.delays.iter() {
@@ -119,6 +181,7 @@ impl Layout {
             n_ports,
             probes: probes.iter().map(|(_, p)| *p).collect(),
             params,
+            strided,
         }
     }
 }

@@ -2,6 +2,7 @@
 //! baselines of `crate::bench`.
 use std::io::Write;
 
+use spinal_compiler::codegen::JitOptions;
 use spinal_compiler::layout::Layout;
 use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
@@ -34,6 +35,19 @@ pub fn bench_cmd(
     };
     let total_s = t0.elapsed().as_secs_f64();
     let times = code.times;
+    let spec_opts = JitOptions {
+        specialize: true,
+        ..opts
+    };
+    let t_spec = std::time::Instant::now();
+    let spec_code = match spinal_compiler::codegen::compile(checked, &layout, &spec_opts) {
+        Ok(c) => std::sync::Arc::new(c),
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let spec_compile_s = t_spec.elapsed().as_secs_f64();
     let baseline = Baseline::for_circuit(&ir.name, ir.states.len());
     let steps = a
         .steps
@@ -51,6 +65,17 @@ pub fn bench_cmd(
             return 1;
         }
     };
+    let mut spec = match spinal_compiler::codegen::JitCircuit::new(
+        spec_code,
+        std::sync::Arc::clone(checked),
+        std::sync::Arc::new(layout.clone()),
+    ) {
+        Ok(j) => j,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
     let mut interp = spinal_compiler::interp::Interp::new(std::sync::Arc::new(
         spinal_compiler::interp::Program::new(checked.clone(), layout),
     ));
@@ -58,6 +83,9 @@ pub fn bench_cmd(
     time_circuit(&mut jit, steps.min(10_000));
     let ns_jit = median(a.runs, || time_circuit(&mut jit, steps));
     let ns_jit_raw = median(a.runs, || crate::bench::time_jit_in_place(&mut jit, steps));
+    time_circuit(&mut spec, steps.min(10_000));
+    let ns_spec = median(a.runs, || time_circuit(&mut spec, steps));
+    let ns_spec_raw = median(a.runs, || crate::bench::time_jit_in_place(&mut spec, steps));
     time_circuit(&mut interp, interp_steps.min(1_000));
     let ns_interp = median(a.runs, || time_circuit(&mut interp, interp_steps));
     let ns_native = baseline.map(|b| {
@@ -68,6 +96,10 @@ pub fn bench_cmd(
         let (_, isa) = crate::bench_host::time(b, steps.min(10_000));
         (median(a.runs, || crate::bench_host::time(b, steps).0), isa)
     });
+    let sse2 = baseline.map(|b| {
+        crate::bench_host::time_sse2(b, steps.min(10_000));
+        median(a.runs, || crate::bench_host::time_sse2(b, steps))
+    });
     let ms = |s: f64| s * 1e3;
     if a.json {
         let mut obj = serde_json::json!({
@@ -77,6 +109,9 @@ pub fn bench_cmd(
             "opt_level": format!("{:?}", opts.opt_level).to_lowercase(),
             "ns_per_step_jit": ns_jit,
             "ns_per_step_jit_in_place": ns_jit_raw,
+            "ns_per_step_jit_specialized": ns_spec,
+            "ns_per_step_jit_specialized_in_place": ns_spec_raw,
+            "specialized_compile_ms": ms(spec_compile_s),
             "ns_per_step_interp": ns_interp,
             "ratio_interp_jit": ns_interp / ns_jit,
             "clif_insts": times.n_clif_insts,
@@ -101,6 +136,13 @@ pub fn bench_cmd(
             obj["native_host_isa"] = serde_json::json!(isa);
             obj["ratio_jit_native_host"] = serde_json::json!(ns_jit / n);
             obj["ratio_jit_in_place_native_host"] = serde_json::json!(ns_jit_raw / n);
+            obj["ratio_jit_specialized_native_host"] = serde_json::json!(ns_spec / n);
+            obj["ratio_jit_specialized_in_place_native_host"] = serde_json::json!(ns_spec_raw / n);
+        }
+        if let Some(n) = sse2 {
+            obj["ns_per_step_native_host_sse2"] = serde_json::json!(n);
+            obj["ratio_jit_native_host_sse2"] = serde_json::json!(ns_jit / n);
+            obj["ratio_jit_specialized_native_host_sse2"] = serde_json::json!(ns_spec / n);
         }
         let _ = writeln!(stdout, "{obj}");
         return 0;
@@ -151,6 +193,11 @@ pub fn bench_cmd(
     );
     let _ = writeln!(
         stdout,
+        "  jit spec.    {ns_spec:>12.2} ns/step   (specialised: parameters folded in as constants; in place {ns_spec_raw:.2}; compiled in {:.2} ms)",
+        ms(spec_compile_s)
+    );
+    let _ = writeln!(
+        stdout,
         "  interpreter  {ns_interp:>12.2} ns/step   ({:.1}x the JIT)",
         ns_interp / ns_jit
     );
@@ -167,6 +214,21 @@ pub fn bench_cmd(
                     "  native host  {h:>12.2} ns/step   jit/native = {:.3}, in place {:.3}   (host CPU: {isa}, constants folded, ring edges peeled)",
                     ns_jit / h,
                     ns_jit_raw / h
+                );
+                let _ = writeln!(
+                    stdout,
+                    "                                        jit spec./native = {:.3}, in place {:.3}",
+                    ns_spec / h,
+                    ns_spec_raw / h
+                );
+            }
+            if let Some(h) = sse2 {
+                let _ = writeln!(
+                    stdout,
+                    "  native sse2  {h:>12.2} ns/step   jit/native = {:.3}, jit spec./native = {:.3}, in place {:.3}   (the same hand-written code for 128-bit SSE2, Cranelift's vector width)",
+                    ns_jit / h,
+                    ns_spec / h,
+                    ns_spec_raw / h
                 );
             }
         }

@@ -1,7 +1,8 @@
 //! `spinal run FILE`: compile, run on a backend, print the trace as CSV (or `--emit` a stage).
 use std::io::Write;
 
-use spinal_compiler::instance::instantiate;
+use spinal_compiler::codegen::JitOptions;
+use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::ir::Integrator;
 use spinal_compiler::layout::{self, Layout};
 use spinal_compiler::pipeline::Options;
@@ -81,6 +82,7 @@ pub fn run_cmd(
         let layout = Layout::new(&checked, &probes);
         let mut opts = jit_options(a.opt_level);
         opts.disasm = matches!(emit, Emit::Asm);
+        opts.specialize = a.specialize;
         return match spinal_compiler::codegen::compile(&checked, &layout, &opts) {
             Ok(code) => {
                 let _ = write!(
@@ -100,7 +102,13 @@ pub fn run_cmd(
         &compiled.sources,
         &checked,
         &probes,
-        backend_of(a.backend, a.opt_level),
+        match backend_of(a.backend, a.opt_level) {
+            Backend::Jit(opts) => Backend::Jit(JitOptions {
+                specialize: a.specialize,
+                ..opts
+            }),
+            b => b,
+        },
     ) {
         Ok(c) => c,
         Err(e) => {

@@ -56,6 +56,9 @@ pub(super) struct Emitter<'a, 'b> {
     /// Inside a sub-stepped block: its held inputs (evaluated in phase 0 of the outer step).
     pub held: HashMap<ValueId, Value>,
     pub held_ids: Vec<ValueId>,
+    /// A specialised compilation: the whole parameter buffer (parameters, then hoisted
+    /// values), read as constants instead of loads.
+    pub spec: Option<&'a [f64]>,
 }
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
@@ -63,11 +66,42 @@ pub(super) struct Emitter<'a, 'b> {
 pub(super) struct Lane {
     pub k: Value,
     pub array: crate::ir::NodeArray,
-    /// `(k + d) mod n` for each instance offset `d` used so far.
+    /// Two instances, `k` and `k + 1`, per iteration: every value of the body is an `f64x2`.
+    /// Only in the loop's interior, where `(k + d) mod n = k + signed(d)` for every offset read.
+    pub vector: bool,
+    /// Absolute slot in the parameter buffer of the strided copy (`prepare` makes it) of each
+    /// local parameter `j`, as `(j, slot)`. Empty inside `prepare`, which reads the parameters.
+    pub param_copies: Vec<(u32, u32)>,
+    /// Index of instance `(k + d) mod n` for each instance offset `d` used so far.
     pub kd: HashMap<u32, Value>,
     pub loads: HashMap<(Buf, u32, u32), Value>,
-    /// Base address of instance `(k + d) mod n` in each buffer.
-    pub bases: HashMap<(Buf, u32), Value>,
+    /// Base address of instance `(k + d) mod n` in each buffer region (by element stride).
+    pub bases: HashMap<(Buf, u32, u32), Value>,
+}
+
+impl Lane {
+    pub fn new(
+        k: Value,
+        array: &crate::ir::NodeArray,
+        vector: bool,
+        param_copies: Vec<(u32, u32)>,
+    ) -> Lane {
+        Lane {
+            k,
+            array: array.clone(),
+            vector,
+            param_copies,
+            kd: HashMap::new(),
+            loads: HashMap::new(),
+            bases: HashMap::new(),
+        }
+    }
+}
+
+/// Memory flags of a vector access: not trapping, but only 8-byte aligned.
+pub(super) fn vector_flags(readonly: bool) -> MemFlagsData {
+    let f = MemFlagsData::new().with_notrap();
+    if readonly { f.with_readonly() } else { f }
 }
 
 impl Emitter<'_, '_> {
@@ -77,6 +111,12 @@ impl Emitter<'_, '_> {
     }
 
     pub fn load(&mut self, base: Value, slot: u32, ro: bool) -> Value {
+        if ro
+            && base == self.params
+            && let Some(x) = self.spec.and_then(|s| s.get(slot as usize))
+        {
+            return self.b.ins().f64const(*x);
+        }
         let flags = if ro { self.mem_ro } else { self.mem };
         self.b
             .ins()
@@ -119,7 +159,10 @@ impl Emitter<'_, '_> {
         Some(((idx - first) / per, (idx - first) % per))
     }
 
-    /// Loads local entity `j` of instance `(k + d) mod n`.
+    /// Loads local entity `j` of instance `(k + d) mod n` (of `k + d` and `k + 1 + d` as one
+    /// `f64x2` in a vector body). States are strided (`1 + state_first + j*n + q`, see
+    /// `layout`); parameters are read from their strided copy when the body has one, else from
+    /// the parameters themselves (`param_first + q*params_per + j`).
     pub(super) fn lane_load(&mut self, buf: Buf, d: u32, j: u32) -> Value {
         let Some(lane) = self.lane.as_ref() else {
             unreachable!("lane_load outside a loop body");
@@ -127,25 +170,38 @@ impl Emitter<'_, '_> {
         if let Some(v) = lane.loads.get(&(buf, d, j)) {
             return *v;
         }
-        let (n, k) = (lane.array.n as i64, lane.k);
-        let (first_slot, per) = if buf == Buf::State {
-            (1 + lane.array.state_first, lane.array.states_per)
-        } else {
-            (lane.array.param_first, lane.array.params_per)
+        let (n, k, vector) = (lane.array.n, lane.k, lane.vector);
+        let a = &lane.array;
+        let copy = match buf {
+            Buf::Params => lane
+                .param_copies
+                .iter()
+                .find(|(pj, _)| *pj == j)
+                .map(|x| x.1),
+            _ => None,
+        };
+        let (stride, slot) = match (buf, copy) {
+            (Buf::State, _) => (1, 1 + a.state_first + j * n),
+            (Buf::Params, Some(s)) => (1, s),
+            (Buf::Params, None) => (a.params_per, a.param_first + j),
+            (Buf::Inputs, _) => unreachable!("inputs are never instance-relative"),
         };
         let idx = match lane.kd.get(&d) {
             Some(v) => *v,
             None => {
                 let v = if d == 0 {
                     k
+                } else if vector {
+                    let s = super::reroll::signed_offset(d, n);
+                    self.b.ins().iadd_imm_s(k, s)
                 } else {
                     let t = self.b.ins().iadd_imm_u(k, d as i64);
                     let wrap = self.b.ins().icmp_imm_u(
                         ir::condcodes::IntCC::UnsignedGreaterThanOrEqual,
                         t,
-                        n,
+                        n as i64,
                     );
-                    let tm = self.b.ins().iadd_imm_s(t, -n);
+                    let tm = self.b.ins().iadd_imm_s(t, -(n as i64));
                     self.b.ins().select(wrap, tm, t)
                 };
                 if let Some(l) = self.lane.as_mut() {
@@ -154,7 +210,11 @@ impl Emitter<'_, '_> {
                 v
             }
         };
-        let addr = match self.lane.as_ref().and_then(|l| l.bases.get(&(buf, d))) {
+        let addr = match self
+            .lane
+            .as_ref()
+            .and_then(|l| l.bases.get(&(buf, d, stride)))
+        {
             Some(a) => *a,
             None => {
                 let base = if buf == Buf::State {
@@ -162,27 +222,72 @@ impl Emitter<'_, '_> {
                 } else {
                     self.params
                 };
-                let off = self.b.ins().imul_imm_u(idx, (per as i64) * 8);
+                let off = self.b.ins().imul_imm_u(idx, (stride as i64) * 8);
                 let a = self.b.ins().iadd(base, off);
                 if let Some(l) = self.lane.as_mut() {
-                    l.bases.insert((buf, d), a);
+                    l.bases.insert((buf, d, stride), a);
                 }
                 a
             }
         };
-        let flags = if buf == Buf::State {
-            self.mem
+        let ro = buf != Buf::State;
+        if ro && let Some(x) = self.uniform_spec(slot, stride, n) {
+            let c = self.f(x);
+            let v = self.widen(c);
+            if let Some(l) = self.lane.as_mut() {
+                l.loads.insert((buf, d, j), v);
+            }
+            return v;
+        }
+        let scalar_flags = if ro { self.mem_ro } else { self.mem };
+        let offset = (slot as i32) * 8;
+        let v = if !vector {
+            self.b.ins().load(types::F64, scalar_flags, addr, offset)
+        } else if stride == 1 {
+            self.b
+                .ins()
+                .load(types::F64X2, vector_flags(ro), addr, offset)
         } else {
-            self.mem_ro
+            let lo = self.b.ins().load(types::F64, scalar_flags, addr, offset);
+            let hi =
+                self.b
+                    .ins()
+                    .load(types::F64, scalar_flags, addr, offset + (stride as i32) * 8);
+            let v = self.b.ins().scalar_to_vector(types::F64X2, lo);
+            self.b.ins().insertlane(v, hi, 1)
         };
-        let v = self
-            .b
-            .ins()
-            .load(types::F64, flags, addr, ((first_slot + j) as i32) * 8);
         if let Some(l) = self.lane.as_mut() {
             l.loads.insert((buf, d, j), v);
         }
         v
+    }
+
+    /// In a specialised compilation, the value every instance `q < n` has at parameter-buffer
+    /// slot `slot + q*stride`, if they all have the same bits (stored once, broadcast as a
+    /// constant); `None` when they differ or the code is not specialised.
+    pub(super) fn uniform_spec(&self, slot: u32, stride: u32, n: u32) -> Option<f64> {
+        let s = self.spec?;
+        let first = *s.get(slot as usize)?;
+        (1..n)
+            .all(|q| {
+                s.get((slot + q * stride) as usize)
+                    .is_some_and(|x| x.to_bits() == first.to_bits())
+            })
+            .then_some(first)
+    }
+
+    /// Whether the body being emitted computes two instances at once.
+    pub(super) fn vector(&self) -> bool {
+        self.lane.as_ref().is_some_and(|l| l.vector)
+    }
+
+    /// `x` as the body's value type: broadcast to both lanes in a vector body.
+    pub(super) fn widen(&mut self, x: Value) -> Value {
+        if self.vector() && self.b.func.dfg.value_type(x) == types::F64 {
+            self.b.ins().splat(types::F64X2, x)
+        } else {
+            x
+        }
     }
 
     /// Starts a new evaluation context (after a phase's commit, or for another Runge–Kutta
@@ -201,25 +306,68 @@ impl Emitter<'_, '_> {
         self.loads.remove(&(Buf::State, slot));
     }
 
+    /// A scalar `f64` constant.
     pub(super) fn f(&mut self, x: f64) -> Value {
         self.b.ins().f64const(x)
     }
 
+    /// A constant of the body's value type (both lanes in a vector body).
+    pub(super) fn fw(&mut self, x: f64) -> Value {
+        let c = self.f(x);
+        self.widen(c)
+    }
+
+    /// A call of a pinned math function; in a vector body, one call per lane (the same
+    /// function on the same operands, so the lanes are bit-identical to scalar code).
     pub(super) fn call(&mut self, name: &str, args: &[Value]) -> Value {
         let r = self.math.refs[name];
-        let c = self.b.ins().call(r, args);
-        self.b.inst_results(c)[0]
+        if !args
+            .first()
+            .is_some_and(|a| self.b.func.dfg.value_type(*a) == types::F64X2)
+        {
+            let c = self.b.ins().call(r, args);
+            return self.b.inst_results(c)[0];
+        }
+        let mut lanes = [None; 2];
+        for (i, slot) in lanes.iter_mut().enumerate() {
+            let xs: Vec<Value> = args
+                .iter()
+                .map(|a| self.b.ins().extractlane(*a, i as u8))
+                .collect();
+            let c = self.b.ins().call(r, &xs);
+            *slot = Some(self.b.inst_results(c)[0]);
+        }
+        let [Some(lo), Some(hi)] = lanes else {
+            unreachable!("both lanes computed")
+        };
+        let v = self.b.ins().scalar_to_vector(types::F64X2, lo);
+        self.b.ins().insertlane(v, hi, 1)
+    }
+
+    /// `if c then a else b` for a condition from `fcmp`/`truth` (a lane mask in a vector body).
+    pub(super) fn pick(&mut self, c: Value, a: Value, b: Value) -> Value {
+        if self.b.func.dfg.value_type(c).is_vector() {
+            let m = self.b.ins().bitcast(types::F64X2, MemFlagsData::new(), c);
+            self.b.ins().bitselect(m, a, b)
+        } else {
+            self.b.ins().select(c, a, b)
+        }
     }
 
     /// 1.0 if `c` else 0.0.
     pub(super) fn bool_of(&mut self, c: Value) -> Value {
-        let one = self.f(1.0);
-        let zero = self.f(0.0);
-        self.b.ins().select(c, one, zero)
+        let one = self.fw(1.0);
+        let zero = self.fw(0.0);
+        self.pick(c, one, zero)
     }
 
     pub(super) fn truth(&mut self, x: Value) -> Value {
         let zero = self.f(0.0);
+        let zero = if self.b.func.dfg.value_type(x) == types::F64X2 {
+            self.b.ins().splat(types::F64X2, zero)
+        } else {
+            zero
+        };
         self.b.ins().fcmp(FloatCC::NotEqual, x, zero)
     }
 
@@ -295,7 +443,15 @@ impl Emitter<'_, '_> {
         self.cache[&self.res(e)]
     }
 
+    /// Emits `e` (its operands are already in the cache); in a vector body the result is an
+    /// `f64x2`, scalar leaves (constants, inputs, states and parameters outside the array,
+    /// time) broadcast to both lanes.
     pub(super) fn emit_one(&mut self, e: ExprId) -> Value {
+        let v = self.emit_scalar_or_lanes(e);
+        self.widen(v)
+    }
+
+    fn emit_scalar_or_lanes(&mut self, e: ExprId) -> Value {
         let ir = self.ir;
         if self.use_hoisted
             && let Some(&slot) = self.hoisted.slot_of.get(&e)
@@ -335,7 +491,7 @@ impl Emitter<'_, '_> {
                 match op {
                     UnaryOp::Neg => self.b.ins().fneg(a),
                     UnaryOp::Not => {
-                        let zero = self.f(0.0);
+                        let zero = self.fw(0.0);
                         let c = self.b.ins().fcmp(FloatCC::Equal, a, zero);
                         self.bool_of(c)
                     }
@@ -409,7 +565,7 @@ impl Emitter<'_, '_> {
             ExprKind::Select { cond, then, else_ } => {
                 let (c, a, b) = (self.get(cond), self.get(then), self.get(else_));
                 let t = self.truth(c);
-                self.b.ins().select(t, a, b)
+                self.pick(t, a, b)
             }
         }
     }
@@ -418,13 +574,13 @@ impl Emitter<'_, '_> {
     /// NaN included), the shape Cranelift lowers to a single `maxsd`.
     pub(super) fn max(&mut self, a: Value, b: Value) -> Value {
         let c = self.b.ins().fcmp(FloatCC::LessThan, b, a);
-        self.b.ins().select(c, a, b)
+        self.pick(c, a, b)
     }
 
     /// `if a < b then a else b`, written as `select(b > a, a, b)` (`minsd` shape).
     pub(super) fn min(&mut self, a: Value, b: Value) -> Value {
         let c = self.b.ins().fcmp(FloatCC::GreaterThan, b, a);
-        self.b.ins().select(c, a, b)
+        self.pick(c, a, b)
     }
 
     pub(super) fn binary(&mut self, op: BinaryOp, a: Value, b: Value) -> Value {

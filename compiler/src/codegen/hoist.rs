@@ -28,10 +28,13 @@ pub(super) struct Hoisted {
     pub n: u32,
 }
 
-/// Factors of one loop group: instance `k`'s factor `f` is at hoisted slot `base + k*coefs.len() + f`.
+/// Hoisted values of one loop group, strided like the array's states: instance `k`'s factor
+/// `f` is at hoisted slot `base + f*n + k`, its copy of local parameter `param_locals[i]` at
+/// `params_base + i*n + k`.
 #[derive(Default)]
 pub(super) struct GroupFactors {
     pub base: u32,
+    pub params_base: u32,
     /// Instance 0's coefficient expression of each factor.
     pub coefs: Vec<ExprId>,
     /// Factor index of each update of the group (`None`: no coefficient, the factor is `dt`).
@@ -106,6 +109,8 @@ impl Hoisted {
                 gf.of_update.push(f);
             }
             h.n += g.array.n * gf.coefs.len() as u32;
+            gf.params_base = h.n;
+            h.n += g.array.n * g.param_locals.len() as u32;
             h.group_factors.push(gf);
         }
         // Maximal static subtrees that do real work.
@@ -136,4 +141,57 @@ impl Hoisted {
         }
         h
     }
+}
+
+/// The whole parameter buffer `prepare` leaves for `params` (the parameters, then every hoisted
+/// slot), computed here with the static evaluator — the interpreter's operations, so the same
+/// bits as `prepare`'s instructions. A specialised compilation folds these into the step.
+pub(super) fn buffer_values(
+    checked: &Checked,
+    h: &Hoisted,
+    groups: &[LoopGroup],
+    params: &[f64],
+) -> Vec<f64> {
+    let ir = checked.ir();
+    let n = params.len();
+    let mut out = params.to_vec();
+    out.resize(n + h.n as usize, 0.0);
+    let mut scratch = Vec::new();
+    let mut eval = |e: ExprId| crate::params::eval_static(ir, e, params, &mut scratch);
+    let dt = params.first().copied().unwrap_or(0.0);
+    for (&coef, &slot) in &h.euler {
+        out[n + slot as usize] = match coef {
+            Some(c) => dt / eval(c),
+            None => dt,
+        };
+    }
+    if let (Some(half), Some(sixth)) = (h.rk_half, h.rk_sixth) {
+        out[n + half as usize] = dt / 2.0;
+        out[n + sixth as usize] = dt / 6.0;
+    }
+    for (g, gf) in groups.iter().zip(&h.group_factors) {
+        let a = &g.array;
+        for (u, f) in g.updates.iter().zip(&gf.of_update) {
+            let Some(f) = f else { continue };
+            for q in 0..a.n {
+                let s =
+                    crate::ir::StateId::new((a.state_first + q * a.states_per + u.local) as usize);
+                let coef = match ir.states[s].update.as_ref().map(|x| x.kind) {
+                    Some(UpdateKind::Ode { coef: Some(c) }) => c,
+                    _ => unreachable!("the loop plan checked every instance's update"),
+                };
+                out[n + (gf.base + f * a.n + q) as usize] = dt / eval(coef);
+            }
+        }
+        for (i, &j) in g.param_locals.iter().enumerate() {
+            for q in 0..a.n {
+                let p = (a.param_first + q * a.params_per + j) as usize;
+                out[n + (gf.params_base + i as u32 * a.n + q) as usize] = params[p];
+            }
+        }
+    }
+    for &e in &h.exprs {
+        out[n + h.slot_of[&e] as usize] = eval(e);
+    }
+    out
 }

@@ -1,37 +1,52 @@
 //! Loops over node arrays (planned by `reroll`): the counted loop, the loop body computing new
 //! values into scratch or in place, and the commit after the phase.
 
-use std::collections::HashMap;
-
 use cranelift_codegen::ir::{InstBuilder, Value, types};
 
 use crate::ir::{ExprId, UpdateKind};
 
-use super::emit::{Buf, Emitter, Lane};
+use super::emit::{Buf, Emitter, Lane, vector_flags};
 use super::reroll::LoopGroup;
 
 /// Emits `for k in 0..n { body(k) }`; the body runs in its own block.
 pub(super) fn emit_counted_loop(
     em: &mut Emitter<'_, '_>,
     n: i64,
-    body_fn: impl FnOnce(&mut Emitter<'_, '_>, Value),
+    body_fn: impl FnMut(&mut Emitter<'_, '_>, Value),
+) {
+    emit_range_loop(em, 0, n, 1, body_fn);
+}
+
+/// Emits `k = start; while k + step <= end { body(k); k += step }`; the body runs in its own
+/// block. Nothing is emitted for an empty range.
+pub(super) fn emit_range_loop(
+    em: &mut Emitter<'_, '_>,
+    start: i64,
+    end: i64,
+    step: i64,
+    mut body_fn: impl FnMut(&mut Emitter<'_, '_>, Value),
 ) {
     use cranelift_codegen::ir::condcodes::IntCC;
+    if start + step > end {
+        return;
+    }
     let header = em.b.create_block();
     let k = em.b.append_block_param(header, types::I64);
     let body = em.b.create_block();
     let exit = em.b.create_block();
-    let zero = em.b.ins().iconst(types::I64, 0);
-    em.b.ins().jump(header, &[zero.into()]);
+    let first = em.b.ins().iconst(types::I64, start);
+    em.b.ins().jump(header, &[first.into()]);
     em.b.switch_to_block(header);
-    let more = em.b.ins().icmp_imm_u(IntCC::UnsignedLessThan, k, n);
+    let more =
+        em.b.ins()
+            .icmp_imm_s(IntCC::SignedLessThanOrEqual, k, end - step);
     em.b.ins().brif(more, body, &[], exit, &[]);
     em.b.switch_to_block(body);
     em.b.seal_block(body);
     let saved = em.loads.clone();
     body_fn(em, k);
     em.loads = saved;
-    let k1 = em.b.ins().iadd_imm_u(k, 1);
+    let k1 = em.b.ins().iadd_imm_u(k, step);
     em.b.ins().jump(header, &[k1.into()]);
     em.b.seal_block(header);
     em.b.switch_to_block(exit);
@@ -44,7 +59,20 @@ pub(super) struct OdeRef {
     pub(super) coef: Option<ExprId>,
 }
 
-/// Emits the loop computing a node array's new values (into its scratch region, or in place).
+/// Absolute parameter-buffer slots of a group's strided parameter copies, as `(j, slot)`.
+pub(super) fn param_copies(em: &Emitter<'_, '_>, gi: usize, g: &LoopGroup) -> Vec<(u32, u32)> {
+    let base = em.ir.params.len() as u32 + em.hoisted.group_factors[gi].params_base;
+    g.param_locals
+        .iter()
+        .enumerate()
+        .map(|(i, &j)| (j, base + i as u32 * g.array.n))
+        .collect()
+}
+
+/// Emits the loops computing a node array's new values (into its scratch region, or in
+/// place): the instances whose neighbour reads wrap around `n` one at a time, the interior two
+/// at a time as `f64x2` (the same operations lane by lane, so bit-identical), and an odd one
+/// left at the end one at a time.
 pub(super) fn emit_group_loop(
     em: &mut Emitter<'_, '_>,
     gi: usize,
@@ -54,107 +82,127 @@ pub(super) fn emit_group_loop(
 ) {
     let saved_hoist = em.use_hoisted;
     em.use_hoisted = false;
-    emit_counted_loop(em, g.array.n as i64, |em, k| {
-        em.cache.clear();
-        em.lane = Some(Lane {
-            k,
-            array: g.array.clone(),
-            kd: HashMap::new(),
-            loads: HashMap::new(),
-            bases: HashMap::new(),
-        });
-        let n_scratch = g.updates.iter().filter(|u| !u.direct).count() as i64;
-        let off = em.b.ins().imul_imm_u(k, n_scratch * 8);
-        let dst = em.b.ins().iadd(em.state, off);
-        let own_off = em.b.ins().imul_imm_u(k, (g.array.states_per as i64) * 8);
-        let own = em.b.ins().iadd(em.state, own_off);
-        // Per-instance factors `dt / coef`, computed by `prepare` (same instructions, done once).
-        let gf = &em.hoisted.group_factors[gi];
-        let n_f = gf.coefs.len() as i64;
-        let factor_base = em.ir.params.len() as u32 + gf.base;
-        let factor_of: Vec<Option<u32>> = gf.of_update.clone();
-        let fptr = if n_f > 0 {
-            let foff = em.b.ins().imul_imm_u(k, n_f * 8);
-            Some(em.b.ins().iadd(em.params, foff))
-        } else {
-            None
-        };
-        // Every new value of the iteration is computed before anything is stored.
-        let mut news = Vec::with_capacity(g.updates.len());
-        for (ui, u) in g.updates.iter().enumerate() {
-            let r = em.value(u.rhs);
-            let new = match u.kind {
-                UpdateKind::Next => r,
-                UpdateKind::Ode { .. } => {
-                    let x = em.lane_load(Buf::State, 0, u.local);
-                    let factor = match (factor_of[ui], fptr) {
-                        (Some(f), Some(p)) => {
-                            let ro = em.mem_ro;
-                            em.b.ins()
-                                .load(types::F64, ro, p, ((factor_base + f) as i32) * 8)
-                        }
-                        _ => dt,
-                    };
-                    let inc = em.b.ins().fmul(factor, r);
-                    em.b.ins().fadd(x, inc)
-                }
-            };
-            news.push(new);
-        }
-        let flags = em.mem;
-        let mut s_idx = 0u32;
-        for (u, new) in g.updates.iter().zip(news) {
-            if u.direct {
-                em.b.ins().store(
-                    flags,
-                    new,
-                    own,
-                    ((1 + g.array.state_first + u.local) as i32) * 8,
-                );
-            } else {
-                em.b.ins().store(
-                    flags,
-                    new,
-                    dst,
-                    ((scratch_base + g.scratch + s_idx) as i32) * 8,
-                );
-                s_idx += 1;
-            }
-        }
-        em.lane = None;
-        em.cache.clear();
-    });
+    let n = g.array.n as i64;
+    let (lo, hi) = g.interior();
+    let (lo, hi) = (lo as i64, hi as i64);
+    let pairs_end = if hi - lo >= 2 {
+        lo + (hi - lo) / 2 * 2
+    } else {
+        lo
+    };
+    let copies = param_copies(em, gi, g);
+    let body = |em: &mut Emitter<'_, '_>, k: Value, vector: bool| {
+        emit_group_body(em, gi, g, k, vector, &copies, scratch_base, dt)
+    };
+    if pairs_end > lo {
+        emit_range_loop(em, 0, lo, 1, |em, k| body(em, k, false));
+        emit_range_loop(em, lo, pairs_end, 2, |em, k| body(em, k, true));
+        emit_range_loop(em, pairs_end, n, 1, |em, k| body(em, k, false));
+    } else {
+        emit_range_loop(em, 0, n, 1, |em, k| body(em, k, false));
+    }
     em.use_hoisted = saved_hoist;
 }
 
-/// Copies a node array's new values from its scratch region into the state.
+/// One iteration of a group's loop: instance `k` (and `k + 1` when `vector`).
+#[allow(clippy::too_many_arguments)]
+fn emit_group_body(
+    em: &mut Emitter<'_, '_>,
+    gi: usize,
+    g: &LoopGroup,
+    k: Value,
+    vector: bool,
+    copies: &[(u32, u32)],
+    scratch_base: u32,
+    dt: Value,
+) {
+    em.cache.clear();
+    em.lane = Some(Lane::new(k, &g.array, vector, copies.to_vec()));
+    let n = g.array.n;
+    // Instance `k`'s entry of every strided region: state, scratch, hoisted factors.
+    let off = em.b.ins().imul_imm_u(k, 8);
+    let own = em.b.ins().iadd(em.state, off);
+    let fptr = em.b.ins().iadd(em.params, off);
+    // Per-instance factors `dt / coef`, computed by `prepare` (same instructions, done once).
+    let gf = &em.hoisted.group_factors[gi];
+    let factor_base = em.ir.params.len() as u32 + gf.base;
+    let factor_of: Vec<Option<u32>> = gf.of_update.clone();
+    let ty = if vector { types::F64X2 } else { types::F64 };
+    let (flags, ro) = if vector {
+        (vector_flags(false), vector_flags(true))
+    } else {
+        (em.mem, em.mem_ro)
+    };
+    // Every new value of the iteration is computed before anything is stored.
+    let mut news = Vec::with_capacity(g.updates.len());
+    for (ui, u) in g.updates.iter().enumerate() {
+        let r = em.value(u.rhs);
+        let new = match u.kind {
+            UpdateKind::Next => r,
+            UpdateKind::Ode { .. } => {
+                let x = em.lane_load(Buf::State, 0, u.local);
+                let factor = match factor_of[ui] {
+                    Some(f) => match em.uniform_spec(factor_base + f * n, 1, n) {
+                        Some(x) => em.fw(x),
+                        None => {
+                            em.b.ins()
+                                .load(ty, ro, fptr, ((factor_base + f * n) as i32) * 8)
+                        }
+                    },
+                    None => em.widen(dt),
+                };
+                let inc = em.b.ins().fmul(factor, r);
+                em.b.ins().fadd(x, inc)
+            }
+        };
+        news.push(new);
+    }
+    let mut s_idx = 0u32;
+    for (u, new) in g.updates.iter().zip(news) {
+        let slot = if u.direct {
+            1 + g.array.state_first + u.local * n
+        } else {
+            s_idx += 1;
+            scratch_base + g.scratch + (s_idx - 1) * n
+        };
+        em.b.ins().store(flags, new, own, (slot as i32) * 8);
+    }
+    em.lane = None;
+    em.cache.clear();
+}
+
+/// Copies a node array's new values from its scratch region into the state (both strided, so
+/// each update is one contiguous run of `n` values: copied two at a time).
 pub(super) fn emit_group_commit(em: &mut Emitter<'_, '_>, g: &LoopGroup, scratch_base: u32) {
-    let n_upd = g.updates.iter().filter(|u| !u.direct).count() as i64;
     // Every state of the array may have changed.
     em.loads
         .retain(|(buf, slot), _| !(*buf == Buf::State && g.owns_state(slot.saturating_sub(1))));
-    if n_upd == 0 {
+    let n = g.array.n;
+    let through_scratch: Vec<u32> = g
+        .updates
+        .iter()
+        .filter(|u| !u.direct)
+        .map(|u| u.local)
+        .collect();
+    if through_scratch.is_empty() {
         return;
     }
-    emit_counted_loop(em, g.array.n as i64, |em, k| {
-        let src_off = em.b.ins().imul_imm_u(k, n_upd * 8);
-        let src = em.b.ins().iadd(em.state, src_off);
-        let dst_off = em.b.ins().imul_imm_u(k, (g.array.states_per as i64) * 8);
-        let dst = em.b.ins().iadd(em.state, dst_off);
-        let flags = em.mem;
-        for (u_idx, u) in g.updates.iter().filter(|u| !u.direct).enumerate() {
-            let v = em.b.ins().load(
-                types::F64,
-                flags,
-                src,
-                ((scratch_base + g.scratch + u_idx as u32) as i32) * 8,
-            );
-            em.b.ins().store(
-                flags,
-                v,
-                dst,
-                ((1 + g.array.state_first + u.local) as i32) * 8,
-            );
+    let pairs_end = (n / 2 * 2) as i64;
+    let copy = |em: &mut Emitter<'_, '_>, k: Value, ty: types::Type| {
+        let off = em.b.ins().imul_imm_u(k, 8);
+        let at = em.b.ins().iadd(em.state, off);
+        let flags = if ty == types::F64 {
+            em.mem
+        } else {
+            vector_flags(false)
+        };
+        for (i, &local) in through_scratch.iter().enumerate() {
+            let src = scratch_base + g.scratch + i as u32 * n;
+            let dst = 1 + g.array.state_first + local * n;
+            let v = em.b.ins().load(ty, flags, at, (src as i32) * 8);
+            em.b.ins().store(flags, v, at, (dst as i32) * 8);
         }
-    });
+    };
+    emit_range_loop(em, 0, pairs_end, 2, |em, k| copy(em, k, types::F64X2));
+    emit_range_loop(em, pairs_end, n as i64, 1, |em, k| copy(em, k, types::F64));
 }

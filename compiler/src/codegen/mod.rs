@@ -7,6 +7,7 @@
 //! [`compile_cached`] reuses code compiled earlier in the process for an identical checked
 //! circuit and layout (a bounded, least-recently-used cache).
 
+mod circuit;
 mod emit;
 mod hoist;
 mod init;
@@ -27,7 +28,8 @@ use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
-use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError};
+
+pub use circuit::JitCircuit;
 
 use crate::check::Checked;
 use crate::layout::Layout;
@@ -62,6 +64,10 @@ pub struct JitOptions {
     pub disasm: bool,
     /// Unroll node arrays instead of compiling them as loops.
     pub no_loops: bool,
+    /// Fold the parameter values, and everything `prepare` computes from them, into the code
+    /// as constants (JIT only): the fastest step for one parameter set. A parameter change
+    /// recompiles the instance's code (milliseconds; see `JitCircuit::set_param`).
+    pub specialize: bool,
 }
 
 /// Time spent in each part of code generation.
@@ -86,6 +92,10 @@ pub struct JitCode {
     fingerprint: LayoutFingerprint,
     /// Node arrays compiled as loops: (path, instances).
     pub loops: Vec<(String, u32)>,
+    /// The parameter values folded into the code (`JitOptions::specialize`), else `None`.
+    pub specialized_for: Option<Vec<f64>>,
+    /// What the code was compiled with (a specialised instance recompiles with them).
+    pub opts: JitOptions,
     /// The generated Cranelift IR, annotated with source names.
     pub clif: String,
     /// The machine code as text (Cranelift's disassembly of its VCode).
@@ -148,13 +158,38 @@ pub fn compilations_on_this_thread() -> u64 {
     COMPILATIONS.with(|c| c.get())
 }
 
-/// Compiles a checked circuit to native code.
+/// Compiles a checked circuit to native code (specialised for the parameter defaults when
+/// `opts.specialize`).
 pub fn compile(
     checked: &Checked,
     layout: &Layout,
     opts: &JitOptions,
 ) -> Result<JitCode, CodegenError> {
+    let values = opts.specialize.then(|| {
+        let n = checked.ir().params.len();
+        let mut v = vec![0.0; n];
+        crate::params::compute(checked, &vec![None; n], &mut v, &mut Vec::new());
+        v
+    });
+    compile_for(checked, layout, opts, values)
+}
+
+/// [`compile`] with the parameter values a specialised compilation folds in.
+fn compile_for(
+    checked: &Checked,
+    layout: &Layout,
+    opts: &JitOptions,
+    values: Option<Vec<f64>>,
+) -> Result<JitCode, CodegenError> {
     check_layout(checked, layout).map_err(CodegenError)?;
+    if values
+        .as_ref()
+        .is_some_and(|v| v.len() != checked.ir().params.len())
+    {
+        return Err(CodegenError(
+            "specialised for the wrong number of parameters".into(),
+        ));
+    }
     COMPILATIONS.with(|c| c.set(c.get() + 1));
     let isa = isa(opts)?;
     let mut jb = JITBuilder::with_isa(isa, default_libcall_names());
@@ -162,7 +197,11 @@ pub fn compile(
         jb.symbol(*name, math::math_address(name));
     }
     let mut module = JITModule::new(jb);
-    let d = define(&mut module, checked, layout, opts, &EntryPoints::Jit)?;
+    let entries = match &values {
+        Some(v) => EntryPoints::JitSpecialized { params: v },
+        None => EntryPoints::Jit,
+    };
+    let d = define(&mut module, checked, layout, opts, &entries)?;
     let t2 = Instant::now();
     module
         .finalize_definitions()
@@ -187,6 +226,8 @@ pub fn compile(
         n_scratch: d.n_scratch,
         fingerprint: LayoutFingerprint::of(checked, layout, d.n_hoisted, d.n_scratch),
         loops: d.loops,
+        specialized_for: values,
+        opts: *opts,
         clif: d.clif,
         asm: d.asm,
         times,
@@ -194,10 +235,13 @@ pub fn compile(
 }
 
 /// Which entry points [`define`] emits, under which names.
-pub(crate) enum EntryPoints {
+pub(crate) enum EntryPoints<'p> {
     /// `spinal_prepare(params)` (hoisted values only) and `spinal_step`, local to a JIT module;
     /// parameter defaults and initial states are computed by the host (`params::compute`).
     Jit,
+    /// As `Jit`, with these parameter values (and the hoisted values computed from them)
+    /// folded into the code as constants.
+    JitSpecialized { params: &'p [f64] },
     /// `{prefix}_prepare(params)` (parameter defaults for the entries not pinned, then the
     /// hoisted values), `{prefix}_step`, `{prefix}_init(state, params)` and
     /// `{prefix}_outputs(state, inputs, outputs, params)` (the outputs of the current state),
@@ -244,7 +288,7 @@ pub(crate) fn define<M: Module>(
     let groups = if opts.no_loops {
         Vec::new()
     } else {
-        reroll::plan(checked.ir())
+        reroll::plan(checked.ir(), layout)
     };
     let hoisted = Hoisted::plan(checked, layout, &groups);
     let n_scratch = reroll::scratch_len(&groups) as usize;
@@ -256,8 +300,16 @@ pub(crate) fn define<M: Module>(
         .values()
         .filter_map(|v| v.expr.map(|e| (ir.resolve(e), v.path.clone())))
         .collect();
+    let spec: Option<Vec<f64>> = match entries {
+        EntryPoints::JitSpecialized { params } => {
+            Some(hoist::buffer_values(checked, &hoisted, &groups, params))
+        }
+        _ => None,
+    };
     let (prefix, linkage, which_all): (&str, Linkage, &[&str]) = match entries {
-        EntryPoints::Jit => ("spinal", Linkage::Local, &["prepare", "step"]),
+        EntryPoints::Jit | EntryPoints::JitSpecialized { .. } => {
+            ("spinal", Linkage::Local, &["prepare", "step"])
+        }
         EntryPoints::Aot { prefix } => (
             prefix,
             Linkage::Export,
@@ -329,6 +381,7 @@ pub(crate) fn define<M: Module>(
                 lane: None,
                 held: HashMap::new(),
                 held_ids: Vec::new(),
+                spec: spec.as_deref(),
             };
             match which {
                 "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),
@@ -562,181 +615,5 @@ impl std::fmt::Display for LayoutMismatch {
 impl From<LayoutMismatch> for CodegenError {
     fn from(e: LayoutMismatch) -> CodegenError {
         CodegenError(e.to_string())
-    }
-}
-
-/// A running instance of JIT-compiled code.
-pub struct JitCircuit {
-    code: Arc<JitCode>,
-    checked: Arc<Checked>,
-    layout: Arc<Layout>,
-    /// Parameters, then the hoisted values `prepare` computes.
-    params: Vec<f64>,
-    pinned: Vec<Option<f64>>,
-    state: Vec<f64>,
-    inputs: Vec<f64>,
-    outputs: Vec<f64>,
-    scratch: Vec<f64>,
-}
-
-impl JitCircuit {
-    /// An instance of `code` over `checked` and `layout`, which must be the ones the code was
-    /// compiled for (same [`LayoutFingerprint`]); the buffers get exactly the compiled-for sizes.
-    pub fn new(
-        code: Arc<JitCode>,
-        checked: Arc<Checked>,
-        layout: Arc<Layout>,
-    ) -> Result<JitCircuit, LayoutMismatch> {
-        let given = LayoutFingerprint::of(&checked, &layout, code.n_hoisted, code.n_scratch);
-        if given != code.fingerprint || check_layout(&checked, &layout).is_err() {
-            return Err(LayoutMismatch {
-                compiled_for: code.fingerprint,
-                given,
-            });
-        }
-        let n_params = checked.ir().params.len();
-        let fp = code.fingerprint;
-        let mut c = JitCircuit {
-            params: vec![0.0; fp.params],
-            pinned: vec![None; n_params],
-            state: vec![0.0; fp.state],
-            inputs: layout.inputs.iter().map(|i| i.default).collect(),
-            outputs: vec![0.0; fp.outputs],
-            scratch: Vec::new(),
-            code,
-            checked,
-            layout,
-        };
-        c.reset();
-        Ok(c)
-    }
-
-    pub fn code(&self) -> &Arc<JitCode> {
-        &self.code
-    }
-
-    pub fn state(&self) -> &[f64] {
-        &self.state[..self.layout.n_state]
-    }
-
-    /// One step on the instance's own input and output buffers (no copies), for runners and
-    /// benchmarks that keep their data in the instance: set inputs with [`Self::inputs_mut`],
-    /// read results with [`Self::outputs_buf`].
-    #[inline]
-    pub fn step_in_place(&mut self) {
-        // SAFETY: every buffer has the length the code was compiled for: `state` has
-        // `layout.n_state` slots plus the loop scratch, `inputs` one per input, `outputs` one per
-        // output and probe, `params` the parameters plus the hoisted slots. The code only
-        // indexes within these (delay positions are clamped to the buffer) and keeps no pointer.
-        unsafe {
-            (self.code.step)(
-                self.state.as_mut_ptr(),
-                self.inputs.as_ptr(),
-                self.outputs.as_mut_ptr(),
-                self.params.as_ptr(),
-            );
-        }
-    }
-
-    pub fn inputs_mut(&mut self) -> &mut [f64] {
-        &mut self.inputs
-    }
-
-    pub fn outputs_buf(&self) -> &[f64] {
-        &self.outputs
-    }
-
-    fn recompute_params(&mut self) {
-        let n = self.pinned.len();
-        crate::params::compute(
-            &self.checked,
-            &self.pinned,
-            &mut self.params[..n],
-            &mut self.scratch,
-        );
-        // SAFETY: `prepare` reads `params[..n_params]` and writes `params[n_params..]`; the buffer
-        // has exactly `n_params + n_hoisted` elements, the layout `prepare` was compiled for.
-        unsafe { (self.code.prepare)(self.params.as_mut_ptr()) };
-    }
-}
-
-impl CircuitTrait for JitCircuit {
-    fn inputs(&self) -> &[PortInfo] {
-        &self.layout.inputs
-    }
-    fn outputs(&self) -> &[PortInfo] {
-        &self.layout.outputs
-    }
-    fn params(&self) -> &[PortInfo] {
-        &self.layout.params
-    }
-    fn param_values(&self) -> &[f64] {
-        &self.params[..self.pinned.len()]
-    }
-    fn set_param(&mut self, index: usize, value: f64) {
-        if let Some(p) = self.pinned.get_mut(index) {
-            *p = Some(value);
-        }
-        self.recompute_params();
-    }
-    fn reset(&mut self) {
-        self.recompute_params();
-        let ir = self.checked.ir();
-        let n = self.pinned.len();
-        self.state.iter_mut().for_each(|s| *s = 0.0);
-        for (s, st) in ir.states.iter() {
-            self.state[self.layout.state_slot[s] as usize] =
-                crate::params::eval_static(ir, st.init, &self.params[..n], &mut self.scratch);
-        }
-        for (d, dl) in ir.delays.iter() {
-            let v = crate::params::eval_static(ir, dl.init, &self.params[..n], &mut self.scratch);
-            let h = self.layout.delay_head[d] as usize;
-            self.state[h] = 0.0;
-            self.state[h + 1..h + 1 + dl.len as usize]
-                .iter_mut()
-                .for_each(|x| *x = v);
-        }
-    }
-    fn step(&mut self, inputs: &[f64], outputs: &mut [f64]) {
-        if inputs.len() == self.inputs.len() && outputs.len() == self.outputs.len() {
-            // SAFETY: the caller's buffers have exactly the compiled-for lengths (checked just
-            // above); `state` and `params` are the instance's own, sized as in `new`.
-            unsafe {
-                (self.code.step)(
-                    self.state.as_mut_ptr(),
-                    inputs.as_ptr(),
-                    outputs.as_mut_ptr(),
-                    self.params.as_ptr(),
-                );
-            }
-            return;
-        }
-        let n_in = self.inputs.len().min(inputs.len());
-        self.inputs[..n_in].copy_from_slice(&inputs[..n_in]);
-        self.step_in_place();
-        let n_out = outputs.len().min(self.outputs.len());
-        outputs[..n_out].copy_from_slice(&self.outputs[..n_out]);
-    }
-    fn state_names(&self) -> &[String] {
-        &self.layout.slot_names
-    }
-    fn state_values(&self) -> &[f64] {
-        &self.state[..self.layout.n_state]
-    }
-    fn set_state_value(&mut self, slot: usize, value: f64) {
-        if slot < self.layout.n_state {
-            self.state[slot] = value;
-        }
-    }
-    fn check_finite(&self) -> Result<(), StepError> {
-        // Only the layout's slots: the loop scratch after them mirrors committed states.
-        let n = self.layout.n_state;
-        match self.state[..n].iter().position(|v| !v.is_finite()) {
-            None => Ok(()),
-            Some(i) => Err(StepError {
-                variable: self.layout.slot_names[i].clone(),
-                value: self.state[i],
-            }),
-        }
     }
 }

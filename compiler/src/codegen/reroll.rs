@@ -10,9 +10,7 @@
 use cranelift_entity::EntityRef;
 
 use crate::ir::{ExprId, ExprKind, FlatCircuit, Integrator, NodeArray, UpdateKind};
-
-/// Arrays smaller than this stay unrolled (short, latency-bound steps are faster that way).
-pub const MIN_LOOP_LEN: u32 = 8;
+use crate::layout::Layout;
 /// Larger trees are not compared (the unrolled path handles them).
 const MAX_TOKENS: usize = 20_000;
 
@@ -33,8 +31,13 @@ pub struct LoopGroup {
     pub array: NodeArray,
     pub phase: u32,
     pub updates: Vec<LoopUpdate>,
-    /// First slot of this group's scratch region (new values, committed after the phase).
+    /// First slot of this group's scratch region (new values, committed after the phase):
+    /// `n` slots per update that goes through scratch, instance-minor like the state.
     pub scratch: u32,
+    /// Every instance offset `d` the body reads (instance `(k + d) mod n`), ascending.
+    pub offsets: Vec<u32>,
+    /// Local parameters the body reads, ascending (`prepare` copies them strided).
+    pub param_locals: Vec<u32>,
 }
 
 impl LoopGroup {
@@ -124,23 +127,12 @@ fn op_code(k: ExprKind) -> u64 {
     tag << 32 | sub
 }
 
-/// The loop groups of a circuit (empty for Runge–Kutta, which stays unrolled).
-pub fn plan(ir: &FlatCircuit) -> Vec<LoopGroup> {
+/// The loop groups of a circuit (empty for Runge–Kutta, which stays unrolled). Only the
+/// layout's strided arrays qualify (long enough, outside sub-stepped blocks, outermost).
+pub fn plan(ir: &FlatCircuit, layout: &Layout) -> Vec<LoopGroup> {
     let mut groups = Vec::new();
     let mut scratch = 0u32;
-    for a in &ir.arrays {
-        if a.n < MIN_LOOP_LEN {
-            continue;
-        }
-        // Sub-stepped nodes run in their own inner loops, never as array loops.
-        let end = a.state_first + a.n * a.states_per;
-        if ir
-            .rates
-            .iter()
-            .any(|r| r.states.start < end && a.state_first < r.states.end)
-        {
-            continue;
-        }
+    for a in &layout.strided {
         let state = |k: u32, j: u32| {
             &ir.states[crate::ir::StateId::new((a.state_first + k * a.states_per + j) as usize)]
         };
@@ -231,15 +223,65 @@ pub fn plan(ir: &FlatCircuit) -> Vec<LoopGroup> {
             u.direct = !outside_reads && !cross[u.local as usize];
         }
         let n_scratch = updates.iter().filter(|u| !u.direct).count() as u32;
+        let mut offsets = vec![0u32];
+        let mut param_locals = Vec::new();
+        for (rhs, coef) in &sig0 {
+            for t in rhs.iter().chain(coef.iter().flatten()) {
+                match *t {
+                    Token::StateRel(d, _) => offsets.push(d),
+                    Token::ParamRel(d, j) => {
+                        offsets.push(d);
+                        param_locals.push(j);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        offsets.sort_unstable();
+        offsets.dedup();
+        param_locals.sort_unstable();
+        param_locals.dedup();
         groups.push(LoopGroup {
             array: a.clone(),
             phase,
             updates,
             scratch,
+            offsets,
+            param_locals,
         });
         scratch += a.n * n_scratch;
     }
     groups
+}
+
+/// Signed form of instance offset `d` in an array of `n`: `(k + d) mod n = k + signed(d)` for
+/// every `k` with `0 <= k + signed(d) < n`.
+pub fn signed_offset(d: u32, n: u32) -> i64 {
+    if d > n / 2 {
+        d as i64 - n as i64
+    } else {
+        d as i64
+    }
+}
+
+impl LoopGroup {
+    /// The instances `lo..hi` whose every neighbour read stays inside `0..n` without wrapping
+    /// around: the loop's interior, where two instances run per vector iteration.
+    pub fn interior(&self) -> (u32, u32) {
+        let n = self.array.n as i64;
+        let s: Vec<i64> = self
+            .offsets
+            .iter()
+            .map(|&d| signed_offset(d, self.array.n))
+            .collect();
+        let lo = s.iter().map(|&x| (-x).max(0)).max().unwrap_or(0);
+        let hi = n - s.iter().map(|&x| x.max(0)).max().unwrap_or(0);
+        if lo >= hi {
+            (0, 0)
+        } else {
+            (lo as u32, hi as u32)
+        }
+    }
 }
 
 /// Scratch slots the groups need.

@@ -77,27 +77,28 @@ pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>, groups: &[LoopGroup]) {
     }
     for (gi, g) in groups.iter().enumerate() {
         let coefs = em.hoisted.group_factors[gi].coefs.clone();
-        if coefs.is_empty() {
+        let copies = super::loops::param_copies(em, gi, g);
+        if coefs.is_empty() && copies.is_empty() {
             continue;
         }
         let base = n + em.hoisted.group_factors[gi].base;
-        emit_counted_loop(em, g.array.n as i64, |em, k| {
-            em.lane = Some(Lane {
-                k,
-                array: g.array.clone(),
-                kd: HashMap::new(),
-                loads: HashMap::new(),
-                bases: HashMap::new(),
-            });
+        let an = g.array.n;
+        emit_counted_loop(em, an as i64, |em, k| {
+            // Reads the parameters themselves (no copies in the lane), instance-major.
+            em.lane = Some(Lane::new(k, &g.array, false, Vec::new()));
             em.cache.clear();
-            let off = em.b.ins().imul_imm_u(k, coefs.len() as i64 * 8);
+            let off = em.b.ins().imul_imm_u(k, 8);
             let dst = em.b.ins().iadd(params, off);
+            let flags = em.mem;
+            for &(j, slot) in &copies {
+                let v = em.lane_load(Buf::Params, 0, j);
+                em.b.ins().store(flags, v, dst, (slot as i32) * 8);
+            }
             for (f, &c) in coefs.iter().enumerate() {
                 let c = em.value(c);
                 let v = em.b.ins().fdiv(dt, c);
-                let flags = em.mem;
                 em.b.ins()
-                    .store(flags, v, dst, ((base + f as u32) as i32) * 8);
+                    .store(flags, v, dst, ((base + f as u32 * an) as i32) * 8);
             }
             em.lane = None;
             em.cache.clear();
