@@ -583,15 +583,51 @@ impl Emitter<'_, '_> {
         self.pick(c, a, b)
     }
 
+    /// Whether `v` is an `f64const` that is not a NaN (`a op c` and `c op a` are then the same
+    /// bits for `+` and `*`: IEEE 754 commutes them, and only a NaN operand's payload depends on
+    /// the order).
+    fn is_plain_const(&self, v: Value) -> bool {
+        use cranelift_codegen::ir::{InstructionData, Opcode};
+        let Some(inst) = self.b.func.dfg.value_def(v).inst() else {
+            return false;
+        };
+        match self.b.func.dfg.insts[inst] {
+            InstructionData::UnaryIeee64 {
+                opcode: Opcode::F64const,
+                imm,
+            } => !f64::from_bits(imm.bits()).is_nan(),
+            _ => false,
+        }
+    }
+
+    /// `a * b`, a constant put second (x86-64 then reads it from the constant pool as the
+    /// instruction's memory operand instead of building it in a register).
+    pub(super) fn fmul(&mut self, a: Value, b: Value) -> Value {
+        if self.is_plain_const(a) && !self.is_plain_const(b) {
+            self.b.ins().fmul(b, a)
+        } else {
+            self.b.ins().fmul(a, b)
+        }
+    }
+
+    /// `a + b`, a constant put second (as [`Self::fmul`]).
+    pub(super) fn fadd(&mut self, a: Value, b: Value) -> Value {
+        if self.is_plain_const(a) && !self.is_plain_const(b) {
+            self.b.ins().fadd(b, a)
+        } else {
+            self.b.ins().fadd(a, b)
+        }
+    }
+
     pub(super) fn binary(&mut self, op: BinaryOp, a: Value, b: Value) -> Value {
         let cmp = |s: &mut Self, cc: FloatCC| {
             let c = s.b.ins().fcmp(cc, a, b);
             s.bool_of(c)
         };
         match op {
-            BinaryOp::Add => self.b.ins().fadd(a, b),
+            BinaryOp::Add => self.fadd(a, b),
             BinaryOp::Sub => self.b.ins().fsub(a, b),
-            BinaryOp::Mul => self.b.ins().fmul(a, b),
+            BinaryOp::Mul => self.fmul(a, b),
             BinaryOp::Div => self.b.ins().fdiv(a, b),
             BinaryOp::Rem => self.call("spinal_fmod", &[a, b]),
             BinaryOp::Eq => cmp(self, FloatCC::Equal),

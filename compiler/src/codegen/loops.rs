@@ -151,8 +151,8 @@ fn emit_group_body(
                     },
                     None => em.widen(dt),
                 };
-                let inc = em.b.ins().fmul(factor, r);
-                em.b.ins().fadd(x, inc)
+                let inc = em.fmul(factor, r);
+                em.fadd(x, inc)
             }
         };
         news.push(new);

@@ -330,8 +330,8 @@ fn emit_updates(
                 }
                 (Some(d), None) => d,
             };
-            let inc = em.b.ins().fmul(k, r);
-            let new = em.b.ins().fadd(x, inc);
+            let inc = em.fmul(k, r);
+            let new = em.fadd(x, inc);
             em.names
                 .push((new, format!("{} (euler)", slot_name(layout, o.slot))));
             em.store(state, o.slot, new);
@@ -383,7 +383,7 @@ fn emit_updates(
         let (h, c) = if stage == 3 { (dt, 1.0) } else { (half, 0.5) };
         let mut ov = HashMap::new();
         for (i, o) in odes.iter().enumerate() {
-            let inc = em.b.ins().fmul(h, ks[i][stage - 1]);
+            let inc = em.fmul(h, ks[i][stage - 1]);
             ov.insert(o.slot, em.b.ins().fadd(x0[i], inc));
         }
         em.clear();
@@ -406,7 +406,7 @@ fn emit_updates(
         let b3 = em.b.ins().fmul(two, k3);
         let s2 = em.b.ins().fadd(s1, b3);
         let s3 = em.b.ins().fadd(s2, k4);
-        let inc = em.b.ins().fmul(sixth, s3);
+        let inc = em.fmul(sixth, s3);
         let new = em.b.ins().fadd(x0[i], inc);
         em.names
             .push((new, format!("{} (rk4)", slot_name(layout, o.slot))));
