@@ -209,3 +209,71 @@ fn long_node_arrays_are_stored_strided() {
         assert_eq!(ql.state_slot[s], 1 + s.index() as u32);
     }
 }
+
+/// A node array is lowered once: instances after the first are copies of it (ids shifted,
+/// paths renamed). The copies must be exactly the IR that inlining every instance gives — on
+/// the whole library, the examples and fixtures, and on arrays built to take each fallback
+/// (an override that folds to another shape, a sub-stepped rate block, nested arrays, events).
+#[test]
+fn copied_node_array_instances_are_the_inlined_ir() {
+    use spinal_compiler::pipeline::{Options, compile, compile_str};
+    let inline = Options {
+        inline_every_instance: true,
+        ..Options::default()
+    };
+    let mut files = crate::support::library();
+    for dir in ["examples", "tests/fixtures/ok"] {
+        let mut stack = vec![crate::support::root().join(dir)];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|x| x == "circuit") {
+                    files.push(rel(&p));
+                }
+            }
+        }
+    }
+    let mut compared = 0;
+    for f in &files {
+        let mut loader = spinal_cli::FsLoader::rooted(crate::support::root());
+        let Ok(copied) = compile(f, &mut loader, &Options::default()) else {
+            continue;
+        };
+        let inlined = compile(f, &mut loader, &inline).unwrap();
+        assert!(
+            copied.checked.ir() == inlined.checked.ir(),
+            "{}: the copied instances differ from the inlined ones",
+            f.display()
+        );
+        compared += 1;
+    }
+    assert!(compared >= 25, "only {compared} files compared");
+    let cases = [
+        // Overrides differ per instance in value only (copied), then in shape (inlined).
+        "circuit C { param g = 1  state s = 0.1  s(t+1) = tanh(g * s)  output y = s }
+         circuit R { param p = 0.3
+           node a[i in 0..6] = C(g = 0.1 * i)
+           node b[i in 0..6] = C(g = if i < 3 then p else 0.5)
+           output o = a[5].y + b[4].y }",
+        // Nested arrays, events (hidden delay lines) and array ports inside the cells.
+        "circuit Leaf { input u = 0  state s = 0  s(t+1) = u + (if rising(u > 0.5) then 1 else 0)  output y = s }
+         circuit Mid { param k = 2  input x[3] = 0
+           node l[j in 0..3] = Leaf()
+           for j in 0..3 { l[j].u = k * x[j] }
+           output z = l[0].y + l[2].y }
+         circuit R { input v = 0.7
+           node m[i in 0..5] = Mid(k = 1 + i)
+           for i in 0..5 { m[i].x[0] = v  m[i].x[1] = v * i  m[i].x[2] = 1 }
+           output o = m[4].z }",
+        // A sub-stepped array (its own dt): every instance opens a rate block.
+        "circuit C { dt = 0.0005  state s = 0.1  d(s)/dt = -s  output y = s }
+         circuit R { dt = 0.001  node a[i in 0..4] = C()  output o = a[3].y }",
+    ];
+    for src in cases {
+        let copied = compile_str("case.circuit", src, &Options::default()).unwrap();
+        let inlined = compile_str("case.circuit", src, &inline).unwrap();
+        assert!(copied.checked.ir() == inlined.checked.ir(), "{src}");
+    }
+}

@@ -42,6 +42,7 @@ pub fn compile(path: &str) -> Compiled {
 pub fn compile_with(path: &str, name: &str) -> Compiled {
     let opts = Options {
         circuit: Some(name.into()),
+        ..Options::default()
     };
     match pipeline::compile(Path::new(path), &mut FsLoader::rooted(root()), &opts) {
         Ok(c) => c,

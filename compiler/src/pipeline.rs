@@ -15,6 +15,9 @@ pub const MAX_FILES: usize = 256;
 pub struct Options {
     /// The circuit to compile; default: the last circuit of the root file.
     pub circuit: Option<String>,
+    /// Inline every instance of a node array on its own instead of copying the first one
+    /// (slower; the same IR — the reference the copies are tested against).
+    pub inline_every_instance: bool,
 }
 
 /// Checked IR and the sources it came from.
@@ -187,7 +190,7 @@ pub fn compile(root: &Path, loader: &mut dyn Loader, opts: &Options) -> Result<C
         return Err(Failed { sources, diags });
     }
     let t1 = std::time::Instant::now();
-    let ir = match lower::lower(&files, 0, circuit, loader) {
+    let ir = match lower::lower_with(&files, 0, circuit, loader, !opts.inline_every_instance) {
         Ok(ir) => ir,
         Err(d) => return Err(Failed { sources, diags: d }),
     };

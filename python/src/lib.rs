@@ -57,7 +57,15 @@ pub(crate) fn compile_any(path_or_source: &str, circuit: Option<String>) -> PyRe
         fs: spinal_cli::FsLoader::from_env(),
         memory,
     };
-    pipeline::compile(&root, &mut loader, &Options { circuit }).map_err(|f| {
+    pipeline::compile(
+        &root,
+        &mut loader,
+        &Options {
+            circuit,
+            ..Options::default()
+        },
+    )
+    .map_err(|f| {
         CircuitError::new_err(
             spinal_compiler::render::render_all(&f.diags, &f.sources)
                 .trim_end()

@@ -23,6 +23,7 @@ pub fn build_cmd(
     };
     let opts = Options {
         circuit: a.circuit.clone(),
+        ..Options::default()
     };
     let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
         return 1;

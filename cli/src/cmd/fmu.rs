@@ -30,6 +30,7 @@ pub fn export_fmu_cmd(
     }
     let opts = Options {
         circuit: a.circuit.clone(),
+        ..Options::default()
     };
     let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
         return 1;

@@ -16,6 +16,7 @@ pub fn graph_cmd(
 ) -> i32 {
     let opts = Options {
         circuit: a.circuit.clone(),
+        ..Options::default()
     };
     // A circuit with errors is reported, not drawn.
     let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {

@@ -22,6 +22,7 @@ pub fn run_cmd(
 ) -> i32 {
     let opts = Options {
         circuit: a.circuit.clone(),
+        ..Options::default()
     };
     let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
         return 1;

@@ -40,6 +40,7 @@ pub fn sweep_cmd(
     let n_signals: usize = metrics.iter().map(|m| m.signals.len()).sum();
     let opts = Options {
         circuit: a.circuit.clone(),
+        ..Options::default()
     };
     let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
         return 1;

@@ -453,10 +453,12 @@ impl<'a> Lowerer<'a> {
         };
         let mut insts = Vec::new();
         let mut starts: Vec<(u32, u32)> = Vec::new();
+        let mut template = None;
         for i in 0..len.unwrap_or(1) {
             if !self.budget_ok(stmt.span) {
                 return;
             }
+            let start = self.mark();
             if let Some(v) = var {
                 fr.loops.push((v.name.as_str(), i as f64));
             }
@@ -484,14 +486,26 @@ impl<'a> Lowerer<'a> {
             let mut prefix = fr.path(&name.name, len.map(|_| i));
             prefix.push('.');
             starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
+            // Every instance after the first is a copy of it when its overrides allow.
+            if let Some(t) = &template
+                && let Some(info) = self.replicate(t, start, &ov, &node_settings, &prefix)
+            {
+                insts.push(info);
+                continue;
+            }
+            let body = self.mark();
+            let kept = (i == 0 && len.is_some_and(|n| n > 1)).then(|| ov.clone());
             insts.push(self.inline_instance(
                 cfile,
                 cdef,
-                prefix,
+                prefix.clone(),
                 ov,
                 node_settings,
                 Some(stmt.span),
             ));
+            if let Some(ov) = kept {
+                template = self.template(start, body, &ov, node_settings, &prefix);
+            }
         }
         starts.push((self.ir.states.len() as u32, self.ir.params.len() as u32));
         if let Some(n) = len {

@@ -18,6 +18,7 @@ mod frame;
 mod load;
 mod ports;
 mod rates;
+mod replicate;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -52,7 +53,20 @@ pub fn lower(
     root: &ast::Circuit,
     loader: &mut dyn Loader,
 ) -> Result<ir::FlatCircuit, Vec<Diagnostic>> {
+    lower_with(files, root_file, root, loader, true)
+}
+
+/// [`lower`]; with `replicate` false every instance of a node array is inlined on its own
+/// (the reference the copies of `replicate` are tested against).
+pub fn lower_with(
+    files: &[ParsedFile],
+    root_file: usize,
+    root: &ast::Circuit,
+    loader: &mut dyn Loader,
+    replicate: bool,
+) -> Result<ir::FlatCircuit, Vec<Diagnostic>> {
     let mut l = Lowerer {
+        replicate,
         files,
         loader,
         ir: ir::FlatCircuit {
@@ -130,6 +144,8 @@ pub(crate) struct Lowerer<'a> {
     rate_ctx: Vec<rates::RateCtx>,
     /// Unit texts already parsed and found valid (a node array repeats the same few).
     valid_units: rustc_hash::FxHashSet<String>,
+    /// Copy the instances of a node array from the first one (`replicate`) when they match.
+    replicate: bool,
 }
 
 /// A lowered expression with its type; `None` type marks a poisoned (already reported) result.
