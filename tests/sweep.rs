@@ -195,3 +195,71 @@ fn derived_parameters_follow_and_bad_outputs_are_not_measured() {
     );
     assert!(err.contains("`y` was NaN at step 1"), "{err}");
 }
+
+/// Lanes of one kernel give exactly the rows of one instance per kernel — bit for bit, with
+/// partial last chunks, derived parameters, events and delay lines, and lanes that stop on a
+/// non-finite value while the others run on (same message as a lone instance).
+#[test]
+fn lanes_of_one_kernel_give_the_rows_of_single_instances() {
+    let dir = std::env::temp_dir().join(format!("spinal-lanes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("e.circuit");
+    std::fs::write(
+        &f,
+        "circuit E {\n dt = 0.01\n param a = 1\n param k = 3 * a\n input u = 0.25\n state x = 0.1\n delay h[4] = x init 0\n\
+         x(t+1) = tanh(k * x + u) + (if rising(x > 0.5) then 0.1 else 0) + h[3] * 0.01\n\
+         output y = x + sqrt(a - 0.2) + 0 * x\n output z = h[2]\n}\n",
+    )
+    .unwrap();
+    let file = f.display().to_string();
+    let cases: Vec<Vec<&str>> = vec![
+        vec![
+            "sweep",
+            &file,
+            "--set",
+            "a=-0.5:2:23",
+            "--steps",
+            "300",
+            "--metric",
+            "max(y)",
+            "--metric",
+            "correlation(y, z) from 10",
+            "--metric",
+            "final(x)",
+        ],
+        vec![
+            "sweep",
+            "circuits/bench/quad4.circuit",
+            "--set",
+            "w_c=-1.0:-3.0:7",
+            "--set",
+            "legs[0].u0=0.8:1.2:5",
+            "--steps",
+            "3000",
+            "--metric",
+            "period(torque_lf) from 1000",
+            "--metric",
+            "amplitude(legs[1].u_e)",
+        ],
+    ];
+    for case in &cases {
+        let run = |extra: &[&str]| {
+            let mut args = case.clone();
+            args.extend_from_slice(extra);
+            let (code, out, err) = cli(&args);
+            assert_eq!(code, 0, "{err}");
+            (out, err)
+        };
+        let (single, _) = run(&["--lanes", "1"]);
+        for lanes in ["16", "5"] {
+            for backend in ["jit", "interp"] {
+                let (out, err) = run(&["--lanes", lanes, "--backend", backend]);
+                assert!(err.contains(&format!("{lanes} lanes per kernel")), "{err}");
+                assert_eq!(out, single, "{lanes} lanes on the {backend}");
+            }
+        }
+    }
+    let (_, _, err) = cli(&cases[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(err.contains("`y` was NaN at step 1"), "{err}");
+}

@@ -216,6 +216,10 @@ pub struct SweepArgs {
     /// Worker threads (default: every core)
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Parameter sets per compiled kernel: the lanes of one vector loop (1: one instance per
+    /// kernel)
+    #[arg(long, default_value_t = crate::sweep_lanes::DEFAULT_LANES)]
+    pub lanes: usize,
     /// Write the CSV here instead of stdout
     #[arg(long)]
     pub out: Option<PathBuf>,

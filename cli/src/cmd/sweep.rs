@@ -70,36 +70,100 @@ pub fn sweep_cmd(
         let _ = writeln!(stderr, "error: {e}");
         return 1;
     }
+    if a.lanes == 0 || a.lanes > 4096 {
+        return usage(stderr, "`--lanes` must be between 1 and 4096");
+    }
+    // The batched kernel: `lanes` parameter sets per compiled step, when the sweep allows it.
+    let single_layout = spinal_compiler::layout::Layout::new(&compiled.checked, &probes);
+    let mut batch = None;
+    let lanes = a.lanes.min(total.max(1));
+    if lanes > 1 {
+        match crate::sweep_lanes::unbatchable(&compiled.checked, &axes) {
+            Some(why) => {
+                let _ = writeln!(stderr, "note: one instance per kernel: {why}");
+            }
+            None => {
+                let mut used: Vec<usize> = signals.iter().flatten().copied().collect();
+                used.sort_unstable();
+                used.dedup();
+                let names: Vec<String> = used
+                    .iter()
+                    .map(|&u| single_layout.outputs[u].name.clone())
+                    .collect();
+                let lane_signals: Vec<Vec<usize>> = signals
+                    .iter()
+                    .map(|v| {
+                        v.iter()
+                            .map(|u| used.iter().position(|x| x == u).unwrap_or(0))
+                            .collect()
+                    })
+                    .collect();
+                match crate::sweep_lanes::compile(
+                    &a.file,
+                    loader,
+                    &compiled.checked,
+                    &single_layout,
+                    &axes,
+                    &names,
+                    lanes,
+                ) {
+                    Ok(b) => batch = Some((b, lane_signals)),
+                    Err(e) => {
+                        let _ = writeln!(stderr, "note: one instance per kernel: {e}");
+                    }
+                }
+            }
+        }
+    }
+    let per_kernel = batch.as_ref().map_or(1, |(b, _)| b.lanes);
     let threads = a
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, 256)
-        .min(total.max(1));
-    // Each thread keeps every sample of the measured signals of one instance.
-    let bytes = (a.steps as f64) * (n_signals as f64) * (threads as f64) * 8.0;
+        .min(total.div_ceil(per_kernel).max(1));
+    // Each thread keeps every sample of the measured signals of its instances.
+    let bytes = (a.steps as f64) * (n_signals as f64) * (threads * per_kernel) as f64 * 8.0;
     if bytes > 4.0 * (1u64 << 30) as f64 {
         return usage(
             stderr,
             &format!(
-                "{} steps x {n_signals} signals x {threads} threads needs {:.1} GiB of samples \
-                 (at most 4): fewer steps or threads",
+                "{} steps x {n_signals} signals x {threads} threads x {per_kernel} lanes needs \
+                 {:.1} GiB of samples (at most 4): fewer steps, threads or lanes",
                 a.steps,
                 bytes / (1u64 << 30) as f64
             ),
         );
     }
-    let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let every = (total / 100).max(1);
     let progress = |done: usize| {
-        if terminal && (done.is_multiple_of(every) || done == total) {
+        if terminal && (done.is_multiple_of(every) || done >= total || per_kernel > 1) {
             eprint!("\rsweep {done}/{total} instances");
         }
     };
     let start = Instant::now();
-    let rows = sweep::run(
-        &make, &axes, &params, &metrics, &signals, a.steps, threads, &progress,
-    );
+    let rows = match &batch {
+        Some((b, lane_signals)) => {
+            let make =
+                || instantiate(&b.compiled.sources, &b.compiled.checked, &b.probes, backend).ok();
+            crate::sweep_lanes::run(
+                b,
+                &make,
+                &axes,
+                &metrics,
+                lane_signals,
+                a.steps,
+                threads,
+                &progress,
+            )
+        }
+        None => {
+            let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
+            sweep::run(
+                &make, &axes, &params, &metrics, &signals, a.steps, threads, &progress,
+            )
+        }
+    };
     let wall = start.elapsed().as_secs_f64();
     if terminal {
         eprintln!();
@@ -140,9 +204,10 @@ pub fn sweep_cmd(
     let steps_total = total as f64 * a.steps as f64;
     let _ = writeln!(
         stderr,
-        "{total} instances x {} steps in {wall:.3} s on {threads} thread{} ({:.3e} steps/s, {:.1} ns/step per thread)",
+        "{total} instances x {} steps in {wall:.3} s on {threads} thread{}, {per_kernel} lane{} per kernel ({:.3e} steps/s, {:.1} ns/step per thread)",
         a.steps,
         if threads == 1 { "" } else { "s" },
+        if per_kernel == 1 { "" } else { "s" },
         steps_total / wall.max(1e-9),
         wall * threads as f64 * 1e9 / steps_total.max(1.0)
     );
