@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use spinal_compiler::check::Checked;
+use spinal_compiler::codegen::{self, JitCircuit, JitOptions, OptLevel};
+use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::ir::{DelayId, EntityRef, StateId};
 use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::pipeline::{self, Compiled, Options};
@@ -172,6 +174,46 @@ pub fn compile(
     })
 }
 
+/// Makes the batch's instances. On the JIT, the kernel is compiled once, at Cranelift's
+/// `speed` level (its loop is where the time goes), and specialised: every parameter that no
+/// lane sweeps is folded in as a constant, the swept ones stay loads, so setting them compiles
+/// nothing.
+pub fn maker(
+    batch: &Batch,
+    backend: Backend,
+) -> Result<Box<dyn Fn() -> Option<Box<dyn Circuit>> + Sync + '_>, String> {
+    let checked = &batch.compiled.checked;
+    match backend {
+        Backend::Interp => Ok(Box::new(move || {
+            instantiate(
+                &batch.compiled.sources,
+                checked,
+                &batch.probes,
+                Backend::Interp,
+            )
+            .ok()
+        })),
+        Backend::Jit(opts) => {
+            let layout = std::sync::Arc::new(layout::Layout::new(checked, &batch.probes));
+            let mut free = vec![false; checked.ir().params.len()];
+            for &p in batch.params.iter().flatten() {
+                free[p] = true;
+            }
+            let opts = JitOptions {
+                opt_level: OptLevel::Speed,
+                ..opts
+            };
+            let code = codegen::compile_specialized(checked, &layout, &opts, &free)
+                .map_err(|e| e.to_string())?;
+            let code = std::sync::Arc::new(code);
+            Ok(Box::new(move || {
+                let c = JitCircuit::new(code.clone(), checked.clone(), layout.clone()).ok()?;
+                Some(Box::new(c) as Box<dyn Circuit>)
+            }))
+        }
+    }
+}
+
 /// Runs every parameter set of `axes`, `batch.lanes` at a time per kernel, on `threads`
 /// threads. `signals[j]` lists, per signal of metric `j`, its index among the batch's signals.
 /// Rows are exactly [`crate::sweep::run`]'s.
@@ -202,7 +244,9 @@ pub fn run(
                 let n_out = c.outputs().len();
                 let first_probe = n_out - lanes * ns;
                 let mut outputs = vec![0.0; n_out];
-                let mut rec: Vec<Vec<f64>> = vec![Vec::with_capacity(steps as usize); lanes * ns];
+                // Every step's probes of every lane, as the kernel wrote them (lane-major).
+                let mut rec: Vec<f64> = Vec::with_capacity(steps as usize * lanes * ns);
+                let mut column: Vec<Vec<f64>> = vec![Vec::with_capacity(steps as usize); ns];
                 loop {
                     let chunk = next.fetch_add(1, Ordering::Relaxed);
                     if chunk >= chunks {
@@ -218,46 +262,82 @@ pub fn run(
                         }
                     }
                     c.reset();
-                    rec.iter_mut().for_each(Vec::clear);
+                    rec.clear();
                     let mut stopped: Vec<Option<String>> = vec![None; lanes];
+                    // Steps recorded for each lane (those before it stopped).
+                    let mut recorded = vec![0usize; lanes];
                     let mut running = live;
                     for step in 1..=steps {
                         c.step(&inputs, &mut outputs);
-                        let state = c.state_values();
-                        for k in 0..live {
-                            if stopped[k].is_some() {
-                                continue;
-                            }
-                            let bad = batch.slots[k]
-                                .iter()
-                                .find(|(slot, _)| !state[*slot].is_finite());
-                            let out = &outputs[first_probe + k * ns..first_probe + (k + 1) * ns];
-                            stopped[k] = match bad {
-                                Some((slot, name)) => {
-                                    Some(format!("`{name}` was {} at step {step}", state[*slot]))
+                        // Fast path: the whole state finite (stopped and padding lanes are
+                        // scrubbed to finite values, so they never keep it on the slow path).
+                        if !all_finite(c.state_values()) {
+                            let state = c.state_values();
+                            for k in 0..live {
+                                if stopped[k].is_some() {
+                                    continue;
                                 }
-                                None => out.iter().position(|v| !v.is_finite()).map(|j| {
-                                    format!(
+                                if let Some((slot, name)) = batch.slots[k]
+                                    .iter()
+                                    .find(|(slot, _)| !state[*slot].is_finite())
+                                {
+                                    stopped[k] = Some(format!(
+                                        "`{name}` was {} at step {step}",
+                                        state[*slot]
+                                    ));
+                                    running -= 1;
+                                }
+                            }
+                            let bad: Vec<usize> = (0..lanes)
+                                .filter(|&k| k >= live || stopped[k].is_some())
+                                .flat_map(|k| batch.slots[k].iter().map(|x| x.0))
+                                .filter(|&slot| !c.state_values()[slot].is_finite())
+                                .collect();
+                            for slot in bad {
+                                c.set_state_value(slot, 0.0);
+                            }
+                        }
+                        let probes_out = &outputs[first_probe..];
+                        if !all_finite(probes_out) {
+                            for k in 0..live {
+                                if stopped[k].is_some() {
+                                    continue;
+                                }
+                                let out = &probes_out[k * ns..(k + 1) * ns];
+                                if let Some(j) = out.iter().position(|v| !v.is_finite()) {
+                                    stopped[k] = Some(format!(
                                         "`{}` was {} at step {step}",
                                         signal_name(batch, j),
                                         out[j]
-                                    )
-                                }),
-                            };
-                            if stopped[k].is_some() {
-                                running -= 1;
-                                continue;
-                            }
-                            for (j, v) in out.iter().enumerate() {
-                                rec[k * ns + j].push(*v);
+                                    ));
+                                    running -= 1;
+                                }
                             }
                         }
+                        for k in 0..live {
+                            if stopped[k].is_none() {
+                                recorded[k] = step as usize;
+                            }
+                        }
+                        rec.extend_from_slice(probes_out);
                         if running == 0 {
                             break;
                         }
                     }
                     let mut guard = out_rows.lock().expect("no thread panics while holding it");
+                    let stride = lanes * ns;
                     for k in 0..live {
+                        if stopped[k].is_none() {
+                            for (j, col) in column.iter_mut().enumerate() {
+                                col.clear();
+                                col.extend(
+                                    rec.iter()
+                                        .skip(k * ns + j)
+                                        .step_by(stride)
+                                        .take(recorded[k]),
+                                );
+                            }
+                        }
                         let row: Row = metrics
                             .iter()
                             .zip(signals)
@@ -265,7 +345,7 @@ pub fn run(
                                 Some(why) => Err(why.clone()),
                                 None => {
                                     let cols: Vec<&[f64]> =
-                                        sig.iter().map(|&j| &rec[k * ns + j][..]).collect();
+                                        sig.iter().map(|&j| &column[j][..]).collect();
                                     m.measure(&cols)
                                 }
                             })
@@ -281,6 +361,24 @@ pub fn run(
     rows.into_iter()
         .map(|r| r.unwrap_or_else(|| vec![Err("not run".into()); metrics.len()]))
         .collect()
+}
+
+/// Whether every value is finite, without an early exit (so it vectorises): `x - x` is `+0`
+/// for a finite `x` and NaN for an infinite or NaN one, and NaN survives the sums.
+fn all_finite(xs: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for i in 0..4 {
+            acc[i] += c[i] - c[i];
+        }
+    }
+    let mut t = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for v in rest {
+        t += v - v;
+    }
+    t == 0.0
 }
 
 /// The standalone name of lane 0's signal `j` (`lane[0].y` → `y`).

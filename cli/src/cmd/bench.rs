@@ -121,6 +121,7 @@ pub fn bench_cmd(
                 "parse": ms(compiled.times.parse_s),
                 "lower": ms(compiled.times.lower_s),
                 "check": ms(compiled.times.check_s),
+                "codegen_plan": ms(times.plan_s),
                 "codegen_ir": ms(times.build_ir_s),
                 "cranelift": ms(times.cranelift_s),
                 "source_to_callable": ms(total_s),
@@ -169,11 +170,12 @@ pub fn bench_cmd(
     );
     let _ = writeln!(
         stdout,
-        "source to callable: {:.2} ms (parse {:.2}, lower {:.2}, check {:.2}, codegen IR {:.2}, Cranelift {:.2}; front end total {:.2})",
+        "source to callable: {:.2} ms (parse {:.2}, lower {:.2}, check {:.2}, codegen plan {:.2}, codegen IR {:.2}, Cranelift {:.2}; front end total {:.2})",
         ms(total_s),
         ms(compiled.times.parse_s),
         ms(compiled.times.lower_s),
         ms(compiled.times.check_s),
+        ms(times.plan_s),
         ms(times.build_ir_s),
         ms(times.cranelift_s),
         ms(front_s)

@@ -69,6 +69,8 @@ struct Units<'c> {
     diags: Vec<Diagnostic>,
     /// Declared units by their text, parsed once (a node array repeats the same few).
     parsed: rustc_hash::FxHashMap<String, U>,
+    /// The stack of [`Self::expr`], kept between calls.
+    stack: Vec<(ExprId, bool)>,
 }
 
 fn declared(text: &Option<String>) -> U {
@@ -157,7 +159,12 @@ impl Units<'_> {
     /// Evaluates the tree at `root` bottom-up with an explicit stack (trees are deep; values and
     /// delay lines are leaves, looked up in their memos).
     fn expr(&mut self, root: ExprId) -> U {
-        let mut stack = vec![(root, false)];
+        if self.memo[root.index()].is_some() {
+            return self.get(root);
+        }
+        let mut stack = std::mem::take(&mut self.stack);
+        stack.clear();
+        stack.push((root, false));
         while let Some((e, expanded)) = stack.pop() {
             if self.memo[e.index()].is_some() {
                 continue;
@@ -174,6 +181,7 @@ impl Units<'_> {
                 }
             }
         }
+        self.stack = stack;
         self.get(root)
     }
 
@@ -406,6 +414,7 @@ pub(super) fn check(ir: &FlatCircuit, value_order: &[ValueId], diags: &mut Vec<D
         report: false,
         diags: Vec::new(),
         parsed: rustc_hash::FxHashMap::default(),
+        stack: Vec::new(),
     };
     // Round 1 learns the units of delay-line sources (reads of a delay are unknown until then);
     // round 2 checks everything with them. Without delay lines, round 1 would learn nothing.

@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError};
 
-use super::{JitCode, LayoutFingerprint, LayoutMismatch, check_layout, compile_for};
+use super::{
+    JitCode, LayoutFingerprint, LayoutMismatch, Specialization, check_layout, compile_for,
+};
 use crate::check::Checked;
 use crate::layout::Layout;
 
@@ -89,15 +91,21 @@ impl JitCircuit {
         let Some(was) = &self.code.specialized_for else {
             return;
         };
+        // Free parameters are loads: only a folded one that changed needs new code.
         let same = was
+            .values
             .iter()
+            .zip(&was.free)
             .zip(&self.params[..n])
-            .all(|(a, b)| a.to_bits() == b.to_bits());
+            .all(|((a, free), b)| *free || a.to_bits() == b.to_bits());
         if same {
             return;
         }
-        let values = self.params[..n].to_vec();
-        match compile_for(&self.checked, &self.layout, &self.code.opts, Some(values)) {
+        let spec = Specialization {
+            values: self.params[..n].to_vec(),
+            free: was.free.clone(),
+        };
+        match compile_for(&self.checked, &self.layout, &self.code.opts, Some(spec)) {
             Ok(code) if code.fingerprint == self.code.fingerprint => self.code = Arc::new(code),
             // Checked IR always compiles, and the plan does not depend on values.
             Ok(_) => unreachable!("a respecialised compilation changed the buffer layout"),

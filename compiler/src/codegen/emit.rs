@@ -57,8 +57,8 @@ pub(super) struct Emitter<'a, 'b> {
     pub held: HashMap<ValueId, Value>,
     pub held_ids: Vec<ValueId>,
     /// A specialised compilation: the whole parameter buffer (parameters, then hoisted
-    /// values), read as constants instead of loads.
-    pub spec: Option<&'a [f64]>,
+    /// values) and which slots are folded (read as constants instead of loads).
+    pub spec: Option<(&'a [f64], &'a [bool])>,
 }
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
@@ -113,9 +113,10 @@ impl Emitter<'_, '_> {
     pub fn load(&mut self, base: Value, slot: u32, ro: bool) -> Value {
         if ro
             && base == self.params
-            && let Some(x) = self.spec.and_then(|s| s.get(slot as usize))
+            && let Some((v, fixed)) = self.spec
+            && fixed.get(slot as usize) == Some(&true)
         {
-            return self.b.ins().f64const(*x);
+            return self.b.ins().f64const(v[slot as usize]);
         }
         let flags = if ro { self.mem_ro } else { self.mem };
         self.b
@@ -266,12 +267,13 @@ impl Emitter<'_, '_> {
     /// slot `slot + q*stride`, if they all have the same bits (stored once, broadcast as a
     /// constant); `None` when they differ or the code is not specialised.
     pub(super) fn uniform_spec(&self, slot: u32, stride: u32, n: u32) -> Option<f64> {
-        let s = self.spec?;
+        let (s, fixed) = self.spec?;
         let first = *s.get(slot as usize)?;
-        (1..n)
+        (0..n)
             .all(|q| {
-                s.get((slot + q * stride) as usize)
-                    .is_some_and(|x| x.to_bits() == first.to_bits())
+                let i = (slot + q * stride) as usize;
+                fixed.get(i) == Some(&true)
+                    && s.get(i).is_some_and(|x| x.to_bits() == first.to_bits())
             })
             .then_some(first)
     }

@@ -143,31 +143,54 @@ impl Hoisted {
     }
 }
 
-/// The whole parameter buffer `prepare` leaves for `params` (the parameters, then every hoisted
-/// slot), computed here with the static evaluator — the interpreter's operations, so the same
-/// bits as `prepare`'s instructions. A specialised compilation folds these into the step.
+/// Whether static expression `e` reads a parameter marked in `free`.
+pub(super) fn reads_free(ir: &crate::ir::FlatCircuit, e: ExprId, free: &[bool]) -> bool {
+    let mut stack = vec![e];
+    while let Some(e) = stack.pop() {
+        match ir.exprs[e].kind {
+            ExprKind::Param(p) if free.get(p.index()) == Some(&true) => return true,
+            ExprKind::Value(v) => stack.extend(ir.values[v].expr),
+            _ => stack.extend(ir.operands(e)),
+        }
+    }
+    false
+}
+
+/// The whole parameter buffer `prepare` leaves for the specialisation's values (the
+/// parameters, then every hoisted slot), computed here with the static evaluator — the
+/// interpreter's operations, so the same bits as `prepare`'s instructions — and which slots
+/// are fixed (folded into the code): those that read no free parameter.
 pub(super) fn buffer_values(
     checked: &Checked,
     h: &Hoisted,
     groups: &[LoopGroup],
-    params: &[f64],
-) -> Vec<f64> {
+    spec: &super::Specialization,
+) -> (Vec<f64>, Vec<bool>) {
     let ir = checked.ir();
+    let params = &spec.values[..];
+    let free = &spec.free[..];
     let n = params.len();
     let mut out = params.to_vec();
     out.resize(n + h.n as usize, 0.0);
+    let mut fixed: Vec<bool> = free.iter().map(|f| !f).collect();
+    fixed.resize(n + h.n as usize, false);
     let mut scratch = Vec::new();
     let mut eval = |e: ExprId| crate::params::eval_static(ir, e, params, &mut scratch);
+    let fixed_expr = |e: ExprId| !reads_free(ir, e, free);
     let dt = params.first().copied().unwrap_or(0.0);
+    let dt_fixed = !free.first().copied().unwrap_or(true);
     for (&coef, &slot) in &h.euler {
         out[n + slot as usize] = match coef {
             Some(c) => dt / eval(c),
             None => dt,
         };
+        fixed[n + slot as usize] = dt_fixed && coef.is_none_or(fixed_expr);
     }
     if let (Some(half), Some(sixth)) = (h.rk_half, h.rk_sixth) {
         out[n + half as usize] = dt / 2.0;
         out[n + sixth as usize] = dt / 6.0;
+        fixed[n + half as usize] = dt_fixed;
+        fixed[n + sixth as usize] = dt_fixed;
     }
     for (g, gf) in groups.iter().zip(&h.group_factors) {
         let a = &g.array;
@@ -180,18 +203,24 @@ pub(super) fn buffer_values(
                     Some(UpdateKind::Ode { coef: Some(c) }) => c,
                     _ => unreachable!("the loop plan checked every instance's update"),
                 };
-                out[n + (gf.base + f * a.n + q) as usize] = dt / eval(coef);
+                let i = n + (gf.base + f * a.n + q) as usize;
+                out[i] = dt / eval(coef);
+                fixed[i] = dt_fixed && fixed_expr(coef);
             }
         }
-        for (i, &j) in g.param_locals.iter().enumerate() {
+        for (pi, &j) in g.param_locals.iter().enumerate() {
             for q in 0..a.n {
                 let p = (a.param_first + q * a.params_per + j) as usize;
-                out[n + (gf.params_base + i as u32 * a.n + q) as usize] = params[p];
+                let i = n + (gf.params_base + pi as u32 * a.n + q) as usize;
+                out[i] = params[p];
+                fixed[i] = !free[p];
             }
         }
     }
     for &e in &h.exprs {
-        out[n + h.slot_of[&e] as usize] = eval(e);
+        let i = n + h.slot_of[&e] as usize;
+        out[i] = eval(e);
+        fixed[i] = fixed_expr(e);
     }
-    out
+    (out, fixed)
 }

@@ -25,6 +25,7 @@ use std::time::Instant;
 use cranelift_codegen::ir;
 use cranelift_codegen::ir::{InstBuilder, UserFuncName};
 use cranelift_codegen::settings::{self, Configurable};
+use cranelift_entity::EntityRef;
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{FuncId, Linkage, Module, default_libcall_names};
@@ -73,6 +74,8 @@ pub struct JitOptions {
 /// Time spent in each part of code generation.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CodegenTimes {
+    /// Planning: which node arrays become loops, what `prepare` hoists.
+    pub plan_s: f64,
     /// Building Cranelift IR from the circuit IR.
     pub build_ir_s: f64,
     /// Cranelift: optimisation, instruction selection, register allocation, emission, linking.
@@ -93,7 +96,7 @@ pub struct JitCode {
     /// Node arrays compiled as loops: (path, instances).
     pub loops: Vec<(String, u32)>,
     /// The parameter values folded into the code (`JitOptions::specialize`), else `None`.
-    pub specialized_for: Option<Vec<f64>>,
+    pub specialized_for: Option<Specialization>,
     /// What the code was compiled with (a specialised instance recompiles with them).
     pub opts: JitOptions,
     /// The generated Cranelift IR, annotated with source names.
@@ -139,6 +142,14 @@ fn isa(opts: &JitOptions) -> Result<Arc<dyn cranelift_codegen::isa::TargetIsa>, 
             .map_err(|e| CodegenError(format!("{k}={v}: {e}")))
     };
     set(&mut fb, "opt_level", opts.opt_level.setting())?;
+    // Cranelift's IR verifier runs in debug builds (every test); a release build trusts the
+    // lowering the tests verified (it was 5 % of ring1000's compile time).
+    let verify = if cfg!(debug_assertions) {
+        "true"
+    } else {
+        "false"
+    };
+    set(&mut fb, "enable_verifier", verify)?;
     set(&mut fb, "is_pic", "false")?;
     set(&mut fb, "use_colocated_libcalls", "false")?;
     let builder = cranelift_native::builder()
@@ -158,6 +169,39 @@ pub fn compilations_on_this_thread() -> u64 {
     COMPILATIONS.with(|c| c.get())
 }
 
+/// What a specialised compilation folds in: the parameter values, except the *free*
+/// parameters (and everything computed from them), which stay loads so that changing them
+/// needs no recompilation — a sweep's swept parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Specialization {
+    pub values: Vec<f64>,
+    /// Per parameter: not folded. Closed under derivation (a default reading a free parameter
+    /// is free).
+    pub free: Vec<bool>,
+}
+
+impl Specialization {
+    /// The parameter defaults of `checked`, with `free` (and what derives from them) left free.
+    pub fn defaults(checked: &Checked, free: &[bool]) -> Specialization {
+        let ir = checked.ir();
+        let n = ir.params.len();
+        let mut values = vec![0.0; n];
+        crate::params::compute(checked, &vec![None; n], &mut values, &mut Vec::new());
+        let mut closed: Vec<bool> = (0..n)
+            .map(|i| free.get(i).copied().unwrap_or(false))
+            .collect();
+        for &p in &checked.param_order {
+            if !closed[p.index()] && hoist::reads_free(ir, ir.params[p].default, &closed) {
+                closed[p.index()] = true;
+            }
+        }
+        Specialization {
+            values,
+            free: closed,
+        }
+    }
+}
+
 /// Compiles a checked circuit to native code (specialised for the parameter defaults when
 /// `opts.specialize`).
 pub fn compile(
@@ -165,26 +209,44 @@ pub fn compile(
     layout: &Layout,
     opts: &JitOptions,
 ) -> Result<JitCode, CodegenError> {
-    let values = opts.specialize.then(|| {
-        let n = checked.ir().params.len();
-        let mut v = vec![0.0; n];
-        crate::params::compute(checked, &vec![None; n], &mut v, &mut Vec::new());
-        v
-    });
-    compile_for(checked, layout, opts, values)
+    let spec = opts
+        .specialize
+        .then(|| Specialization::defaults(checked, &[]));
+    compile_for(checked, layout, opts, spec)
 }
 
-/// [`compile`] with the parameter values a specialised compilation folds in.
-fn compile_for(
+/// Compiles `checked` specialised for its parameter defaults except the `free` parameters,
+/// which a running instance changes without recompiling (`free[i]` for parameter `i`).
+pub fn compile_specialized(
     checked: &Checked,
     layout: &Layout,
     opts: &JitOptions,
-    values: Option<Vec<f64>>,
+    free: &[bool],
+) -> Result<JitCode, CodegenError> {
+    let opts = JitOptions {
+        specialize: true,
+        ..*opts
+    };
+    compile_for(
+        checked,
+        layout,
+        &opts,
+        Some(Specialization::defaults(checked, free)),
+    )
+}
+
+/// [`compile`] with what a specialised compilation folds in.
+pub(super) fn compile_for(
+    checked: &Checked,
+    layout: &Layout,
+    opts: &JitOptions,
+    spec: Option<Specialization>,
 ) -> Result<JitCode, CodegenError> {
     check_layout(checked, layout).map_err(CodegenError)?;
-    if values
+    let n = checked.ir().params.len();
+    if spec
         .as_ref()
-        .is_some_and(|v| v.len() != checked.ir().params.len())
+        .is_some_and(|s| s.values.len() != n || s.free.len() != n)
     {
         return Err(CodegenError(
             "specialised for the wrong number of parameters".into(),
@@ -197,8 +259,8 @@ fn compile_for(
         jb.symbol(*name, math::math_address(name));
     }
     let mut module = JITModule::new(jb);
-    let entries = match &values {
-        Some(v) => EntryPoints::JitSpecialized { params: v },
+    let entries = match &spec {
+        Some(s) => EntryPoints::JitSpecialized { spec: s },
         None => EntryPoints::Jit,
     };
     let d = define(&mut module, checked, layout, opts, &entries)?;
@@ -226,7 +288,7 @@ fn compile_for(
         n_scratch: d.n_scratch,
         fingerprint: LayoutFingerprint::of(checked, layout, d.n_hoisted, d.n_scratch),
         loops: d.loops,
-        specialized_for: values,
+        specialized_for: spec,
         opts: *opts,
         clif: d.clif,
         asm: d.asm,
@@ -240,8 +302,8 @@ pub(crate) enum EntryPoints<'p> {
     /// parameter defaults and initial states are computed by the host (`params::compute`).
     Jit,
     /// As `Jit`, with these parameter values (and the hoisted values computed from them)
-    /// folded into the code as constants.
-    JitSpecialized { params: &'p [f64] },
+    /// folded into the code as constants, the free ones excepted.
+    JitSpecialized { spec: &'p Specialization },
     /// `{prefix}_prepare(params)` (parameter defaults for the entries not pinned, then the
     /// hoisted values), `{prefix}_step`, `{prefix}_init(state, params)` and
     /// `{prefix}_outputs(state, inputs, outputs, params)` (the outputs of the current state),
@@ -285,6 +347,7 @@ pub(crate) fn define<M: Module>(
             .map_err(|e| CodegenError(e.to_string()))?;
         math_ids.push((name, id));
     }
+    let t_plan = Instant::now();
     let groups = if opts.no_loops {
         Vec::new()
     } else {
@@ -300,9 +363,9 @@ pub(crate) fn define<M: Module>(
         .values()
         .filter_map(|v| v.expr.map(|e| (ir.resolve(e), v.path.clone())))
         .collect();
-    let spec: Option<Vec<f64>> = match entries {
-        EntryPoints::JitSpecialized { params } => {
-            Some(hoist::buffer_values(checked, &hoisted, &groups, params))
+    let folded: Option<(Vec<f64>, Vec<bool>)> = match entries {
+        EntryPoints::JitSpecialized { spec } => {
+            Some(hoist::buffer_values(checked, &hoisted, &groups, spec))
         }
         _ => None,
     };
@@ -319,7 +382,10 @@ pub(crate) fn define<M: Module>(
     let aot = matches!(entries, EntryPoints::Aot { .. });
     let mut fctx = FunctionBuilderContext::new();
     let mut ctx = module.make_context();
-    let mut times = CodegenTimes::default();
+    let mut times = CodegenTimes {
+        plan_s: t_plan.elapsed().as_secs_f64(),
+        ..CodegenTimes::default()
+    };
     let mut clif = String::new();
     let mut asm = String::new();
     let mut ids = Vec::new();
@@ -381,7 +447,7 @@ pub(crate) fn define<M: Module>(
                 lane: None,
                 held: HashMap::new(),
                 held_ids: Vec::new(),
-                spec: spec.as_deref(),
+                spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
             };
             match which {
                 "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),

@@ -76,11 +76,45 @@ fn relative(idx: u32, first: u32, per: u32, n: u32, k: u32) -> Option<(u32, u32)
 /// something the loop body cannot express.
 fn signature(ir: &FlatCircuit, a: &NodeArray, k: u32, root: ExprId) -> Option<Vec<Token>> {
     let mut out = Vec::new();
-    let mut stack = vec![root];
+    let mut stack = Vec::new();
+    walk(ir, a, k, root, &mut stack, |t| {
+        out.push(t);
+        out.len() <= MAX_TOKENS
+    })
+    .then_some(out)
+}
+
+/// Whether instance `k`'s tree of `root` is exactly `expected` (instance 0's signature), token
+/// by token, stopping at the first difference; `stack` is reused between calls.
+fn matches(
+    ir: &FlatCircuit,
+    a: &NodeArray,
+    k: u32,
+    root: ExprId,
+    expected: &[Token],
+    stack: &mut Vec<ExprId>,
+) -> bool {
+    let mut at = 0;
+    walk(ir, a, k, root, stack, |t| {
+        let ok = expected.get(at) == Some(&t);
+        at += 1;
+        ok
+    }) && at == expected.len()
+}
+
+/// Visits the tree of `root` in pre-order as tokens relative to instance `k`, while `visit`
+/// returns true; false if it stopped early or met something a loop body cannot express.
+fn walk(
+    ir: &FlatCircuit,
+    a: &NodeArray,
+    k: u32,
+    root: ExprId,
+    stack: &mut Vec<ExprId>,
+    mut visit: impl FnMut(Token) -> bool,
+) -> bool {
+    stack.clear();
+    stack.push(root);
     while let Some(e) = stack.pop() {
-        if out.len() > MAX_TOKENS {
-            return None;
-        }
         let e = ir.resolve(e);
         let kind = ir.exprs[e].kind;
         let t = match kind {
@@ -99,10 +133,12 @@ fn signature(ir: &FlatCircuit, a: &NodeArray, k: u32, root: ExprId) -> Option<Ve
             }
             ExprKind::Input(i) => Token::Input(i.index() as u32),
             ExprKind::Time => Token::Time,
-            ExprKind::DelayRead { .. } | ExprKind::Value(_) => return None,
+            ExprKind::DelayRead { .. } | ExprKind::Value(_) => return false,
             _ => Token::Kind(op_code(kind)),
         };
-        out.push(t);
+        if !visit(t) {
+            return false;
+        }
         // Operands in reverse so that they pop in order (at most three; no allocation).
         let mut ops = [None; 3];
         for (slot, o) in ops.iter_mut().zip(ir.operands(e)) {
@@ -110,7 +146,7 @@ fn signature(ir: &FlatCircuit, a: &NodeArray, k: u32, root: ExprId) -> Option<Ve
         }
         stack.extend(ops.into_iter().rev().flatten());
     }
-    Some(out)
+    true
 }
 
 /// Distinguishes operators (and their sub-operator) in signatures.
@@ -170,6 +206,7 @@ pub fn plan(ir: &FlatCircuit, layout: &Layout) -> Vec<LoopGroup> {
             })
             .collect();
         let Some(sig0) = sig0 else { continue };
+        let mut stack = Vec::new();
         let same = (1..a.n).all(|k| {
             (0..a.states_per).all(|j| {
                 let u0 = state(0, j).update.as_ref();
@@ -190,11 +227,12 @@ pub fn plan(ir: &FlatCircuit, layout: &Layout) -> Vec<LoopGroup> {
                         if !kind_same || u0.phase != uk.phase {
                             return false;
                         }
-                        let rhs_same = signature(ir, a, k, uk.rhs).as_ref() == Some(&sig0[pos].0);
-                        let coef_same = match uk.kind {
-                            UpdateKind::Ode { coef: Some(c) } => {
-                                signature(ir, a, k, c).as_ref() == sig0[pos].1.as_ref()
+                        let rhs_same = matches(ir, a, k, uk.rhs, &sig0[pos].0, &mut stack);
+                        let coef_same = match (uk.kind, &sig0[pos].1) {
+                            (UpdateKind::Ode { coef: Some(c) }, Some(s0)) => {
+                                matches(ir, a, k, c, s0, &mut stack)
                             }
+                            (UpdateKind::Ode { coef: Some(_) }, None) => false,
                             _ => true,
                         };
                         rhs_same && coef_same

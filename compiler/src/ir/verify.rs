@@ -16,7 +16,7 @@
 
 use cranelift_entity::EntityRef;
 
-use super::{ExprId, ExprKind, FlatCircuit, UpdateKind};
+use super::{DelayId, ExprId, ExprKind, FlatCircuit, StateId, UpdateKind};
 use crate::layout::Layout;
 
 /// One broken invariant: which check, and where.
@@ -300,31 +300,44 @@ fn arrays(ir: &FlatCircuit, r: &mut Report) {
 /// Verifies that `layout` gives every state and delay slot of `ir` its own place in the state
 /// buffer, after the tick slot, and that no slot is left over.
 pub fn verify_layout(ir: &FlatCircuit, layout: &Layout) -> Result<(), Vec<VerifyError>> {
+    /// Who claimed a slot: a state, or slot `k` of a delay line (named only in a report).
+    #[derive(Clone, Copy)]
+    enum Owner {
+        State(StateId),
+        Delay(DelayId, usize),
+    }
+    let name = |o: Owner| match o {
+        Owner::State(s) => format!("state `{}`", ir.states[s].path),
+        Owner::Delay(d, k) => format!("delay `{}` slot {k}", ir.delays[d].path),
+    };
     let mut r = Report(Vec::new());
-    let mut owner: Vec<Option<String>> = vec![None; layout.n_state];
-    let mut claim = |slot: usize, what: String, r: &mut Report| {
+    let mut owner: Vec<Option<Owner>> = vec![None; layout.n_state];
+    let mut claim = |slot: usize, what: Owner, r: &mut Report| {
         if slot == crate::layout::TICK_SLOT || slot >= layout.n_state {
             r.fail(
                 "layout",
-                format!("{what} is at slot {slot}, outside 1..{}", layout.n_state),
+                format!(
+                    "{} is at slot {slot}, outside 1..{}",
+                    name(what),
+                    layout.n_state
+                ),
             );
-        } else if let Some(other) = &owner[slot] {
-            r.fail("layout", format!("{what} and {other} share slot {slot}"));
+        } else if let Some(other) = owner[slot] {
+            r.fail(
+                "layout",
+                format!("{} and {} share slot {slot}", name(what), name(other)),
+            );
         } else {
             owner[slot] = Some(what);
         }
     };
-    for (s, st) in ir.states.iter() {
-        claim(
-            layout.state_slot[s] as usize,
-            format!("state `{}`", st.path),
-            &mut r,
-        );
+    for (s, _) in ir.states.iter() {
+        claim(layout.state_slot[s] as usize, Owner::State(s), &mut r);
     }
     for (d, dl) in ir.delays.iter() {
         let h = layout.delay_head[d] as usize;
         for k in 0..=dl.len as usize {
-            claim(h + k, format!("delay `{}` slot {k}", dl.path), &mut r);
+            claim(h + k, Owner::Delay(d, k), &mut r);
         }
     }
     for (slot, o) in owner.iter().enumerate().skip(1) {

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The scaling tables of docs/performance.md: the Matsuoka ring of circuits/bench/ring1000.circuit
+# with N oscillators, `spinal bench --json` for each N (stepping and compile time), printed as
+# Markdown rows. Usage: scripts/bench-scaling.sh [N...]  (default: 4 16 64 256 1000 4000 16000)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet --bin spinal
+spinal=target/release/spinal
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+sizes=("$@")
+[ ${#sizes[@]} -gt 0 ] || sizes=(4 16 64 256 1000 4000 16000)
+for n in "${sizes[@]}"; do
+    sed "s/const N = 1000/const N = $n/" circuits/bench/ring1000.circuit > "$dir/ring$n.circuit"
+    # About 2e7 oscillator-steps per timed run.
+    steps=$(( 20000000 / n ))
+    "$spinal" bench "$dir/ring$n.circuit" --steps "$steps" --json > "$dir/$n.json"
+    "$spinal" bench "$dir/ring$n.circuit" --steps "$steps" --json --opt-level speed > "$dir/$n.speed.json"
+done
+python3 - "$dir" "${sizes[@]}" <<'EOF'
+import json, sys
+d, sizes = sys.argv[1], sys.argv[2:]
+def f(x):
+    return f"{x:,.1f}" if x >= 100 else f"{x:.2f}"
+print("| N | JIT | JIT speed | JIT spec. speed | per oscillator (speed) | interpreter | host AVX2 | host SSE2 | speed / AVX2 | speed / SSE2 |")
+print("|---|---|---|---|---|---|---|---|---|---|")
+for n in sizes:
+    a = json.load(open(f"{d}/{n}.json")); b = json.load(open(f"{d}/{n}.speed.json"))
+    host, sse = b["ns_per_step_native_host"], b["ns_per_step_native_host_sse2"]
+    print(f"| {int(n):,} | {f(a['ns_per_step_jit'])} | {f(b['ns_per_step_jit'])} | {f(b['ns_per_step_jit_specialized'])} | "
+          f"{b['ns_per_step_jit'] / int(n):.2f} | {f(a['ns_per_step_interp'])} | {f(host)} | {f(sse)} | "
+          f"{b['ns_per_step_jit'] / host:.2f} | {b['ns_per_step_jit'] / sse:.2f} |")
+print()
+print("| N | parse | lower | check | codegen plan | codegen IR | Cranelift | source to callable (ms) | IR bytes per instance |")
+print("|---|---|---|---|---|---|---|---|---|")
+for n in sizes:
+    a = json.load(open(f"{d}/{n}.json")); c = a["compile_ms"]
+    print(f"| {int(n):,} | {c['parse']:.2f} | {c['lower']:.2f} | {c['check']:.2f} | {c['codegen_plan']:.2f} | {c['codegen_ir']:.2f} | "
+          f"{c['cranelift']:.2f} | {c['source_to_callable']:.1f} | {a['ir_bytes'] // int(n):,} |")
+EOF
