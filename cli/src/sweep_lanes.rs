@@ -174,14 +174,14 @@ pub fn compile(
     })
 }
 
+/// Makes one instance of a batch (called once per thread).
+pub type Maker<'a> = Box<dyn Fn() -> Option<Box<dyn Circuit>> + Sync + 'a>;
+
 /// Makes the batch's instances. On the JIT, the kernel is compiled once, at Cranelift's
 /// `speed` level (its loop is where the time goes), and specialised: every parameter that no
 /// lane sweeps is folded in as a constant, the swept ones stay loads, so setting them compiles
 /// nothing.
-pub fn maker(
-    batch: &Batch,
-    backend: Backend,
-) -> Result<Box<dyn Fn() -> Option<Box<dyn Circuit>> + Sync + '_>, String> {
+pub fn maker(batch: &Batch, backend: Backend) -> Result<Maker<'_>, String> {
     let checked = &batch.compiled.checked;
     match backend {
         Backend::Interp => Ok(Box::new(move || {
@@ -273,15 +273,15 @@ pub fn run(
                         // scrubbed to finite values, so they never keep it on the slow path).
                         if !all_finite(c.state_values()) {
                             let state = c.state_values();
-                            for k in 0..live {
-                                if stopped[k].is_some() {
+                            for (k, stop) in stopped.iter_mut().enumerate().take(live) {
+                                if stop.is_some() {
                                     continue;
                                 }
                                 if let Some((slot, name)) = batch.slots[k]
                                     .iter()
                                     .find(|(slot, _)| !state[*slot].is_finite())
                                 {
-                                    stopped[k] = Some(format!(
+                                    *stop = Some(format!(
                                         "`{name}` was {} at step {step}",
                                         state[*slot]
                                     ));
@@ -365,6 +365,7 @@ pub fn run(
 
 /// Whether every value is finite, without an early exit (so it vectorises): `x - x` is `+0`
 /// for a finite `x` and NaN for an infinite or NaN one, and NaN survives the sums.
+#[allow(clippy::eq_op)] // `x - x` is the point
 fn all_finite(xs: &[f64]) -> bool {
     let mut acc = [0.0f64; 4];
     let chunks = xs.chunks_exact(4);
