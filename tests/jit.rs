@@ -281,10 +281,13 @@ fn specialised_code_folds_parameters_in_and_recompiles_on_a_change() {
         specialize: true,
         ..JitOptions::default()
     };
-    for path in [
-        "circuits/bench/ring1000.circuit",
-        "circuits/bench/quad4.circuit",
+    // Inside node-array loops values are folded only with Cranelift's mid-end on (it hoists
+    // them out of the loop); quad4 has no loop.
+    for (path, opt_level) in [
+        ("circuits/bench/ring1000.circuit", OptLevel::Speed),
+        ("circuits/bench/quad4.circuit", OptLevel::None),
     ] {
+        let opts = JitOptions { opt_level, ..opts };
         let c = compile(path);
         let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
         let code = spinal_compiler::codegen::compile(&c.checked, &layout, &opts).unwrap();

@@ -59,6 +59,10 @@ pub(super) struct Emitter<'a, 'b> {
     /// A specialised compilation: the whole parameter buffer (parameters, then hoisted
     /// values) and which slots are folded (read as constants instead of loads).
     pub spec: Option<(&'a [f64], &'a [bool])>,
+    /// Fold specialised values inside loop bodies too. Only with Cranelift's mid-end on: it
+    /// hoists the constants out of the loop; without it they are rebuilt every iteration,
+    /// which measured slower than the strided loads (ring1000: 3.07 against 2.45 µs).
+    pub fold_in_loops: bool,
 }
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
@@ -267,6 +271,9 @@ impl Emitter<'_, '_> {
     /// slot `slot + q*stride`, if they all have the same bits (stored once, broadcast as a
     /// constant); `None` when they differ or the code is not specialised.
     pub(super) fn uniform_spec(&self, slot: u32, stride: u32, n: u32) -> Option<f64> {
+        if self.lane.is_some() && !self.fold_in_loops {
+            return None;
+        }
         let (s, fixed) = self.spec?;
         let first = *s.get(slot as usize)?;
         (0..n)

@@ -448,6 +448,7 @@ pub(crate) fn define<M: Module>(
                 held: HashMap::new(),
                 held_ids: Vec::new(),
                 spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
+                fold_in_loops: opts.opt_level != OptLevel::None,
             };
             match which {
                 "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),
