@@ -106,7 +106,7 @@ pub fn bench_cmd(
             "circuit": ir.name,
             "steps": steps,
             "runs": a.runs,
-            "opt_level": format!("{:?}", opts.opt_level).to_lowercase(),
+            "opt_level": format!("{:?}", code.opts.opt_level).to_lowercase(),
             "ns_per_step_jit": ns_jit,
             "ns_per_step_jit_in_place": ns_jit_raw,
             "ns_per_step_jit_specialized": ns_spec,
@@ -155,7 +155,7 @@ pub fn bench_cmd(
         a.file.display(),
         ir.states.len(),
         times.n_clif_insts,
-        opts.opt_level
+        code.opts.opt_level
     );
     let ir_bytes = ir.heap_bytes();
     let instances: u64 = ir.arrays.iter().map(|x| u64::from(x.n)).sum();
