@@ -40,7 +40,7 @@ fn compare(c: &Compiled, steps: u64, opt: OptLevel) -> Result<Agreed, String> {
 }
 
 /// Cases of the random differential test: `SPINAL_DIFF_CASES` (default 300).
-fn diff_cases() -> u32 {
+pub(crate) fn diff_cases() -> u32 {
     std::env::var("SPINAL_DIFF_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -271,62 +271,6 @@ fn compile_cache_is_bounded() {
     }
 }
 
-/// Specialised code reads no parameter: every parameter and hoisted value is a constant, and
-/// it steps exactly as the interpreter does — also after a parameter change, which compiles
-/// the instance's code again for the new value.
-#[test]
-fn specialised_code_folds_parameters_in_and_recompiles_on_a_change() {
-    use spinal_compiler::codegen::compilations_on_this_thread;
-    let opts = JitOptions {
-        specialize: true,
-        ..JitOptions::default()
-    };
-    // Inside node-array loops values are folded only with Cranelift's mid-end on (it hoists
-    // them out of the loop); quad4 has no loop.
-    for (path, opt_level) in [
-        ("circuits/bench/ring1000.circuit", OptLevel::Speed),
-        ("circuits/bench/quad4.circuit", OptLevel::None),
-    ] {
-        let opts = JitOptions { opt_level, ..opts };
-        let c = compile(path);
-        let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
-        let code = spinal_compiler::codegen::compile(&c.checked, &layout, &opts).unwrap();
-        let step = code.clif.split("; spinal_step").nth(1).unwrap();
-        assert!(
-            !step.contains("readonly"),
-            "{path}: the specialised step still loads a parameter:\n{step}"
-        );
-        differential::compare(&c.checked, 300, &opts, &[]).unwrap();
-    }
-    let c = compile("circuits/neurons/matsuoka.circuit");
-    let mut j = instantiate(&c.sources, &c.checked, &[], Backend::Jit(opts)).unwrap();
-    let mut i = instantiate(&c.sources, &c.checked, &[], Backend::Interp).unwrap();
-    let tau = j.params().iter().position(|p| p.name == "tau").unwrap();
-    for v in [0.02, 0.08] {
-        let before = compilations_on_this_thread();
-        j.set_param(tau, v);
-        i.set_param(tau, v);
-        assert_eq!(
-            compilations_on_this_thread(),
-            before + 1,
-            "no recompilation"
-        );
-        j.reset();
-        i.reset();
-        assert_eq!(
-            compilations_on_this_thread(),
-            before + 1,
-            "reset recompiled"
-        );
-        let (mut a, mut b) = (vec![0.0; 3], vec![0.0; 3]);
-        for _ in 0..500 {
-            j.step(&[0.0, 0.0], &mut a);
-            i.step(&[0.0, 0.0], &mut b);
-            assert_eq!(a, b);
-        }
-    }
-}
-
 #[test]
 fn parameters_change_without_recompiling() {
     use spinal_compiler::codegen::compilations_on_this_thread;
@@ -370,18 +314,18 @@ impl Gen {
         self.s ^= self.s << 17;
         self.s
     }
-    fn below(&mut self, n: u64) -> u64 {
+    pub(crate) fn below(&mut self, n: u64) -> u64 {
         self.next() % n.max(1)
     }
-    fn pick<'a>(&mut self, xs: &[&'a str]) -> &'a str {
+    pub(crate) fn pick<'a>(&mut self, xs: &[&'a str]) -> &'a str {
         xs[self.below(xs.len() as u64) as usize]
     }
-    fn num(&mut self) -> String {
+    pub(crate) fn num(&mut self) -> String {
         let v = (self.below(2001) as f64 - 1000.0) / 400.0;
         format!("{v}")
     }
     /// A numeric expression over `atoms`.
-    fn expr(&mut self, atoms: &[String], depth: u32) -> String {
+    pub(crate) fn expr(&mut self, atoms: &[String], depth: u32) -> String {
         if depth == 0 || self.below(4) == 0 {
             return if self.below(5) == 0 {
                 self.num()
@@ -541,83 +485,6 @@ impl Gen {
     }
 }
 
-impl Gen {
-    /// A node array the JIT compiles as a loop (two instances per `f64x2` iteration in the
-    /// interior, the wrap-around instances one at a time): a random cell (random equations of
-    /// every kind of operator, random update kinds) in a ring of random length, wired to
-    /// random neighbours, with a parameter that is uniform or differs per instance.
-    pub(crate) fn ring_circuit(&mut self) -> (String, u64) {
-        let atoms: Vec<String> = ["a", "b", "g", "h", "u", "w", "t"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let mut src = String::from("circuit Cell {\n  param g = 0.9\n  param h = -0.4\n");
-        src.push_str("  input u = 0\n  input w = 0\n  state a = 0.1\n  state b = -0.2\n");
-        for s in ["a", "b"] {
-            let e = self.expr(&atoms, 3);
-            src.push_str(&match self.below(3) {
-                0 => format!("  d({s})/dt = tanh({e}) - {s}\n"),
-                1 => format!("  (0.5 + abs(g)) * d({s})/dt = tanh({e}) - {s}\n"),
-                _ => format!("  {s}(t+1) = tanh({e})\n"),
-            });
-        }
-        // Outputs read no input (an input wired from a neighbour's output would be a loop).
-        let out_atoms: Vec<String> = atoms
-            .iter()
-            .filter(|a| *a != "u" && *a != "w")
-            .cloned()
-            .collect();
-        for o in ["y", "z"] {
-            let e = self.expr(&out_atoms, 2);
-            src.push_str(&format!("  output {o} = tanh({e})\n"));
-        }
-        src.push_str("}\n");
-        let n = 8 + self.below(17);
-        let (d1, d2) = (self.below(n), self.below(n));
-        let g = self.pick(&["0.9", "0.5 + 0.01 * i", "p0"]);
-        let c = self.num();
-        src.push_str(&format!(
-            "circuit L {{\n  dt = 0.01\n  param p0 = {}\n  input in0 = {}\n",
-            self.num(),
-            self.num()
-        ));
-        src.push_str(&format!("  node cell[i in 0..{n}] = Cell(g = {g})\n"));
-        src.push_str(&format!(
-            "  for i in 0..{n} {{\n    cell[i].u = {c} * cell[(i + {d1}) % {n}].y\n    cell[i].w = cell[(i + {d2}) % {n}].z + in0\n  }}\n"
-        ));
-        src.push_str(&format!(
-            "  output o0 = cell[0].y\n  output o1 = cell[{}].z + cell[{}].y\n}}\n",
-            n - 1,
-            n / 2
-        ));
-        (src, n)
-    }
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: diff_cases() / 3, .. ProptestConfig::default() })]
-
-    /// Random node arrays compiled as vector loops, plain and specialised, at both optimisation
-    /// levels: bit-identical to the interpreter over 200 steps (outputs and every state slot).
-    #[test]
-    fn random_node_array_loops_are_bit_identical(seed in 1u64..u64::MAX) {
-        let (src, n) = Gen { s: seed, events: false }.ring_circuit();
-        let c = compile_str("ring.circuit", &src, &Options::default())
-            .unwrap_or_else(|f| panic!("generator produced an invalid circuit:\n{src}\n{}", spinal_compiler::render::render_all(&f.diags, &f.sources)));
-        let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
-        let code = spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default()).unwrap();
-        prop_assert_eq!(code.loops.clone(), vec![("cell".to_string(), n as u32)], "not a loop:\n{}", src);
-        for opt in [OptLevel::None, OptLevel::Speed] {
-            for specialize in [false, true] {
-                let opts = JitOptions { opt_level: opt, specialize, ..JitOptions::default() };
-                if let Err(e) = differential::compare(&c.checked, 200, &opts, &[0.3]) {
-                    panic!("{opt:?}, specialised {specialize}: {e}\n{src}");
-                }
-            }
-        }
-    }
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: diff_cases(), .. ProptestConfig::default() })]
 
@@ -743,6 +610,11 @@ fn host_cpu_baselines_compute_what_the_portable_ones_do() {
     (0..2000).for_each(|_| q.step(&mut out));
     assert_eq!(
         final_output(Baseline::Quad4, 2000).to_bits(),
+        out[0].to_bits()
+    );
+    // The batched kernel's last lane is quad4's first leg.
+    assert_eq!(
+        final_output(Baseline::Quad4Lanes, 2000).to_bits(),
         out[0].to_bits()
     );
     let mut r = native::Ring::new(1000);

@@ -165,7 +165,12 @@ pub enum Baseline {
     /// with another `N` keeps the circuit name and gets a baseline of its size).
     Ring(usize),
     So2,
+    /// `quad4x16.circuit`: 16 copies of quad4 stepped together (the kernel of a batched sweep).
+    Quad4Lanes,
 }
+
+/// Lanes of the batched quad4 benchmark (`circuits/bench/quad4x16.circuit`).
+pub const QUAD4_LANES: usize = 16;
 
 impl Baseline {
     /// The baseline of a benchmark circuit, by name; `n_states` sizes the ring (4 per
@@ -177,6 +182,7 @@ impl Baseline {
                 Some(Baseline::Ring(n_states / 4))
             }
             "So2Bench" => Some(Baseline::So2),
+            "Quad4x16" => Some(Baseline::Quad4Lanes),
             _ => None,
         }
     }
@@ -187,6 +193,7 @@ impl Baseline {
             Baseline::Quad4 => 2_000_000,
             Baseline::Ring(n) => (20_000_000 / n as u64).clamp(1_000, 5_000_000),
             Baseline::So2 => 1_000_000,
+            Baseline::Quad4Lanes => 200_000,
         }
     }
 
@@ -220,6 +227,19 @@ impl Baseline {
                     acc += step(&mut s);
                 }
                 black_box(acc);
+            }
+            Baseline::Quad4Lanes => {
+                // The portable way: one quad4 after the other.
+                let mut qs: Vec<native::Quad4> =
+                    (0..QUAD4_LANES).map(|_| native::Quad4::new()).collect();
+                let mut out = [0.0; 4];
+                let step: fn(&mut native::Quad4, &mut [f64; 4]) = black_box(native::Quad4::step);
+                for _ in 0..steps {
+                    for q in &mut qs {
+                        step(q, &mut out);
+                    }
+                }
+                black_box(out);
             }
         }
         t.elapsed().as_nanos() as f64 / steps as f64

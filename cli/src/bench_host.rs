@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use spinal_runtime::math;
 
-use crate::bench::Baseline;
 use crate::bench::native::{BETA, DT, QUAD4_UE0, TAU, TAU_A, U0, W_C, W_FE, W11, W12, ring_ue0};
+use crate::bench::{Baseline, QUAD4_LANES};
 
 const K1: f64 = DT / TAU;
 const K2: f64 = DT / TAU_A;
@@ -45,6 +45,51 @@ fn quad4_step(s: &mut Quad4, out: &mut [f64; 4]) {
         s.ve[i] += K2 * (-s.ve[i] + ye[i]);
         s.vf[i] += K2 * (-s.vf[i] + yf[i]);
         out[i] = -s.ue[i] + s.uf[i];
+    }
+}
+
+/// quad4 in `QUAD4_LANES` lanes, structure of arrays: the loop over lanes vectorises.
+struct Quad4Lanes {
+    ue: [[f64; QUAD4_LANES]; 4],
+    uf: [[f64; QUAD4_LANES]; 4],
+    ve: [[f64; QUAD4_LANES]; 4],
+    vf: [[f64; QUAD4_LANES]; 4],
+}
+
+fn quad4_lanes() -> Quad4Lanes {
+    Quad4Lanes {
+        ue: QUAD4_UE0.map(|u| [u; QUAD4_LANES]),
+        uf: [[0.0; QUAD4_LANES]; 4],
+        ve: [[0.0; QUAD4_LANES]; 4],
+        vf: [[0.0; QUAD4_LANES]; 4],
+    }
+}
+
+#[inline(always)]
+fn quad4_lanes_step(s: &mut Quad4Lanes, out: &mut [f64; QUAD4_LANES]) {
+    let mut ye = [[0.0; QUAD4_LANES]; 4];
+    let mut yf = [[0.0; QUAD4_LANES]; 4];
+    for i in 0..4 {
+        for k in 0..QUAD4_LANES {
+            ye[i][k] = math::max(0.0, s.ue[i][k]);
+            yf[i][k] = math::max(0.0, s.uf[i][k]);
+        }
+    }
+    for i in 0..4 {
+        let (l, r) = ((i + 3) & 3, (i + 1) & 3);
+        let (ue, uf, ve, vf) = (&mut s.ue[i], &mut s.uf[i], &mut s.ve[i], &mut s.vf[i]);
+        for k in 0..QUAD4_LANES {
+            let se = W_C * ye[l][k] + W_C * ye[r][k];
+            let due = (((-ue[k] + W_FE * yf[i][k]) - BETA * ve[k]) + U0) + se;
+            let duf = ((-uf[k] + W_FE * ye[i][k]) - BETA * vf[k]) + U0;
+            ue[k] += K1 * due;
+            uf[k] += K1 * duf;
+            ve[k] += K2 * (-ve[k] + ye[i][k]);
+            vf[k] += K2 * (-vf[k] + yf[i][k]);
+        }
+    }
+    for k in 0..QUAD4_LANES {
+        out[k] = -s.ue[0][k] + s.uf[0][k];
     }
 }
 
@@ -156,6 +201,12 @@ pub fn final_output(b: Baseline, steps: u64) -> f64 {
             let mut s = So2 { o1: 0.1, o2: 0.0 };
             (0..steps).map(|_| so2_step(&mut s)).last().unwrap_or(0.0)
         }
+        Baseline::Quad4Lanes => {
+            let mut q = quad4_lanes();
+            let mut out = [0.0; QUAD4_LANES];
+            (0..steps).for_each(|_| quad4_lanes_step(&mut q, &mut out));
+            out[QUAD4_LANES - 1]
+        }
     }
 }
 
@@ -174,7 +225,12 @@ fn ring(n: usize) -> Ring {
 /// controller (state in memory between ticks, like the JIT's buffers), compiled with the
 /// features of its entry point.
 macro_rules! timing {
-    ($name:ident, $quad4:ident, $ring:ident, $so2:ident $(, $feature:literal)?) => {
+    ($name:ident, $quad4:ident, $ring:ident, $so2:ident, $lanes:ident $(, $feature:literal)?) => {
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn $lanes(s: &mut Quad4Lanes, out: &mut [f64; QUAD4_LANES]) {
+            quad4_lanes_step(s, out)
+        }
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         fn $quad4(s: &mut Quad4, out: &mut [f64; 4]) {
@@ -218,15 +274,31 @@ macro_rules! timing {
                     }
                     black_box(acc);
                 }
+                Baseline::Quad4Lanes => {
+                    let mut q = quad4_lanes();
+                    let mut out = [0.0; QUAD4_LANES];
+                    for _ in 0..steps {
+                        $lanes(black_box(&mut q), &mut out);
+                    }
+                    black_box(out);
+                }
             }
             t.elapsed().as_nanos() as f64 / steps as f64
         }
     };
 }
 
-timing!(timed, quad4_portable, ring_portable, so2_portable);
+timing!(
+    timed,
+    quad4_portable,
+    ring_portable,
+    so2_portable,
+    lanes_portable
+);
 #[cfg(target_arch = "x86_64")]
-timing!(timed_avx2, quad4_avx2, ring_avx2, so2_avx2, "avx2");
+timing!(
+    timed_avx2, quad4_avx2, ring_avx2, so2_avx2, lanes_avx2, "avx2"
+);
 
 /// Times the same baseline compiled for the portable x86-64 instruction set (SSE2: 128-bit
 /// vectors, the width Cranelift emits).
