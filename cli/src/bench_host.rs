@@ -66,6 +66,7 @@ fn quad4_lanes() -> Quad4Lanes {
 }
 
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // written as a Rust user would, one lane per index
 fn quad4_lanes_step(s: &mut Quad4Lanes, out: &mut [f64; QUAD4_LANES]) {
     let mut ye = [[0.0; QUAD4_LANES]; 4];
     let mut yf = [[0.0; QUAD4_LANES]; 4];
