@@ -162,6 +162,7 @@ fn isa(opts: &JitOptions) -> Result<Arc<dyn cranelift_codegen::isa::TargetIsa>, 
         "false"
     };
     set(&mut fb, "enable_verifier", verify)?;
+    set(&mut fb, "log2_min_function_alignment", "6")?;
     set(&mut fb, "is_pic", "false")?;
     set(&mut fb, "use_colocated_libcalls", "false")?;
     let builder = cranelift_native::builder()
