@@ -221,20 +221,8 @@ fn copied_node_array_instances_are_the_inlined_ir() {
         inline_every_instance: true,
         ..Options::default()
     };
-    let mut files = crate::support::library();
-    for dir in ["examples", "tests/fixtures/ok"] {
-        let mut stack = vec![crate::support::root().join(dir)];
-        while let Some(d) = stack.pop() {
-            for e in std::fs::read_dir(&d).unwrap().flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p.extension().is_some_and(|x| x == "circuit") {
-                    files.push(rel(&p));
-                }
-            }
-        }
-    }
+    // The library, the examples and the fixtures (the formatter's corpus).
+    let files: Vec<_> = crate::format::corpus().iter().map(|p| rel(p)).collect();
     let mut compared = 0;
     for f in &files {
         let mut loader = spinal_cli::FsLoader::rooted(crate::support::root());

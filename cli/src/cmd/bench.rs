@@ -26,56 +26,49 @@ pub fn bench_cmd(
     let ir = checked.ir();
     let opts = jit_options(a.opt_level);
     let layout = Layout::new(checked, &[]);
-    let code = match spinal_compiler::codegen::compile(checked, &layout, &opts) {
-        Ok(c) => std::sync::Arc::new(c),
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
+    let build = |opts: &JitOptions| {
+        spinal_compiler::codegen::compile(checked, &layout, opts).map(std::sync::Arc::new)
     };
-    let total_s = t0.elapsed().as_secs_f64();
-    let times = code.times;
     let spec_opts = JitOptions {
         specialize: true,
         ..opts
     };
-    let t_spec = std::time::Instant::now();
-    let spec_code = match spinal_compiler::codegen::compile(checked, &layout, &spec_opts) {
-        Ok(c) => std::sync::Arc::new(c),
+    // The default code (timed from the start: source to callable), then the specialised one.
+    let both = build(&opts).and_then(|code| {
+        let total_s = t0.elapsed().as_secs_f64();
+        let t_spec = std::time::Instant::now();
+        let spec = build(&spec_opts)?;
+        Ok((code, total_s, spec, t_spec.elapsed().as_secs_f64()))
+    });
+    let (code, total_s, spec_code, spec_compile_s) = match both {
+        Ok(x) => x,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
             return 1;
         }
     };
-    let spec_compile_s = t_spec.elapsed().as_secs_f64();
+    let times = code.times;
     let baseline = Baseline::for_circuit(&ir.name, ir.states.len());
     let steps = a
         .steps
         .unwrap_or_else(|| baseline.map_or(100_000, Baseline::default_steps))
         .max(1);
     let interp_steps = (steps / 10).max(1);
-    let mut jit = match spinal_compiler::codegen::JitCircuit::new(
-        code.clone(),
-        std::sync::Arc::clone(checked),
-        std::sync::Arc::new(layout.clone()),
-    ) {
-        Ok(j) => j,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
+    let instance = |code: std::sync::Arc<spinal_compiler::codegen::JitCode>| {
+        spinal_compiler::codegen::JitCircuit::new(
+            code,
+            std::sync::Arc::clone(checked),
+            std::sync::Arc::new(layout.clone()),
+        )
     };
-    let mut spec = match spinal_compiler::codegen::JitCircuit::new(
-        spec_code,
-        std::sync::Arc::clone(checked),
-        std::sync::Arc::new(layout.clone()),
-    ) {
-        Ok(j) => j,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
-    };
+    let (mut jit, mut spec) =
+        match instance(code.clone()).and_then(|j| Ok((j, instance(spec_code)?))) {
+            Ok(x) => x,
+            Err(e) => {
+                let _ = writeln!(stderr, "error: {e}");
+                return 1;
+            }
+        };
     let mut interp = spinal_compiler::interp::Interp::new(std::sync::Arc::new(
         spinal_compiler::interp::Program::new(checked.clone(), layout),
     ));

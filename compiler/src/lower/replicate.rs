@@ -62,6 +62,8 @@ struct Shift {
 }
 
 impl Shift {
+    const NONE: Shift = Shift { from: 0, by: 0 };
+
     fn apply<E: EntityRef>(self, id: E) -> E {
         if id.index() >= self.from {
             E::new(id.index() + self.by)
@@ -219,10 +221,10 @@ impl<'a> Lowerer<'a> {
                 from: t.start.exprs,
                 by: by_e,
             },
-            params: Shift { from: 0, by: 0 },
-            states: Shift { from: 0, by: 0 },
-            values: Shift { from: 0, by: 0 },
-            delays: Shift { from: 0, by: 0 },
+            params: Shift::NONE,
+            states: Shift::NONE,
+            values: Shift::NONE,
+            delays: Shift::NONE,
         };
         // The overrides (and settings) must lower to the same trees, constants aside.
         let same_trees = (t.start.exprs..t.body.exprs).all(|e| {
