@@ -56,3 +56,36 @@ fn codes_are_unique_and_documented() {
         );
     }
 }
+
+/// An import that names a file without its extension points at the path and says so.
+#[test]
+fn an_import_without_its_extension_is_named_with_it() {
+    use spinal_compiler::pipeline::{Options, compile};
+    use spinal_compiler::sources::MemLoader;
+    let mut loader = MemLoader::default()
+        .with(
+            "a.circuit",
+            "/// docs\nimport \"b\"\ncircuit A { output y = 1 }\n",
+        )
+        .with("b.circuit", "circuit B { output y = 2 }\n");
+    let f = compile(
+        std::path::Path::new("a.circuit"),
+        &mut loader,
+        &Options::default(),
+    )
+    .unwrap_err();
+    let d = &f.diags[0];
+    assert_eq!(d.code, spinal_grammar::Code::MissingImport);
+    let span = d.primary_span();
+    assert_eq!(
+        &f.sources.files[0].text[span.start as usize..span.end as usize],
+        "\"b\""
+    );
+    assert!(
+        d.hints
+            .iter()
+            .any(|h| h.contains("b.circuit") && h.contains("add `.circuit`")),
+        "{:?}",
+        d.hints
+    );
+}

@@ -65,13 +65,26 @@ pub fn parse_all(
             Ok(b) => b,
             Err(e) => {
                 let d = match from {
-                    Some((_, span)) => Diagnostic::error(
-                        Code::MissingImport,
-                        format!("cannot import `{}`: {e}", path.display()),
-                        span,
-                    )
-                    .with_label_text("imported here")
-                    .with_hint("import paths are relative to the importing file; `std/...` names the standard library, and the folders in SPINAL_PATH are searched too"),
+                    Some((_, span)) => {
+                        let mut with_ext = path.clone().into_os_string();
+                        with_ext.push(".circuit");
+                        let with_ext = PathBuf::from(with_ext);
+                        let hint = if path.extension().is_none() && loader.load(&with_ext).is_ok() {
+                            format!(
+                                "`{}` exists: add `.circuit` to the import (a relative import names the file with its extension)",
+                                with_ext.display()
+                            )
+                        } else {
+                            "import paths are relative to the importing file; `std/...` names the standard library, and the folders in SPINAL_PATH are searched too".to_string()
+                        };
+                        Diagnostic::error(
+                            Code::MissingImport,
+                            format!("cannot import `{}`: {e}", path.display()),
+                            span,
+                        )
+                        .with_label_text("imported here")
+                        .with_hint(hint)
+                    }
                     None => Diagnostic::error(
                         Code::MissingImport,
                         format!("cannot read `{}`: {e}", path.display()),
@@ -104,6 +117,7 @@ pub fn parse_all(
         let mut resolved = Vec::new();
         for imp in &ast.imports {
             let target = loader.resolve_import(&path, &imp.path);
+            let at = path_span(&sources.files[id as usize].text, imp);
             resolved.push(target.clone());
             // Already parsed, or queued?
             if let Some(i) = files.iter().position(|f| f.path == target) {
@@ -114,12 +128,12 @@ pub fn parse_all(
                 diags.push(Diagnostic::error(
                     Code::TooBig,
                     format!("more than {MAX_FILES} imported files"),
-                    imp.span,
+                    at,
                 ));
                 break;
             }
             if !queue[head..].iter().any(|(p, _)| *p == target) && sources.find(&target).is_none() {
-                queue.push((target.clone(), Some((index, imp.span))));
+                queue.push((target.clone(), Some((index, at))));
             }
             // Resolved to an index after parsing (see below).
             imports.push(usize::MAX);
@@ -301,5 +315,20 @@ pub fn compile_test(
             test,
         }),
         Err(d) => Err(Failed { sources, diags: d }),
+    }
+}
+
+/// The span of an import's path literal (its doc comment and keyword left out), or the whole
+/// import where the literal cannot be found.
+fn path_span(text: &str, imp: &ast::Import) -> Span {
+    let (start, end) = (imp.span.start as usize, imp.span.end as usize);
+    let quoted = format!("\"{}\"", imp.path);
+    match text.get(start..end).and_then(|t| t.rfind(&quoted)) {
+        Some(off) => Span {
+            start: (start + off) as u32,
+            end: (start + off + quoted.len()) as u32,
+            ..imp.span
+        },
+        None => imp.span,
     }
 }
