@@ -74,6 +74,42 @@ pub fn unbatchable(single: &Checked, axes: &[Axis]) -> Option<&'static str> {
     None
 }
 
+/// The batched form of a sweep: the batch, and each metric's signals as indices among the
+/// batch's signals. `single` was compiled from `file`; `probes` and `signals` are what
+/// [`crate::sweep::signals`] gave for it. `Err`: why the sweep runs one instance per kernel.
+pub fn prepare(
+    file: &Path,
+    loader: &mut dyn Loader,
+    single: &Checked,
+    probes: &[(String, Probe)],
+    signals: &[Vec<usize>],
+    axes: &[Axis],
+    lanes: usize,
+) -> Result<(Batch, Vec<Vec<usize>>), String> {
+    if let Some(why) = unbatchable(single, axes) {
+        return Err(why.to_string());
+    }
+    let single_layout = layout::Layout::new(single, probes);
+    // The signals in the order a lone instance checks them (outputs, then probes).
+    let mut used: Vec<usize> = signals.iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    let names: Vec<String> = used
+        .iter()
+        .map(|&u| single_layout.outputs[u].name.clone())
+        .collect();
+    let lane_signals = signals
+        .iter()
+        .map(|v| {
+            v.iter()
+                .map(|u| used.iter().position(|x| x == u).unwrap_or(0))
+                .collect()
+        })
+        .collect();
+    let batch = compile(file, loader, single, &single_layout, axes, &names, lanes)?;
+    Ok((batch, lane_signals))
+}
+
 /// Compiles the wrapper of `single` (compiled from `file`) with `lanes` lanes.
 /// `signals` are the names the metrics read (outputs or paths of the standalone circuit).
 pub fn compile(

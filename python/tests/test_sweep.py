@@ -2,8 +2,10 @@
 
 import subprocess
 import time
+import warnings
 
 import numpy as np
+import pytest
 
 import spinal
 from conftest import spinal_bin
@@ -51,3 +53,28 @@ def test_sweep_is_the_same_on_one_thread_and_on_the_interpreter():
     np.testing.assert_array_equal(a["tau"], np.tile([0.04, 0.05], 6))
     for k in ("w_fe", "tau", "period(torque) from 4000"):
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_lanes_of_one_kernel_match_one_instance_per_kernel_also_from_source_text():
+    # Source text has no file: the lanes wrapper imports it from the circuit's own sources.
+    src = (
+        'import "std/neurons/matsuoka"\n'
+        "circuit M {\n dt = 0.0005\n param w = -2.0\n node m = Matsuoka(w_fe = w) { dt = dt }\n"
+        " output torque = m.torque\n}\n"
+    )
+    kw = dict(params={"w": np.linspace(-0.5, -4.5, 21)}, steps=6000,
+              metrics=["amplitude(torque) from 3000", "final(m.u_e)"])
+    for backend in ("jit", "interp"):
+        c = spinal.compile(src, backend=backend)
+        one = spinal.sweep(c, lanes=1, **kw)
+        for lanes in (16, 5):
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # a fall-back to one instance per kernel warns
+                many = spinal.sweep(c, lanes=lanes, **kw)
+            for k in ("w", *kw["metrics"]):
+                np.testing.assert_array_equal(one[k], many[k])
+    # A `dt` sweep cannot share one kernel: it says so and runs anyway.
+    c = spinal.compile(src)
+    with pytest.warns(RuntimeWarning, match="one instance per kernel"):
+        r = spinal.sweep(c, params={"dt": [0.0005, 0.001]}, steps=100, metrics=["max(torque)"])
+    assert len(r["dt"]) == 2

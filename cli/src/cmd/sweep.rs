@@ -74,47 +74,27 @@ pub fn sweep_cmd(
         return usage(stderr, "`--lanes` must be between 1 and 4096");
     }
     // The batched kernel: `lanes` parameter sets per compiled step, when the sweep allows it.
-    let single_layout = spinal_compiler::layout::Layout::new(&compiled.checked, &probes);
-    let mut batch = None;
     let lanes = a.lanes.min(total.max(1));
-    if lanes > 1 {
-        match crate::sweep_lanes::unbatchable(&compiled.checked, &axes) {
-            Some(why) => {
+    let batch = if lanes > 1 {
+        let prepared = crate::sweep_lanes::prepare(
+            &a.file,
+            loader,
+            &compiled.checked,
+            &probes,
+            &signals,
+            &axes,
+            lanes,
+        );
+        match prepared {
+            Ok(b) => Some(b),
+            Err(why) => {
                 let _ = writeln!(stderr, "note: one instance per kernel: {why}");
-            }
-            None => {
-                let mut used: Vec<usize> = signals.iter().flatten().copied().collect();
-                used.sort_unstable();
-                used.dedup();
-                let names: Vec<String> = used
-                    .iter()
-                    .map(|&u| single_layout.outputs[u].name.clone())
-                    .collect();
-                let lane_signals: Vec<Vec<usize>> = signals
-                    .iter()
-                    .map(|v| {
-                        v.iter()
-                            .map(|u| used.iter().position(|x| x == u).unwrap_or(0))
-                            .collect()
-                    })
-                    .collect();
-                match crate::sweep_lanes::compile(
-                    &a.file,
-                    loader,
-                    &compiled.checked,
-                    &single_layout,
-                    &axes,
-                    &names,
-                    lanes,
-                ) {
-                    Ok(b) => batch = Some((b, lane_signals)),
-                    Err(e) => {
-                        let _ = writeln!(stderr, "note: one instance per kernel: {e}");
-                    }
-                }
+                None
             }
         }
-    }
+    } else {
+        None
+    };
     let per_kernel = batch.as_ref().map_or(1, |(b, _)| b.lanes);
     let threads = a
         .threads

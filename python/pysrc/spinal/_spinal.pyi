@@ -50,6 +50,7 @@ def sweep(
     steps: int,
     metrics: Sequence[str],
     threads: int | None = None,
+    lanes: int = 16,
 ) -> dict[str, Any]: ...
 def simulate(
     circuit: str,
