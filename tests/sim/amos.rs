@@ -27,8 +27,9 @@ fn phase_gap(a: f64, b: f64) -> f64 {
     d.min(1.0 - d)
 }
 
-/// Claim 3 from the foot contacts: p = 4, 5 and 9 (forced; foothold search on) give the tripod,
-/// the tetrapod-like three pairs and the wave. Each foot lifts off where the delay lines put its
+/// Claim 3 from the foot contacts: p = 4, 5, 6 and 9 (forced; foothold search on) give the
+/// tripod, the tetrapod-like three pairs, the transition gait (ipsilateral lag 18/78 = 0.23,
+/// §4.6) and the wave. Each foot lifts off where the delay lines put its
 /// leg (§4.6: R0 2 tau, R1 tau, R2 0, L0 2 tau + tau_l, L1 tau + tau_l, L2 tau_l over the period
 /// p(2p + 1); phases relative to R0, within 0.05 of a cycle), its duty factor is the stance
 /// share 1 - 1/p of claim 4 within 0.05 (touch-down and lift-off lag the CTr command), the
@@ -45,7 +46,7 @@ fn the_period_p_sets_the_gait() {
         ("L2", tau_l),
     ];
     let mut last_speed = f64::INFINITY;
-    for p in [4.0, 5.0, 9.0] {
+    for p in [4.0, 5.0, 6.0, 9.0] {
         let set = format!("force_p={p}");
         let (v, _) = sim(&["--duration", "40", "--set", &set]);
         assert!(!fell(&v), "p {p}: fell: {v}");
