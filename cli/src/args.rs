@@ -351,7 +351,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: bool,
     /// Cranelift optimisation level
-    #[arg(long, value_enum, default_value_t = OptArg::Auto)]
+    #[arg(long, value_enum, default_value_t = OptArg::Speed)]
     pub opt_level: OptArg,
 }
 
@@ -395,7 +395,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,
     /// Cranelift optimisation level (JIT only)
-    #[arg(long, value_enum, default_value_t = OptArg::Auto)]
+    #[arg(long, value_enum, default_value_t = OptArg::Speed)]
     pub opt_level: OptArg,
     /// Fold the parameter values into the JIT code as constants (the fastest step for one
     /// parameter set; a parameter change recompiles, in milliseconds)
@@ -413,8 +413,6 @@ pub enum BackendArg {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum OptArg {
-    /// `speed` when the circuit has a node-array loop, else `none`
-    Auto,
     None,
     Speed,
     SpeedAndSize,
@@ -422,7 +420,6 @@ pub enum OptArg {
 
 pub fn jit_options(o: OptArg) -> JitOptions {
     let opt_level = match o {
-        OptArg::Auto => OptLevel::Auto,
         OptArg::None => OptLevel::None,
         OptArg::Speed => OptLevel::Speed,
         OptArg::SpeedAndSize => OptLevel::SpeedAndSize,

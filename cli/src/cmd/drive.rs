@@ -44,7 +44,7 @@ pub fn drive_cmd(
             return 1;
         }
     };
-    let backend = backend_of(a.backend, OptArg::Auto);
+    let backend = backend_of(a.backend, OptArg::Speed);
     let Some(circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {
         return 1;
     };

@@ -42,7 +42,7 @@ pub fn sim_cmd(
     let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
         return 1;
     };
-    let backend = backend_of(a.backend, OptArg::Auto);
+    let backend = backend_of(a.backend, OptArg::Speed);
     let Some(mut circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {
         return 1;
     };

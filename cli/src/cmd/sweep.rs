@@ -65,7 +65,7 @@ pub fn sweep_cmd(
             }
         }
     }
-    let backend = backend_of(a.backend, OptArg::Auto);
+    let backend = backend_of(a.backend, OptArg::Speed);
     if let Err(e) = instantiate(&compiled.sources, &compiled.checked, &probes, backend) {
         let _ = writeln!(stderr, "error: {e}");
         return 1;

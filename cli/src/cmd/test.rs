@@ -49,7 +49,7 @@ pub fn test_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    let backend = backend_of(a.backend, OptArg::Auto);
+    let backend = backend_of(a.backend, OptArg::Speed);
     let write_pending = std::env::var_os("CI").is_none();
     let (mut passed, mut failed) = (0usize, 0usize);
     for file in circuit_files(&a.paths) {

@@ -41,12 +41,13 @@ use math::{MATH_IMPORTS, MathRefs};
 /// Cranelift's optimisation level.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum OptLevel {
-    /// `Speed` when the circuit has a node array long enough to be a loop (the mid-end hoists
-    /// the loop's constants and addresses: ring1000 1.8 against 2.5 µs), `None` otherwise.
-    #[default]
-    Auto,
-    /// No mid-end optimisation (measured faster on dense unrolled steps; see spec/stack.md).
+    /// No mid-end optimisation.
     None,
+    /// The default: measured faster everywhere, and it compiles no slower (less code to emit):
+    /// the quadruped controller 151 → 68 ns/step, ring1000 2.5 → 1.8 µs, quad4 13.8 → 13.3 ns
+    /// (docs/performance.md). `None` looked faster on dense unrolled steps only while the JIT's
+    /// timings were bimodal (before functions were aligned).
+    #[default]
     Speed,
     SpeedAndSize,
 }
@@ -54,18 +55,9 @@ pub enum OptLevel {
 impl OptLevel {
     fn setting(self) -> &'static str {
         match self {
-            OptLevel::Auto | OptLevel::None => "none",
+            OptLevel::None => "none",
             OptLevel::Speed => "speed",
             OptLevel::SpeedAndSize => "speed_and_size",
-        }
-    }
-
-    /// The level `Auto` stands for with this layout; the others are themselves.
-    pub fn resolve(self, layout: &Layout) -> OptLevel {
-        match self {
-            OptLevel::Auto if layout.strided.is_empty() => OptLevel::None,
-            OptLevel::Auto => OptLevel::Speed,
-            other => other,
         }
     }
 }
@@ -256,10 +248,6 @@ pub(super) fn compile_for(
     spec: Option<Specialization>,
 ) -> Result<JitCode, CodegenError> {
     check_layout(checked, layout).map_err(CodegenError)?;
-    let opts = &JitOptions {
-        opt_level: opts.opt_level.resolve(layout),
-        ..*opts
-    };
     let n = checked.ir().params.len();
     if spec
         .as_ref()

@@ -98,10 +98,6 @@ pub fn compile_object(
 ) -> Result<ObjectCode, CodegenError> {
     check_layout(checked, layout).map_err(CodegenError)?;
     let opts = JitOptions::default();
-    let opts = JitOptions {
-        opt_level: opts.opt_level.resolve(layout),
-        ..opts
-    };
     let isa = target_isa(target, &opts)?;
     let builder = ObjectBuilder::new(isa, format!("{prefix}.o"), default_libcall_names())
         .map_err(|e| CodegenError(e.to_string()))?;
