@@ -60,20 +60,6 @@ pub struct Batch {
     pub slots: Vec<Vec<(usize, String)>>,
 }
 
-/// Why a sweep cannot run as lanes (it then runs one instance per kernel).
-pub fn unbatchable(single: &Checked, axes: &[Axis]) -> Option<&'static str> {
-    if axes.iter().any(|a| a.name == "dt") {
-        return Some("`dt` is swept (every lane shares the wrapper's time step)");
-    }
-    if !matches!(
-        single.ir().exprs[single.ir().params[single.ir().dt_param()].default].kind,
-        spinal_compiler::ir::ExprKind::Const(_)
-    ) {
-        return Some("its `dt` is not a constant");
-    }
-    None
-}
-
 /// The batched form of a sweep: the batch, and each metric's signals as indices among the
 /// batch's signals. `single` was compiled from `file`; `probes` and `signals` are what
 /// [`crate::sweep::signals`] gave for it. `Err`: why the sweep runs one instance per kernel.
@@ -86,8 +72,8 @@ pub fn prepare(
     axes: &[Axis],
     lanes: usize,
 ) -> Result<(Batch, Vec<Vec<usize>>), String> {
-    if let Some(why) = unbatchable(single, axes) {
-        return Err(why.to_string());
+    if axes.iter().any(|a| a.name == "dt") {
+        return Err("`dt` is swept (every lane shares the wrapper's time step)".into());
     }
     let single_layout = layout::Layout::new(single, probes);
     // The signals in the order a lone instance checks them (outputs, then probes).
@@ -112,7 +98,7 @@ pub fn prepare(
 
 /// Compiles the wrapper of `single` (compiled from `file`) with `lanes` lanes.
 /// `signals` are the names the metrics read (outputs or paths of the standalone circuit).
-pub fn compile(
+fn compile(
     file: &Path,
     loader: &mut dyn Loader,
     single: &Checked,
