@@ -3,7 +3,8 @@
 //!
 //! The record has one line per tick: `t` (after the tick's physics), the torso pose
 //! `torso_x, torso_y, torso_z, roll, pitch, yaw`, `contact_<foot>` (1/0, raw) for every foot of
-//! the robot file, then every input as received (port units) and every output as sent.
+//! the robot file, then `<foot>_x, <foot>_y, <foot>_z` (the foot's centre, m, world frame) for
+//! every foot, then every input as received (port units) and every output as sent.
 
 use std::io::Write;
 use std::sync::atomic::Ordering;
@@ -252,6 +253,9 @@ pub fn simulate(
         for f in &r.feet {
             header.push_str(&format!(",contact_{f}"));
         }
+        for f in &r.feet {
+            header.push_str(&format!(",{f}_x,{f}_y,{f}_z"));
+        }
         for n in in_names.iter().chain(&out_names) {
             header.push(',');
             header.push_str(n);
@@ -284,6 +288,9 @@ pub fn simulate(
                 let _ = write!(line, "{:?},{x:?},{y:?},{z:?},{a:?},{b:?},{c:?}", body.t);
                 for &k in &body.contact {
                     line.push_str(if k { ",1" } else { ",0" });
+                }
+                for [fx, fy, fz] in &body.feet {
+                    let _ = write!(line, ",{fx:?},{fy:?},{fz:?}");
                 }
                 for v in received {
                     let _ = write!(line, ",{v:?}");

@@ -49,6 +49,12 @@
       <default class="touch">
         <site type="sphere" size="0.015" rgba="0 1 0 0.2"/>
       </default>
+      <!-- The sole: a small site under the foot centre, so that only contact from below counts
+           (a foot pressed against a hole's wall or under a lip is no foothold). robot.toml
+           binds the `X_touch` sensors, trap.toml the `X_sole` ones. -->
+      <default class="sole">
+        <site type="sphere" size="0.008" rgba="0 0 1 0.2"/>
+      </default>
       <default class="ir">
         <site type="box" size="0.006 0.006 0.004" rgba="1 0.2 0.2 1"/>
       </default>
@@ -91,6 +97,7 @@
               <inertial pos="0 0 0" mass="0.01" diaginertia="5.76e-07 5.76e-07 5.76e-07"/>
               <geom name="R0" class="foot"/>
               <site name="R0_touch" class="touch"/>
+              <site name="R0_sole" class="sole" pos="0 0 -0.010"/>
             </body>
           </body>
         </body>
@@ -112,6 +119,7 @@
               <inertial pos="0 0 0" mass="0.01" diaginertia="5.76e-07 5.76e-07 5.76e-07"/>
               <geom name="R1" class="foot"/>
               <site name="R1_touch" class="touch"/>
+              <site name="R1_sole" class="sole" pos="0 0 -0.010"/>
             </body>
           </body>
         </body>
@@ -133,6 +141,7 @@
               <inertial pos="0 0 0" mass="0.01" diaginertia="5.76e-07 5.76e-07 5.76e-07"/>
               <geom name="R2" class="foot"/>
               <site name="R2_touch" class="touch"/>
+              <site name="R2_sole" class="sole" pos="0 0 -0.010"/>
             </body>
           </body>
         </body>
@@ -154,6 +163,7 @@
               <inertial pos="0 0 0" mass="0.01" diaginertia="5.76e-07 5.76e-07 5.76e-07"/>
               <geom name="L0" class="foot"/>
               <site name="L0_touch" class="touch"/>
+              <site name="L0_sole" class="sole" pos="0 0 -0.010"/>
             </body>
           </body>
         </body>
@@ -175,6 +185,7 @@
               <inertial pos="0 0 0" mass="0.01" diaginertia="5.76e-07 5.76e-07 5.76e-07"/>
               <geom name="L1" class="foot"/>
               <site name="L1_touch" class="touch"/>
+              <site name="L1_sole" class="sole" pos="0 0 -0.010"/>
             </body>
           </body>
         </body>
@@ -196,6 +207,7 @@
               <inertial pos="0 0 0" mass="0.01" diaginertia="5.76e-07 5.76e-07 5.76e-07"/>
               <geom name="L2" class="foot"/>
               <site name="L2_touch" class="touch"/>
+              <site name="L2_sole" class="sole" pos="0 0 -0.010"/>
             </body>
           </body>
         </body>
@@ -229,6 +241,12 @@
     <touch name="L0_touch" site="L0_touch"/>
     <touch name="L1_touch" site="L1_touch"/>
     <touch name="L2_touch" site="L2_touch"/>
+    <touch name="R0_sole" site="R0_sole"/>
+    <touch name="R1_sole" site="R1_sole"/>
+    <touch name="R2_sole" site="R2_sole"/>
+    <touch name="L0_sole" site="L0_sole"/>
+    <touch name="L1_sole" site="L1_sole"/>
+    <touch name="L2_sole" site="L2_sole"/>
     <framequat name="torso_quat" objtype="site" objname="torso"/>
     <gyro name="torso_gyro" site="torso"/>
     <accelerometer name="torso_acc" site="torso"/>

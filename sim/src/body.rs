@@ -16,6 +16,9 @@ pub struct BodySample {
     /// Per foot (in the robot file's order): touched the terrain during the tick's physics steps (the world's geoms or a body
     /// outside the robot, such as a treadmill belt).
     pub contact: Vec<bool>,
+    /// Per foot (the robot file's order): the centre of the foot geom (m), world frame, after the
+    /// tick's physics steps.
+    pub feet: Vec<[f64; 3]>,
     /// A torso geom touches the terrain (anything outside the robot's kinematic tree).
     pub torso_contact: bool,
 }

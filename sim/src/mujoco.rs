@@ -241,6 +241,9 @@ impl MujocoRobot {
         s.t = d.time();
         s.pos = d.xpos()[self.torso_body];
         s.rpy = quat_to_rpy(d.xquat()[self.torso_body]);
+        let centres = d.geom_xpos();
+        s.feet.clear();
+        s.feet.extend(self.foot_geoms.iter().map(|&g| centres[g]));
         self.probe.set(&self.sample);
         self.sample.contact.iter_mut().for_each(|c| *c = false);
         self.sample.torso_contact = false;

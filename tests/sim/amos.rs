@@ -110,10 +110,9 @@ fn the_mrc_turns_away_from_a_wall() {
 }
 
 /// The foothold search fires where a foot finds no ground: over the hole the chaos control goes
-/// off (the CPG runs free) and comes back once the foot has ground, and the robot walks on.
-/// (Claim 8 itself, a trapped leg freed by chaos within 10-14 s, is not reproduced: on this
-/// position-controlled robot a foot over the hole hangs at ground level and is never trapped;
-/// robots/amos/README.md.)
+/// off (the CPG runs free) and comes back once the foot has ground, and the robot walks on. On
+/// this robot file a foot over the hole hangs at ground level and is never trapped; claim 8 has
+/// its own robot file and test below (robots/amos/README.md).
 #[test]
 fn the_foothold_search_fires_over_the_hole() {
     let (v, rec) = sim(&["--duration", "40", "--terrain", "hole"]);
@@ -160,5 +159,138 @@ fn learning_settles_on_the_slow_wave_on_the_slope() {
     assert!(
         pitch < -0.1,
         "not on the incline at the end (pitch {pitch})"
+    );
+}
+
+/// The hole of `robots/amos/terrain/trap.xml` (its footprint, lip included): x, then y (m).
+const TRAP_HOLE: [(f64, f64); 2] = [(0.42, 0.50), (0.12, 0.20)];
+/// The control period (s).
+const TICK: f64 = 0.026;
+
+/// When a foot got trapped in the hole and when it got free again (s), from the record: the
+/// definitions were written down before the decisive runs (robots/amos/README.md, "Claim 8").
+/// * In the hole, per tick: the foot's centre lies inside the hole's footprint, below the rim
+///   (z < 0).
+/// * Trapped: the start of the first stay in the hole that lasts at least 2 s (a dip is no trap).
+/// * Freed: the start of the first stretch after that in which the foot's centre stays at or above
+///   the rim (z >= 0) for at least 1 s and which holds a foothold: a tick with touch above the
+///   circuit's `touch_on` (0.5 N) and the centre below 3 cm (standing on the ground or the lip,
+///   not swinging).
+fn trapped_and_freed(
+    rec: &BTreeMap<String, Vec<f64>>,
+    leg: usize,
+    name: &str,
+) -> Option<(f64, Option<f64>)> {
+    let col = |k: String| &rec[&k];
+    let (t, x, y, z) = (
+        col("t".into()),
+        col(format!("{name}_x")),
+        col(format!("{name}_y")),
+        col(format!("{name}_z")),
+    );
+    let touch = col(format!("touch[{leg}]"));
+    let [(x0, x1), (y0, y1)] = TRAP_HOLE;
+    let in_hole = |k: usize| (x0..=x1).contains(&x[k]) && (y0..=y1).contains(&y[k]) && z[k] < 0.0;
+    // The first run of ticks from `from` on where `holds` is true for at least `min_s`, as (start,
+    // end) indices.
+    let first_run = |from: usize, holds: &dyn Fn(usize) -> bool, min_s: f64| {
+        let mut k = from;
+        while k < t.len() {
+            if !holds(k) {
+                k += 1;
+                continue;
+            }
+            let start = k;
+            while k < t.len() && holds(k) {
+                k += 1;
+            }
+            if t[k - 1] - t[start] + TICK >= min_s {
+                return Some((start, k));
+            }
+        }
+        None
+    };
+    let (trap, _) = first_run(0, &in_hole, 2.0)?;
+    let mut from = trap;
+    let free = loop {
+        match first_run(from, &|k| z[k] >= 0.0, 1.0) {
+            None => break None,
+            Some((a, b)) if (a..b).any(|k| touch[k] > 0.5 && z[k] < 0.03) => break Some(t[a]),
+            Some((_, b)) => from = b,
+        }
+    };
+    Some((t[trap], free))
+}
+
+/// Claim 8 (docs/models.md §4.10): with a leg trapped in a hole, chaotic motion frees it in about
+/// 10-14 s and periodic motion does not. On `robots/amos/trap.toml` (soles that count contact from
+/// below only, room for a searching leg to reach down: `reach = 1`) the wave gait (p = 9) puts L0
+/// into the `trap` hole, under its lip. The same run twice, with the foothold search chaotic
+/// (`chaos_search = 1`: the control goes off) and periodic (`chaos_search = 0`): both trap the same
+/// leg at the same time; chaos frees it within 17.5 s (the paper's "about 10-14 s" plus 25 %),
+/// with no fall (torso contact) before; periodic motion has not freed it 17.5 s after the trap,
+/// and did not fall meanwhile. The window was fixed before the decisive runs.
+#[test]
+fn chaos_frees_a_trapped_leg_and_periodic_motion_does_not() {
+    const WINDOW: f64 = 17.5;
+    let run = |chaos: &str| {
+        let set = format!("chaos_search={chaos}");
+        let extra = [
+            "--duration",
+            "34",
+            "--set",
+            "reach=1",
+            "--set",
+            "force_p=9",
+            "--set",
+            &set,
+        ];
+        let (v, rec) = super::sim_run(CIRCUIT, "robots/amos/trap.toml", &extra, true);
+        let rec = rec.expect("a record");
+        let trapped: Vec<_> = ["R0", "R1", "R2", "L0", "L1", "L2"]
+            .iter()
+            .enumerate()
+            .filter_map(|(leg, name)| Some((*name, trapped_and_freed(&rec, leg, name)?)))
+            .collect();
+        (v, trapped)
+    };
+    let (chaos, chaos_legs) = run("1");
+    let (periodic, periodic_legs) = run("0");
+    let Some(&(leg, (t_trap, chaos_free))) = chaos_legs.first() else {
+        panic!("no leg trapped (chaos): {chaos}");
+    };
+    let Some(&(p_leg, (p_trap, periodic_free))) = periodic_legs.first() else {
+        panic!("no leg trapped (periodic): {periodic}");
+    };
+    assert_eq!(
+        (leg, t_trap),
+        (p_leg, p_trap),
+        "the runs trapped different legs or at different times"
+    );
+    let fell_at = |v: &serde_json::Value| v["fell_at_s"].as_f64().unwrap_or(f64::INFINITY);
+    let freed = chaos_free.expect("chaos did not free the trapped leg") - t_trap;
+    assert!(
+        freed <= WINDOW,
+        "chaos freed {leg} after {freed:.2} s (trapped at {t_trap:.3} s)"
+    );
+    assert!(
+        fell_at(&chaos) > t_trap + freed,
+        "fell before the leg was free: {chaos}"
+    );
+    if let Some(f) = periodic_free {
+        assert!(
+            f - t_trap > WINDOW,
+            "periodic motion freed {leg} after {:.2} s",
+            f - t_trap
+        );
+    }
+    assert!(
+        fell_at(&periodic) > t_trap + WINDOW,
+        "periodic run fell in the window: {periodic}"
+    );
+    eprintln!(
+        "claim 8: {leg} trapped at {t_trap:.3} s; chaos freed it after {freed:.2} s, periodic \
+         motion not within {WINDOW} s ({:?})",
+        periodic_free.map(|f| f - t_trap)
     );
 }

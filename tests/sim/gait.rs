@@ -34,6 +34,7 @@ fn walk(
             rpy: [0.0, 0.01 * (t * 7.0).sin(), 0.0],
             contact,
             torso_contact: false,
+            feet: Vec::new(),
         });
     }
     g
@@ -83,6 +84,7 @@ fn a_low_torso_or_a_torso_on_the_ground_is_a_fall() {
             rpy: [0.0; 3],
             contact: vec![true],
             torso_contact: false,
+            feet: Vec::new(),
         });
     }
     let r = g.finish();
@@ -94,6 +96,7 @@ fn a_low_torso_or_a_torso_on_the_ground_is_a_fall() {
         rpy: [0.0; 3],
         contact: vec![true],
         torso_contact: false,
+        feet: Vec::new(),
     });
     g.push(&BodySample {
         t: 0.5,
@@ -101,6 +104,7 @@ fn a_low_torso_or_a_torso_on_the_ground_is_a_fall() {
         rpy: [0.0; 3],
         contact: vec![true],
         torso_contact: true,
+        feet: Vec::new(),
     });
     assert_eq!(g.finish().fell_at_s, Some(0.5));
 }
