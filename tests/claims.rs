@@ -328,17 +328,17 @@ fn crab_beta_switch_converges_within_cycles() {
 #[test]
 fn amos_gaits_follow_from_p_through_the_delay_lines() {
     // §4.10 claims 3 and 4, across all 18 motor signals (FTi released with fti_walk = 1 so that
-    // it oscillates too): for p = 4, 5, 8, 9 every signal has the period p(2p + 1) of the
+    // it oscillates too): for p = 4, 5, 6, 8, 9 every signal has the period p(2p + 1) of the
     // post-processed CPG, and leg i lags R2 by its delay over the period (§4.6: R1 tau, R0 2 tau,
     // L2 tau_l, L1 tau + tau_l, L0 2 tau + tau_l; tau = 18, tau_l = 54), to 0.02 of a cycle:
     // p = 4 the tripod {R0, R2, L1} / {R1, L0, L2}; p = 5 three pairs (tetrapod-like);
-    // p = 8 and 9 six distinct phases, hind to front on each side (wave).
-    // p = 6 is not here: from the reference code's start (1, 1), which its setPeriod also
-    // resets to, the scheme stabilises the period-2 divisor orbit (§4.2 table), and the motor
-    // signals stand still (docs/models.md §4.7; amos.circuit uses 7 for S3's down-slope 6).
+    // p = 6 the mixed (transition) gait, ipsilateral lag 18/78; p = 8 and 9 six distinct
+    // phases, hind to front on each side (wave). For p = 6 amos.circuit restarts the CPG from
+    // (0, 0): from the reference code's (1, 1) the scheme stabilises the period-2 divisor orbit
+    // (§4.2) and the motor signals stand still.
     let (tau, tau_l) = (18.0, 54.0);
     let delay = [2.0 * tau, tau, 0.0, 2.0 * tau + tau_l, tau + tau_l, tau_l];
-    for p in [4.0, 5.0, 8.0, 9.0] {
+    for p in [4.0, 5.0, 6.0, 8.0, 9.0] {
         let period = p * (2.0 * p + 1.0);
         let sets = [("force_p", p), ("chaos_search", 0.0), ("fti_walk", 1.0)];
         let r = run("circuits/robots/amos.circuit", &sets, 4000, no_inputs);
