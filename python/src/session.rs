@@ -133,6 +133,7 @@ struct Observation {
     pos: [f64; 3],
     rpy: [f64; 3],
     contact: Vec<bool>,
+    feet: Vec<[f64; 3]>,
     torso_contact: bool,
 }
 
@@ -245,6 +246,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
                 pos: body.pos,
                 rpy: body.rpy,
                 contact: body.contact.clone(),
+                feet: body.feet.clone(),
                 torso_contact: body.torso_contact,
             }
         };
@@ -318,6 +320,8 @@ impl SimSession {
                 d.set_item("position", o.pos.to_vec())?;
                 d.set_item("rpy", o.rpy.to_vec())?;
                 d.set_item("contact", o.contact)?;
+                let feet: Vec<Vec<f64>> = o.feet.iter().map(|f| f.to_vec()).collect();
+                d.set_item("feet", feet)?;
                 d.set_item("torso_contact", o.torso_contact)?;
                 let d = d.unbind();
                 self.last = Some(d.clone_ref(py));
@@ -424,7 +428,8 @@ impl SimSession {
 
     /// The observation after the latest control period: a dict with `t`, `inputs` (the
     /// circuit's inputs as the sensors gave them, before offsets), `outputs`, `position`,
-    /// `rpy`, `contact` (per foot) and `torso_contact`. None once the run has ended.
+    /// `rpy`, `contact` (per foot), `feet` (per foot: its centre [x, y, z] in m, world frame) and
+    /// `torso_contact`. None once the run has ended.
     fn observe(&self, py: Python<'_>) -> Option<Py<PyDict>> {
         self.last.as_ref().map(|d| d.clone_ref(py))
     }

@@ -30,12 +30,16 @@ def test_runs_are_deterministic_and_walk_forward():
     for _ in range(2):
         obs, info = env.reset(seed=1)
         assert obs.shape == env.observation_space.shape
+        start_feet = info["feet"]
         rewards, done = [], False
         while not done:
             obs, reward, terminated, truncated, info = env.step(action)
             rewards.append(reward)
             done = terminated or truncated
         runs.append((np.array(rewards), obs, info["position"]))
+        # Every foot's centre (robots/quadruped/robot.toml: LF, RF, LH, RH), and they walk forward.
+        assert len(info["feet"]) == 4 and all(len(f) == 3 for f in info["feet"])
+        assert all(b[0] > a[0] for a, b in zip(start_feet, info["feet"]))
     env.close()
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     np.testing.assert_array_equal(runs[0][1], runs[1][1])

@@ -11,7 +11,7 @@ port, in the circuit's order). An action sets chosen parameters (`params`: name 
 the parameter takes the action's value, derived parameters follow) and adds offsets to chosen
 inputs (`inputs`: name -> (low, high)). The reward is the torso's forward speed (m/s along +x,
 averaged over the step) unless `reward` is a callable `reward(previous, current)` of two
-observation dicts (`t`, `position`, `rpy`, `contact`, `inputs`, `outputs`). An episode ends
+observation dicts (`t`, `position`, `rpy`, `contact`, `feet`, `inputs`, `outputs`). An episode ends
 (`terminated`) when the torso falls below the robot file's fall height or touches the ground,
 or when the runner faults (its report is then in `info["report"]`), and is truncated after
 `episode_s` seconds. Each step runs `ticks_per_step` controller ticks.
@@ -156,6 +156,7 @@ class RobotEnv(gymnasium.Env):
             "position": list(o["position"]),
             "rpy": list(o["rpy"]),
             "contact": list(o["contact"]),
+            "feet": [list(f) for f in o["feet"]],
             "outputs": np.asarray(o["outputs"]).copy(),
         }
 
