@@ -5,7 +5,7 @@
 
 For every hole of the family (the `trap` hole shifted along x, its lip of other thicknesses and
 widths) this writes a terrain file into a temporary folder and runs `spinal sim` on
-robots/amos/trap.toml with `reach = 1` twice: with the chaotic foothold search (`chaos_search=1`)
+robots/amos/trap.toml (which sets `reach = 1`) twice: with the chaotic foothold search (`chaos_search=1`)
 and with the periodic one (`chaos_search=0`). Each run is judged from its record by the
 definitions of tests/sim/amos.rs (`trapped_and_freed`), then the family is counted up.
 `--small` runs the first family only: x shift -1, 0, +1 cm, lip 3 cm wide, 1 or 1.5 cm thick.
@@ -88,7 +88,7 @@ def trapped_and_freed(rows, hole):
 
 def sim(spinal, robot, name, p, chaos, record):
     cmd = [spinal, "sim", str(ROOT / "circuits/robots/amos.circuit"), "--robot", str(robot),
-           "--terrain", name, "--duration", "36", "--set", "reach=1", "--set", f"force_p={p}",
+           "--terrain", name, "--duration", "36", "--set", f"force_p={p}",
            "--set", f"chaos_search={chaos}", "--record", str(record), "--json"]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     report = json.loads(out.strip().splitlines()[-1])

@@ -1,5 +1,6 @@
 //! The robot file of `spinal sim`: the binding manifest (`[[bind]]`, as in `spinal drive`) plus
-//! the MJCF model, the physics and control rates, the feet, the fall height and the terrains.
+//! the MJCF model, the physics and control rates, the feet, the fall height, the terrains and the
+//! circuit parameters its mappings assume.
 //!
 //! ```toml
 //! mjcf = "quadruped.xml"          # relative to this file
@@ -12,6 +13,8 @@
 //! terrain = "flat"                # the default of --terrain
 //! [fixed]                         # commands no port drives, held for the whole run
 //! "belt/velocity" = 0.15
+//! [params]                        # circuit parameters the mappings assume; --set overrides
+//! reach = 1
 //! [terrains]
 //! flat = "terrain/flat.xml"
 //! [[bind]]
@@ -48,6 +51,10 @@ pub struct RobotFile {
     /// (`[fixed]` with `"belt/velocity" = 0.15`; `--fixed` on the command line overrides).
     #[serde(default)]
     pub fixed: BTreeMap<String, f64>,
+    /// Circuit parameters the binding's mappings assume (robots/amos/trap.toml: `reach = 1`),
+    /// set before the user's `--set`, which overrides them.
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
     /// The folder of the file (set by [`read`]).
@@ -122,6 +129,11 @@ pub fn read(path: &Path) -> Result<RobotFile, String> {
         return Err(bad(
             "`soft_start` must be a finite number of seconds >= 0".into()
         ));
+    }
+    if let Some((name, v)) = r.params.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(bad(format!(
+            "`[params]`: `{name}` = {v} is not a finite number"
+        )));
     }
     if !r.terrains.contains_key(&r.terrain) {
         return Err(bad(format!(

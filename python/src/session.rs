@@ -28,6 +28,16 @@ fn read_robot(path: &str) -> PyResult<RobotFile> {
     robot_file::read(std::path::Path::new(path)).map_err(PyValueError::new_err)
 }
 
+/// The robot file's `[params]` (the values its mappings assume) overridden by a `set=` dict.
+fn with_robot_params(
+    robot: &RobotFile,
+    set: Option<HashMap<String, f64>>,
+) -> Option<HashMap<String, f64>> {
+    let mut all: HashMap<String, f64> = robot.params.clone().into_iter().collect();
+    all.extend(set.unwrap_or_default());
+    Some(all)
+}
+
 /// The parameter sets of a `set=` dict, by index, checked against the circuit's names.
 fn param_sets(c: &dyn Circuit, set: Option<&HashMap<String, f64>>) -> PyResult<Vec<(usize, f64)>> {
     let names: Vec<String> = c.params().iter().map(|p| p.name.clone()).collect();
@@ -85,6 +95,7 @@ pub fn simulate(
     let backend = backend_of(backend)?;
     let robot_file = read_robot(robot)?;
     let probe = instance(&compiled, backend, &[]).map_err(PyRuntimeError::new_err)?;
+    let set = with_robot_params(&robot_file, set);
     let sets = param_sets(probe.as_ref(), set.as_ref())?;
     drop(probe);
     let terrain = terrain.unwrap_or_else(|| robot_file.terrain.clone());
@@ -380,6 +391,7 @@ impl SimSession {
         let backend_v = backend_of(backend)?;
         let robot_file = read_robot(robot)?;
         let probe = instance(&compiled, backend_v, &[]).map_err(PyRuntimeError::new_err)?;
+        let set = with_robot_params(&robot_file, set);
         let sets = param_sets(probe.as_ref(), set.as_ref())?;
         let names = |ports: &[PortInfo]| ports.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
         let (inputs, outputs, params) = (

@@ -224,7 +224,7 @@ fn trapped_and_freed(
 
 /// Claim 8 (docs/models.md §4.10): with a leg trapped in a hole, chaotic motion frees it in about
 /// 10-14 s and periodic motion does not. On `robots/amos/trap.toml` (soles that count contact from
-/// below only, room for a searching leg to reach down: `reach = 1`) the wave gait (p = 9) puts L0
+/// below only, room for a searching leg to reach down; it sets `reach = 1`) the wave gait (p = 9) puts L0
 /// into the `trap` hole, under its lip. The same run twice, with the foothold search chaotic
 /// (`chaos_search = 1`: the control goes off) and periodic (`chaos_search = 0`): both trap the same
 /// leg at the same time; chaos frees it within 17.5 s (the paper's "about 10-14 s" plus 25 %),
@@ -235,16 +235,8 @@ fn chaos_frees_a_trapped_leg_and_periodic_motion_does_not() {
     const WINDOW: f64 = 17.5;
     let run = |chaos: &str| {
         let set = format!("chaos_search={chaos}");
-        let extra = [
-            "--duration",
-            "34",
-            "--set",
-            "reach=1",
-            "--set",
-            "force_p=9",
-            "--set",
-            &set,
-        ];
+        // trap.toml sets reach = 1 (its `[params]`).
+        let extra = ["--duration", "34", "--set", "force_p=9", "--set", &set];
         let (v, rec) = super::sim_run(CIRCUIT, "robots/amos/trap.toml", &extra, true);
         let rec = rec.expect("a record");
         let trapped: Vec<_> = ["R0", "R1", "R2", "L0", "L1", "L2"]

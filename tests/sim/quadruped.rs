@@ -335,3 +335,69 @@ fn absurd_rates_in_a_robot_file_are_errors_not_crashes() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A robot file's `[params]` are set before the command line's `--set`, which overrides them:
+/// `k_tsr = 0` in the file walks exactly as `--set k_tsr=0`, a note says the file set it, and a
+/// name the circuit lacks is an error naming the file and the nearest parameter.
+#[test]
+fn a_robot_files_params_are_set_before_the_command_line() {
+    let folder = crate::support::root().join("robots/quadruped");
+    let text = std::fs::read_to_string(folder.join("robot.toml"))
+        .unwrap()
+        .replace(
+            "\"quadruped.xml\"",
+            &format!("{:?}", folder.join("quadruped.xml")),
+        )
+        .replace("\"terrain/", &format!("\"{}/terrain/", folder.display()));
+    let dir = std::env::temp_dir().join(format!("spinal-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, params: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, format!("{text}\n[params]\n{params}\n")).unwrap();
+        path.display().to_string()
+    };
+    let with_file = write("params.toml", "k_tsr = 0");
+    let misspelt = write("misspelt.toml", "k_tsx = 0");
+    let distance = |robot: &str, extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            CIRCUIT,
+            "--robot",
+            robot,
+            "--duration",
+            "2",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let (code, out, err) = cli(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+        (num(&v, "distance_m"), err)
+    };
+    let plain = crate::support::root().join(ROBOT).display().to_string();
+    let (from_file, note) = distance(&with_file, &[]);
+    assert!(
+        note.contains("note: the robot file sets k_tsr = 0"),
+        "{note}"
+    );
+    assert_eq!(from_file, distance(&plain, &["--set", "k_tsr=0"]).0);
+    assert_ne!(from_file, distance(&plain, &[]).0);
+    let overridden = distance(&with_file, &["--set", "k_tsr=0.5"]).0;
+    assert_eq!(overridden, distance(&plain, &["--set", "k_tsr=0.5"]).0);
+    let (code, _, err) = cli(&[
+        "sim",
+        CIRCUIT,
+        "--robot",
+        misspelt.as_str(),
+        "--duration",
+        "1",
+    ]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(
+            "misspelt.toml`: `[params]` sets `k_tsx = 0`: the circuit has no such parameter"
+        ) && err.contains("did you mean `k_tsr`"),
+        "{err}"
+    );
+}

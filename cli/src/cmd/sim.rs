@@ -65,8 +65,40 @@ pub fn sim_cmd(
         }
     }
     let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
+    // The robot file's `[params]` first, so that `--set` overrides them.
+    let mut from_robot = Vec::new();
+    for (name, &v) in &robot.params {
+        match names.iter().position(|p| p == name) {
+            Some(i) if i > 0 || v > 0.0 => from_robot.push((i, v)),
+            found => {
+                let why = if found.is_some() {
+                    "`dt` must be a positive number of seconds".to_string()
+                } else {
+                    let hint = spinal_compiler::suggest::hint(name, "parameters", &names);
+                    format!(
+                        "the circuit has no such parameter; {}",
+                        hint.unwrap_or_default()
+                    )
+                };
+                let _ = writeln!(
+                    stderr,
+                    "error: `{}`: `[params]` sets `{name} = {v}`: {why}",
+                    a.robot.display()
+                );
+                return 1;
+            }
+        }
+    }
+    if !robot.params.is_empty() {
+        let listed: Vec<String> = robot
+            .params
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        let _ = writeln!(stderr, "note: the robot file sets {}", listed.join(", "));
+    }
     let sets = match param_sets(&a.sets, &names) {
-        Ok(sets) => sets,
+        Ok(sets) => from_robot.into_iter().chain(sets).collect::<Vec<_>>(),
         Err(e) => return usage(stderr, &e),
     };
     let named_sets: Vec<(String, f64)> = sets.iter().map(|&(i, v)| (names[i].clone(), v)).collect();
