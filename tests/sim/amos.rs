@@ -225,11 +225,11 @@ fn trapped_and_freed(
 /// Claim 8 (docs/models.md §4.10): with a leg trapped in a hole, chaotic motion frees it in about
 /// 10-14 s and periodic motion does not. On `robots/amos/trap.toml` (soles that count contact from
 /// below only, room for a searching leg to reach down; it sets `reach = 1`) the wave gait (p = 9)
-/// puts L0 into the `trap` hole, under its lip. The same run twice, with the foothold search chaotic
-/// (`chaos_search = 1`: the control goes off) and periodic (`chaos_search = 0`): both trap the same
-/// leg at the same time; chaos frees it within 17.5 s (the paper's "about 10-14 s" plus 25 %),
-/// with no fall (torso contact) before; periodic motion has not freed it 17.5 s after the trap,
-/// and did not fall meanwhile. The window was fixed before the decisive runs.
+/// puts L0 into the `trap` hole, under its lip. The same run twice, with the foothold search
+/// chaotic (`chaos_search = 1`: the control goes off) and periodic (`chaos_search = 0`): both trap
+/// the same leg at the same time; chaos frees it within 17.5 s (the paper's "about 10-14 s" plus
+/// 25 %), with no fall (torso contact) before; periodic motion has not freed it 17.5 s after the
+/// trap, and did not fall meanwhile. The window was fixed before the decisive runs.
 #[test]
 fn chaos_frees_a_trapped_leg_and_periodic_motion_does_not() {
     const WINDOW: f64 = 17.5;
