@@ -136,21 +136,38 @@ pub(crate) fn split_assignment(s: &str, flag: &str) -> Result<(String, f64), Str
     Ok((name.trim().to_string(), v))
 }
 
+/// Why a parameter assignment cannot be made.
+pub(crate) enum ParamMiss {
+    /// `dt` (index 0) set to zero or less.
+    NonPositiveDt,
+    /// No parameter of that name; `hint` names the nearest ones.
+    Unknown { hint: String },
+}
+
+/// The index of parameter `name` among `names` (index 0 is `dt`) for the value `v`.
+pub(crate) fn param_index(name: &str, v: f64, names: &[String]) -> Result<usize, ParamMiss> {
+    match names.iter().position(|p| p == name) {
+        Some(0) if v <= 0.0 => Err(ParamMiss::NonPositiveDt),
+        Some(i) => Ok(i),
+        None => Err(ParamMiss::Unknown {
+            hint: spinal_compiler::suggest::hint(name, "parameters", names).unwrap_or_default(),
+        }),
+    }
+}
+
 /// `--set NAME=VALUE` flags against the parameter names (index 0 is `dt`).
 pub(crate) fn param_sets(sets: &[String], names: &[String]) -> Result<Vec<(usize, f64)>, String> {
     let mut out = Vec::new();
     for s in sets {
         let (name, v) = split_assignment(s, "--set")?;
-        match names.iter().position(|p| *p == name) {
-            Some(0) if v <= 0.0 => {
+        match param_index(&name, v, names) {
+            Ok(i) => out.push((i, v)),
+            Err(ParamMiss::NonPositiveDt) => {
                 return Err(format!(
                     "`--set {s}`: `dt` must be a positive number of seconds"
                 ));
             }
-            Some(i) => out.push((i, v)),
-            None => {
-                let hint =
-                    spinal_compiler::suggest::hint(&name, "parameters", names).unwrap_or_default();
+            Err(ParamMiss::Unknown { hint }) => {
                 return Err(format!("`--set {s}`: no parameter `{name}`; {hint}"));
             }
         }

@@ -29,13 +29,10 @@ fn read_robot(path: &str) -> PyResult<RobotFile> {
 }
 
 /// The robot file's `[params]` (the values its mappings assume) overridden by a `set=` dict.
-fn with_robot_params(
-    robot: &RobotFile,
-    set: Option<HashMap<String, f64>>,
-) -> Option<HashMap<String, f64>> {
+fn with_robot_params(robot: &RobotFile, set: Option<HashMap<String, f64>>) -> HashMap<String, f64> {
     let mut all: HashMap<String, f64> = robot.params.clone().into_iter().collect();
     all.extend(set.unwrap_or_default());
-    Some(all)
+    all
 }
 
 /// The parameter sets of a `set=` dict, by index, checked against the circuit's names.
@@ -96,7 +93,7 @@ pub fn simulate(
     let robot_file = read_robot(robot)?;
     let probe = instance(&compiled, backend, &[]).map_err(PyRuntimeError::new_err)?;
     let set = with_robot_params(&robot_file, set);
-    let sets = param_sets(probe.as_ref(), set.as_ref())?;
+    let sets = param_sets(probe.as_ref(), Some(&set))?;
     drop(probe);
     let terrain = terrain.unwrap_or_else(|| robot_file.terrain.clone());
     let report = py.detach(|| {
@@ -392,7 +389,7 @@ impl SimSession {
         let robot_file = read_robot(robot)?;
         let probe = instance(&compiled, backend_v, &[]).map_err(PyRuntimeError::new_err)?;
         let set = with_robot_params(&robot_file, set);
-        let sets = param_sets(probe.as_ref(), set.as_ref())?;
+        let sets = param_sets(probe.as_ref(), Some(&set))?;
         let names = |ports: &[PortInfo]| ports.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
         let (inputs, outputs, params) = (
             names(probe.inputs()),

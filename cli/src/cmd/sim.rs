@@ -6,7 +6,7 @@ use spinal_compiler::sources::Loader;
 use spinal_runtime::run::SensorHold;
 
 use crate::args::*;
-use crate::{compile_or_report, param_sets, usage};
+use crate::{ParamMiss, compile_or_report, param_index, param_sets, usage};
 
 pub fn sim_cmd(
     a: SimArgs,
@@ -68,26 +68,22 @@ pub fn sim_cmd(
     // The robot file's `[params]` first, so that `--set` overrides them.
     let mut from_robot = Vec::new();
     for (name, &v) in &robot.params {
-        match names.iter().position(|p| p == name) {
-            Some(i) if i > 0 || v > 0.0 => from_robot.push((i, v)),
-            found => {
-                let why = if found.is_some() {
-                    "`dt` must be a positive number of seconds".to_string()
-                } else {
-                    let hint = spinal_compiler::suggest::hint(name, "parameters", &names);
-                    format!(
-                        "the circuit has no such parameter; {}",
-                        hint.unwrap_or_default()
-                    )
-                };
-                let _ = writeln!(
-                    stderr,
-                    "error: `{}`: `[params]` sets `{name} = {v}`: {why}",
-                    a.robot.display()
-                );
-                return 1;
+        let why = match param_index(name, v, &names) {
+            Ok(i) => {
+                from_robot.push((i, v));
+                continue;
             }
-        }
+            Err(ParamMiss::NonPositiveDt) => "`dt` must be a positive number of seconds".into(),
+            Err(ParamMiss::Unknown { hint }) => {
+                format!("the circuit has no such parameter; {hint}")
+            }
+        };
+        let _ = writeln!(
+            stderr,
+            "error: `{}`: `[params]` sets `{name} = {v}`: {why}",
+            a.robot.display()
+        );
+        return 1;
     }
     if !robot.params.is_empty() {
         let listed: Vec<String> = robot
