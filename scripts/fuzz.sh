@@ -3,7 +3,7 @@
 #
 #   scripts/fuzz.sh TARGET SECONDS [extra libFuzzer flags...]
 #
-# Targets: parse, front_end, jit_vs_interp, udp_frame, manifest (fuzz/fuzz_targets/). The
+# Targets: parse, front_end, jit_vs_interp, instantiate, udp_frame, manifest (fuzz/fuzz_targets/). The
 # corpus (fuzz/corpus/TARGET, not committed) is seeded from the circuit library, the test
 # fixtures and the examples; fuzz/regressions/TARGET holds every minimized input that once found
 # a bug, replayed by the test suite. A crash is written to fuzz/artifacts/TARGET/; minimize it
@@ -21,10 +21,11 @@ fi
 corpus=fuzz/corpus/$target
 mkdir -p "$corpus" "fuzz/regressions/$target"
 case $target in
-    parse | front_end | jit_vs_interp)
+    parse | front_end | jit_vs_interp | instantiate)
         find circuits tests/fixtures examples -name '*.circuit' -size -4k | while read -r f; do
             cp "$f" "$corpus/seed-$(echo "$f" | tr '/' '_')"
         done
+        if [ -d "fuzz/seeds/$target" ]; then cp fuzz/seeds/"$target"/* "$corpus/"; fi
         ;;
     manifest)
         for f in examples/*.toml; do cp "$f" "$corpus/seed-$(basename "$f")"; done

@@ -64,14 +64,21 @@ fn fail(why: &str) -> ! {
     );
 }
 
-/// The target directory: the nearest ancestor of OUT_DIR holding cargo's `CACHEDIR.TAG`.
+/// The target directory: the nearest ancestor of OUT_DIR holding cargo's `CACHEDIR.TAG`, else
+/// the folder above the profile folder (OUT_DIR is `<target>/<profile>/build/<pkg>/out`; cargo
+/// writes no tag into a `target/` that existed before it, as one does when `scripts/setup.sh`
+/// made `target/pyenv` first).
 fn target_dir() -> Result<PathBuf, String> {
     if let Some(t) = std::env::var_os("CARGO_TARGET_DIR") {
         return Ok(PathBuf::from(t));
     }
     let out = PathBuf::from(std::env::var("OUT_DIR").map_err(|_| "OUT_DIR is not set")?);
+    if let Some(t) = out.ancestors().find(|a| a.join("CACHEDIR.TAG").is_file()) {
+        return Ok(t.to_path_buf());
+    }
     out.ancestors()
-        .find(|a| a.join("CACHEDIR.TAG").is_file())
+        .find(|a| a.file_name().is_some_and(|n| n == "build"))
+        .and_then(|build| build.parent()?.parent())
         .map(Path::to_path_buf)
         .ok_or_else(|| format!("no target directory above `{}`", out.display()))
 }

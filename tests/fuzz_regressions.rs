@@ -39,10 +39,11 @@ fn fixtures() -> Vec<Vec<u8>> {
 #[test]
 fn fuzz_regressions_stay_fixed() {
     use spinal_compiler::fuzzing as f;
-    let targets: [(&str, Body); 5] = [
+    let targets: [(&str, Body); 6] = [
         ("parse", f::parse),
         ("front_end", f::front_end),
         ("jit_vs_interp", f::jit_vs_interp),
+        ("instantiate", f::instantiate),
         ("udp_frame", f::udp_frame),
         ("manifest", spinal_cli::fuzzing::manifest),
     ];
@@ -61,6 +62,7 @@ fn fuzz_bodies_accept_the_fixtures() {
         spinal_compiler::fuzzing::parse(&data);
         spinal_compiler::fuzzing::front_end(&data);
         spinal_compiler::fuzzing::jit_vs_interp(&data);
+        spinal_compiler::fuzzing::instantiate(&data);
     }
     for seed in std::fs::read_dir(root().join("fuzz/seeds/udp_frame"))
         .unwrap()

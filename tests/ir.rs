@@ -199,7 +199,10 @@ fn long_node_arrays_are_stored_strided() {
         let i = s.index() as u32 - a.state_first;
         let (q, j) = (i / a.states_per, i % a.states_per);
         assert_eq!(layout.state_slot[s], 1 + a.state_first + j * a.n + q);
-        assert_eq!(layout.slot_names[layout.state_slot[s] as usize], st.path);
+        assert_eq!(
+            layout.slot_names.name(layout.state_slot[s] as usize),
+            st.path
+        );
     }
     assert_eq!(verify_layout(ir, &layout), Ok(()));
     let quad = crate::support::compile("circuits/bench/quad4.circuit");

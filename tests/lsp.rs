@@ -258,3 +258,86 @@ fn the_binary_serves_over_stdio() {
     assert_eq!(diags[1]["params"]["diagnostics"], json!([]));
     assert!(replies.iter().any(|m| m["id"] == 2), "no reply to shutdown");
 }
+
+/// Code review 2, R5: garbage between valid requests is answered with JSON-RPC errors and the
+/// server goes on; a huge `Content-Length` is refused without allocating it; an open document
+/// importing `/dev/stdin` does not swallow the server's own input (R4); `exit` without
+/// `shutdown` ends with code 1; a second `initialize` is refused.
+#[test]
+fn the_server_survives_malformed_frames_and_hostile_documents() {
+    let dir = crate::support::scratch_dir("lsp-garbage");
+    let uri = format!("file://{}", dir.join("a.circuit").display());
+    let text = "import \"/dev/stdin\"\ncircuit A { output o = 1 }\n";
+    let init =
+        json!({"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}});
+    let symbols = |id: i64| json!({"jsonrpc": "2.0", "id": id, "method": "textDocument/documentSymbol", "params": {"textDocument": {"uri": uri}}});
+    let mut input = frame(&init);
+    input.push_str("Content-Length: 5\r\n\r\n{bad}");
+    input.push_str(&frame(&symbols(2)));
+    input.push_str("Content-Length: 12\r\n\r\n[1, 2, 3]   ");
+    input.push_str("Content-Type: x\r\n\r\n");
+    input.push_str(&frame(&json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": text}}})));
+    input.push_str(&frame(&symbols(3)));
+    input.push_str(&frame(
+        &json!({"jsonrpc": "2.0", "id": 4, "method": "initialize", "params": {"capabilities": {}}}),
+    ));
+    input.push_str(&frame(&json!({"jsonrpc": "2.0", "method": "exit"})));
+    let mut out = Vec::new();
+    let ended = spinal_cli::lsp::serve(
+        &mut std::io::Cursor::new(input.into_bytes()),
+        &mut out,
+        None,
+    )
+    .expect("the streams are fine");
+    assert_eq!(ended, spinal_cli::lsp::Ended::ExitWithoutShutdown);
+    let replies = unframe(&out);
+    let errors: Vec<i64> = replies
+        .iter()
+        .filter(|m| m["id"].is_null() && m.get("error").is_some())
+        .map(|m| m["error"]["code"].as_i64().unwrap())
+        .collect();
+    assert_eq!(errors, [-32700, -32600, -32600], "{replies:#?}");
+    let by_id = |id: i64| {
+        replies
+            .iter()
+            .find(|m| m["id"] == id)
+            .unwrap_or_else(|| panic!("no reply {id}: {replies:#?}"))
+    };
+    assert!(by_id(1)["result"]["capabilities"].is_object());
+    assert!(by_id(2).get("result").is_some());
+    assert_eq!(by_id(3)["result"][0]["name"], "A", "{:?}", by_id(3));
+    assert_eq!(by_id(4)["error"]["code"], -32600);
+    let diags = replies
+        .iter()
+        .find(|m| m["method"] == "textDocument/publishDiagnostics")
+        .expect("diagnostics for the opened document");
+    let msg = diags["params"]["diagnostics"][0]["message"]
+        .as_str()
+        .unwrap();
+    assert!(
+        msg.contains("cannot import `/dev/stdin`") && msg.contains("only regular files are read"),
+        "{msg}"
+    );
+
+    // A length of 93 GiB: refused (the body is skipped, never allocated) and answered.
+    let mut input = frame(&init);
+    input.push_str("Content-Length: 99999999999\r\n\r\n{}");
+    let mut out = Vec::new();
+    let ended = spinal_cli::lsp::serve(
+        &mut std::io::Cursor::new(input.into_bytes()),
+        &mut out,
+        None,
+    )
+    .unwrap();
+    assert_eq!(ended, spinal_cli::lsp::Ended::Clean);
+    let replies = unframe(&out);
+    let last = replies.last().unwrap();
+    assert_eq!(last["error"]["code"], -32600);
+    assert!(
+        last["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("longer than the 64 MiB limit"),
+        "{last}"
+    );
+}

@@ -15,6 +15,7 @@ mod format;
 mod fuzz_regressions;
 mod ir;
 mod jit;
+mod limits;
 mod loops;
 mod lsp;
 mod parse;

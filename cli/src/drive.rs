@@ -284,15 +284,15 @@ pub fn backend(m: &Manifest, schema: u64) -> Result<Box<dyn Hardware>, String> {
     }
 }
 
-/// Runs `circuit` on `hw`; records every tick to `record` (flushed at the end, also after a
-/// fault). A Ctrl-C (SIGINT) during this call ends the run at the next tick with the safe frame;
+/// Runs `circuit` on `hw`; records every tick to `record` (flushed about once a second and at
+/// the end, also after a fault; a write error is kept in it, never stops the run). A Ctrl-C (SIGINT) during this call ends the run at the next tick with the safe frame;
 /// the report then says `stopped by signal`. A Ctrl-C before or after it has no effect on it.
 pub fn drive(
     circuit: &mut dyn Circuit,
     hw: &mut dyn Hardware,
     entries: &[BindEntry],
     cfg: RunConfig,
-    record: Option<&mut dyn Write>,
+    record: Option<&mut crate::record::Record<'_>>,
     status: &mut dyn Write,
 ) -> Result<Report, StartError> {
     drive_with(circuit, hw, entries, cfg, record, status, None)
@@ -304,7 +304,7 @@ pub fn drive_with(
     hw: &mut dyn Hardware,
     entries: &[BindEntry],
     cfg: RunConfig,
-    mut record: Option<&mut dyn Write>,
+    mut record: Option<&mut crate::record::Record<'_>>,
     status: &mut dyn Write,
     mut on_tick: Option<&mut dyn FnMut(u64)>,
 ) -> Result<Report, StartError> {
@@ -323,7 +323,7 @@ pub fn drive_with(
             header.push(',');
             header.push_str(n);
         }
-        let _ = writeln!(w, "{header}");
+        w.line(&header);
     }
     let status_every = (rate as u64).max(1);
     let mut line = String::new();
@@ -349,7 +349,7 @@ pub fn drive_with(
                     }
                     None => line.extend(std::iter::repeat_n(',', n_out)),
                 }
-                let _ = writeln!(w, "{line}");
+                w.line(&line);
             }
             if tick % status_every == status_every - 1 {
                 let _ = write!(status, "\rtick {} t {:.2} s", tick + 1, t);
@@ -359,9 +359,6 @@ pub fn drive_with(
     );
     if report.stopped.is_some() {
         report.stopped = Some("signal");
-    }
-    if let Some(w) = record.as_mut() {
-        let _ = w.flush();
     }
     let _ = writeln!(status);
     Ok(report)

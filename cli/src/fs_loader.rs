@@ -50,6 +50,61 @@ impl FsLoader {
     }
 }
 
+/// Reads `path` if it is a regular file of at most `max` bytes. A directory, device, FIFO or
+/// socket is refused before it is opened (so `/dev/stdin` never swallows a stream and
+/// `/dev/zero` is never read without end), and a file that grows past `max` while it is read is
+/// refused with `ErrorKind::FileTooLarge` after reading at most `max + 1` bytes.
+pub fn read_regular_file(path: &Path, max: usize) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, Read};
+    let kind_of = |m: &std::fs::Metadata| -> Option<&'static str> {
+        use std::os::unix::fs::FileTypeExt;
+        let t = m.file_type();
+        if t.is_file() {
+            None
+        } else if t.is_dir() {
+            Some("a directory")
+        } else if t.is_fifo() {
+            Some("a FIFO (named pipe)")
+        } else if t.is_socket() {
+            Some("a socket")
+        } else if t.is_char_device() || t.is_block_device() {
+            Some("a device")
+        } else {
+            Some("not a regular file")
+        }
+    };
+    let not_regular = |what: &str| {
+        Error::new(
+            ErrorKind::InvalidInput,
+            format!("is {what}; only regular files are read"),
+        )
+    };
+    let too_large = || {
+        Error::new(
+            ErrorKind::FileTooLarge,
+            format!("larger than {} MiB", max >> 20),
+        )
+    };
+    let meta = std::fs::metadata(path)?;
+    if let Some(what) = kind_of(&meta) {
+        return Err(not_regular(what));
+    }
+    if meta.len() > max as u64 {
+        return Err(too_large());
+    }
+    let file = std::fs::File::open(path)?;
+    // The path may have been replaced between the two looks; the open file is what is read.
+    if let Some(what) = kind_of(&file.metadata()?) {
+        return Err(not_regular(what));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(max as u64 + 1).read_to_end(&mut bytes)?;
+    if bytes.len() > max {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
 impl Loader for FsLoader {
     fn load(&mut self, path: &Path) -> std::io::Result<Vec<u8>> {
         if std_lib::under_std(path).is_some() {
@@ -65,12 +120,7 @@ impl Loader for FsLoader {
                 )
             });
         }
-        let full = self.full(path);
-        let meta = std::fs::metadata(&full)?;
-        if meta.is_dir() {
-            return Err(std::io::Error::other("is a directory"));
-        }
-        std::fs::read(full)
+        read_regular_file(&self.full(path), spinal_compiler::sources::MAX_FILE_BYTES)
     }
 
     fn resolve_import(&mut self, from: &Path, target: &str) -> PathBuf {

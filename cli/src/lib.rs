@@ -12,6 +12,7 @@ mod fs_loader;
 pub mod fuzzing;
 pub mod lsp;
 pub mod plot;
+pub mod record;
 pub mod reload;
 pub mod robot_file;
 pub mod sim;
@@ -74,7 +75,8 @@ pub fn run_with(
         Command::Lsp => {
             let stdin = std::io::stdin();
             match lsp::serve(&mut stdin.lock(), stdout, None) {
-                Ok(()) => 0,
+                Ok(lsp::Ended::Clean) => 0,
+                Ok(lsp::Ended::ExitWithoutShutdown) => 1,
                 Err(e) => {
                     let _ = writeln!(stderr, "error: spinal lsp: {e}");
                     1
@@ -155,6 +157,20 @@ pub(crate) fn param_index(name: &str, v: f64, names: &[String]) -> Result<usize,
     }
 }
 
+/// Sets `sets` (parameter index, value) on `circuit`, compiled from `ir`, then checks that every
+/// sub-stepped node keeps its compiled step count ([`spinal_compiler::params::check_rates`]);
+/// `Err` is a usage error naming the node and the rule.
+pub fn apply_sets(
+    circuit: &mut dyn spinal_runtime::Circuit,
+    sets: &[(usize, f64)],
+    ir: &spinal_compiler::ir::FlatCircuit,
+) -> Result<(), String> {
+    for &(i, v) in sets {
+        circuit.set_param(i, v);
+    }
+    spinal_compiler::params::check_rates(ir, circuit.param_values())
+}
+
 /// `--set NAME=VALUE` flags against the parameter names (index 0 is `dt`).
 pub(crate) fn param_sets(sets: &[String], names: &[String]) -> Result<Vec<(usize, f64)>, String> {
     let mut out = Vec::new();
@@ -204,6 +220,34 @@ pub(crate) fn record_file(
         Err(e) => {
             let _ = writeln!(stderr, "error: cannot create `{}`: {e}", p.display());
             Err(())
+        }
+    }
+}
+
+/// Closes a `--record` file after a run ([`record::close_file`]); `Ok` when there was none.
+pub(crate) fn record_closed(
+    finished: Option<Result<u64, String>>,
+    file: Option<&std::io::BufWriter<std::fs::File>>,
+    path: Option<&Path>,
+) -> Result<(), String> {
+    match (finished, file, path) {
+        (Some(r), Some(f), Some(p)) => record::close_file(r, f, p),
+        _ => Ok(()),
+    }
+}
+
+/// The exit code of a run whose record ended as `recorded`: the run's own `code`, or 1 with the
+/// record's error on stderr when the run itself succeeded but its record is incomplete.
+pub(crate) fn record_outcome(
+    recorded: Result<(), String>,
+    code: i32,
+    stderr: &mut dyn Write,
+) -> i32 {
+    match recorded {
+        Ok(()) => code,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            if code == 0 { 1 } else { code }
         }
     }
 }

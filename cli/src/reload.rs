@@ -7,6 +7,7 @@
 //! circuit running and says why.
 
 use std::cell::RefCell;
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::SystemTime;
@@ -71,7 +72,7 @@ impl Circuit for Reloadable {
     fn check_finite(&self) -> Result<(), StepError> {
         self.current.check_finite()
     }
-    fn state_names(&self) -> &[String] {
+    fn state_names(&self) -> &spinal_runtime::SlotNames {
         self.current.state_names()
     }
     fn state_values(&self) -> &[f64] {
@@ -130,7 +131,11 @@ impl Watcher {
         let shared = Rc::new(RefCell::new(Shared::default()));
         let w = Watcher {
             modified: mtime(&path),
-            names: circuit.state_names().to_vec(),
+            names: circuit
+                .state_names()
+                .iter()
+                .map(|n| n.into_owned())
+                .collect(),
             params: params_of(circuit.as_ref()),
             inputs: circuit.inputs().to_vec(),
             outputs: circuit.outputs().to_vec(),
@@ -200,15 +205,21 @@ impl Watcher {
             }
         }
         new.reset();
-        let new_names = new.state_names().to_vec();
+        let new_names: Vec<String> = new.state_names().iter().map(|n| n.into_owned()).collect();
+        let old_at: HashMap<&str, usize> = self
+            .names
+            .iter()
+            .enumerate()
+            .map(|(o, name)| (name.as_str(), o))
+            .collect();
         let map: Vec<(usize, usize)> = new_names
             .iter()
             .enumerate()
-            .filter_map(|(n, name)| self.names.iter().position(|o| o == name).map(|o| (n, o)))
+            .filter_map(|(n, name)| old_at.get(name.as_str()).map(|&o| (n, o)))
             .collect();
         let kept = map.len();
-        let fresh = new_names.iter().filter(|n| !self.names.contains(n)).count();
-        let gone = self.names.iter().filter(|o| !new_names.contains(o)).count();
+        let fresh = new_names.len() - kept;
+        let gone = self.names.len() - kept;
         let new_params = params_of(new.as_ref());
         let mut changed = Vec::new();
         for (name, v) in &new_params {
@@ -268,6 +279,23 @@ pub struct Session {
 }
 
 impl Session {
+    /// Prints what the session did to `out`, one `reload` line each: every reload, then the
+    /// scripted swaps a run of `ticks` ticks (if it started) ended before. The tail that
+    /// `spinal drive` and `spinal sim` share.
+    pub fn print_log(session: Option<&Session>, ticks: Option<u64>, out: &mut dyn std::io::Write) {
+        let Some(s) = session else {
+            return;
+        };
+        for m in &s.log {
+            let _ = writeln!(out, "reload       {}", m.lines().next().unwrap_or(""));
+        }
+        if let Some(ticks) = ticks {
+            for m in s.not_reached(ticks) {
+                let _ = writeln!(out, "reload       {m}");
+            }
+        }
+    }
+
     /// Scripted swaps the run ended before, as messages.
     pub fn not_reached(&self, ticks: u64) -> Vec<String> {
         self.swaps

@@ -178,7 +178,7 @@ pub struct SimRun<'a> {
 pub fn simulate(
     circuit: &mut dyn Circuit,
     run: SimRun<'_>,
-    mut record: Option<&mut dyn Write>,
+    mut record: Option<&mut crate::record::Record<'_>>,
     status: &mut dyn Write,
 ) -> Result<SimReport, String> {
     let r = run.robot;
@@ -260,7 +260,7 @@ pub fn simulate(
             header.push(',');
             header.push_str(n);
         }
-        let _ = writeln!(w, "{header}");
+        w.line(&header);
     }
     let mut gait = GaitRecorder::new(&r.feet, r.fall_height, r.contact_debounce_s);
     gait.push(&probe.get());
@@ -301,7 +301,7 @@ pub fn simulate(
                     }),
                     None => line.extend(std::iter::repeat_n(',', n_out)),
                 }
-                let _ = writeln!(w, "{line}");
+                w.line(&line);
             }
             if tick % every == every - 1 {
                 let _ = write!(status, "\rsim t {:.1} / {:.1} s", body.t, run.duration_s);
@@ -311,9 +311,6 @@ pub fn simulate(
     );
     let wall = start.elapsed().as_secs_f64();
     let _ = writeln!(status);
-    if let Some(w) = record.as_mut() {
-        let _ = w.flush();
-    }
     Ok(SimReport {
         robot: run.robot_name,
         terrain: run.terrain,

@@ -181,7 +181,7 @@ fn compile(
                     let (d, off) = (id >> 32, id & ((1 << 32) - 1));
                     blayout.delay_head[DelayId::new(k * n_d + d)] as usize + off
                 };
-                (b, single_layout.slot_names[slot].clone())
+                (b, single_layout.slot_names.name(slot))
             })
             .collect();
         slots.push(v);

@@ -67,7 +67,7 @@ pub fn compare(
         }
         for (k, (a, b)) in interp.state().iter().zip(jit.state()).enumerate() {
             if !same_value(*a, *b) {
-                let what = format!("state slot {k} ({})", layout.slot_names[k]);
+                let what = format!("state slot {k} ({})", layout.slot_names.name(k));
                 return Err(difference(step, &what, *a, *b));
             }
             non_finite |= !a.is_finite();

@@ -54,6 +54,40 @@ pub fn front_end(data: &[u8]) {
     }
 }
 
+/// Front end, layout and an instance on each backend, stepped three times: whatever a file asks
+/// for, lowering either refuses it or its state buffer fits [`crate::layout::MAX_SLOTS`] (so no
+/// file makes generated code address past an `i32` displacement, or allocates without bound),
+/// and nothing panics. Seeded with code review 2's ten-line file that asked for 42 GB.
+pub fn instantiate(data: &[u8]) {
+    use crate::instance::{Backend, instantiate};
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(c) = pipeline::compile_str(FILE, text, &Options::default()) else {
+        return;
+    };
+    let slots = crate::layout::state_slot_count(c.checked.ir());
+    assert!(
+        slots <= crate::layout::MAX_SLOTS as u64,
+        "lowering accepted {slots} state slots"
+    );
+    if c.checked.ir().exprs.len() > MAX_DIFF_EXPRS {
+        return;
+    }
+    for backend in [Backend::Interp, Backend::Jit(JitOptions::default())] {
+        let mut k = match instantiate(&c.sources, &c.checked, &[], backend) {
+            Ok(k) => k,
+            Err(e) => panic!("{backend:?} cannot instantiate an accepted circuit: {e}"),
+        };
+        let inputs: Vec<f64> = k.inputs().iter().map(|p| p.default).collect();
+        let mut outputs = vec![0.0; k.outputs().len()];
+        for _ in 0..3 {
+            k.step(&inputs, &mut outputs);
+        }
+        assert_eq!(k.state_values().len(), k.state_names().len());
+    }
+}
+
 /// Most IR expressions a JIT-vs-interpreter case may have (keeps each execution short).
 pub const MAX_DIFF_EXPRS: usize = 20_000;
 

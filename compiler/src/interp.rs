@@ -660,7 +660,7 @@ impl CircuitTrait for Interp {
             }
         }
     }
-    fn state_names(&self) -> &[String] {
+    fn state_names(&self) -> &spinal_runtime::SlotNames {
         &self.prog.layout.slot_names
     }
     fn state_values(&self) -> &[f64] {
@@ -675,7 +675,7 @@ impl CircuitTrait for Interp {
         match self.state.iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => Err(StepError {
-                variable: self.prog.layout.slot_names[i].clone(),
+                variable: self.prog.layout.slot_names.name(i),
                 value: self.state[i],
             }),
         }

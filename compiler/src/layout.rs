@@ -11,12 +11,40 @@
 //!   followed by `len` buffer slots.
 
 use cranelift_entity::{EntityRef, SecondaryMap};
-use spinal_runtime::{PortInfo, PortKind};
+use spinal_runtime::{PortInfo, PortKind, SlotNames};
 
 use crate::check::Checked;
 use crate::ir::{DelayId, FlatCircuit, InputId, NodeArray, ParamId, StateId, Ty, ValueId};
 
 pub const TICK_SLOT: usize = 0;
+
+/// Most slots one buffer of a circuit may have: the state buffer (the tick, every state, every
+/// delay line's head and cells, the JIT's loop scratch) and the parameter buffer (parameters,
+/// then hoisted values). 2^24 slots are 128 MiB; generated code addresses a slot with a 32-bit
+/// displacement `8 * slot`, which this keeps far from overflow. Lowering refuses a circuit over
+/// it (`E0313`, [`state_slot_count`]) before anything is allocated, and code generation refuses
+/// a layout over it again, in every build.
+pub const MAX_SLOTS: usize = 1 << 24;
+
+/// The state slots a circuit's layout needs: the tick, one per state, and per delay line a head
+/// and its cells. Computed from the IR alone, without building the layout.
+pub fn state_slot_count(ir: &FlatCircuit) -> u64 {
+    1 + ir.states.len() as u64
+        + ir.delays
+            .values()
+            .map(|d| 1 + u64::from(d.len))
+            .sum::<u64>()
+}
+
+/// The byte displacement of slot `slot` in a buffer of `f64`s, for generated code. Every layout
+/// code is generated for has at most [`MAX_SLOTS`] slots per buffer (checked before code
+/// generation in every build), so this never fails for one; it panics rather than wrap.
+pub fn byte_offset(slot: impl Into<u64>) -> i32 {
+    let slot: u64 = slot.into();
+    slot.checked_mul(8)
+        .and_then(|b| i32::try_from(b).ok())
+        .unwrap_or_else(|| panic!("slot {slot} lies beyond the {MAX_SLOTS}-slot buffer limit"))
+}
 
 /// Node arrays shorter than this keep `StateId` order and are never compiled as loops (short,
 /// latency-bound steps are faster unrolled).
@@ -69,8 +97,8 @@ pub struct Layout {
     pub state_slot: SecondaryMap<StateId, u32>,
     /// Slot of each delay line's head; its buffer follows.
     pub delay_head: SecondaryMap<DelayId, u32>,
-    /// Name of every state slot (for non-finite reports).
-    pub slot_names: Vec<String>,
+    /// Name of every state slot (for non-finite reports and hot reload), built on demand.
+    pub slot_names: SlotNames,
     pub inputs: Vec<PortInfo>,
     /// Output ports, then probes.
     pub outputs: Vec<PortInfo>,
@@ -118,13 +146,10 @@ impl Layout {
             state_slot[s] = slot;
             slot_names[slot as usize] = st.path.clone();
         }
+        let mut slot_names = SlotNames::new(slot_names);
         let mut delay_head = SecondaryMap::new();
         for (d, dl) in ir.delays.iter() {
-            delay_head[d] = slot_names.len() as u32;
-            slot_names.push(format!("{}<head>", dl.path));
-            for k in 0..dl.len {
-                slot_names.push(format!("{}<buf{k}>", dl.path));
-            }
+            delay_head[d] = slot_names.push_line(dl.path.clone(), dl.len) as u32;
         }
         let inputs = ir
             .inputs

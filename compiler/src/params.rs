@@ -61,3 +61,40 @@ pub fn compute(checked: &Checked, pinned: &[Option<f64>], out: &mut [f64], scrat
         };
     }
 }
+
+/// Whether parameter values `params` (every parameter, derived ones computed) keep each
+/// sub-stepped block's step count: a block with its own step runs `k = dt / node.dt` inner steps
+/// per step, with `k` fixed when the circuit compiles (docs/language.md, "Per-node rates and
+/// integrators"), so a run-time `dt` or `node.dt` must keep that exact ratio. `Err` names the
+/// block, both steps and the rule; every place a user changes parameters of an instance checks
+/// this (`--dt`, `--set`, robot files, sweeps, Python, the FMU) so a node never runs at another
+/// speed silently.
+pub fn check_rates(ir: &FlatCircuit, params: &[f64]) -> Result<(), String> {
+    let root = params.first().copied().unwrap_or(f64::NAN);
+    for r in &ir.rates {
+        if r.dt.index() == 0 {
+            continue; // only the integrator differs: k = 1 whatever `dt` is
+        }
+        let node = params.get(r.dt.index()).copied().unwrap_or(f64::NAN);
+        let k = crate::lower::substeps_of(root, node);
+        if k != Ok(r.substeps) {
+            let now = match k {
+                Ok(k) => format!("{k} inner steps"),
+                Err(q) => format!("{q} inner steps, not a whole number"),
+            };
+            return Err(format!(
+                "`dt` = {root} s and `{}.dt` = {node} s would give node `{}` {now} per step, but it was compiled for {} \
+                 (a sub-stepped node's step count k = dt / node dt is fixed when the circuit compiles); \
+                 keep dt / {}.dt = {} (e.g. `{}.dt` = {}), or change the steps in the source",
+                r.path,
+                r.path,
+                r.substeps,
+                r.path,
+                r.substeps,
+                r.path,
+                root / f64::from(r.substeps),
+            ));
+        }
+    }
+    Ok(())
+}

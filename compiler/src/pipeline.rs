@@ -64,7 +64,27 @@ pub fn parse_all(
         let bytes = match loader.load(&path) {
             Ok(b) => b,
             Err(e) => {
+                let too_large = e.kind() == std::io::ErrorKind::FileTooLarge;
+                let not_regular = e.kind() == std::io::ErrorKind::InvalidInput;
                 let d = match from {
+                    Some((_, span)) if not_regular => Diagnostic::error(
+                        Code::MissingImport,
+                        format!("cannot import `{}`: {e}", path.display()),
+                        span,
+                    )
+                    .with_label_text("imported here")
+                    .with_hint("an import names a `.circuit` file"),
+                    Some((_, span)) if too_large => Diagnostic::error(
+                        Code::TooLarge,
+                        format!("cannot import `{}`: {e}", path.display()),
+                        span,
+                    )
+                    .with_label_text("imported here"),
+                    None if too_large => Diagnostic::error(
+                        Code::TooLarge,
+                        format!("cannot read `{}`: {e}", path.display()),
+                        Span::default(),
+                    ),
                     Some((_, span)) => {
                         let mut with_ext = path.clone().into_os_string();
                         with_ext.push(".circuit");

@@ -47,6 +47,11 @@ impl SourceMap {
 }
 
 /// Finds and reads files for imports and `load(...)` parameter files.
+/// Largest file a loader reads, source or `load("…")` data: the parser's own limit
+/// ([`spinal_grammar::MAX_SOURCE_BYTES`], 4 MiB). A loader reports a larger file as an error
+/// of kind `std::io::ErrorKind::FileTooLarge` (`E0103`) without reading it whole.
+pub const MAX_FILE_BYTES: usize = spinal_grammar::MAX_SOURCE_BYTES;
+
 pub trait Loader {
     fn load(&mut self, path: &Path) -> std::io::Result<Vec<u8>>;
     /// Where `import "target"` written in the file at `from` points. The default takes the path

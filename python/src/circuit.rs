@@ -96,8 +96,11 @@ impl Circuit {
         })
     }
 
+    /// Pins every parameter of `set`, or none: values are checked first, and a set that would
+    /// change a sub-stepped node's step count (`params::check_rates`) is undone and refused.
     fn set_params(&mut self, set: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
         let Some(set) = set else { return Ok(()) };
+        let mut sets = Vec::new();
         for (k, v) in set.iter() {
             let name: String = k.extract()?;
             let value: f64 = v.extract()?;
@@ -108,7 +111,18 @@ impl Circuit {
                     if i == 0 { " and positive" } else { "" }
                 )));
             }
-            self.inner.set_param(i, value);
+            sets.push((i, value));
+        }
+        let before: Vec<(usize, f64)> = sets
+            .iter()
+            .map(|&(i, _)| (i, self.inner.param_values()[i]))
+            .collect();
+        let ir = self.compiled.checked.ir();
+        if let Err(e) = spinal_cli::apply_sets(self.inner.as_mut(), &sets, ir) {
+            for &(i, v) in &before {
+                self.inner.set_param(i, v);
+            }
+            return Err(PyValueError::new_err(e));
         }
         Ok(())
     }
@@ -262,7 +276,7 @@ impl Circuit {
         self.inner
             .state_names()
             .iter()
-            .cloned()
+            .map(|n| n.into_owned())
             .zip(self.inner.state_values().iter().copied())
             .collect()
     }

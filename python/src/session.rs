@@ -60,9 +60,7 @@ fn instance(
 ) -> Result<Box<dyn Circuit>, String> {
     let mut c = instantiate(&compiled.sources, &compiled.checked, &[], backend)
         .map_err(|e| e.to_string())?;
-    for &(i, v) in sets {
-        c.set_param(i, v);
-    }
+    spinal_cli::apply_sets(c.as_mut(), sets, compiled.checked.ir())?;
     c.reset();
     Ok(c)
 }
@@ -199,7 +197,7 @@ impl Circuit for Steered {
     fn check_finite(&self) -> Result<(), StepError> {
         self.inner.check_finite()
     }
-    fn state_names(&self) -> &[String] {
+    fn state_names(&self) -> &spinal_runtime::SlotNames {
         self.inner.state_names()
     }
     fn state_values(&self) -> &[f64] {

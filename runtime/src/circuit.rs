@@ -49,8 +49,8 @@ pub trait Circuit {
     /// Names of the state slots (states by path, delay lines' heads and buffers), in the order
     /// of [`Circuit::state_values`]; used to carry state into a recompiled instance (hot
     /// reload). Default: none.
-    fn state_names(&self) -> &[String] {
-        &[]
+    fn state_names(&self) -> &crate::SlotNames {
+        crate::SlotNames::none()
     }
     fn state_values(&self) -> &[f64] {
         &[]

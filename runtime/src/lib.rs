@@ -14,8 +14,10 @@ pub mod port;
 pub mod replay;
 pub mod report;
 pub mod run;
+pub mod slot_names;
 pub mod suggest;
 pub mod udp;
 
 pub use circuit::{Circuit, PortInfo, PortKind, StepError};
 pub use port::{CommandMode, PortMeta, SafePolicy, schema_hash};
+pub use slot_names::SlotNames;

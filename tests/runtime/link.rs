@@ -186,15 +186,17 @@ fn the_record_shows_what_was_received_and_sent_on_the_fault_tick() {
     hw.faults.nan_after = Some(4);
     let mut record = Vec::new();
     let mut status = Vec::new();
+    let mut rec = spinal_cli::record::Record::new(&mut record);
     let report = spinal_cli::drive::drive(
         c.as_mut(),
         &mut hw,
         &entries(),
         lockstep(100),
-        Some(&mut record),
+        Some(&mut rec),
         &mut status,
     )
     .expect("drive");
+    rec.finish().expect("a record in memory cannot fail");
     assert!(
         matches!(report.fault, Some(Fault::NonFiniteInput { tick: 4, .. })),
         "{report}"

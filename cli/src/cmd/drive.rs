@@ -79,7 +79,7 @@ pub fn drive_cmd(
         return 1;
     };
     let entries = crate::drive::entries(&manifest);
-    let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
+    let mut record = file.as_mut().map(|f| crate::record::Record::new(f));
     let running: &mut dyn spinal_runtime::Circuit = match (reloadable.as_mut(), plain.as_mut()) {
         (Some(r), _) => r,
         (None, Some(c)) => c.as_mut(),
@@ -91,25 +91,29 @@ pub fn drive_cmd(
         }
     };
     let on_tick: Option<&mut dyn FnMut(u64)> = if reloading { Some(&mut hook) } else { None };
-    let result =
-        crate::drive::drive_with(running, hw.as_mut(), &entries, cfg, rec, stderr, on_tick);
-    for m in session.iter().flat_map(|s| &s.log) {
-        let _ = writeln!(stdout, "reload       {}", m.lines().next().unwrap_or(""));
-    }
-    if let (Some(s), Ok(r)) = (session.as_ref(), result.as_ref()) {
-        for m in s.not_reached(r.ticks) {
-            let _ = writeln!(stdout, "reload       {m}");
-        }
-    }
+    let result = crate::drive::drive_with(
+        running,
+        hw.as_mut(),
+        &entries,
+        cfg,
+        record.as_mut(),
+        stderr,
+        on_tick,
+    );
+    let ticks = result.as_ref().ok().map(|r| r.ticks);
+    crate::reload::Session::print_log(session.as_ref(), ticks, stdout);
+    let finished = record.map(crate::record::Record::finish);
+    let recorded = crate::record_closed(finished, file.as_ref(), a.record.as_deref());
     match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");
-            match (&report.fault, report.stopped) {
+            let code = match (&report.fault, report.stopped) {
                 (Some(_), _) => 1,
                 // Like a shell: 128 + SIGINT.
                 (None, Some(_)) => 130,
                 (None, None) => 0,
-            }
+            };
+            crate::record_outcome(recorded, code, stderr)
         }
         Err(spinal_runtime::run::StartError::Binding(errors)) => {
             let _ = writeln!(

@@ -112,7 +112,10 @@ fn read_source(a: &PlotArgs, loader: &mut dyn Loader, stderr: &mut dyn Write) ->
         }
     };
     let mut c = instantiate_or_report(&compiled, Backend::Jit(Default::default()), stderr)?;
-    sets.into_iter().for_each(|(i, v)| c.set_param(i, v));
+    if let Err(e) = crate::apply_sets(c.as_mut(), &sets, compiled.checked.ir()) {
+        let _ = writeln!(stderr, "error: {e}");
+        return None;
+    }
     c.reset();
     let plan = InputPlan::defaults(c.as_ref());
     let mut csv = Vec::new();

@@ -117,8 +117,8 @@ pub fn run_cmd(
             return 1;
         }
     };
-    for (i, v) in sets {
-        circuit.set_param(i, v);
+    if let Err(e) = crate::apply_sets(circuit.as_mut(), &sets, checked.ir()) {
+        return usage(stderr, &e);
     }
     circuit.reset();
     let mut plan = InputPlan::defaults(circuit.as_ref());

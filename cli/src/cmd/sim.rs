@@ -98,7 +98,9 @@ pub fn sim_cmd(
         Err(e) => return usage(stderr, &e),
     };
     let named_sets: Vec<(String, f64)> = sets.iter().map(|&(i, v)| (names[i].clone(), v)).collect();
-    sets.into_iter().for_each(|(i, v)| circuit.set_param(i, v));
+    if let Err(e) = crate::apply_sets(circuit.as_mut(), &sets, compiled.checked.ir()) {
+        return usage(stderr, &e);
+    }
     circuit.reset();
     // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
     let reloading = a.watch || !swaps.is_empty();
@@ -131,7 +133,7 @@ pub fn sim_cmd(
         stop: None,
         ctrl_c: true,
     };
-    let rec: Option<&mut dyn Write> = file.as_mut().map(|f| f as &mut dyn Write);
+    let mut record = file.as_mut().map(|f| crate::record::Record::new(f));
     // The progress line rewrites itself with `\r`: only on a terminal.
     let mut quiet = std::io::sink();
     let status: &mut dyn Write = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -144,26 +146,23 @@ pub fn sim_cmd(
         (None, Some(c)) => c.as_mut(),
         (None, None) => unreachable!("one of the two is set"),
     };
-    let result = crate::sim::simulate(running, run, rec, status);
-    for m in session.iter().flat_map(|s| &s.log) {
-        let _ = writeln!(stdout, "reload       {}", m.lines().next().unwrap_or(""));
-    }
-    if let (Some(s), Ok(r)) = (session.as_ref(), result.as_ref()) {
-        for m in s.not_reached(r.ticks) {
-            let _ = writeln!(stdout, "reload       {m}");
-        }
-    }
+    let result = crate::sim::simulate(running, run, record.as_mut(), status);
+    let ticks = result.as_ref().ok().map(|r| r.ticks);
+    crate::reload::Session::print_log(session.as_ref(), ticks, stdout);
+    let finished = record.map(crate::record::Record::finish);
+    let recorded = crate::record_closed(finished, file.as_ref(), a.record.as_deref());
     match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");
             if a.json {
                 let _ = writeln!(stdout, "{}", report.json());
             }
-            match (&report.fault, report.stopped) {
+            let code = match (&report.fault, report.stopped) {
                 (Some(_), _) => 1,
                 (None, true) => 130,
                 (None, false) => 0,
-            }
+            };
+            crate::record_outcome(recorded, code, stderr)
         }
         Err(e) => {
             let _ = writeln!(stderr, "error: {}: {e}", a.robot.display());

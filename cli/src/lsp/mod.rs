@@ -21,6 +21,7 @@ use spinal_grammar::ast::{self, StmtKind};
 
 use crate::FsLoader;
 
+mod frame;
 mod text;
 use text::{offset_of, path_to_uri, range, uri_to_path, word_at, word_occurrences};
 
@@ -554,36 +555,54 @@ fn respond(out: &mut dyn Write, req: &Request, result: Value) -> std::io::Result
     )
 }
 
+/// How a session ended: the exit code `spinal lsp` returns (the LSP asks for 1 when `exit`
+/// comes without a `shutdown` first).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ended {
+    /// `exit` after `shutdown`, or the end of the input.
+    Clean,
+    /// `exit` without `shutdown`.
+    ExitWithoutShutdown,
+}
+
 /// Serves until `exit` (or the end of the input). `std_root`: resolve files relative to this
-/// folder (tests); `None`: the file system as the CLI sees it.
+/// folder (tests); `None`: the file system as the CLI sees it. No input ends the session early:
+/// a malformed frame is answered with a JSON-RPC error (`frame`) and the next one is read; only
+/// an error of the streams themselves is returned.
 pub fn serve(
     input: &mut dyn BufRead,
     output: &mut dyn Write,
     std_root: Option<PathBuf>,
-) -> Result<(), String> {
-    struct R<'a>(&'a mut dyn BufRead);
-    impl std::io::Read for R<'_> {
-        fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
-            self.0.read(b)
-        }
-    }
-    impl BufRead for R<'_> {
-        fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-            self.0.fill_buf()
-        }
-        fn consume(&mut self, n: usize) {
-            self.0.consume(n)
-        }
-    }
-    let mut input = R(input);
+) -> Result<Ended, String> {
     let mut initialized = false;
+    let mut shut_down = false;
     let mut s = Server {
         docs: HashMap::new(),
         std_root,
     };
     let io = |e: std::io::Error| e.to_string();
-    while let Some(msg) = Message::read(&mut input).map_err(io)? {
+    while let Some(frame) = frame::read(input).map_err(io)? {
+        let msg = match frame {
+            frame::Frame::Message(m) => m,
+            frame::Frame::Bad(code, why) => {
+                output
+                    .write_all(&frame::error_reply(code, &why))
+                    .map_err(io)?;
+                output.flush().map_err(io)?;
+                continue;
+            }
+        };
         match msg {
+            Message::Request(req)
+                if initialized && req.method == lsp_types::request::Initialize::METHOD =>
+            {
+                let r = Response::new_err(
+                    req.id.clone(),
+                    lsp_server::ErrorCode::InvalidRequest as i32,
+                    "the server is already initialized".into(),
+                );
+                write_msg(output, Message::Response(r)).map_err(io)?;
+            }
             Message::Request(req) => {
                 let is_init = req.method == lsp_types::request::Initialize::METHOD;
                 if !initialized && !is_init {
@@ -616,7 +635,10 @@ pub fn serve(
                     lsp_types::request::Completion::METHOD => s.completion(&req.params),
                     lsp_types::request::References::METHOD => s.references(&req.params),
                     lsp_types::request::Formatting::METHOD => s.formatting(&req.params),
-                    lsp_types::request::Shutdown::METHOD => Value::Null,
+                    lsp_types::request::Shutdown::METHOD => {
+                        shut_down = true;
+                        Value::Null
+                    }
                     _ => {
                         let r = Response::new_err(
                             req.id.clone(),
@@ -630,7 +652,13 @@ pub fn serve(
                 respond(output, &req, result).map_err(io)?;
             }
             Message::Notification(n) => match n.method.as_str() {
-                lsp_types::notification::Exit::METHOD => return Ok(()),
+                lsp_types::notification::Exit::METHOD => {
+                    return Ok(if shut_down {
+                        Ended::Clean
+                    } else {
+                        Ended::ExitWithoutShutdown
+                    });
+                }
                 lsp_types::notification::DidOpenTextDocument::METHOD => {
                     let doc = &n.params["textDocument"];
                     if let (Some(p), Some(t)) = (
@@ -668,5 +696,5 @@ pub fn serve(
         }
         output.flush().map_err(io)?;
     }
-    Ok(())
+    Ok(Ended::Clean)
 }

@@ -193,7 +193,7 @@ impl CircuitTrait for JitCircuit {
         let n_out = outputs.len().min(self.outputs.len());
         outputs[..n_out].copy_from_slice(&self.outputs[..n_out]);
     }
-    fn state_names(&self) -> &[String] {
+    fn state_names(&self) -> &spinal_runtime::SlotNames {
         &self.layout.slot_names
     }
     fn state_values(&self) -> &[f64] {
@@ -210,7 +210,7 @@ impl CircuitTrait for JitCircuit {
         match self.state[..n].iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => Err(StepError {
-                variable: self.layout.slot_names[i].clone(),
+                variable: self.layout.slot_names.name(i),
                 value: self.state[i],
             }),
         }

@@ -1,6 +1,7 @@
 //! Expression emission: the [`Emitter`] turns IR expressions of one evaluation context into
 //! Cranelift instructions, with a per-context load cache and loop-relative addressing.
 
+use crate::layout::byte_offset;
 use std::collections::HashMap;
 
 use cranelift_codegen::ir::condcodes::FloatCC;
@@ -125,12 +126,12 @@ impl Emitter<'_, '_> {
         let flags = if ro { self.mem_ro } else { self.mem };
         self.b
             .ins()
-            .load(types::F64, flags, base, (slot as i32) * 8)
+            .load(types::F64, flags, base, byte_offset(slot))
     }
 
     pub fn store(&mut self, base: Value, slot: u32, v: Value) {
         let flags = self.mem;
-        self.b.ins().store(flags, v, base, (slot as i32) * 8);
+        self.b.ins().store(flags, v, base, byte_offset(slot));
     }
 
     /// A load from one of the step's buffers, made once per evaluation context.
@@ -245,7 +246,7 @@ impl Emitter<'_, '_> {
             return v;
         }
         let scalar_flags = if ro { self.mem_ro } else { self.mem };
-        let offset = (slot as i32) * 8;
+        let offset = byte_offset(slot);
         let v = if !vector {
             self.b.ins().load(types::F64, scalar_flags, addr, offset)
         } else if stride == 1 {
@@ -254,10 +255,10 @@ impl Emitter<'_, '_> {
                 .load(types::F64X2, vector_flags(ro), addr, offset)
         } else {
             let lo = self.b.ins().load(types::F64, scalar_flags, addr, offset);
-            let hi =
-                self.b
-                    .ins()
-                    .load(types::F64, scalar_flags, addr, offset + (stride as i32) * 8);
+            let hi = self
+                .b
+                .ins()
+                .load(types::F64, scalar_flags, addr, byte_offset(slot + stride));
             let v = self.b.ins().scalar_to_vector(types::F64X2, lo);
             self.b.ins().insertlane(v, hi, 1)
         };
@@ -685,7 +686,7 @@ impl Emitter<'_, '_> {
         let old = self
             .b
             .ins()
-            .load(types::F64, flags, base, ((head_slot + 1) as i32) * 8);
+            .load(types::F64, flags, base, byte_offset(head_slot + 1));
         let is_now = self.b.ins().icmp_imm_u(ir::condcodes::IntCC::Equal, pos, 0);
         let now = if matches!(ir.exprs[index].kind, ExprKind::Const(c) if c >= 1.0) {
             old

@@ -9,6 +9,7 @@
 //! byte per parameter, nonzero where the caller pinned the value (the C header's
 //! `NAME_params` struct).
 
+use crate::layout::byte_offset;
 use cranelift_codegen::ir::{self, AbiParam, InstBuilder, types};
 use cranelift_entity::EntityRef;
 
@@ -78,7 +79,7 @@ pub(super) fn emit_init(em: &mut Emitter<'_, '_>, n_state_total: i64) {
             let off = em.b.ins().imul_imm_u(k, 8);
             let addr = em.b.ins().iadd(state, off);
             let flags = em.mem;
-            em.b.ins().store(flags, v, addr, ((head + 1) as i32) * 8);
+            em.b.ins().store(flags, v, addr, byte_offset(head + 1));
         });
     }
 }

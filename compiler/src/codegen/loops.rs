@@ -1,6 +1,7 @@
 //! Loops over node arrays (planned by `reroll`): the counted loop, the loop body computing new
 //! values into scratch or in place, and the commit after the phase.
 
+use crate::layout::byte_offset;
 use cranelift_codegen::ir::{InstBuilder, Value, types};
 
 use crate::ir::{ExprId, UpdateKind};
@@ -146,7 +147,7 @@ fn emit_group_body(
                         Some(x) => em.fw(x),
                         None => {
                             em.b.ins()
-                                .load(ty, ro, fptr, ((factor_base + f * n) as i32) * 8)
+                                .load(ty, ro, fptr, byte_offset(factor_base + f * n))
                         }
                     },
                     None => em.widen(dt),
@@ -165,7 +166,7 @@ fn emit_group_body(
             s_idx += 1;
             scratch_base + g.scratch + (s_idx - 1) * n
         };
-        em.b.ins().store(flags, new, own, (slot as i32) * 8);
+        em.b.ins().store(flags, new, own, byte_offset(slot));
     }
     em.lane = None;
     em.cache.clear();
@@ -199,8 +200,8 @@ pub(super) fn emit_group_commit(em: &mut Emitter<'_, '_>, g: &LoopGroup, scratch
         for (i, &local) in through_scratch.iter().enumerate() {
             let src = scratch_base + g.scratch + i as u32 * n;
             let dst = 1 + g.array.state_first + local * n;
-            let v = em.b.ins().load(ty, flags, at, (src as i32) * 8);
-            em.b.ins().store(flags, v, at, (dst as i32) * 8);
+            let v = em.b.ins().load(ty, flags, at, byte_offset(src));
+            em.b.ins().store(flags, v, at, byte_offset(dst));
         }
     };
     emit_range_loop(em, 0, pairs_end, 2, |em, k| copy(em, k, types::F64X2));

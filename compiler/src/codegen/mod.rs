@@ -362,7 +362,16 @@ pub(crate) fn define<M: Module>(
     let n_scratch = reroll::scratch_len(&groups) as usize;
     let ir = checked.ir();
     let n_state_total = layout.n_state + n_scratch;
-    let pinned_offset = 8 * (ir.params.len() + hoisted.n as usize);
+    // Loop scratch mirrors at most one slot per state and hoisting at most one value per
+    // expression, so a layout within `MAX_SLOTS` (checked above) stays within twice that; every
+    // displacement then fits an `i32` with room to spare (`layout::byte_offset`).
+    let n_params_total = ir.params.len() + hoisted.n as usize;
+    if n_state_total > 2 * crate::layout::MAX_SLOTS || n_params_total > 2 * crate::layout::MAX_SLOTS
+    {
+        return Err(CodegenError(format!(
+            "buffers of {n_state_total} state and {n_params_total} parameter slots are too large to address"
+        )));
+    }
     let value_names: HashMap<crate::ir::ExprId, String> = ir
         .values
         .values()
@@ -461,7 +470,11 @@ pub(crate) fn define<M: Module>(
                 "outputs" => step::emit_outputs_only(&mut em),
                 _ => {
                     if aot {
-                        init::emit_defaults(&mut em, &checked.param_order, pinned_offset as i32);
+                        init::emit_defaults(
+                            &mut em,
+                            &checked.param_order,
+                            crate::layout::byte_offset(n_params_total as u64),
+                        );
                     }
                     step::emit_prepare(&mut em, &groups);
                 }
@@ -570,8 +583,16 @@ impl LayoutFingerprint {
 /// inside the buffers it describes. This is what makes the buffer sizes of the fingerprint
 /// sufficient for memory safety.
 fn check_layout(checked: &Checked, layout: &Layout) -> Result<(), String> {
+    use crate::layout::{MAX_SLOTS, state_slot_count};
     use cranelift_entity::EntityRef;
     let ir = checked.ir();
+    let slots = state_slot_count(ir);
+    if slots > MAX_SLOTS as u64 || layout.n_state > MAX_SLOTS || ir.params.len() > MAX_SLOTS {
+        return Err(format!(
+            "the circuit needs {slots} state slots and {} parameters, more than the limit of {MAX_SLOTS} per buffer",
+            ir.params.len()
+        ));
+    }
     if let Err(e) = crate::ir::verify::verify_layout(ir, layout) {
         return Err(format!("layout does not fit the circuit: {}", e[0]));
     }

@@ -10,6 +10,7 @@
 //! the same `spinal_runtime::math` functions, so traces are bit-identical. Hoisting does not
 //! change results: a hoisted value is computed by the same instructions, just earlier.
 
+use crate::layout::byte_offset;
 use std::collections::HashMap;
 
 use cranelift_codegen::ir::{self, AbiParam, InstBuilder, MemFlagsData, Value, types};
@@ -92,13 +93,13 @@ pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>, groups: &[LoopGroup]) {
             let flags = em.mem;
             for &(j, slot) in &copies {
                 let v = em.lane_load(Buf::Params, 0, j);
-                em.b.ins().store(flags, v, dst, (slot as i32) * 8);
+                em.b.ins().store(flags, v, dst, byte_offset(slot));
             }
             for (f, &c) in coefs.iter().enumerate() {
                 let c = em.value(c);
                 let v = em.b.ins().fdiv(dt, c);
                 em.b.ins()
-                    .store(flags, v, dst, ((base + f as u32 * an) as i32) * 8);
+                    .store(flags, v, dst, byte_offset(base + f as u32 * an));
             }
             em.lane = None;
             em.cache.clear();
@@ -473,7 +474,7 @@ fn emit_shift(em: &mut Emitter<'_, '_>, delays: &[DelayId], samples: Vec<Value>)
         let base = em.b.ins().iadd(state, off);
         let flags = em.mem;
         em.b.ins()
-            .store(flags, sample, base, ((head_slot + 1) as i32) * 8);
+            .store(flags, sample, base, byte_offset(head_slot + 1));
         let next = em.b.ins().iadd_imm_u(head, 1);
         let leni = em.b.ins().iconst(types::I64, len);
         let wrapped = em.b.ins().urem(next, leni);
@@ -482,10 +483,6 @@ fn emit_shift(em: &mut Emitter<'_, '_>, delays: &[DelayId], samples: Vec<Value>)
     }
 }
 
-fn slot_name(layout: &Layout, slot: u32) -> &str {
-    layout
-        .slot_names
-        .get(slot as usize)
-        .map(String::as_str)
-        .unwrap_or("?")
+fn slot_name(layout: &Layout, slot: u32) -> String {
+    layout.slot_names.name(slot as usize)
 }

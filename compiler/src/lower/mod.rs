@@ -9,6 +9,7 @@
 //! Errors are collected, not returned early; an erroneous expression lowers to a poison constant
 //! so that one mistake produces one diagnostic.
 
+mod budget;
 mod consts;
 mod declare;
 mod define;
@@ -31,6 +32,12 @@ use crate::ir::{self, ExprId, ExprKind, Ty, ValueId};
 use crate::sources::Loader;
 use consts::{PortUse, written};
 use frame::{Frame, Sym};
+
+/// `k` with `parent = k * node` for a whole `k` from 1 to 10^6, decided exactly on the decimal
+/// forms of both steps; `Err(quotient)` otherwise (the rule of `E0316`).
+pub fn substeps_of(parent: f64, node: f64) -> Result<u32, f64> {
+    rates::substeps(parent, node)
+}
 
 /// Most entities (expressions, states, ...) one flattened circuit may have.
 pub const MAX_ENTITIES: usize = 4_000_000;
@@ -107,6 +114,11 @@ pub fn lower_with(
         rates::NodeSettings::default(),
         None,
     );
+    if l.diags.is_empty()
+        && let Some(d) = budget::check(&l.ir, root.span)
+    {
+        l.diags.push(d);
+    }
     if l.diags.is_empty() {
         Ok(l.ir)
     } else {
@@ -223,7 +235,10 @@ impl<'a> Lowerer<'a> {
     }
 
     pub(super) fn budget_ok(&mut self, span: Span) -> bool {
-        let n = self.ir.states.len() + self.ir.values.len() + self.ir.params.len();
+        let n = self.ir.states.len()
+            + self.ir.values.len()
+            + self.ir.params.len()
+            + self.ir.delays.len();
         if n > MAX_ENTITIES && !self.too_big {
             self.too_big = true;
             self.error(Diagnostic::error(
