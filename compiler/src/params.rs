@@ -79,6 +79,7 @@ pub fn check_rates(ir: &FlatCircuit, params: &[f64]) -> Result<(), String> {
         let k = crate::lower::substeps_of(root, node);
         if k != Ok(r.substeps) {
             let now = match k {
+                Ok(1) => "1 inner step".to_string(),
                 Ok(k) => format!("{k} inner steps"),
                 Err(q) => format!("{q} inner steps, not a whole number"),
             };

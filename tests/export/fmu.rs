@@ -128,6 +128,15 @@ fn compare(
     if every > 0 {
         assert_eq!(stride, every);
     }
+    // The FMU clamps outputs to their ports' limits, as `spinal drive` and `sim` do; a trace
+    // does not.
+    let compiled = support::compile(file);
+    let limits: Vec<Option<(f64, f64)>> =
+        spinal_compiler::layout::Layout::new(&compiled.checked, &[])
+            .outputs
+            .iter()
+            .map(|p| p.meta.limit)
+            .collect();
     let mut max_diff = 0.0f64;
     for (k, got) in fmpy_rows.iter().enumerate().skip(1) {
         let want = &spinal_rows[k * stride - 1];
@@ -137,7 +146,11 @@ fn compare(
             "time at step {}",
             k * stride
         );
-        for (g, w) in got[1..].iter().zip(&want[1..]) {
+        for ((g, w), limit) in got[1..].iter().zip(&want[1..]).zip(&limits) {
+            let w = match limit {
+                Some((lo, hi)) => w.clamp(*lo, *hi),
+                None => *w,
+            };
             let d = (g - w).abs();
             max_diff = max_diff.max(if d.is_nan() { f64::INFINITY } else { d });
         }
@@ -193,4 +206,52 @@ fn dacbot_fmu_matches_spinal_run_within_the_libm_bound() {
     let d = compare("circuits/robots/dacbot.circuit", 3000, 0, &[], &[]);
     eprintln!("dacbot FMU vs spinal run: max |diff| {d:e}");
     assert!(d <= 1e-9, "dacbot FMU vs spinal run: {d:e}");
+}
+
+/// Code review 2, R7–R9: the FMU continues only from its own time, clamps outputs to their
+/// limits, refuses parameter values that change a node's step count (all of one call or none),
+/// and checks a serialised state before using it (its model, dt, counters).
+#[test]
+fn the_fmu_guards_time_limits_node_steps_and_states() {
+    let dir = scratch("fmu-guards");
+    let circuit = |name: &str, growth: &str| {
+        format!(
+            "circuit Clock {{ dt = 0.0005  state x = 0  d(x)/dt = 1  output o = x }}\n\
+             circuit {name} {{\n    dt = 0.001\n    param gain = 1\n    state y = 0\n    y(t+1) = y + {growth}\n    \
+             delay h[3] = y init 0\n    node c = Clock() {{ dt = 0.0005 }}\n    \
+             output raw = gain * y + 0 * h[3] + 0 * c.o\n    output o = gain * y {{ limit -1..1 }}\n}}\n"
+        )
+    };
+    let mut fmus = Vec::new();
+    for (name, growth) in [("Guarded", "0.05"), ("Other", "0.07")] {
+        let src = dir.join(format!("{name}.circuit"));
+        std::fs::write(&src, circuit(name, growth)).unwrap();
+        let fmu = dir.join(format!("{name}.fmu"));
+        let (code, out, err) = support::cli(&[
+            "export-fmu",
+            src.to_str().unwrap(),
+            "-o",
+            fmu.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{out}{err}");
+        fmus.push(fmu);
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("export/fmu_guards.py");
+    let o = Command::new(python())
+        .arg(script)
+        .args(&fmus)
+        .output()
+        .unwrap();
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{said}");
+    assert!(said.contains("fmu guards: ok"), "{said}");
+    assert!(said.contains("is not the unit's time"), "{said}");
+    assert!(
+        said.contains("do not give node c its 2 inner steps"),
+        "{said}"
+    );
 }

@@ -12,10 +12,17 @@
  *
  * A parameter set to a value different from its current one is pinned (the header's
  * NAME_set_param); parameters never set follow their defaults, which may depend on other
- * parameters. `dt` is fixed: settable until initialization ends. The circuit's own time
- * starts at 0, so the FMU starts at startTime = 0. doStep takes any positive multiple of dt
- * and runs that many circuit steps; it fails with fmi3Error if an output is not finite, and
- * the instance then only accepts reset and free. */
+ * parameters. `dt` is fixed: settable until initialization ends. A node with its own step
+ * runs k = dt / node dt inner steps, k fixed when the circuit compiled: parameter values that
+ * change k are refused (FMU_RATES). One fmi3SetFloat64 call applies all its values or none.
+ * The circuit's own time starts at 0, so the FMU starts at startTime = 0. doStep continues from
+ * the unit's own time (a communication point elsewhere is an error), takes any positive
+ * multiple of dt and runs that many circuit steps; outputs are clamped to their ports' limits
+ * as `spinal drive` and `spinal sim` clamp commands; it fails with fmi3Error if an output is
+ * not finite, and the instance then only accepts reset and free. A serialised state carries a
+ * hash of the instantiation token and is checked (sizes, mode, dt, tick, delay heads, finite
+ * values) before it is used. */
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -51,8 +58,9 @@ enum { fmi3OK = 0, fmi3Warning = 1, fmi3Discard = 2, fmi3Error = 3, fmi3Fatal = 
 
 enum mode { INSTANTIATED, INITIALIZATION, STEP, TERMINATED };
 
-/* Everything an FMU state snapshot copies; `magic` marks a serialized one as this model's. */
-#define SNAPSHOT_MAGIC 0x5350494e414c4655ull /* "SPINALFU" */
+/* Everything an FMU state snapshot copies; `magic` marks a serialized one as this model's:
+ * "SPINALFU" mixed with the hash of the instantiation token. */
+#define SNAPSHOT_MAGIC (0x5350494e414c4655ull ^ FMU_TOKEN_HASH)
 typedef struct {
     unsigned long long magic;
     P(params) p;
@@ -83,6 +91,31 @@ static void say(instance *c, fmi3Status status, const char *msg) {
     say_to(c->log, c->env, c->logging, status, msg);
 }
 
+/* Whether parameter values `p` keep every sub-stepped node's step count; else says which. */
+static bool rates_hold(instance *c, const P(params) *p) {
+    double root = p->value[0];
+    for (int k = 0; k < FMU_N_RATES; k++) {
+        double node = p->value[FMU_RATES[k].param];
+        double want = FMU_RATES[k].k;
+        if (!(node > 0.0) || !(fabs(root - want * node) <= 1e-9 * root)) {
+            char msg[320];
+            snprintf(msg, sizeof msg,
+                     "dt = %.17g s and %s.dt = %.17g s do not give node %s its %.0f inner steps "
+                     "per step (k = dt / node dt is fixed when the circuit compiles): keep "
+                     "dt / %s.dt = %.0f",
+                     root, FMU_RATES[k].path, node, FMU_RATES[k].path, want,
+                     FMU_RATES[k].path, want);
+            say(c, fmi3Error, msg);
+            return false;
+        }
+    }
+    return true;
+}
+
+/* Clamps the outputs to their ports' limits; the index of the first output that is not finite,
+ * or -1. */
+static int guard(instance *c) { return P(guard_outputs)(c->x.out); }
+
 static void start(snapshot *x) {
     x->magic = SNAPSHOT_MAGIC;
     P(defaults)(&x->p);
@@ -101,6 +134,9 @@ EXPORT fmi3Status fmi3SetDebugLogging(fmi3Instance i, fmi3Boolean on, size_t n,
                                       const fmi3String categories[]) {
     (void)n;
     (void)categories;
+    if (i == NULL) {
+        return fmi3Error;
+    }
     ((instance *)i)->logging = on;
     return fmi3OK;
 }
@@ -167,8 +203,12 @@ EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance i) {
         say(c, fmi3Error, "fmi3ExitInitializationMode: not in initialization mode");
         return fmi3Error;
     }
+    if (!rates_hold(c, &c->x.p)) {
+        return fmi3Error;
+    }
     P(init)(&c->x.s, &c->x.p);
     P(outputs)(&c->x.s, c->x.in, c->x.out, &c->x.p);
+    (void)guard(c);
     c->x.mode = STEP;
     return fmi3OK;
 }
@@ -207,6 +247,7 @@ EXPORT fmi3Status fmi3GetFloat64(fmi3Instance i, const fmi3ValueReference vr[], 
                 /* Outputs are calculated from the parameters and inputs set so far. */
                 P(init)(&c->x.s, &c->x.p);
                 P(outputs)(&c->x.s, c->x.in, c->x.out, &c->x.p);
+                (void)guard(c);
             }
             values[k] = c->x.out[r - VR_OUTPUTS];
         } else {
@@ -223,6 +264,8 @@ EXPORT fmi3Status fmi3SetFloat64(fmi3Instance i, const fmi3ValueReference vr[], 
     if (nValues < nvr) {
         return fmi3Error;
     }
+    /* Checked whole before any value is applied: a call applies all of its values or none. */
+    bool params_changed = false;
     for (size_t k = 0; k < nvr; k++) {
         fmi3ValueReference r = vr[k];
         double v = values[k];
@@ -236,14 +279,36 @@ EXPORT fmi3Status fmi3SetFloat64(fmi3Instance i, const fmi3ValueReference vr[], 
                 say(c, fmi3Error, "dt must be a positive number of seconds");
                 return fmi3Error;
             }
-            if (memcmp(&v, &c->x.p.value[index], sizeof v) != 0) {
-                P(set_param)(&c->x.p, index, v);
-            }
-        } else if (r >= VR_INPUTS && r < VR_OUTPUTS) {
-            c->x.in[r - VR_INPUTS] = v;
-        } else {
+            params_changed |= memcmp(&v, &c->x.p.value[index], sizeof v) != 0;
+        } else if (!(r >= VR_INPUTS && r < VR_OUTPUTS)) {
             say(c, fmi3Error, "fmi3SetFloat64: only parameters and inputs can be set");
             return fmi3Error;
+        }
+    }
+    if (params_changed) {
+        P(params) *p = malloc(sizeof *p);
+        if (p == NULL) {
+            return fmi3Error;
+        }
+        *p = c->x.p;
+        for (size_t k = 0; k < nvr; k++) {
+            fmi3ValueReference r = vr[k];
+            double v = values[k];
+            if (r >= VR_PARAMS && r < VR_INPUTS && memcmp(&v, &p->value[r - VR_PARAMS], sizeof v)) {
+                P(set_param)(p, r - VR_PARAMS, v);
+            }
+        }
+        /* Node steps are only checked once dt is final (initialization ends) or from then on. */
+        if (c->x.mode != INSTANTIATED && c->x.mode != INITIALIZATION && !rates_hold(c, p)) {
+            free(p);
+            return fmi3Error;
+        }
+        c->x.p = *p;
+        free(p);
+    }
+    for (size_t k = 0; k < nvr; k++) {
+        if (vr[k] >= VR_INPUTS && vr[k] < VR_OUTPUTS) {
+            c->x.in[vr[k] - VR_INPUTS] = values[k];
         }
     }
     return fmi3OK;
@@ -267,6 +332,15 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
     double n = nearbyint(h / dt);
     /* A millionth of a step, plus the rounding of a master's t(k+1) - t(k). */
     double tolerance = 1e-6 * dt + 8.0 * 2.220446049250313e-16 * fabs(t + h);
+    if (!(fabs(t - c->x.time) <= tolerance)) {
+        char msg[200];
+        snprintf(msg, sizeof msg,
+                 "communication point %.17g s is not the unit's time %.17g s (a co-simulation "
+                 "unit continues from where its last step ended; set an FMU state to go back)",
+                 t, c->x.time);
+        say(c, fmi3Error, msg);
+        return fmi3Error;
+    }
     if (!isfinite(h) || !(n >= 1.0 && n <= 9007199254740992.0) || fabs(n * dt - h) > tolerance) {
         char msg[160];
         snprintf(msg, sizeof msg,
@@ -278,16 +352,15 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
     for (long long k = 0; k < (long long)n; k++) {
         P(step)(&c->x.s, c->x.in, c->x.out, &c->x.p);
         c->x.steps++;
-        for (int j = 0; j < N_OUTPUTS; j++) {
-            if (!isfinite(c->x.out[j])) {
-                char msg[200];
-                snprintf(msg, sizeof msg, "output %s is %g at step %lld (t = %.17g s)",
-                         P(output_ports)[j].name, c->x.out[j], c->x.steps,
-                         t + (double)(k + 1) * dt);
-                say(c, fmi3Error, msg);
-                c->x.mode = TERMINATED;
-                return fmi3Error;
-            }
+        int j = guard(c);
+        if (j >= 0) {
+            char msg[200];
+            snprintf(msg, sizeof msg, "output %s is %g at step %lld (t = %.17g s)",
+                     P(output_ports)[j].name, c->x.out[j], c->x.steps,
+                     t + (double)(k + 1) * dt);
+            say(c, fmi3Error, msg);
+            c->x.mode = TERMINATED;
+            return fmi3Error;
         }
     }
     c->x.time = t + h;
@@ -316,6 +389,9 @@ EXPORT fmi3Status fmi3SetFMUState(fmi3Instance i, fmi3FMUState state) {
 
 EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance i, fmi3FMUState *state) {
     (void)i;
+    if (state == NULL) {
+        return fmi3OK;
+    }
     free(*state);
     *state = NULL;
     return fmi3OK;
@@ -324,6 +400,9 @@ EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance i, fmi3FMUState *state) {
 EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance i, fmi3FMUState state, size_t *size) {
     (void)i;
     (void)state;
+    if (size == NULL) {
+        return fmi3Error;
+    }
     *size = sizeof(snapshot);
     return fmi3OK;
 }
@@ -331,11 +410,51 @@ EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance i, fmi3FMUState state,
 EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance i, fmi3FMUState state, fmi3Byte bytes[],
                                         size_t size) {
     (void)i;
-    if (size < sizeof(snapshot)) {
+    if (state == NULL || bytes == NULL || size < sizeof(snapshot)) {
         return fmi3Error;
     }
     memcpy(bytes, state, sizeof(snapshot));
     return fmi3OK;
+}
+
+/* Why serialised state `x` cannot be this model's, or NULL. */
+static const char *snapshot_error(const snapshot *x) {
+    if (x->magic != SNAPSHOT_MAGIC) {
+        return "not a state of this model (another model, or another build of it)";
+    }
+    if (x->mode < INSTANTIATED || x->mode > TERMINATED) {
+        return "the mode is not one of this unit's";
+    }
+    double dt = x->p.value[0];
+    if (!(dt > 0.0 && dt < INFINITY)) {
+        return "dt is not a positive number of seconds";
+    }
+    for (int k = 0; k < N_PARAMS; k++) {
+        if (!isfinite(x->p.value[k]) || x->p.pinned[k] > 1) {
+            return "a parameter is not finite";
+        }
+    }
+    if (!(isfinite(x->time) && x->time >= 0.0) || x->steps < 0) {
+        return "the time is not a finite number of seconds from 0";
+    }
+    double tick = x->s.slot[0];
+    if (!(tick >= 0.0 && tick <= 9007199254740992.0 && tick == floor(tick))) {
+        return "the step counter is not a whole number";
+    }
+    for (int k = 0; k < FMU_N_DELAYS; k++) {
+        double head = x->s.slot[FMU_DELAYS[k].head];
+        if (!(head >= 0.0 && head < (double)FMU_DELAYS[k].len && head == floor(head))) {
+            return "a delay line's position lies outside the line";
+        }
+    }
+    if (x->mode != TERMINATED) {
+        for (int k = 0; k < UP(N_STATE); k++) {
+            if (!isfinite(x->s.slot[k])) {
+                return "a state is not finite";
+            }
+        }
+    }
+    return NULL;
 }
 
 EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte bytes[], size_t size,
@@ -349,9 +468,12 @@ EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte bytes[]
         return fmi3Error;
     }
     memcpy(x, bytes, sizeof *x);
-    if (x->magic != SNAPSHOT_MAGIC || x->mode < INSTANTIATED || x->mode > TERMINATED) {
+    const char *why = snapshot_error(x);
+    if (why != NULL) {
         free(x);
-        say(i, fmi3Error, "fmi3DeserializeFMUState: not a state of this model");
+        char msg[200];
+        snprintf(msg, sizeof msg, "fmi3DeserializeFMUState: %s", why);
+        say(i, fmi3Error, msg);
         return fmi3Error;
     }
     *state = x;

@@ -25,6 +25,11 @@ pub struct Artefact {
     pub math_c: String,
     pub layout: Layout,
     pub param_defaults: Vec<f64>,
+    /// Sub-stepped nodes with their own step: (index of the node's `dt` parameter, inner steps
+    /// per step, path). The FMU refuses parameter values that change a node's step count.
+    pub rates: Vec<(u32, u32, String)>,
+    /// Every delay line's (head slot, length): a deserialised FMU state is checked against them.
+    pub delays: Vec<(u32, u32)>,
 }
 
 /// Compiles `checked` for `target`. `prefix` must be a C identifier ([`c_names::is_c_identifier`]);
@@ -53,7 +58,22 @@ pub fn build(
         param_defaults: &param_defaults,
     });
     let math_c = header::math_source(&object.imports);
+    use cranelift_entity::EntityRef;
+    let ir = checked.ir();
+    let rates = ir
+        .rates
+        .iter()
+        .filter(|r| r.dt.index() != 0)
+        .map(|r| (r.dt.index() as u32, r.substeps, r.path.clone()))
+        .collect();
+    let delays = ir
+        .delays
+        .iter()
+        .map(|(d, dl)| (layout.delay_head[d], dl.len))
+        .collect();
     Ok(Artefact {
+        rates,
+        delays,
         prefix: prefix.to_string(),
         target,
         object,
