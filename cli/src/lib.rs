@@ -18,6 +18,7 @@ pub mod robot_file;
 pub mod sim;
 pub mod std_lib;
 pub mod sweep;
+pub mod sweep_engine;
 pub mod sweep_lanes;
 mod zip;
 

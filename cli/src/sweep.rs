@@ -193,6 +193,36 @@ impl Metric {
     }
 }
 
+/// Runs `work` on `threads` scoped threads while the calling thread calls `progress(done)`
+/// about ten times a second and once at the end (`done`: what the workers count). Workers never
+/// touch the terminal, so a caller holding its lock (the `spinal` binary holds stderr's for the
+/// whole command) cannot deadlock them.
+pub(crate) fn on_threads(
+    threads: usize,
+    done: &AtomicUsize,
+    work: &(dyn Fn() + Sync),
+    progress: &mut dyn FnMut(usize),
+) {
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(work)).collect();
+        let mut shown = None;
+        let mut last = std::time::Instant::now();
+        loop {
+            let finished = handles.iter().all(|h| h.is_finished());
+            let d = done.load(Ordering::Relaxed);
+            if shown != Some(d) && (finished || last.elapsed().as_millis() >= 100) {
+                progress(d);
+                shown = Some(d);
+                last = std::time::Instant::now();
+            }
+            if finished {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    });
+}
+
 /// The signals the metrics read: for each metric, the output index of each of its signals.
 /// Outputs are found by name; any other path becomes a probe recorded after the outputs
 /// (returned, to instantiate the circuit with). `Err`: a signal that names nothing.
@@ -239,7 +269,7 @@ pub type Row = Vec<Result<f64, String>>;
 
 /// Runs every parameter set of `axes` on `threads` threads. `make` builds an instance (called
 /// once per thread); `params[k]` is the index of axis `k`'s parameter; `signals[j]` the output
-/// index metric `j` reads (per signal). `progress(done)` is called from the threads.
+/// index metric `j` reads (per signal). `progress(done)` is called on the calling thread.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     make: &(dyn Fn() -> Option<Box<dyn Circuit>> + Sync),
@@ -249,81 +279,81 @@ pub fn run(
     signals: &[Vec<usize>],
     steps: u64,
     threads: usize,
-    progress: &(dyn Fn(usize) + Sync),
+    progress: &mut dyn FnMut(usize),
 ) -> Vec<Row> {
     let total = count(axes);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let mut rows: Vec<Option<Row>> = vec![None; total];
     let chunks = std::sync::Mutex::new(&mut rows);
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| {
-                let Some(mut c) = make() else { return };
-                let mut inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
-                let mut outputs = vec![0.0; c.outputs().len()];
-                let used: Vec<usize> = {
-                    let mut u: Vec<usize> = signals.iter().flatten().copied().collect();
-                    u.sort_unstable();
-                    u.dedup();
-                    u
-                };
-                let mut rec: Vec<Vec<f64>> = vec![Vec::new(); outputs.len()];
-                for &u in &used {
-                    rec[u].reserve(steps as usize);
+    on_threads(
+        threads,
+        &done,
+        &|| {
+            let Some(mut c) = make() else { return };
+            let mut inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
+            let mut outputs = vec![0.0; c.outputs().len()];
+            let used: Vec<usize> = {
+                let mut u: Vec<usize> = signals.iter().flatten().copied().collect();
+                u.sort_unstable();
+                u.dedup();
+                u
+            };
+            let mut rec: Vec<Vec<f64>> = vec![Vec::new(); outputs.len()];
+            for &u in &used {
+                rec[u].reserve(steps as usize);
+            }
+            loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= total {
+                    break;
                 }
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= total {
+                // Only the swept parameters are set (the same ones for every instance):
+                // the others keep following their defaults, derived ones included.
+                for (&p, v) in params.iter().zip(point(axes, k)) {
+                    c.set_param(p, v);
+                }
+                c.reset();
+                inputs
+                    .iter_mut()
+                    .zip(c.inputs())
+                    .for_each(|(x, i)| *x = i.default);
+                for &u in &used {
+                    rec[u].clear();
+                }
+                let mut stopped = None;
+                for step in 1..=steps {
+                    c.step(&inputs, &mut outputs);
+                    if let Err(e) = c.check_finite() {
+                        stopped = Some(format!("`{}` was {} at step {step}", e.variable, e.value));
                         break;
                     }
-                    // Only the swept parameters are set (the same ones for every instance):
-                    // the others keep following their defaults, derived ones included.
-                    for (&p, v) in params.iter().zip(point(axes, k)) {
-                        c.set_param(p, v);
+                    if let Some(u) = used.iter().copied().find(|&u| !outputs[u].is_finite()) {
+                        let name = &c.outputs()[u].name;
+                        stopped = Some(format!("`{name}` was {} at step {step}", outputs[u]));
+                        break;
                     }
-                    c.reset();
-                    inputs
-                        .iter_mut()
-                        .zip(c.inputs())
-                        .for_each(|(x, i)| *x = i.default);
                     for &u in &used {
-                        rec[u].clear();
+                        rec[u].push(outputs[u]);
                     }
-                    let mut stopped = None;
-                    for step in 1..=steps {
-                        c.step(&inputs, &mut outputs);
-                        if let Err(e) = c.check_finite() {
-                            stopped =
-                                Some(format!("`{}` was {} at step {step}", e.variable, e.value));
-                            break;
-                        }
-                        if let Some(u) = used.iter().copied().find(|&u| !outputs[u].is_finite()) {
-                            let name = &c.outputs()[u].name;
-                            stopped = Some(format!("`{name}` was {} at step {step}", outputs[u]));
-                            break;
-                        }
-                        for &u in &used {
-                            rec[u].push(outputs[u]);
-                        }
-                    }
-                    let row: Row = metrics
-                        .iter()
-                        .zip(signals)
-                        .map(|(m, sig)| match &stopped {
-                            Some(why) => Err(why.clone()),
-                            None => {
-                                let cols: Vec<&[f64]> = sig.iter().map(|&u| &rec[u][..]).collect();
-                                m.measure(&cols)
-                            }
-                        })
-                        .collect();
-                    chunks.lock().expect("no thread panics while holding it")[k] = Some(row);
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                 }
-            });
-        }
-    });
+                let row: Row = metrics
+                    .iter()
+                    .zip(signals)
+                    .map(|(m, sig)| match &stopped {
+                        Some(why) => Err(why.clone()),
+                        None => {
+                            let cols: Vec<&[f64]> = sig.iter().map(|&u| &rec[u][..]).collect();
+                            m.measure(&cols)
+                        }
+                    })
+                    .collect();
+                chunks.lock().expect("no thread panics while holding it")[k] = Some(row);
+                done.fetch_add(1, Ordering::Relaxed);
+            }
+        },
+        progress,
+    );
     rows.into_iter()
         .map(|r| r.unwrap_or_else(|| vec![Err("not run".into()); metrics.len()]))
         .collect()

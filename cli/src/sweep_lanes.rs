@@ -248,7 +248,7 @@ pub fn run(
     signals: &[Vec<usize>],
     steps: u64,
     threads: usize,
-    progress: &(dyn Fn(usize) + Sync),
+    progress: &mut dyn FnMut(usize),
 ) -> Vec<Row> {
     let total = count(axes);
     let lanes = batch.lanes;
@@ -258,128 +258,127 @@ pub fn run(
     let mut rows: Vec<Option<Row>> = vec![None; total];
     let out_rows = std::sync::Mutex::new(&mut rows);
     let ns = batch.n_signals;
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| {
-                let Some(mut c) = make() else { return };
-                let inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
-                let n_out = c.outputs().len();
-                let first_probe = n_out - lanes * ns;
-                let mut outputs = vec![0.0; n_out];
-                // Every step's probes of every lane, as the kernel wrote them (lane-major).
-                let mut rec: Vec<f64> = Vec::with_capacity(steps as usize * lanes * ns);
-                let mut column: Vec<Vec<f64>> = vec![Vec::with_capacity(steps as usize); ns];
-                loop {
-                    let chunk = next.fetch_add(1, Ordering::Relaxed);
-                    if chunk >= chunks {
-                        break;
+    crate::sweep::on_threads(
+        threads,
+        &done,
+        &|| {
+            let Some(mut c) = make() else { return };
+            let inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
+            let n_out = c.outputs().len();
+            let first_probe = n_out - lanes * ns;
+            let mut outputs = vec![0.0; n_out];
+            // Every step's probes of every lane, as the kernel wrote them (lane-major).
+            let mut rec: Vec<f64> = Vec::with_capacity(steps as usize * lanes * ns);
+            let mut column: Vec<Vec<f64>> = vec![Vec::with_capacity(steps as usize); ns];
+            loop {
+                let chunk = next.fetch_add(1, Ordering::Relaxed);
+                if chunk >= chunks {
+                    break;
+                }
+                let first = chunk * lanes;
+                let live = lanes.min(total - first);
+                // Lanes past the last set repeat it (their rows are dropped).
+                for (k, lane_params) in batch.params.iter().enumerate() {
+                    let set = point(axes, first + k.min(live - 1));
+                    for (&p, v) in lane_params.iter().zip(set) {
+                        c.set_param(p, v);
                     }
-                    let first = chunk * lanes;
-                    let live = lanes.min(total - first);
-                    // Lanes past the last set repeat it (their rows are dropped).
-                    for (k, lane_params) in batch.params.iter().enumerate() {
-                        let set = point(axes, first + k.min(live - 1));
-                        for (&p, v) in lane_params.iter().zip(set) {
-                            c.set_param(p, v);
+                }
+                c.reset();
+                rec.clear();
+                let mut stopped: Vec<Option<String>> = vec![None; lanes];
+                // Steps recorded for each lane (those before it stopped).
+                let mut recorded = vec![0usize; lanes];
+                let mut running = live;
+                for step in 1..=steps {
+                    c.step(&inputs, &mut outputs);
+                    // Fast path: the whole state finite (stopped and padding lanes are
+                    // scrubbed to finite values, so they never keep it on the slow path).
+                    if !all_finite(c.state_values()) {
+                        let state = c.state_values();
+                        for (k, stop) in stopped.iter_mut().enumerate().take(live) {
+                            if stop.is_some() {
+                                continue;
+                            }
+                            if let Some((slot, name)) = batch.slots[k]
+                                .iter()
+                                .find(|(slot, _)| !state[*slot].is_finite())
+                            {
+                                *stop =
+                                    Some(format!("`{name}` was {} at step {step}", state[*slot]));
+                                running -= 1;
+                            }
+                        }
+                        let bad: Vec<usize> = (0..lanes)
+                            .filter(|&k| k >= live || stopped[k].is_some())
+                            .flat_map(|k| batch.slots[k].iter().map(|x| x.0))
+                            .filter(|&slot| !c.state_values()[slot].is_finite())
+                            .collect();
+                        for slot in bad {
+                            c.set_state_value(slot, 0.0);
                         }
                     }
-                    c.reset();
-                    rec.clear();
-                    let mut stopped: Vec<Option<String>> = vec![None; lanes];
-                    // Steps recorded for each lane (those before it stopped).
-                    let mut recorded = vec![0usize; lanes];
-                    let mut running = live;
-                    for step in 1..=steps {
-                        c.step(&inputs, &mut outputs);
-                        // Fast path: the whole state finite (stopped and padding lanes are
-                        // scrubbed to finite values, so they never keep it on the slow path).
-                        if !all_finite(c.state_values()) {
-                            let state = c.state_values();
-                            for (k, stop) in stopped.iter_mut().enumerate().take(live) {
-                                if stop.is_some() {
-                                    continue;
-                                }
-                                if let Some((slot, name)) = batch.slots[k]
-                                    .iter()
-                                    .find(|(slot, _)| !state[*slot].is_finite())
-                                {
-                                    *stop = Some(format!(
-                                        "`{name}` was {} at step {step}",
-                                        state[*slot]
-                                    ));
-                                    running -= 1;
-                                }
-                            }
-                            let bad: Vec<usize> = (0..lanes)
-                                .filter(|&k| k >= live || stopped[k].is_some())
-                                .flat_map(|k| batch.slots[k].iter().map(|x| x.0))
-                                .filter(|&slot| !c.state_values()[slot].is_finite())
-                                .collect();
-                            for slot in bad {
-                                c.set_state_value(slot, 0.0);
-                            }
-                        }
-                        let probes_out = &outputs[first_probe..];
-                        if !all_finite(probes_out) {
-                            for k in 0..live {
-                                if stopped[k].is_some() {
-                                    continue;
-                                }
-                                let out = &probes_out[k * ns..(k + 1) * ns];
-                                if let Some(j) = out.iter().position(|v| !v.is_finite()) {
-                                    stopped[k] = Some(format!(
-                                        "`{}` was {} at step {step}",
-                                        signal_name(batch, j),
-                                        out[j]
-                                    ));
-                                    running -= 1;
-                                }
-                            }
-                        }
+                    let probes_out = &outputs[first_probe..];
+                    if !all_finite(probes_out) {
                         for k in 0..live {
-                            if stopped[k].is_none() {
-                                recorded[k] = step as usize;
+                            if stopped[k].is_some() {
+                                continue;
+                            }
+                            let out = &probes_out[k * ns..(k + 1) * ns];
+                            if let Some(j) = out.iter().position(|v| !v.is_finite()) {
+                                stopped[k] = Some(format!(
+                                    "`{}` was {} at step {step}",
+                                    signal_name(batch, j),
+                                    out[j]
+                                ));
+                                running -= 1;
                             }
                         }
-                        rec.extend_from_slice(probes_out);
-                        if running == 0 {
-                            break;
-                        }
                     }
-                    let mut guard = out_rows.lock().expect("no thread panics while holding it");
-                    let stride = lanes * ns;
                     for k in 0..live {
                         if stopped[k].is_none() {
-                            for (j, col) in column.iter_mut().enumerate() {
-                                col.clear();
-                                col.extend(
-                                    rec.iter()
-                                        .skip(k * ns + j)
-                                        .step_by(stride)
-                                        .take(recorded[k]),
-                                );
-                            }
+                            recorded[k] = step as usize;
                         }
-                        let row: Row = metrics
-                            .iter()
-                            .zip(signals)
-                            .map(|(m, sig)| match &stopped[k] {
-                                Some(why) => Err(why.clone()),
-                                None => {
-                                    let cols: Vec<&[f64]> =
-                                        sig.iter().map(|&j| &column[j][..]).collect();
-                                    m.measure(&cols)
-                                }
-                            })
-                            .collect();
-                        guard[first + k] = Some(row);
                     }
-                    drop(guard);
-                    progress(done.fetch_add(live, Ordering::Relaxed) + live);
+                    rec.extend_from_slice(probes_out);
+                    if running == 0 {
+                        break;
+                    }
                 }
-            });
-        }
-    });
+                let mut guard = out_rows.lock().expect("no thread panics while holding it");
+                let stride = lanes * ns;
+                for k in 0..live {
+                    if stopped[k].is_none() {
+                        for (j, col) in column.iter_mut().enumerate() {
+                            col.clear();
+                            col.extend(
+                                rec.iter()
+                                    .skip(k * ns + j)
+                                    .step_by(stride)
+                                    .take(recorded[k]),
+                            );
+                        }
+                    }
+                    let row: Row = metrics
+                        .iter()
+                        .zip(signals)
+                        .map(|(m, sig)| match &stopped[k] {
+                            Some(why) => Err(why.clone()),
+                            None => {
+                                let cols: Vec<&[f64]> =
+                                    sig.iter().map(|&j| &column[j][..]).collect();
+                                m.measure(&cols)
+                            }
+                        })
+                        .collect();
+                    guard[first + k] = Some(row);
+                }
+                drop(guard);
+                done.fetch_add(live, Ordering::Relaxed);
+            }
+        },
+        progress,
+    );
     rows.into_iter()
         .map(|r| r.unwrap_or_else(|| vec![Err("not run".into()); metrics.len()]))
         .collect()

@@ -2,12 +2,12 @@
 use std::io::Write;
 use std::time::Instant;
 
-use spinal_compiler::instance::instantiate;
 use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
 
 use crate::args::*;
 use crate::sweep::{self, Axis, Metric};
+use crate::sweep_engine::{self, Refused, Request};
 use crate::{compile_or_report, usage};
 
 pub fn sweep_cmd(
@@ -16,9 +16,6 @@ pub fn sweep_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    if a.steps == 0 || a.steps > 100_000_000 {
-        return usage(stderr, "`--steps` must be between 1 and 100000000");
-    }
     let axes: Vec<Axis> = match a.sets.iter().map(|s| sweep::axis(s)).collect() {
         Ok(x) => x,
         Err(e) => return usage(stderr, &e),
@@ -33,11 +30,6 @@ pub fn sweep_cmd(
             "give at least one `--metric`, e.g. `--metric 'period(y)'`",
         );
     }
-    let total = sweep::count(&axes);
-    if total > 10_000_000 {
-        return usage(stderr, &format!("{total} parameter sets: at most 10000000"));
-    }
-    let n_signals: usize = metrics.iter().map(|m| m.signals.len()).sum();
     let opts = Options {
         circuit: a.circuit.clone(),
         ..Options::default()
@@ -45,108 +37,48 @@ pub fn sweep_cmd(
     let Some(compiled) = compile_or_report(&a.file, loader, &opts, stderr) else {
         return 1;
     };
-    let ir = compiled.checked.ir();
-    let (probes, signals) = match sweep::signals(&compiled.checked, &metrics) {
-        Ok(x) => x,
-        Err(e) => return usage(stderr, &e),
+    let req = Request {
+        compiled: &compiled,
+        root: &a.file,
+        axes: &axes,
+        metrics: &metrics,
+        steps: a.steps,
+        threads: a.threads,
+        lanes: a.lanes,
+        backend: backend_of(a.backend, OptArg::Speed),
     };
-    let param_names: Vec<String> = ir.params.values().map(|p| p.path.clone()).collect();
-    let mut params = Vec::new();
-    for ax in &axes {
-        match param_names.iter().position(|p| *p == ax.name) {
-            Some(0) if ax.values.iter().any(|&v| v <= 0.0) => {
-                return usage(stderr, "`dt` must be a positive number of seconds");
-            }
-            Some(i) => params.push(i),
-            None => {
-                let hint = spinal_compiler::suggest::hint(&ax.name, "parameters", &param_names)
-                    .unwrap_or_default();
-                return usage(stderr, &format!("no parameter `{}`; {hint}", ax.name));
-            }
+    let plan = match sweep_engine::plan(&req, loader) {
+        Ok(p) => p,
+        Err(Refused::Instance(e)) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
         }
-    }
-    let backend = backend_of(a.backend, OptArg::Speed);
-    if let Err(e) = instantiate(&compiled.sources, &compiled.checked, &probes, backend) {
-        let _ = writeln!(stderr, "error: {e}");
-        return 1;
-    }
-    if a.lanes == 0 || a.lanes > 4096 {
-        return usage(stderr, "`--lanes` must be between 1 and 4096");
-    }
-    // The batched kernel: `lanes` parameter sets per compiled step, when the sweep allows it.
-    let lanes = a.lanes.min(total.max(1));
-    let batch = if lanes > 1 {
-        let prepared = crate::sweep_lanes::prepare(
-            &a.file,
-            loader,
-            &compiled.checked,
-            &probes,
-            &signals,
-            &axes,
-            lanes,
-        );
-        match prepared {
-            Ok(b) => Some(b),
-            Err(why) => {
-                let _ = writeln!(stderr, "note: one instance per kernel: {why}");
-                None
-            }
-        }
-    } else {
-        None
+        Err(e) => return usage(stderr, &e.to_string()),
     };
-    let per_kernel = batch.as_ref().map_or(1, |(b, _)| b.lanes);
-    let threads = a
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, 256)
-        .min(total.div_ceil(per_kernel).max(1));
-    // Each thread keeps every sample of the measured signals of its instances.
-    let bytes = (a.steps as f64) * (n_signals as f64) * (threads * per_kernel) as f64 * 8.0;
-    if bytes > 4.0 * (1u64 << 30) as f64 {
-        return usage(
-            stderr,
-            &format!(
-                "{} steps x {n_signals} signals x {threads} threads x {per_kernel} lanes needs \
-                 {:.1} GiB of samples (at most 4): fewer steps, threads or lanes",
-                a.steps,
-                bytes / (1u64 << 30) as f64
-            ),
-        );
+    if let Some(note) = &plan.note {
+        let _ = writeln!(stderr, "note: {note}");
     }
+    let (total, threads, per_kernel) = (plan.total, plan.threads, plan.per_kernel);
+    // The progress line rewrites itself with `\r`: only on a terminal. It is written here, on
+    // the thread that holds stderr, never by the workers.
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let every = (total / 100).max(1);
-    let progress = |done: usize| {
-        if terminal && (done.is_multiple_of(every) || done >= total || per_kernel > 1) {
-            eprint!("\rsweep {done}/{total} instances");
+    let mut progress = |done: usize| {
+        if terminal {
+            let _ = write!(stderr, "\rsweep {done}/{total} instances");
+            let _ = stderr.flush();
         }
     };
     let start = Instant::now();
-    let rows = match &batch {
-        Some((b, lane_signals)) => {
-            let make =
-                || instantiate(&b.compiled.sources, &b.compiled.checked, &b.probes, backend).ok();
-            crate::sweep_lanes::run(
-                b,
-                &make,
-                &axes,
-                &metrics,
-                lane_signals,
-                a.steps,
-                threads,
-                &progress,
-            )
-        }
-        None => {
-            let make = || instantiate(&compiled.sources, &compiled.checked, &probes, backend).ok();
-            sweep::run(
-                &make, &axes, &params, &metrics, &signals, a.steps, threads, &progress,
-            )
+    let rows = match sweep_engine::run(&req, &plan, &mut progress) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
         }
     };
     let wall = start.elapsed().as_secs_f64();
     if terminal {
-        eprintln!();
+        let _ = writeln!(stderr);
     }
     let mut csv = String::new();
     let header = ["instance".to_string()]

@@ -1,0 +1,122 @@
+//! Every long-running command run on a terminal (a pseudo-terminal, through Python's `pty`), as
+//! people run them: progress lines appear, the command ends, Ctrl-C stops a run with its report.
+//! `spinal sweep` used to deadlock here every time (its workers printed progress while the
+//! binary held stderr's lock). These tests need the binary itself, so they live with its
+//! package (cargo builds it for them: `CARGO_BIN_EXE_spinal`).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
+}
+
+/// Runs `spinal ARGS` on a terminal from the repository root; returns what the terminal showed
+/// and the exit code (`None`: still running after `timeout_s`, killed).
+fn on_terminal(args: &[&str], timeout_s: f64, interrupt_after_s: f64) -> (String, Option<i32>) {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/pty_run.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(timeout_s.to_string())
+        .arg(interrupt_after_s.to_string())
+        .arg(env!("CARGO_BIN_EXE_spinal"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("python3 runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let code = text
+        .lines()
+        .last()
+        .and_then(|l| l.strip_prefix("exit "))
+        .and_then(|c| c.parse().ok());
+    (text, code)
+}
+
+#[test]
+fn sweep_on_a_terminal_shows_progress_and_ends() {
+    let (text, code) = on_terminal(
+        &[
+            "sweep",
+            "circuits/neurons/matsuoka.circuit",
+            "--circuit",
+            "Matsuoka",
+            "--set",
+            "w_fe=-2.5:-1.5:40",
+            "--steps",
+            "3000",
+            "--metric",
+            "max(torque)",
+            "--threads",
+            "2",
+        ],
+        120.0,
+        0.0,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("sweep 40/40 instances"), "{text}");
+    assert!(text.contains("40 instances x 3000 steps"), "{text}");
+    // Both paths: one instance per kernel too.
+    let (text, code) = on_terminal(
+        &[
+            "sweep",
+            "circuits/neurons/matsuoka.circuit",
+            "--circuit",
+            "Matsuoka",
+            "--set",
+            "w_fe=-2.5:-1.5:8",
+            "--steps",
+            "1000",
+            "--metric",
+            "max(torque)",
+            "--lanes",
+            "1",
+        ],
+        120.0,
+        0.0,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("sweep 8/8 instances"), "{text}");
+}
+
+#[test]
+fn sim_on_a_terminal_shows_progress_and_its_report() {
+    let (text, code) = on_terminal(
+        &[
+            "sim",
+            "circuits/robots/kimura_quadruped.circuit",
+            "--robot",
+            "robots/quadruped/robot.toml",
+            "--duration",
+            "2",
+        ],
+        180.0,
+        0.0,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("sim t 2.0 / 2.0 s"), "{text}");
+    assert!(text.contains("fault        none"), "{text}");
+}
+
+#[test]
+fn drive_on_a_terminal_stops_at_ctrl_c_with_its_report() {
+    let (text, code) = on_terminal(
+        &[
+            "drive",
+            "examples/hip.circuit",
+            "--binding",
+            "examples/mock.toml",
+            "--duration",
+            "60",
+        ],
+        60.0,
+        2.5,
+    );
+    assert_eq!(code, Some(130), "{text}");
+    assert!(text.contains("tick 1000 t"), "{text}");
+    assert!(text.contains("stopped by signal"), "{text}");
+}
