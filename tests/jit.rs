@@ -245,6 +245,40 @@ fn jit_code_refuses_a_layout_it_was_not_compiled_for() {
         spinal_compiler::ir::ParamId::from_u32(0),
     ));
     assert!(compile(&small.checked, &probed, &JitOptions::default()).is_err());
+    // Code review 2, R12: nor can it run another circuit whose buffers have the same shapes
+    // (`x + 2` for `x + 1`); an equal circuit compiled again is the same circuit.
+    let other = compile_str(
+        "a2.circuit",
+        "circuit A { state x = 0  x(t+1) = x + 2  output o = x }",
+        &Options::default(),
+    )
+    .unwrap();
+    let foreign = JitCircuit::new(
+        Arc::clone(&code),
+        Arc::clone(&other.checked),
+        Arc::new(Layout::new(&other.checked, &[])),
+    );
+    let e = foreign
+        .err()
+        .expect("code of `x + 1` ran the equations of `x + 2`");
+    assert!(
+        e.to_string().contains("same buffers, another circuit"),
+        "{e}"
+    );
+    let again = compile_str(
+        "a.circuit",
+        "circuit A { state x = 0  x(t+1) = x + 1  output o = x }",
+        &Options::default(),
+    )
+    .unwrap();
+    assert!(
+        JitCircuit::new(
+            Arc::clone(&code),
+            Arc::clone(&again.checked),
+            Arc::new(Layout::new(&again.checked, &[])),
+        )
+        .is_ok()
+    );
     let right = JitCircuit::new(
         code,
         Arc::clone(&small.checked),

@@ -199,8 +199,11 @@ pub fn run(
             )
         }
         None => {
-            let make =
-                || instantiate(&req.compiled.sources, checked, &plan.probes, req.backend).ok();
+            let make = || {
+                instantiate(&req.compiled.sources, checked, &plan.probes, req.backend)
+                    .ok()
+                    .map(|c| c as Box<dyn spinal_runtime::Circuit>)
+            };
             sweep::run(
                 &make,
                 req.axes,

@@ -214,6 +214,7 @@ pub fn maker(batch: &Batch, backend: Backend) -> Result<Maker<'_>, String> {
                 Backend::Interp,
             )
             .ok()
+            .map(|c| c as Box<dyn Circuit>)
         })),
         Backend::Jit(opts) => {
             let layout = std::sync::Arc::new(layout::Layout::new(checked, &batch.probes));

@@ -16,7 +16,8 @@ pub enum Backend {
     Interp,
 }
 
-/// Builds an instance of `checked` (with `probes` recorded after the outputs).
+/// Builds an instance of `checked` (with `probes` recorded after the outputs). Instances are
+/// `Send`: a host may step one on another thread (Python releases its lock while a run goes).
 /// The JIT reuses code compiled earlier in this process for an identical circuit, layout and
 /// options (`codegen::compile_cached`).
 pub fn instantiate(
@@ -24,7 +25,7 @@ pub fn instantiate(
     checked: &Arc<Checked>,
     probes: &[(String, Probe)],
     backend: Backend,
-) -> Result<Box<dyn Circuit>, CodegenError> {
+) -> Result<Box<dyn Circuit + Send>, CodegenError> {
     let layout = Layout::new(checked, probes);
     match backend {
         Backend::Interp => Ok(Box::new(Interp::new(Arc::new(Program::new(

@@ -22,10 +22,13 @@ use crate::backend_of;
 pub struct Circuit {
     pub(crate) compiled: Arc<Compiled>,
     pub(crate) backend: String,
-    pub(crate) inner: Box<dyn CircuitTrait>,
+    pub(crate) inner: Box<dyn CircuitTrait + Send>,
     outputs: Vec<f64>,
     inputs: Vec<f64>,
 }
+
+/// Steps `Circuit.run` takes between two looks for Ctrl-C.
+const RUN_BLOCK: usize = 1 << 16;
 
 fn too_big(steps: usize, columns: usize) -> PyErr {
     pyo3::exceptions::PyMemoryError::new_err(format!(
@@ -368,18 +371,35 @@ impl Circuit {
                 .map_err(|_| too_big(steps, n_out))?;
             columns.push(col);
         }
-        let mut failed = None;
-        for t in 0..steps {
-            inner.step(&m[t * n_in..(t + 1) * n_in], outputs);
-            let mut finite = true;
-            for (col, &v) in columns.iter_mut().zip(outputs.iter()) {
-                col.push(v);
-                finite &= v.is_finite();
+        // Without the GIL (other Python threads go on), in blocks of steps; between blocks the
+        // GIL is taken back briefly to look for Ctrl-C, which ends the run after a whole step
+        // with KeyboardInterrupt (the circuit stays at that step).
+        let (failed, interrupted) = py.detach(|| {
+            let mut t = 0;
+            while t < steps {
+                let end = (t + RUN_BLOCK).min(steps);
+                while t < end {
+                    inner.step(&m[t * n_in..(t + 1) * n_in], outputs);
+                    let mut finite = true;
+                    for (col, &v) in columns.iter_mut().zip(outputs.iter()) {
+                        col.push(v);
+                        finite &= v.is_finite();
+                    }
+                    t += 1;
+                    if !finite || inner.check_finite().is_err() {
+                        return (Some(t), None);
+                    }
+                }
+                if t < steps
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    return (None, Some(e));
+                }
             }
-            if !finite || inner.check_finite().is_err() {
-                failed = Some(t + 1);
-                break;
-            }
+            (None, None)
+        });
+        if let Some(e) = interrupted {
+            return Err(e);
         }
         if let Some(step) = failed {
             let why = match self.inner.check_finite() {

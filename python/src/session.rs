@@ -94,26 +94,54 @@ pub fn simulate(
     let sets = param_sets(probe.as_ref(), Some(&set))?;
     drop(probe);
     let terrain = terrain.unwrap_or_else(|| robot_file.terrain.clone());
-    let report = py.detach(|| {
-        let mut c = instance(&compiled, backend, &sets)?;
-        let run = SimRun {
-            robot: &robot_file,
-            robot_name: robot.to_string(),
-            terrain,
-            duration_s: duration,
-            holds: Vec::new(),
-            fixed: Vec::new(),
-            on_tick: None,
-            stop: None,
-            // Python keeps its own SIGINT handling (KeyboardInterrupt).
-            ctrl_c: false,
+    // Without the GIL; every few hundred ticks the GIL is taken back briefly to look for
+    // Ctrl-C, which ends the run at the next tick (the robot's safe stop) with KeyboardInterrupt.
+    let (report, interrupted) = py.detach(|| {
+        let interrupted: std::cell::RefCell<Option<PyErr>> = std::cell::RefCell::new(None);
+        let ticks = Cell::new(0u32);
+        let stop = || {
+            if interrupted.borrow().is_some() {
+                return true;
+            }
+            ticks.set(ticks.get().wrapping_add(1));
+            if ticks.get() % SIGNAL_EVERY_TICKS != 0 {
+                return false;
+            }
+            match Python::attach(|py| py.check_signals()) {
+                Ok(()) => false,
+                Err(e) => {
+                    *interrupted.borrow_mut() = Some(e);
+                    true
+                }
+            }
         };
-        sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
+        let report = instance(&compiled, backend, &sets).and_then(|mut c| {
+            let run = SimRun {
+                robot: &robot_file,
+                robot_name: robot.to_string(),
+                terrain,
+                duration_s: duration,
+                holds: Vec::new(),
+                fixed: Vec::new(),
+                on_tick: None,
+                stop: Some(&stop),
+                // Python keeps its own SIGINT handling (KeyboardInterrupt).
+                ctrl_c: false,
+            };
+            sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
+        });
+        (report, interrupted.into_inner())
     });
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
     let text = report.map_err(|e| PyRuntimeError::new_err(format!("{robot}: {e}")))?;
     let json = py.import("json")?;
     Ok(json.call_method1("loads", (text,))?.unbind())
 }
+
+/// Ticks `simulate` runs between two looks for Ctrl-C.
+const SIGNAL_EVERY_TICKS: u32 = 500;
 
 /// What Python asks of the simulation thread.
 enum Command {
@@ -144,11 +172,16 @@ struct Observation {
 }
 
 /// Between the runner and the circuit: applies Python's parameter pins before a step, adds
-/// its input offsets, and keeps the last inputs and outputs as the observation.
+/// its input offsets, and keeps the last inputs (as the circuit saw them) and outputs as the
+/// observation. An offset input is clamped to its port's `range`: the runner's guard already
+/// refused implausible readings, and an offset (an agent's action) must not hand the circuit a
+/// value its port declares implausible either.
 struct Steered {
     inner: Box<dyn Circuit>,
     shared: Rc<RefCell<Steering>>,
     buf: Vec<f64>,
+    /// Each input port's plausible range, `(-inf, inf)` where it states none.
+    ranges: Vec<(f64, f64)>,
 }
 
 #[derive(Default)]
@@ -185,12 +218,14 @@ impl Circuit for Steered {
         }
         self.buf.clear();
         self.buf.extend_from_slice(inputs);
-        for (b, o) in self.buf.iter_mut().zip(&s.offsets) {
-            *b += o;
+        for ((b, o), &(lo, hi)) in self.buf.iter_mut().zip(&s.offsets).zip(&self.ranges) {
+            if *o != 0.0 {
+                *b = (*b + o).clamp(lo, hi);
+            }
         }
         self.inner.step(&self.buf, outputs);
         s.last_inputs.clear();
-        s.last_inputs.extend_from_slice(inputs);
+        s.last_inputs.extend_from_slice(&self.buf);
         s.last_outputs.clear();
         s.last_outputs.extend_from_slice(outputs);
     }
@@ -232,10 +267,16 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         offsets: vec![0.0; n_in],
         ..Default::default()
     }));
+    let ranges = circuit
+        .inputs()
+        .iter()
+        .map(|p| p.meta.range.unwrap_or((f64::NEG_INFINITY, f64::INFINITY)))
+        .collect();
     let mut steered = Steered {
         inner: circuit,
         shared: Rc::clone(&shared),
         buf: Vec::with_capacity(n_in),
+        ranges,
     };
     let stop = Cell::new(false);
     // The first control period runs before any command: reset's observation.
@@ -445,8 +486,9 @@ impl SimSession {
     ///
     /// Runs the next control period: `params` pins parameters (`{name: value}`; derived ones
     /// follow), `offsets` are added to inputs (`{input: offset}`, replacing the previous
-    /// offsets; inputs not named get 0). Returns the new observation, or None when the run has
-    /// ended (then `report()` has the run report).
+    /// offsets; inputs not named get 0; an offset input is clamped to its port's range). Returns
+    /// the new observation (its inputs as the circuit saw them), or None when the run has ended
+    /// (then `report()` has the run report).
     #[pyo3(signature = (params = None, offsets = None))]
     fn advance(
         &mut self,

@@ -27,7 +27,8 @@ pub struct JitCircuit {
 
 impl JitCircuit {
     /// An instance of `code` over `checked` and `layout`, which must be the ones the code was
-    /// compiled for (same [`LayoutFingerprint`]); the buffers get exactly the compiled-for sizes.
+    /// compiled for (the same or an equal checked circuit, the same [`LayoutFingerprint`]);
+    /// the buffers get exactly the compiled-for sizes.
     pub fn new(
         code: Arc<JitCode>,
         checked: Arc<Checked>,
@@ -38,6 +39,15 @@ impl JitCircuit {
             return Err(LayoutMismatch {
                 compiled_for: code.fingerprint,
                 given,
+                other_circuit: None,
+            });
+        }
+        // Equal checked IR (what the compile cache compares) is the same circuit.
+        if !Arc::ptr_eq(&code.checked, &checked) && *code.checked != *checked {
+            return Err(LayoutMismatch {
+                compiled_for: code.fingerprint,
+                given,
+                other_circuit: Some((code.checked.ir().name.clone(), checked.ir().name.clone())),
             });
         }
         let n_params = checked.ir().params.len();

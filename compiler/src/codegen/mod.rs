@@ -97,6 +97,9 @@ pub struct JitCode {
     n_scratch: usize,
     /// The buffers the code was compiled for.
     fingerprint: LayoutFingerprint,
+    /// The circuit the code was compiled for: an instance is only made for it (or an equal one),
+    /// never for another circuit whose buffers happen to have the same shapes.
+    checked: Arc<Checked>,
     /// Node arrays compiled as loops: (path, instances).
     pub loops: Vec<(String, u32)>,
     /// The parameter values folded into the code (`JitOptions::specialize`), else `None`.
@@ -210,7 +213,7 @@ impl Specialization {
 /// Compiles a checked circuit to native code (specialised for the parameter defaults when
 /// `opts.specialize`).
 pub fn compile(
-    checked: &Checked,
+    checked: &Arc<Checked>,
     layout: &Layout,
     opts: &JitOptions,
 ) -> Result<JitCode, CodegenError> {
@@ -223,7 +226,7 @@ pub fn compile(
 /// Compiles `checked` specialised for its parameter defaults except the `free` parameters,
 /// which a running instance changes without recompiling (`free[i]` for parameter `i`).
 pub fn compile_specialized(
-    checked: &Checked,
+    checked: &Arc<Checked>,
     layout: &Layout,
     opts: &JitOptions,
     free: &[bool],
@@ -242,7 +245,7 @@ pub fn compile_specialized(
 
 /// [`compile`] with what a specialised compilation folds in.
 pub(super) fn compile_for(
-    checked: &Checked,
+    checked: &Arc<Checked>,
     layout: &Layout,
     opts: &JitOptions,
     spec: Option<Specialization>,
@@ -292,6 +295,7 @@ pub(super) fn compile_for(
         n_hoisted: d.n_hoisted,
         n_scratch: d.n_scratch,
         fingerprint: LayoutFingerprint::of(checked, layout, d.n_hoisted, d.n_scratch),
+        checked: Arc::clone(checked),
         loops: d.loops,
         specialized_for: spec,
         opts: *opts,
@@ -688,20 +692,30 @@ pub fn compile_cached(
     Ok((code, false))
 }
 
-/// The code was compiled for another layout than the one an instance was asked to run it on.
+/// The code was compiled for another circuit or layout than the one an instance was asked to
+/// run it on.
 #[derive(Debug)]
 pub struct LayoutMismatch {
     pub compiled_for: LayoutFingerprint,
     pub given: LayoutFingerprint,
+    /// The buffers fit but the circuit is another one (other equations): `(compiled for,
+    /// given)` circuit names.
+    pub other_circuit: Option<(String, String)>,
 }
 
 impl std::fmt::Display for LayoutMismatch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "JIT code compiled for layout {:?} cannot run on layout {:?}",
-            self.compiled_for, self.given
-        )
+        match &self.other_circuit {
+            Some((was, is)) => write!(
+                f,
+                "JIT code compiled for circuit `{was}` cannot run circuit `{is}`: same buffers, another circuit"
+            ),
+            None => write!(
+                f,
+                "JIT code compiled for layout {:?} cannot run on layout {:?}",
+                self.compiled_for, self.given
+            ),
+        }
     }
 }
 

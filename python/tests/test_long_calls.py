@@ -1,0 +1,57 @@
+"""Long calls release the GIL and stop at Ctrl-C; offsets keep inputs inside their ports'
+ranges (code review 2, R10)."""
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+import spinal
+
+CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
+ROBOT = "robots/quadruped/robot.toml"
+COUNTER = "circuit Count { state x = 0  x(t+1) = x + 1  output o = x }"
+
+
+def ctrl_c_after(seconds):
+    """Sends this process SIGINT from another thread: it only gets to run if the call in the
+    main thread released the GIL."""
+    t = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t.start()
+    return t
+
+
+def test_circuit_run_releases_the_gil_and_stops_at_ctrl_c_after_a_whole_step():
+    c = spinal.compile(COUNTER)
+    steps = 30_000_000
+    timer = ctrl_c_after(0.05)
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        c.run(steps)
+    timer.join()
+    done = c.state()["<tick>"]
+    assert 0 < done < steps, done
+    # Consistent: the counter is at its step, and the circuit goes on from there.
+    assert c.state()["x"] == done
+    assert c.step()[0] == done + 1
+    assert time.monotonic() - start < 30
+
+
+def test_simulate_stops_at_ctrl_c():
+    timer = ctrl_c_after(0.5)
+    with pytest.raises(KeyboardInterrupt):
+        spinal.simulate(CIRCUIT, ROBOT, duration=600.0)
+    timer.join()
+
+
+def test_an_offset_input_stays_inside_its_ports_range():
+    s = spinal.SimSession(CIRCUIT, ROBOT, duration=1.0, ticks_per_step=10)
+    pitch = s.input_names.index("pitch")
+    obs = s.advance(offsets={"pitch": 100.0})
+    # kimura_quadruped.circuit: `input pitch ... range -1.6..1.6`
+    assert obs["inputs"][pitch] == 1.6
+    obs = s.advance(offsets={"pitch": -100.0})
+    assert obs["inputs"][pitch] == -1.6
+    s.close()
