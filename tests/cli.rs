@@ -77,8 +77,7 @@ fn run_with_set_dt_integrator_and_probes() {
 
 #[test]
 fn inputs_from_flags_and_csv() {
-    let dir = std::env::temp_dir().join(format!("spinal-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("cli");
     let csv = dir.join("in.csv");
     std::fs::write(&csv, "feed_e\n1.0\n2.0\n").unwrap();
     let m = "circuits/neurons/matsuoka.circuit";
@@ -170,8 +169,7 @@ fn missing_file_is_a_user_error() {
 
 #[test]
 fn nan_stops_the_run_with_exit_1() {
-    let dir = std::env::temp_dir().join(format!("spinal-nan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("nan");
     let f = dir.join("blow.circuit");
     std::fs::write(
         &f,
@@ -219,8 +217,7 @@ fn a_non_positive_dt_is_a_usage_error_however_it_is_given() {
 /// undefined_name`, and `spinal test` then said "must be a number" instead of "unknown name".
 #[test]
 fn check_checks_test_blocks() {
-    let dir = std::env::temp_dir().join(format!("spinal-checktests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("checktests");
     let f = dir.join("t.circuit");
     std::fs::write(
         &f,
@@ -431,8 +428,7 @@ fn array_ports_take_lists_elements_and_csv_columns() {
     assert_eq!(code, 2);
     assert!(err.contains("did you mean `hip`?"), "{err}");
     // Input CSV columns name elements; the last row is held.
-    let dir = std::env::temp_dir().join(format!("spinal-cli-arrays-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("cli-arrays");
     let csv = dir.join("in.csv");
     std::fs::write(&csv, "step,hip[1],contact[3]\n1,0.5,true\n2,0.7,false\n").unwrap();
     let csv_s = csv.to_str().unwrap();
@@ -471,8 +467,7 @@ fn the_array_port_examples_of_the_language_reference_work() {
     let doc = std::fs::read_to_string(crate::support::root().join("docs/language.md")).unwrap();
     let at = doc.find("## Array ports").expect("the section");
     let blocks: Vec<&str> = doc[at..].split("```").collect();
-    let dir = std::env::temp_dir().join(format!("spinal-doc-arrays-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("doc-arrays");
     let f = dir.join("quad.circuit");
     std::fs::write(&f, blocks[1]).unwrap();
     let (code, out, err) = cli(&["check", f.to_str().unwrap()]);
@@ -587,8 +582,7 @@ fn graph_draws_instances_ports_and_wiring() {
 /// is not there, a gait without contacts, or an output that is neither SVG nor PNG.
 #[test]
 fn plot_draws_series_portraits_and_gaits() {
-    let dir = std::env::temp_dir().join(format!("spinal-plot-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("plot");
     let svg = dir.join("m.svg");
     let svg_s = svg.to_str().unwrap();
     let args = [

@@ -4,9 +4,7 @@
 use crate::support::{cli, root};
 
 fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("spinal-fit-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::support::scratch_dir(&format!("fit-{name}"))
 }
 
 #[test]

@@ -105,8 +105,7 @@ fn the_library_is_formatted() {
 /// parse is its diagnostic, and is left alone.
 #[test]
 fn fmt_rewrites_checks_and_reports_errors() {
-    let dir = std::env::temp_dir().join(format!("spinal-fmt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("fmt");
     let f = dir.join("a.circuit");
     let messy = "circuit A {\n  param k=2 // gain\n      output o=k*( 1+2 )\n}\n";
     std::fs::write(&f, messy).unwrap();

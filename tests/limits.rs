@@ -41,9 +41,9 @@ fn a_layout_at_the_slot_limit_compiles_and_runs_on_both_backends() {
 #[test]
 fn one_slot_past_the_limit_is_refused_naming_the_largest_contributors() {
     let src = delays(16, 1_000_000, 777_199);
-    let f = compile_str("big.circuit", &src, &Options::default())
-        .err()
-        .expect("one slot past the limit is refused");
+    let Err(f) = compile_str("big.circuit", &src, &Options::default()) else {
+        panic!("one slot past the limit was accepted");
+    };
     let text = render_all(&f.diags, &f.sources);
     assert_eq!(f.diags.len(), 1, "{text}");
     assert_eq!(f.diags[0].code.as_str(), "E0313", "{text}");
@@ -65,9 +65,9 @@ fn one_slot_past_the_limit_is_refused_naming_the_largest_contributors() {
 fn a_small_file_cannot_ask_for_a_huge_layout() {
     let src = "circuit D { state x = 0  x(t+1) = x + 1  delay h[1000000] = x init 0  output o = h[999999] }\n\
                circuit Huge { node c[i in 0..300] = D()  output first = c[0].o  output last = c[299].o }\n";
-    let f = compile_str("huge.circuit", src, &Options::default())
-        .err()
-        .expect("refused");
+    let Err(f) = compile_str("huge.circuit", src, &Options::default()) else {
+        panic!("accepted");
+    };
     assert_eq!(f.diags[0].code.as_str(), "E0313");
     let text = render_all(&f.diags, &f.sources);
     assert!(text.contains("300000601 state slots"), "{text}");

@@ -29,8 +29,7 @@ fn unframe(mut bytes: &[u8]) -> Vec<Value> {
 
 #[test]
 fn diagnostics_as_you_type_hover_definition_and_symbols() {
-    let dir = std::env::temp_dir().join(format!("spinal-lsp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("lsp");
     let path = dir.join("osc.circuit");
     let uri = format!("file://{}", path.display());
     let broken = "import \"std/neurons/matsuoka\"\ncircuit Osc {\n    /// Mutual inhibition gain.\n    param w = -2.0\n    node m = Matsuoka()\n    m.feed_e = w * m.y_f\n    output torque = m.torqeu\n}\n";
@@ -165,8 +164,7 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
 /// before the document is open is a null result; a cursor beside non-ASCII text is fine.
 #[test]
 fn hover_shows_a_states_equation() {
-    let dir = std::env::temp_dir().join(format!("spinal-lsp-state-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("lsp-state");
     let uri = format!("file://{}", dir.join("c.circuit").display());
     let text = "circuit C {\n    /// a counter\n    state x = 0 // µs 🙂\n    x(t+1) = x + 1\n    output o = x\n}\n";
     let msgs = [

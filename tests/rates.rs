@@ -191,8 +191,7 @@ fn the_language_reference_example_works() {
         .find("## Per-node rates and integrators")
         .expect("the section");
     let block = doc[at..].split("```").nth(1).unwrap();
-    let dir = std::env::temp_dir().join(format!("spinal-doc-rates-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("doc-rates");
     let f = dir.join("walker.circuit");
     std::fs::write(&f, block).unwrap();
     let c = compile(f.to_str().unwrap());
@@ -214,4 +213,68 @@ fn the_language_reference_example_works() {
         .map(|(p, k, m)| (p.to_string(), *k, *m))
         .collect();
     assert_eq!(rates, want);
+}
+
+/// Code review 2, R7: `k` is fixed at compile time, so a run-time `dt` or `node.dt` that would
+/// change it is refused (it used to run the node at half or double speed, silently); a change
+/// that keeps the ratio runs.
+#[test]
+fn dt_changes_that_change_a_nodes_step_count_are_refused() {
+    let dir = crate::support::scratch_dir("rates-refused");
+    let file = dir.join("rate.circuit");
+    std::fs::write(
+        &file,
+        "circuit Clock { dt = 0.0005  state x = 0  d(x)/dt = 1  output o = x }\n\
+         circuit R { dt = 0.001  node c = Clock() { dt = 0.0005 }  output tt = c.o  output now = t }\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut a = vec!["run", f, "--steps", "1000"];
+        a.extend_from_slice(extra);
+        crate::support::cli(&a)
+    };
+    let (code, out, err) = run(&["--dt", "0.002"]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        err.contains("would give node `c` 4 inner steps per step, but it was compiled for 2")
+            && err.contains("keep dt / c.dt = 2 (e.g. `c.dt` = 0.001)"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["--set", "c.dt=0.001"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("1 inner step per step"), "{err}");
+    let (code, _, err) = run(&["--set", "c.dt=0.0003"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a whole number"), "{err}");
+    // Both steps scaled together keep k = 2: the node's clock follows the root's.
+    let (code, out, err) = run(&["--dt", "0.002", "--set", "c.dt=0.001"]);
+    assert_eq!(code, 0, "{err}");
+    let last: Vec<f64> = out
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(
+        (last[2] - last[3]).abs() < 1e-9 && (last[3] - 2.0).abs() < 1e-9,
+        "{last:?}"
+    );
+    // A swept step is refused before anything runs.
+    let (code, _, err) = crate::support::cli(&[
+        "sweep",
+        f,
+        "--set",
+        "dt=0.001,0.002",
+        "--steps",
+        "10",
+        "--metric",
+        "final(tt)",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("parameter set 1:") && err.contains("4 inner steps"),
+        "{err}"
+    );
 }

@@ -92,8 +92,7 @@ fn a_changed_parameter_fails_with_a_readable_diff() {
 
 #[test]
 fn expectation_failures_say_what_was_measured() {
-    let tmp = std::env::temp_dir().join(format!("spinal-expect-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = crate::support::scratch_dir("expect");
     let f = tmp.join("osc.circuit");
     std::fs::write(
         &f,
@@ -114,8 +113,7 @@ fn expectation_failures_say_what_was_measured() {
 /// two decayed signals is 1. A measure of a dead signal now fails, saying why.
 #[test]
 fn a_measure_of_a_dead_signal_fails() {
-    let tmp = std::env::temp_dir().join(format!("spinal-dead-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = crate::support::scratch_dir("dead");
     let f = tmp.join("dead.circuit");
     std::fs::write(
         &f,
@@ -178,8 +176,7 @@ fn measures_refuse_constant_signals_and_keep_live_ones() {
 /// snapshot passing with a note.
 #[test]
 fn harness_reads_values_windows_and_events() {
-    let tmp = std::env::temp_dir().join(format!("spinal-harness-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = crate::support::scratch_dir("harness");
     let f = tmp.join("ramp.circuit");
     // n counts steps (n = k at step k); gate is true from step 200 to step 299.
     std::fs::write(
@@ -225,8 +222,7 @@ fn harness_reads_values_windows_and_events() {
 
 #[test]
 fn harness_misuse_is_a_diagnostic() {
-    let tmp = std::env::temp_dir().join(format!("spinal-harness-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = crate::support::scratch_dir("harness-bad");
     let f = tmp.join("bad.circuit");
     std::fs::write(
         &f,
@@ -256,8 +252,7 @@ fn harness_misuse_is_a_diagnostic() {
 
 #[test]
 fn expectations_measure_elements_of_output_arrays() {
-    let tmp = std::env::temp_dir().join(format!("spinal-harness-arrays-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = crate::support::scratch_dir("harness-arrays");
     let f = tmp.join("arrays.circuit");
     // x[i] -> 10 * drive[i]; only drive[1] is wired. gate[1] turns on once x[1] passes 0.5.
     std::fs::write(

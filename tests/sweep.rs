@@ -151,8 +151,7 @@ fn sweep_mistakes_are_usage_errors_that_name_the_fix() {
 /// instance instead of becoming a measurement, and a two-signal metric keeps the CSV rectangular.
 #[test]
 fn derived_parameters_follow_and_bad_outputs_are_not_measured() {
-    let dir = std::env::temp_dir().join(format!("spinal-sweep-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("sweep");
     let f = dir.join("d.circuit");
     std::fs::write(
         &f,
@@ -201,8 +200,7 @@ fn derived_parameters_follow_and_bad_outputs_are_not_measured() {
 /// non-finite value while the others run on (same message as a lone instance).
 #[test]
 fn lanes_of_one_kernel_give_the_rows_of_single_instances() {
-    let dir = std::env::temp_dir().join(format!("spinal-lanes-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("lanes");
     let f = dir.join("e.circuit");
     std::fs::write(
         &f,

@@ -37,48 +37,34 @@ fn on_terminal(args: &[&str], timeout_s: f64, interrupt_after_s: f64) -> (String
     (text, code)
 }
 
+/// `spinal sweep` of the Matsuoka oscillator's `w_fe` over `sets` values, on a terminal.
+fn sweep(sets: usize, steps: usize, extra: &[&str]) -> (String, Option<i32>) {
+    let values = format!("w_fe=-2.5:-1.5:{sets}");
+    let steps = steps.to_string();
+    let mut args = vec![
+        "sweep",
+        "circuits/neurons/matsuoka.circuit",
+        "--circuit",
+        "Matsuoka",
+        "--set",
+        &values,
+        "--steps",
+        &steps,
+        "--metric",
+        "max(torque)",
+    ];
+    args.extend_from_slice(extra);
+    on_terminal(&args, 120.0, 0.0)
+}
+
 #[test]
 fn sweep_on_a_terminal_shows_progress_and_ends() {
-    let (text, code) = on_terminal(
-        &[
-            "sweep",
-            "circuits/neurons/matsuoka.circuit",
-            "--circuit",
-            "Matsuoka",
-            "--set",
-            "w_fe=-2.5:-1.5:40",
-            "--steps",
-            "3000",
-            "--metric",
-            "max(torque)",
-            "--threads",
-            "2",
-        ],
-        120.0,
-        0.0,
-    );
+    let (text, code) = sweep(40, 3000, &["--threads", "2"]);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("sweep 40/40 instances"), "{text}");
     assert!(text.contains("40 instances x 3000 steps"), "{text}");
-    // Both paths: one instance per kernel too.
-    let (text, code) = on_terminal(
-        &[
-            "sweep",
-            "circuits/neurons/matsuoka.circuit",
-            "--circuit",
-            "Matsuoka",
-            "--set",
-            "w_fe=-2.5:-1.5:8",
-            "--steps",
-            "1000",
-            "--metric",
-            "max(torque)",
-            "--lanes",
-            "1",
-        ],
-        120.0,
-        0.0,
-    );
+    // One instance per kernel too.
+    let (text, code) = sweep(8, 1000, &["--lanes", "1"]);
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("sweep 8/8 instances"), "{text}");
 }

@@ -22,6 +22,7 @@ pub fn binary(op: BinaryOp, a: f64, b: f64) -> f64 {
         BinaryOp::Mul => a * b,
         BinaryOp::Div => a / b,
         BinaryOp::Rem => math::fmod(a, b),
+        BinaryOp::Pow => math::pow(a, b),
         BinaryOp::Eq => math::from_bool(a == b),
         BinaryOp::Ne => math::from_bool(a != b),
         BinaryOp::Lt => math::from_bool(a < b),

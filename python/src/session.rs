@@ -104,7 +104,7 @@ pub fn simulate(
                 return true;
             }
             ticks.set(ticks.get().wrapping_add(1));
-            if ticks.get() % SIGNAL_EVERY_TICKS != 0 {
+            if !ticks.get().is_multiple_of(SIGNAL_EVERY_TICKS) {
                 return false;
             }
             match Python::attach(|py| py.check_signals()) {

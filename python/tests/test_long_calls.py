@@ -46,6 +46,18 @@ def test_simulate_stops_at_ctrl_c():
     timer.join()
 
 
+def test_a_dt_that_changes_a_nodes_step_count_is_refused_and_nothing_changes():
+    c = spinal.compile("""
+circuit Clock { dt = 0.0005  state x = 0  d(x)/dt = 1  output o = x }
+circuit R { dt = 0.001  node c = Clock() { dt = 0.0005 }  output tt = c.o }
+""")
+    with pytest.raises(ValueError, match="4 inner steps per step, but it was compiled for 2"):
+        c.set_param("dt", 0.002)
+    assert c.dt == 0.001
+    c.run(10, set={"dt": 0.002, "c.dt": 0.001})
+    assert c.dt == 0.002
+
+
 def test_an_offset_input_stays_inside_its_ports_range():
     s = spinal.SimSession(CIRCUIT, ROBOT, duration=1.0, ticks_per_step=10)
     pitch = s.input_names.index("pitch")

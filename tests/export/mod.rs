@@ -8,17 +8,12 @@
 mod aot;
 mod fmu;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 /// A scratch folder of its own for one test.
 pub fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("export")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch folder");
-    d
+    crate::support::scratch_dir(&format!("export-{name}"))
 }
 
 /// `name` on the PATH, or a failure that says how to install it.

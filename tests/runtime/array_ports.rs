@@ -188,8 +188,7 @@ fn the_schema_hash_covers_array_lengths() {
 
 #[test]
 fn spinal_drive_binds_array_ports_from_the_manifest() {
-    let dir = std::env::temp_dir().join(format!("spinal-array-drive-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("array-drive");
     let rec = dir.join("rec.csv");
     let drive = |binding: &std::path::Path| {
         crate::support::cli(&[

@@ -207,8 +207,7 @@ pub(super) fn a_non_finite_transform_is_a_binding_error_naming_port_and_field() 
         .unwrap_or_else(|e| e.join("\n"));
     assert!(text.contains("output `torque`: `scale` is 0"), "{text}");
     // The CLI refuses such a manifest before anything moves.
-    let dir = std::env::temp_dir().join(format!("spinal-nanscale-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("nanscale");
     let manifest = dir.join("nan.toml");
     std::fs::write(&manifest, "backend = \"mock\"\n[mock]\njoints = 1\n[[bind]]\nport = \"theta\"\nresource = \"j0/position\"\n[[bind]]\nport = \"torque\"\nresource = \"j0/effort\"\nscale = nan\n").unwrap();
     let (code, out, err) = crate::support::cli(&[

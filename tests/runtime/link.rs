@@ -258,8 +258,7 @@ fn ctrl_c_ends_a_drive_with_status_130_and_is_reset_per_drive() {
         let _ = std::io::stdout().flush();
         std::process::exit(code);
     }
-    let dir = std::env::temp_dir().join(format!("spinal-sigint-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("sigint");
     let rec = dir.join("rec.csv");
     let mut child = std::process::Command::new(std::env::current_exe().unwrap())
         .args([NAME, "--exact", "--nocapture", "--test-threads", "1"])

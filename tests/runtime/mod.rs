@@ -285,8 +285,7 @@ fn binding_errors_are_all_reported_with_valid_names() {
 
 #[test]
 fn spinal_drive_runs_a_library_oscillator_on_the_mock() {
-    let dir = std::env::temp_dir().join(format!("spinal-drive-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("drive");
     let binding = dir.join("mock.toml");
     let manifest = |efforts: [&str; 3]| {
         format!(
@@ -357,3 +356,71 @@ mod udp_link;
 use guards::*;
 #[allow(unused_imports)]
 use udp_link::*;
+
+/// Code review 2, R6: a record that cannot be written (a full disk) is an error after the run,
+/// which still reaches its end and prints its report; it used to exit 0 with an empty file.
+#[test]
+fn records_on_a_full_disk_are_an_error_after_the_run() {
+    let root = crate::support::root();
+    let (circuit, binding) = (
+        root.join("examples/hip.circuit"),
+        root.join("examples/mock.toml"),
+    );
+    let (code, out, err) = crate::support::cli(&[
+        "drive",
+        circuit.to_str().unwrap(),
+        "--binding",
+        binding.to_str().unwrap(),
+        "--duration",
+        "0.3",
+        "--lockstep",
+        "--record",
+        "/dev/full",
+    ]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        out.contains("fault        none"),
+        "the run went on to its end: {out}"
+    );
+    assert!(
+        err.contains("error: the record `/dev/full` is incomplete: writing failed at line")
+            && err.contains("No space left on device"),
+        "{err}"
+    );
+}
+
+/// The record is flushed about once a second, so a run that is killed (or a reader watching the
+/// file) sees all but the last second of it: 50 lines a second, far less than a write buffer.
+#[test]
+fn a_record_is_flushed_every_second_while_the_run_goes_on() {
+    let dir = crate::support::scratch_dir("record-flush");
+    let rec = dir.join("rec.csv");
+    let watched = rec.clone();
+    let watcher = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(2500));
+        std::fs::read_to_string(&watched).map_or(0, |t| t.lines().count())
+    });
+    let root = crate::support::root();
+    let (circuit, binding) = (
+        root.join("examples/hip.circuit"),
+        root.join("examples/mock.toml"),
+    );
+    let (code, _, err) = crate::support::cli(&[
+        "drive",
+        circuit.to_str().unwrap(),
+        "--binding",
+        binding.to_str().unwrap(),
+        "--rate",
+        "50",
+        "--duration",
+        "4",
+        "--record",
+        rec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let seen = watcher.join().unwrap();
+    // 2.5 s into a 50 Hz run: at least the first 1.5 s (75 ticks) must be on disk.
+    assert!(seen >= 50, "only {seen} lines written after 2.5 s");
+    let all = std::fs::read_to_string(&rec).unwrap().lines().count();
+    assert_eq!(all, 201, "header + 200 ticks");
+}

@@ -178,8 +178,7 @@ pub(super) fn spinal_drive_runs_against_the_fake_udp_robot() {
         FakeOptions::default(),
     )
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("spinal-udp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("udp");
     let manifest = dir.join("udp.toml");
     std::fs::write(
         &manifest,
@@ -245,8 +244,7 @@ pub(super) fn spinal_drive_runs_against_the_fake_udp_robot() {
 
 #[test]
 pub(super) fn replay_plays_recorded_sensors_and_records_commands() {
-    let dir = std::env::temp_dir().join(format!("spinal-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("replay");
     std::fs::write(dir.join("sensors.csv"), "position\n0.0\n0.1\n0.2\n0.3\n").unwrap();
     let manifest = dir.join("replay.toml");
     std::fs::write(
@@ -288,8 +286,7 @@ pub(super) fn replay_plays_recorded_sensors_and_records_commands() {
 
 #[test]
 pub(super) fn the_record_is_complete_up_to_the_fault() {
-    let dir = std::env::temp_dir().join(format!("spinal-rec-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("rec");
     let circuit = dir.join("bad.circuit");
     std::fs::write(&circuit, "circuit Bad { state n = 0  n(t+1) = n + 1  input theta = 0 { unit \"rad\" }\n output torque = if n >= 40 then sqrt(-1) else 0.5 { unit \"N*m\", limit -2..2, mode effort, safe 0 } }").unwrap();
     let manifest = dir.join("mock.toml");

@@ -291,8 +291,7 @@ fn robot_file_and_flag_mistakes_are_clear_errors() {
         "{err}"
     );
     // A robot file whose rates do not divide.
-    let dir = std::env::temp_dir().join(format!("spinal-robot-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("robot");
     let text = std::fs::read_to_string(&robot)
         .unwrap()
         .replace("physics_hz = 2000", "physics_hz = 2500");
@@ -311,8 +310,7 @@ fn robot_file_and_flag_mistakes_are_clear_errors() {
 #[test]
 fn absurd_rates_in_a_robot_file_are_errors_not_crashes() {
     let robot = crate::support::root().join(ROBOT).display().to_string();
-    let dir = std::env::temp_dir().join(format!("spinal-rates-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("rates");
     let text = std::fs::read_to_string(&robot).unwrap();
     for (from, to, says) in [
         (
@@ -349,8 +347,7 @@ fn a_robot_files_params_are_set_before_the_command_line() {
             &format!("{:?}", folder.join("quadruped.xml")),
         )
         .replace("\"terrain/", &format!("\"{}/terrain/", folder.display()));
-    let dir = std::env::temp_dir().join(format!("spinal-params-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::support::scratch_dir("params");
     let write = |name: &str, params: &str| {
         let path = dir.join(name);
         std::fs::write(&path, format!("{text}\n[params]\n{params}\n")).unwrap();

@@ -315,7 +315,7 @@ impl Units<'_> {
                     self.same(e, "cannot compare", &[lhs, rhs]);
                     U::Unknown
                 }
-                BinaryOp::And | BinaryOp::Or => U::Unknown,
+                BinaryOp::And | BinaryOp::Or | BinaryOp::Pow => U::Unknown,
             },
             ExprKind::Call1 { func, arg } => match func {
                 Func::Abs | Func::Floor | Func::Ceil | Func::Round => self.get(arg),

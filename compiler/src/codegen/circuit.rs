@@ -47,7 +47,10 @@ impl JitCircuit {
             return Err(LayoutMismatch {
                 compiled_for: code.fingerprint,
                 given,
-                other_circuit: Some((code.checked.ir().name.clone(), checked.ir().name.clone())),
+                other_circuit: Some(Box::new((
+                    code.checked.ir().name.clone(),
+                    checked.ir().name.clone(),
+                ))),
             });
         }
         let n_params = checked.ir().params.len();

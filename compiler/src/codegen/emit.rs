@@ -640,6 +640,7 @@ impl Emitter<'_, '_> {
             BinaryOp::Mul => self.fmul(a, b),
             BinaryOp::Div => self.b.ins().fdiv(a, b),
             BinaryOp::Rem => self.call("spinal_fmod", &[a, b]),
+            BinaryOp::Pow => self.call("spinal_pow", &[a, b]),
             BinaryOp::Eq => cmp(self, FloatCC::Equal),
             BinaryOp::Ne => cmp(self, FloatCC::NotEqual),
             BinaryOp::Lt => cmp(self, FloatCC::LessThan),

@@ -57,6 +57,9 @@ pub(super) fn used_math(ir: &FlatCircuit) -> Vec<&'static str> {
             },
             ExprKind::Call2 {
                 func: Func::Pow, ..
+            }
+            | ExprKind::Binary {
+                op: BinaryOp::Pow, ..
             } => "spinal_pow",
             ExprKind::Binary {
                 op: BinaryOp::Rem, ..

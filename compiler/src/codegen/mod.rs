@@ -700,12 +700,12 @@ pub struct LayoutMismatch {
     pub given: LayoutFingerprint,
     /// The buffers fit but the circuit is another one (other equations): `(compiled for,
     /// given)` circuit names.
-    pub other_circuit: Option<(String, String)>,
+    pub other_circuit: Option<Box<(String, String)>>,
 }
 
 impl std::fmt::Display for LayoutMismatch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match &self.other_circuit {
+        match self.other_circuit.as_deref() {
             Some((was, is)) => write!(
                 f,
                 "JIT code compiled for circuit `{was}` cannot run circuit `{is}`: same buffers, another circuit"

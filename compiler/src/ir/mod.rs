@@ -384,42 +384,9 @@ pub enum UnaryOp {
     Not,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BinaryOp {
-    Add,
-    Sub,
-    Mul,
-    Div,
-    Rem,
-    Eq,
-    Ne,
-    Lt,
-    Le,
-    Gt,
-    Ge,
-    And,
-    Or,
-}
-
-impl BinaryOp {
-    pub fn symbol(self) -> &'static str {
-        match self {
-            BinaryOp::Add => "+",
-            BinaryOp::Sub => "-",
-            BinaryOp::Mul => "*",
-            BinaryOp::Div => "/",
-            BinaryOp::Rem => "%",
-            BinaryOp::Eq => "==",
-            BinaryOp::Ne => "!=",
-            BinaryOp::Lt => "<",
-            BinaryOp::Le => "<=",
-            BinaryOp::Gt => ">",
-            BinaryOp::Ge => ">=",
-            BinaryOp::And => "and",
-            BinaryOp::Or => "or",
-        }
-    }
-}
+/// The binary operators: the AST's own enum (one table of operators and their symbols). Lowering
+/// turns `^` into the `pow` function, but every backend also evaluates `Pow` as the pinned `pow`.
+pub use spinal_grammar::ast::BinaryOp;
 
 /// Built-in functions. Their implementations are in `spinal_runtime::math` (see [`crate::ops`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

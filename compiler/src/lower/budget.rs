@@ -10,40 +10,47 @@ use spinal_grammar::{Code, Diagnostic, Span};
 use crate::ir::FlatCircuit;
 use crate::layout::{MAX_SLOTS, state_slot_count};
 
+/// The states or delay lines of one path with node-array indices folded.
+struct Group {
+    slots: u64,
+    count: u64,
+    /// The first one's declaration.
+    span: Span,
+}
+
 /// `Some(diagnostic)` when `ir` needs more state slots than [`MAX_SLOTS`].
 pub(super) fn check(ir: &FlatCircuit, root_span: Span) -> Option<Diagnostic> {
     let total = state_slot_count(ir);
     if total <= MAX_SLOTS as u64 {
         return None;
     }
-    // (slots, count of entities, first span, what) per folded path.
-    let mut groups: HashMap<String, (u64, u64, Span, &'static str)> = HashMap::new();
+    let mut groups: HashMap<(String, &'static str), Group> = HashMap::new();
+    let mut add = |path: &str, what: &'static str, slots: u64, span: Span| {
+        let g = groups.entry((fold_indices(path), what)).or_insert(Group {
+            slots: 0,
+            count: 0,
+            span,
+        });
+        g.slots += slots;
+        g.count += 1;
+    };
     for d in ir.delays.values() {
-        let g = groups
-            .entry(format!("{}|d", fold_indices(&d.path)))
-            .or_insert((0, 0, d.span, "delay line"));
-        g.0 += 1 + u64::from(d.len);
-        g.1 += 1;
+        add(&d.path, "delay line", 1 + u64::from(d.len), d.span);
     }
     for s in ir.states.values() {
-        let g = groups
-            .entry(format!("{}|s", fold_indices(&s.path)))
-            .or_insert((0, 0, s.span, "state"));
-        g.0 += 1;
-        g.1 += 1;
+        add(&s.path, "state", 1, s.span);
     }
-    let mut groups: Vec<(String, (u64, u64, Span, &'static str))> = groups.into_iter().collect();
-    groups.sort_by(|a, b| b.1.0.cmp(&a.1.0).then_with(|| a.0.cmp(&b.0)));
-    let describe = |(key, (slots, count, _, what)): &(String, (u64, u64, Span, &str))| {
-        let path = key.rsplit_once('|').map_or(key.as_str(), |(p, _)| p);
-        let plural = if *count == 1 { "" } else { "s" };
-        format!("`{path}`: {count} {what}{plural}, {slots} slots")
+    let mut groups: Vec<((String, &'static str), Group)> = groups.into_iter().collect();
+    groups.sort_by(|a, b| b.1.slots.cmp(&a.1.slots).then_with(|| a.0.cmp(&b.0)));
+    let describe = |((path, what), g): &((String, &'static str), Group)| {
+        let plural = if g.count == 1 { "" } else { "s" };
+        format!("`{path}`: {} {what}{plural}, {} slots", g.count, g.slots)
     };
     let largest = &groups[0];
-    let span = if largest.1.2 == Span::default() {
+    let span = if largest.1.span == Span::default() {
         root_span
     } else {
-        largest.1.2
+        largest.1.span
     };
     let mut d = Diagnostic::error(
         Code::TooBig,
