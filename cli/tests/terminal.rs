@@ -106,3 +106,49 @@ fn drive_on_a_terminal_stops_at_ctrl_c_with_its_report() {
     assert!(text.contains("tick 1000 t"), "{text}");
     assert!(text.contains("stopped by signal"), "{text}");
 }
+
+/// Code review 2, R1: a MuJoCo error (here an arena too small for the model) ends the process,
+/// which MuJoCo requires; it says so clearly, exits 1, and the record keeps what was flushed.
+#[test]
+fn a_mujoco_error_ends_the_run_with_a_clear_message() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mujoco-error");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    copy_dir(&root().join("robots/quadruped"), &dir);
+    let xml = dir.join("quadruped.xml");
+    let text = std::fs::read_to_string(&xml).unwrap();
+    assert!(text.contains("<size memory=\"4M\"/>"));
+    std::fs::write(
+        &xml,
+        text.replace("<size memory=\"4M\"/>", "<size memory=\"8K\"/>"),
+    )
+    .unwrap();
+    let rec = dir.join("rec.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
+        .args(["sim", "circuits/robots/kimura_quadruped.circuit", "--robot"])
+        .arg(dir.join("robot.toml"))
+        .args(["--duration", "1", "--record"])
+        .arg(&rec)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("error: MuJoCo stopped the simulation:") && err.contains("memory"),
+        "{err}"
+    );
+    assert!(rec.is_file());
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
