@@ -257,6 +257,16 @@ pub struct SimArgs {
     /// End with the report as one JSON object on the last line of stdout
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub reload: ReloadArgs,
+    /// Execution backend of the circuit
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    pub backend: BackendArg,
+}
+
+/// Hot reload, shared by `spinal drive` and `spinal sim`.
+#[derive(clap::Args, Debug)]
+pub struct ReloadArgs {
     /// Hot reload: recompile the circuit when its file is saved and swap it in between two
     /// ticks, keeping every state whose path still exists (the ports must stay the same)
     #[arg(long)]
@@ -265,9 +275,6 @@ pub struct SimArgs {
     /// save; repeatable)
     #[arg(long = "swap-to", value_name = "FILE@T")]
     pub swap_to: Vec<String>,
-    /// Execution backend of the circuit
-    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
-    pub backend: BackendArg,
 }
 
 #[derive(clap::Args, Debug)]
@@ -310,13 +317,8 @@ pub struct DriveArgs {
     /// Ramp commands up over this many seconds
     #[arg(long, default_value_t = 0.0)]
     pub soft_start: f64,
-    /// Hot reload: recompile the circuit when its file is saved and swap it in between two
-    /// ticks, keeping every state whose path still exists (the ports must stay the same)
-    #[arg(long)]
-    pub watch: bool,
-    /// A scripted hot swap: at tick T, swap in the circuit of FILE (repeatable)
-    #[arg(long = "swap-to", value_name = "FILE@T")]
-    pub swap_to: Vec<String>,
+    #[command(flatten)]
+    pub reload: ReloadArgs,
     /// Execution backend of the circuit
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,

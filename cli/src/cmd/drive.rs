@@ -48,17 +48,17 @@ pub fn drive_cmd(
     let Some(circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {
         return 1;
     };
-    let swaps = match crate::reload::parse_swaps(&a.swap_to) {
+    let swaps = match crate::reload::parse_swaps(&a.reload.swap_to) {
         Ok(s) => s,
         Err(e) => return crate::usage(stderr, &e),
     };
     // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
-    let reloading = a.watch || !swaps.is_empty();
+    let reloading = a.reload.watch || !swaps.is_empty();
     let (mut reloadable, mut session, mut plain) = if reloading {
         let (r, w) = crate::reload::Watcher::new(a.circuit.clone(), circuit, backend, Vec::new());
         (
             Some(r),
-            Some(crate::reload::Session::new(w, swaps, a.watch)),
+            Some(crate::reload::Session::new(w, swaps, a.reload.watch)),
             None,
         )
     } else {

@@ -46,7 +46,7 @@ pub fn sim_cmd(
     let Some(mut circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {
         return 1;
     };
-    let swaps = match crate::reload::parse_swaps(&a.swap_to) {
+    let swaps = match crate::reload::parse_swaps(&a.reload.swap_to) {
         Ok(s) => s,
         Err(e) => return usage(stderr, &e),
     };
@@ -103,12 +103,12 @@ pub fn sim_cmd(
     }
     circuit.reset();
     // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
-    let reloading = a.watch || !swaps.is_empty();
+    let reloading = a.reload.watch || !swaps.is_empty();
     let (mut reloadable, mut session, mut plain) = if reloading {
         let (r, w) = crate::reload::Watcher::new(a.circuit.clone(), circuit, backend, named_sets);
         (
             Some(r),
-            Some(crate::reload::Session::new(w, swaps, a.watch)),
+            Some(crate::reload::Session::new(w, swaps, a.reload.watch)),
             None,
         )
     } else {
