@@ -132,6 +132,10 @@ const UNSAFE_ALLOWED: &[(&str, &str)] = &[
         "calls the AVX2 build of the hand-written baseline after detecting AVX2 on the CPU",
     ),
     (
+        "sim/src/unsafe_model.rs",
+        "scaling actuator gains, the one model field mujoco-rs marks unsafe to write",
+    ),
+    (
         "sim/src/warnings.rs",
         "MuJoCo's warning hook (a C function pointer) and the C string it is given",
     ),

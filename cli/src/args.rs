@@ -42,6 +42,10 @@ pub enum Command {
     /// Run a circuit on a simulated robot (MuJoCo, lockstep) and report how it walked: distance,
     /// speed, posture, falls, duty factors and the swing order (`--json`: one JSON line).
     Sim(SimArgs),
+    /// Run a controller on many perturbed robots (a trial each: drawn mass, friction, ...) and
+    /// report the success rate with its 95 % interval; `--compare` runs the same robots again
+    /// with other parameters (a paired test)
+    Trials(TrialsArgs),
     /// Run one circuit for many parameter sets on every core and measure each: one CSV row per
     /// instance (the parameters, then the metrics).
     Sweep(SweepArgs),
@@ -229,6 +233,55 @@ pub struct SweepArgs {
 }
 
 #[derive(clap::Args, Debug)]
+pub struct TrialsArgs {
+    /// The .circuit file (the controller)
+    pub circuit: PathBuf,
+    /// The robot file (TOML), as for `spinal sim`
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Number of trials
+    #[arg(long, default_value_t = 20)]
+    pub trials: usize,
+    /// The campaign's seed: trial k's seed follows from it and k
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Simulated seconds per trial
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// A terrain of the robot file (default: its `terrain`)
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// Set a parameter of the circuit in every trial: NAME=VALUE (repeatable)
+    #[arg(long = "set", value_name = "P=V")]
+    pub sets: Vec<String>,
+    /// Perturb every trial's robot: KEY=VALUE, as `spinal sim --model` (repeatable)
+    #[arg(long = "model", value_name = "KEY=V")]
+    pub model: Vec<String>,
+    /// Draw KEY uniformly from LO..HI in every trial (a model key or a circuit parameter;
+    /// repeatable)
+    #[arg(long = "vary", value_name = "KEY=LO..HI")]
+    pub vary: Vec<String>,
+    /// What counts as a success, over the report's fields
+    #[arg(long, default_value = "!fell")]
+    pub success: String,
+    /// Run the same trials again with these parameters: P=V[,P=V] (a paired comparison)
+    #[arg(long, value_name = "P=V[,P=V]")]
+    pub compare: Option<String>,
+    /// Worker threads (default: every core)
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write one row per trial (seed, drawn values, outcome, replay command line) to this CSV
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// End with the summary as one JSON object on the last line of stdout
+    #[arg(long)]
+    pub json: bool,
+    /// Execution backend of the circuit
+    #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
+    pub backend: BackendArg,
+}
+
+#[derive(clap::Args, Debug)]
 pub struct SimArgs {
     /// The .circuit file (the controller)
     pub circuit: PathBuf,
@@ -251,6 +304,11 @@ pub struct SimArgs {
     /// Hold an input at a value from time T on (port units): PORT=VALUE@T (repeatable)
     #[arg(long = "sensor-fault", value_name = "PORT=VALUE@T")]
     pub sensor_faults: Vec<String>,
+    /// Perturb the robot for this run, never its files: KEY=VALUE (repeatable; overrides the
+    /// robot file's `[model]`). Keys: mass, friction, strength, damping (factors), pitch0,
+    /// roll0 (rad), height0 (m), push (N@T[:DURATION])
+    #[arg(long = "model", value_name = "KEY=V")]
+    pub model: Vec<String>,
     /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
     #[arg(long)]
     pub record: Option<PathBuf>,

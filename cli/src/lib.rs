@@ -11,15 +11,19 @@ pub mod drive;
 mod fs_loader;
 pub mod fuzzing;
 pub mod lsp;
+pub mod model_keys;
 pub mod plot;
 pub mod record;
 pub mod reload;
 pub mod robot_file;
 pub mod sim;
+pub mod stats;
 pub mod std_lib;
+pub mod success;
 pub mod sweep;
 pub mod sweep_engine;
 pub mod sweep_lanes;
+pub mod trials;
 mod zip;
 
 use std::ffi::OsString;
@@ -66,6 +70,7 @@ pub fn run_with(
         Command::Drive(a) => cmd::drive::drive_cmd(a, loader, stdout, stderr),
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
+        Command::Trials(a) => cmd::trials::trials_cmd(a, loader, stdout, stderr),
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
         Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),

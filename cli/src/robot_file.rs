@@ -55,6 +55,10 @@ pub struct RobotFile {
     /// set before the user's `--set`, which overrides them.
     #[serde(default)]
     pub params: BTreeMap<String, f64>,
+    /// Perturbations of the model for every run of this file (`[model]` with `mass = 1.1`,
+    /// `push = "-20@8:0.1"`; keys as `--model`, which overrides them).
+    #[serde(default)]
+    pub model: BTreeMap<String, toml::Value>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
     /// The folder of the file (set by [`read`]).
@@ -63,6 +67,25 @@ pub struct RobotFile {
 }
 
 impl RobotFile {
+    /// The robot file's `[model]`, then `--model KEY=VALUE` arguments over it.
+    pub fn perturbation(&self, args: &[String]) -> Result<spinal_sim::Perturbation, String> {
+        let mut p = spinal_sim::Perturbation::default();
+        for (k, v) in &self.model {
+            let text = match v {
+                toml::Value::String(s) => s.clone(),
+                toml::Value::Float(x) => format!("{x:?}"),
+                toml::Value::Integer(i) => i.to_string(),
+                other => other.to_string(),
+            };
+            crate::model_keys::set(&mut p, k, &text).map_err(|e| format!("`[model]`: {e}"))?;
+        }
+        for a in args {
+            let (k, v) = crate::model_keys::split(a)?;
+            crate::model_keys::set(&mut p, &k, &v).map_err(|e| format!("`--model {a}`: {e}"))?;
+        }
+        Ok(p)
+    }
+
     /// Physics steps per controller tick, if the rates are usable.
     pub fn steps_per_tick(&self) -> Result<u32, String> {
         let (p, c) = (self.physics_hz, self.control_hz);

@@ -164,6 +164,8 @@ pub struct SimRun<'a> {
     pub holds: Vec<spinal_runtime::run::SensorHold>,
     /// `--fixed RESOURCE=V`, applied after (over) the robot file's `[fixed]`.
     pub fixed: Vec<(String, f64)>,
+    /// Changes to the robot's model for this run (`--model`, `[model]`).
+    pub model: spinal_sim::Perturbation,
     /// Called after every tick with its index and the body's state after it (hot reload polls
     /// its file here; the Python package's Gymnasium environment hands control back to Python).
     pub on_tick: Option<&'a mut TickHook<'a>>,
@@ -198,6 +200,7 @@ pub fn simulate(
         steps_per_tick: steps,
         torso: r.torso.clone(),
         feet: r.feet.clone(),
+        perturbation: run.model.clone(),
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
     // The robot file's fixed commands, then the command line's, which override them.

@@ -94,6 +94,9 @@ pub fn simulate(
     let sets = param_sets(probe.as_ref(), Some(&set))?;
     drop(probe);
     let terrain = terrain.unwrap_or_else(|| robot_file.terrain.clone());
+    let model = robot_file
+        .perturbation(&[])
+        .map_err(|e| PyValueError::new_err(format!("{robot}: {e}")))?;
     // Without the GIL; every few hundred ticks the GIL is taken back briefly to look for
     // Ctrl-C, which ends the run at the next tick (the robot's safe stop) with KeyboardInterrupt.
     let (report, interrupted) = py.detach(|| {
@@ -123,6 +126,7 @@ pub fn simulate(
                 duration_s: duration,
                 holds: Vec::new(),
                 fixed: Vec::new(),
+                model: model.clone(),
                 on_tick: None,
                 stop: Some(&stop),
                 // Python keeps its own SIGINT handling (KeyboardInterrupt).
@@ -252,6 +256,7 @@ struct Episode {
     terrain: String,
     duration: f64,
     every: u64,
+    model: spinal_sim::Perturbation,
 }
 
 fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>) {
@@ -318,6 +323,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         duration_s: e.duration,
         holds: Vec::new(),
         fixed: Vec::new(),
+        model: e.model.clone(),
         on_tick: Some(&mut hook),
         stop: Some(&stop_fn),
         ctrl_c: false,
@@ -440,7 +446,11 @@ impl SimSession {
         let (atx, arx) = channel();
         let feet = robot_file.feet.clone();
         let tick_s = 1.0 / robot_file.control_hz;
+        let model = robot_file
+            .perturbation(&[])
+            .map_err(|e| PyValueError::new_err(format!("{robot}: {e}")))?;
         let episode = Episode {
+            model,
             compiled,
             backend: backend_v,
             sets,

@@ -16,8 +16,11 @@
 pub mod body;
 pub mod gait;
 mod mujoco;
+pub mod perturb;
 pub mod scene;
+mod unsafe_model;
 mod warnings;
 
 pub use body::{BodyProbe, BodySample};
 pub use mujoco::{MujocoRobot, SimOptions};
+pub use perturb::{Perturbation, Push};

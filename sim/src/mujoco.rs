@@ -23,6 +23,8 @@ pub struct SimOptions {
     pub torso: String,
     /// Foot geoms, in report order.
     pub feet: Vec<String>,
+    /// Changes to the robot for this run (mass, friction, ...; default: none).
+    pub perturbation: crate::Perturbation,
 }
 
 /// Where a resource's value comes from, or where a command goes.
@@ -58,6 +60,7 @@ pub struct MujocoRobot {
     physics_steps: u64,
     /// Controls held at a value the circuit does not drive (a treadmill's belt speed).
     fixed: Vec<(usize, f64)>,
+    push: Option<crate::Push>,
 }
 
 fn name_of(model: &MjModel, ty: MjtObj, id: usize) -> Option<String> {
@@ -75,7 +78,7 @@ impl MujocoRobot {
         crate::warnings::install();
         let mut model = MjModel::from_xml_string(xml).map_err(|e| format!("MuJoCo: {e}"))?;
         model.opt_mut().timestep = opts.physics_dt;
-        let model = Box::new(model);
+        let mut model = Box::new(model);
         let torso_body = model
             .name_to_id(MjtObj::mjOBJ_BODY, &opts.torso)
             .ok_or_else(|| {
@@ -96,8 +99,28 @@ impl MujocoRobot {
                 .ok_or_else(|| format!("the model has no geom `{f}` (a foot in the robot file)"))?;
             foot_geoms.push(g);
         }
+        let robot = model.body_rootid()[torso_body] as usize;
+        let p = &opts.perturbation;
+        crate::perturb::apply_to_model(&mut model, p, robot, &foot_geoms)?;
         let (resources, sources) = describe(&model)?;
-        let data = MjData::try_new(model).map_err(|e| format!("MuJoCo: {e}"))?;
+        let mut data = MjData::try_new(model).map_err(|e| format!("MuJoCo: {e}"))?;
+        if p.mass != 1.0 {
+            // Masses changed: the constants MuJoCo derives from them (subtree masses, inverse
+            // weights at qpos0).
+            data.set_const();
+        }
+        crate::perturb::apply_to_state(&mut data, p, robot)?;
+        if let Some(push) = p.push
+            && !(push.force_n.is_finite()
+                && push.at_s.is_finite()
+                && push.at_s >= 0.0
+                && push.duration_s.is_finite()
+                && push.duration_s > 0.0)
+        {
+            return Err(format!(
+                "`--model push`: force, time and duration must be finite, the time >= 0 and the duration > 0 ({push:?})"
+            ));
+        }
         Ok(MujocoRobot {
             data,
             resources,
@@ -113,6 +136,7 @@ impl MujocoRobot {
             fault: None,
             physics_steps: 0,
             fixed: Vec::new(),
+            push: p.push,
         })
     }
 
@@ -572,6 +596,12 @@ impl Hardware for MujocoRobot {
             return;
         }
         for _ in 0..self.steps_per_tick {
+            if let Some(push) = self.push {
+                let t = self.data.time();
+                let on = t >= push.at_s && t < push.at_s + push.duration_s;
+                self.data.xfrc_applied_mut()[self.torso_body][0] =
+                    if on { push.force_n } else { 0.0 };
+            }
             self.data.step();
             self.physics_steps += 1;
             if let Some(why) = self.instability() {

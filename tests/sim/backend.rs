@@ -42,6 +42,7 @@ fn options(steps: u32) -> SimOptions {
         steps_per_tick: steps,
         torso: "arm".into(),
         feet: vec!["foot".into()],
+        perturbation: Default::default(),
     }
 }
 

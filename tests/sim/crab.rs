@@ -52,6 +52,7 @@ fn the_model_matches_the_geometry_the_networks_were_fitted_to() {
         steps_per_tick: 2,
         torso: "torso".into(),
         feet: Vec::new(),
+        perturbation: Default::default(),
     };
     let mut robot = MujocoRobot::new(&scene, &opts).unwrap();
     for leg in &g.legs {

@@ -8,6 +8,7 @@ mod dacbot;
 mod gait;
 mod quadruped;
 mod reload;
+mod trials;
 
 use std::collections::BTreeMap;
 

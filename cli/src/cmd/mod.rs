@@ -15,3 +15,4 @@ pub mod run;
 pub mod sim;
 pub mod sweep;
 pub mod test;
+pub mod trials;

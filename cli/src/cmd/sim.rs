@@ -38,6 +38,10 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
+    let model = match robot.perturbation(&a.model) {
+        Ok(m) => m,
+        Err(e) => return usage(stderr, &e),
+    };
     let terrain = a.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
     let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
         return 1;
@@ -129,6 +133,7 @@ pub fn sim_cmd(
         duration_s: a.duration,
         holds,
         fixed,
+        model,
         on_tick: if reloading { Some(&mut hook) } else { None },
         stop: None,
         ctrl_c: true,

@@ -1,0 +1,263 @@
+//! `spinal trials CIRCUIT --robot ROBOT.toml --trials N ...`: see [`crate::trials`].
+use std::io::Write;
+
+use spinal_compiler::pipeline::Options;
+use spinal_compiler::sources::Loader;
+
+use crate::args::*;
+use crate::success::Condition;
+use crate::trials::{self, ArmSummary, Campaign, Trial};
+use crate::{compile_or_report, usage};
+
+pub fn trials_cmd(
+    a: TrialsArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e5) {
+        return usage(stderr, "`--duration` must be a positive number of seconds");
+    }
+    let vary: Vec<trials::Vary> = match a.vary.iter().map(|v| trials::vary(v)).collect() {
+        Ok(v) => v,
+        Err(e) => return usage(stderr, &e),
+    };
+    let success = match Condition::parse(&a.success) {
+        Ok(c) => c,
+        Err(e) => return usage(stderr, &e),
+    };
+    let named = |list: &[String], flag: &str| -> Result<Vec<(String, f64)>, String> {
+        list.iter()
+            .map(|s| crate::split_assignment(s, flag))
+            .collect()
+    };
+    let sets = match named(&a.sets, "--set") {
+        Ok(s) => s,
+        Err(e) => return usage(stderr, &e),
+    };
+    let compare = match &a.compare {
+        None => None,
+        Some(c) => {
+            let parts: Vec<String> = c.split(',').map(str::to_string).collect();
+            match named(&parts, "--compare") {
+                Ok(s) if !s.is_empty() => Some(s),
+                Ok(_) => return usage(stderr, "`--compare` needs at least one P=V"),
+                Err(e) => return usage(stderr, &e),
+            }
+        }
+    };
+    let robot = match crate::robot_file::read(&a.robot) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    let terrain = a.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
+    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+        return 1;
+    };
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, 256);
+    let campaign = Campaign {
+        compiled: &compiled,
+        circuit_path: a.circuit.display().to_string(),
+        robot: &robot,
+        robot_path: a.robot.display().to_string(),
+        terrain,
+        duration_s: a.duration,
+        sets,
+        model: a.model.clone(),
+        vary,
+        trials: a.trials,
+        seed: a.seed,
+        success,
+        compare,
+        threads,
+        backend: backend_of(a.backend, OptArg::Speed),
+        backend_name: match a.backend {
+            BackendArg::Jit => "jit",
+            BackendArg::Interp => "interp",
+        },
+    };
+    if let Err(e) = trials::check(&campaign) {
+        return usage(stderr, &e);
+    }
+    // A first run finds what fails for every trial alike (a terrain that does not exist, a
+    // binding that does not fit) before the campaign starts.
+    if let Err(e) = trials::simulate_named(
+        &compiled,
+        campaign.backend,
+        &robot,
+        &campaign.robot_path,
+        &campaign.terrain,
+        campaign.duration_s.min(robot_tick(&robot)),
+        &campaign.sets,
+        &campaign.model,
+    ) {
+        let _ = writeln!(stderr, "error: {}: {e}", a.robot.display());
+        return 1;
+    }
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let n = a.trials;
+    let mut progress = |done: usize| {
+        if terminal {
+            let _ = write!(stderr, "\rtrials {done}/{n}");
+            let _ = stderr.flush();
+        }
+    };
+    let start = std::time::Instant::now();
+    let results = trials::run(&campaign, &mut progress);
+    let wall = start.elapsed().as_secs_f64();
+    if terminal {
+        let _ = writeln!(stderr);
+    }
+    let base = trials::summarise(&results, |t| &t.base);
+    let compared = campaign
+        .compare
+        .as_ref()
+        .map(|_| trials::summarise(&results, |t| t.compared.as_ref().expect("compared")));
+    let paired = trials::paired(&results);
+    let _ = writeln!(
+        stdout,
+        "trials       {n} of {} on `{}`, {:.1} s each; campaign seed {} ({wall:.1} s wall on {} thread{})",
+        a.robot.display(),
+        campaign.terrain,
+        a.duration,
+        a.seed,
+        threads.min(n),
+        if threads.min(n) == 1 { "" } else { "s" }
+    );
+    if !campaign.vary.is_empty() {
+        let v: Vec<String> = campaign
+            .vary
+            .iter()
+            .map(|v| format!("{} {}..{}", v.key, v.lo, v.hi))
+            .collect();
+        let _ = writeln!(stdout, "varied       {} (uniform, per trial)", v.join(", "));
+    }
+    let _ = writeln!(stdout, "success      `{}`", campaign.success.text);
+    print_arm(stdout, "", &base, &results, |t| &t.base, &campaign);
+    if let (Some(c), Some(p), Some(extra)) = (&compared, &paired, &campaign.compare) {
+        let with: Vec<String> = extra.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        print_arm(
+            stdout,
+            &format!("with         {}\n", with.join(",")),
+            c,
+            &results,
+            |t| t.compared.as_ref().expect("compared"),
+            &campaign,
+        );
+        let _ = writeln!(
+            stdout,
+            "paired       {} trial{} succeed only as given, {} only with {}; exact McNemar p = {:.4}; median distance change {}",
+            p.only_base,
+            if p.only_base == 1 { "" } else { "s" },
+            p.only_compared,
+            with.join(","),
+            p.p_value,
+            p.median_distance_diff
+                .map_or("n/a".into(), |d| format!("{d:+.3} m"))
+        );
+    }
+    if let Some(path) = &a.out
+        && let Err(e) = std::fs::write(path, trials::csv(&campaign, &results))
+    {
+        let _ = writeln!(stderr, "error: cannot write `{}`: {e}", path.display());
+        return 1;
+    }
+    if a.json {
+        let arm = |s: &ArmSummary| {
+            serde_json::json!({
+                "successes": s.successes,
+                "trials": s.n,
+                "rate": s.rate,
+                "wilson95": [s.wilson.0, s.wilson.1],
+                "distance_m_quartiles": s.distance,
+                "mean_speed_mps_quartiles": s.speed,
+                "worst": s.worst,
+            })
+        };
+        let j = serde_json::json!({
+            "robot": campaign.robot_path,
+            "terrain": campaign.terrain,
+            "seed": a.seed,
+            "success": campaign.success.text,
+            "base": arm(&base),
+            "compared": compared.as_ref().map(arm),
+            "paired": paired.as_ref().map(|p| serde_json::json!({
+                "only_base": p.only_base,
+                "only_compared": p.only_compared,
+                "mcnemar_p": p.p_value,
+                "median_distance_diff_m": p.median_distance_diff,
+            })),
+        });
+        let _ = writeln!(stdout, "{j}");
+    }
+    0
+}
+
+/// One controller tick of the robot (a run that short checks everything but the walk).
+fn robot_tick(r: &crate::robot_file::RobotFile) -> f64 {
+    1.0 / r.control_hz
+}
+
+fn print_arm<'t>(
+    out: &mut dyn Write,
+    label: &str,
+    s: &ArmSummary,
+    trials: &'t [Trial],
+    arm: impl Fn(&'t Trial) -> &'t trials::Outcome,
+    c: &Campaign<'_>,
+) {
+    let _ = writeln!(
+        out,
+        "{label}rate         {} of {} ({:.1} %, Wilson 95 % {:.1} %..{:.1} %)",
+        s.successes,
+        s.n,
+        100.0 * s.rate,
+        100.0 * s.wilson.0,
+        100.0 * s.wilson.1
+    );
+    let q = |x: Option<[f64; 3]>| {
+        x.map_or("n/a".to_string(), |[a, b, c]| {
+            format!("median {b:.3} (quartiles {a:.3}..{c:.3})")
+        })
+    };
+    let _ = writeln!(out, "distance_m   {}", q(s.distance));
+    let _ = writeln!(out, "speed_mps    {}", q(s.speed));
+    for &k in &s.worst {
+        let t = &trials[k];
+        let o = arm(t);
+        let drawn: Vec<String> = c
+            .vary
+            .iter()
+            .zip(&t.drawn)
+            .map(|(v, x)| format!("{}={x:.4}", v.key))
+            .collect();
+        let what = match &o.report {
+            Ok(j) => {
+                let fell = j["fell_at_s"]
+                    .as_f64()
+                    .map_or("stood".to_string(), |s| format!("fell at {s:.2} s"));
+                let fault = j["fault"]
+                    .as_str()
+                    .map_or(String::new(), |f| format!(", fault: {f}"));
+                format!(
+                    "{}, {fell}, {:+.3} m{fault}",
+                    if o.success { "success" } else { "failure" },
+                    j["distance_m"].as_f64().unwrap_or(f64::NAN)
+                )
+            }
+            Err(e) => format!("not run: {e}"),
+        };
+        let _ = writeln!(
+            out,
+            "worst        trial {k} (seed {}): {what}; {}",
+            t.seed,
+            drawn.join(" ")
+        );
+    }
+}

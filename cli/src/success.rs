@@ -1,0 +1,333 @@
+//! `--success 'EXPR'` of `spinal trials`: a condition over the fields of a run report (the
+//! `spinal sim --json` object), e.g. `!fell && distance_m > 5`.
+//!
+//! Grammar: `||`, `&&`, `!`, comparisons `< <= > >= == !=`, `+ - * /`, parentheses, numbers,
+//! `true`/`false`, and field names. A field is a number, a boolean (1 or 0), `fault` (true when
+//! the run faulted) or null (a NaN: every comparison with it is false).
+
+#[derive(Clone, Debug, PartialEq)]
+enum Node {
+    Num(f64),
+    Field(String),
+    Not(Box<Node>),
+    Neg(Box<Node>),
+    Bin(Op, Box<Node>, Box<Node>),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Op {
+    Or,
+    And,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+/// A parsed condition, with its text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Condition {
+    pub text: String,
+    root: Node,
+}
+
+/// The report fields a condition may name.
+pub const FIELDS: &[&str] = &[
+    "fell",
+    "fell_at_s",
+    "fault",
+    "distance_m",
+    "lateral_m",
+    "mean_speed_mps",
+    "min_torso_height_m",
+    "max_abs_pitch_rad",
+    "max_abs_roll_rad",
+    "pitch_std_rad",
+    "roll_std_rad",
+    "yaw_change_rad",
+    "sim_time_s",
+    "period_s",
+    "cycles_per_300_ticks",
+];
+
+impl Condition {
+    pub fn parse(text: &str) -> Result<Condition, String> {
+        let tokens = tokenize(text)?;
+        let mut p = Parser { t: &tokens, at: 0 };
+        let root = p.or()?;
+        if p.at != tokens.len() {
+            return Err(format!(
+                "`--success {text}`: unexpected `{}`",
+                tokens[p.at].text()
+            ));
+        }
+        check_fields(&root, text)?;
+        Ok(Condition {
+            text: text.to_string(),
+            root,
+        })
+    }
+
+    /// Whether the report `r` (a JSON object) meets the condition.
+    pub fn holds(&self, r: &serde_json::Value) -> bool {
+        truth(eval(&self.root, r))
+    }
+}
+
+fn truth(v: f64) -> bool {
+    v != 0.0 && !v.is_nan()
+}
+
+fn field(r: &serde_json::Value, name: &str) -> f64 {
+    match &r[name] {
+        serde_json::Value::Bool(b) => f64::from(u8::from(*b)),
+        serde_json::Value::Number(n) => n.as_f64().unwrap_or(f64::NAN),
+        serde_json::Value::Null if name == "fault" => 0.0,
+        serde_json::Value::String(_) if name == "fault" => 1.0,
+        _ => f64::NAN,
+    }
+}
+
+fn eval(n: &Node, r: &serde_json::Value) -> f64 {
+    let b = |x: bool| f64::from(u8::from(x));
+    match n {
+        Node::Num(v) => *v,
+        Node::Field(f) => field(r, f),
+        Node::Not(a) => b(!truth(eval(a, r))),
+        Node::Neg(a) => -eval(a, r),
+        Node::Bin(op, x, y) => {
+            let (x, y) = (eval(x, r), eval(y, r));
+            match op {
+                Op::Or => b(truth(x) || truth(y)),
+                Op::And => b(truth(x) && truth(y)),
+                Op::Lt => b(x < y),
+                Op::Le => b(x <= y),
+                Op::Gt => b(x > y),
+                Op::Ge => b(x >= y),
+                Op::Eq => b(x == y),
+                Op::Ne => b(x != y && !x.is_nan() && !y.is_nan()),
+                Op::Add => x + y,
+                Op::Sub => x - y,
+                Op::Mul => x * y,
+                Op::Div => x / y,
+            }
+        }
+    }
+}
+
+fn check_fields(n: &Node, text: &str) -> Result<(), String> {
+    match n {
+        Node::Num(_) => Ok(()),
+        Node::Field(f) => {
+            if FIELDS.contains(&f.as_str()) {
+                Ok(())
+            } else {
+                let all: Vec<String> = FIELDS.iter().map(|s| s.to_string()).collect();
+                let hint =
+                    spinal_compiler::suggest::hint(f, "report fields", &all).unwrap_or_default();
+                Err(format!("`--success {text}`: no report field `{f}`; {hint}"))
+            }
+        }
+        Node::Not(a) | Node::Neg(a) => check_fields(a, text),
+        Node::Bin(_, a, b) => {
+            check_fields(a, text)?;
+            check_fields(b, text)
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Num(f64),
+    Name(String),
+    Sym(&'static str),
+}
+
+impl Tok {
+    fn text(&self) -> String {
+        match self {
+            Tok::Num(v) => format!("{v}"),
+            Tok::Name(n) => n.clone(),
+            Tok::Sym(s) => s.to_string(),
+        }
+    }
+}
+
+fn tokenize(s: &str) -> Result<Vec<Tok>, String> {
+    const SYMS: &[&str] = &[
+        "||", "&&", "<=", ">=", "==", "!=", "<", ">", "!", "(", ")", "+", "-", "*", "/",
+    ];
+    let mut out = Vec::new();
+    let b = s.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i] as char;
+        if c.is_whitespace() {
+            i += 1;
+        } else if c.is_ascii_digit() || c == '.' {
+            let start = i;
+            while i < b.len() && ((b[i] as char).is_ascii_alphanumeric() || b[i] == b'.') {
+                // exponents: 1e-3
+                if (b[i] == b'e' || b[i] == b'E') && i + 1 < b.len() && b[i + 1] == b'-' {
+                    i += 1;
+                }
+                i += 1;
+            }
+            let t = &s[start..i];
+            let v: f64 = t
+                .parse()
+                .map_err(|_| format!("`--success {s}`: `{t}` is not a number"))?;
+            out.push(Tok::Num(v));
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            let start = i;
+            while i < b.len() && ((b[i] as char).is_ascii_alphanumeric() || b[i] == b'_') {
+                i += 1;
+            }
+            out.push(Tok::Name(s[start..i].to_string()));
+        } else if let Some(sym) = SYMS.iter().find(|x| s[i..].starts_with(**x)) {
+            out.push(Tok::Sym(sym));
+            i += sym.len();
+        } else {
+            return Err(format!("`--success {s}`: unexpected `{c}`"));
+        }
+    }
+    Ok(out)
+}
+
+struct Parser<'a> {
+    t: &'a [Tok],
+    at: usize,
+}
+
+impl Parser<'_> {
+    fn peek(&self) -> Option<&Tok> {
+        self.t.get(self.at)
+    }
+    fn eat(&mut self, sym: &str) -> bool {
+        self.eat_any(sym)
+    }
+    fn eat_any(&mut self, sym: &str) -> bool {
+        if matches!(self.peek(), Some(Tok::Sym(s)) if *s == sym) {
+            self.at += 1;
+            true
+        } else {
+            false
+        }
+    }
+    fn or(&mut self) -> Result<Node, String> {
+        let mut a = self.and()?;
+        while self.eat("||") {
+            a = Node::Bin(Op::Or, Box::new(a), Box::new(self.and()?));
+        }
+        Ok(a)
+    }
+    fn and(&mut self) -> Result<Node, String> {
+        let mut a = self.cmp()?;
+        while self.eat("&&") {
+            a = Node::Bin(Op::And, Box::new(a), Box::new(self.cmp()?));
+        }
+        Ok(a)
+    }
+    fn cmp(&mut self) -> Result<Node, String> {
+        let a = self.sum()?;
+        for (sym, op) in [
+            ("<=", Op::Le),
+            (">=", Op::Ge),
+            ("==", Op::Eq),
+            ("!=", Op::Ne),
+            ("<", Op::Lt),
+            (">", Op::Gt),
+        ] {
+            if self.eat_any(sym) {
+                return Ok(Node::Bin(op, Box::new(a), Box::new(self.sum()?)));
+            }
+        }
+        Ok(a)
+    }
+    fn sum(&mut self) -> Result<Node, String> {
+        let mut a = self.product()?;
+        loop {
+            let op = if self.eat_any("+") {
+                Op::Add
+            } else if self.eat_any("-") {
+                Op::Sub
+            } else {
+                return Ok(a);
+            };
+            a = Node::Bin(op, Box::new(a), Box::new(self.product()?));
+        }
+    }
+    fn product(&mut self) -> Result<Node, String> {
+        let mut a = self.unary()?;
+        loop {
+            let op = if self.eat_any("*") {
+                Op::Mul
+            } else if self.eat_any("/") {
+                Op::Div
+            } else {
+                return Ok(a);
+            };
+            a = Node::Bin(op, Box::new(a), Box::new(self.unary()?));
+        }
+    }
+    fn unary(&mut self) -> Result<Node, String> {
+        if self.eat_any("!") {
+            return Ok(Node::Not(Box::new(self.unary()?)));
+        }
+        if self.eat_any("-") {
+            return Ok(Node::Neg(Box::new(self.unary()?)));
+        }
+        if self.eat_any("(") {
+            let e = self.or()?;
+            if !self.eat_any(")") {
+                return Err("`--success`: a `(` is not closed".into());
+            }
+            return Ok(e);
+        }
+        match self.peek().cloned() {
+            Some(Tok::Num(v)) => {
+                self.at += 1;
+                Ok(Node::Num(v))
+            }
+            Some(Tok::Name(n)) => {
+                self.at += 1;
+                Ok(match n.as_str() {
+                    "true" => Node::Num(1.0),
+                    "false" => Node::Num(0.0),
+                    _ => Node::Field(n),
+                })
+            }
+            Some(t) => Err(format!("`--success`: unexpected `{}`", t.text())),
+            None => Err("`--success`: the condition ends too early".into()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn conditions_over_report_fields() {
+        let r = json!({"fell": false, "distance_m": 6.5, "fault": null, "fell_at_s": null});
+        let ok = |s: &str| Condition::parse(s).unwrap().holds(&r);
+        assert!(ok("!fell"));
+        assert!(ok("!fell && distance_m > 5"));
+        assert!(!ok("fell || distance_m > 7"));
+        assert!(ok("distance_m / 2 >= 3.25 && !fault"));
+        assert!(!ok("fell_at_s < 100"), "null compares false");
+        assert!(ok("-distance_m < -6"));
+        assert!(ok("(fell || !fell) && 1e-3 < 1"));
+        let e = Condition::parse("distanse_m > 5").unwrap_err();
+        assert!(e.contains("did you mean `distance_m`"), "{e}");
+        assert!(Condition::parse("fell &&").is_err());
+        assert!(Condition::parse("(fell").is_err());
+    }
+}

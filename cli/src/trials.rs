@@ -1,0 +1,475 @@
+//! `spinal trials`: one controller on a family of perturbed robots. Trial `k` of a campaign
+//! with seed `S` has its own seed (`trial_seed(S, k)`), from which it draws every varied key
+//! uniformly in its range; it then runs exactly as `spinal sim` would with those values as
+//! `--model` (or `--set`) arguments, and its row carries that command line, which replays it.
+//! With a comparison, the same seeds (so the same robots) run again with other parameters: a
+//! paired comparison, summarised by the discordant pairs and the exact McNemar test.
+//!
+//! Trials run on worker threads, each with its own MuJoCo model and circuit instance; results
+//! do not depend on the thread count (every trial is a function of its seed only).
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use spinal_compiler::instance::{Backend, instantiate};
+use spinal_compiler::pipeline::Compiled;
+
+use crate::robot_file::RobotFile;
+use crate::sim::{SimReport, SimRun, simulate};
+use crate::success::Condition;
+
+/// A key drawn per trial, uniformly from `lo..hi`: a model key (`mass`) or a circuit parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    pub key: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// `KEY=LO..HI`.
+pub fn vary(s: &str) -> Result<Vary, String> {
+    let bad = || format!("`--vary {s}`: expected KEY=LO..HI, e.g. `--vary mass=0.85..1.15`");
+    let (k, range) = s.split_once('=').ok_or_else(bad)?;
+    let (lo, hi) = range.split_once("..").ok_or_else(bad)?;
+    let num = |x: &str| x.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    let (lo, hi) = (num(lo).ok_or_else(bad)?, num(hi).ok_or_else(bad)?);
+    if lo > hi {
+        return Err(format!("`--vary {s}`: the range is empty ({lo} > {hi})"));
+    }
+    Ok(Vary {
+        key: k.trim().to_string(),
+        lo,
+        hi,
+    })
+}
+
+/// What a campaign runs.
+pub struct Campaign<'a> {
+    pub compiled: &'a Compiled,
+    pub circuit_path: String,
+    pub robot: &'a RobotFile,
+    pub robot_path: String,
+    pub terrain: String,
+    pub duration_s: f64,
+    /// `--set` (after the robot file's `[params]`), by name.
+    pub sets: Vec<(String, f64)>,
+    /// `--model` arguments every trial gets (after the robot file's `[model]`).
+    pub model: Vec<String>,
+    pub vary: Vec<Vary>,
+    pub trials: usize,
+    pub seed: u64,
+    pub success: Condition,
+    /// The second arm's parameters (`--compare`), if any.
+    pub compare: Option<Vec<(String, f64)>>,
+    pub threads: usize,
+    pub backend: Backend,
+    /// The backend's name on a replay command line (`jit`, `interp`).
+    pub backend_name: &'static str,
+}
+
+/// One run of one trial.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The report (`spinal sim --json`'s object), or why the run did not happen.
+    pub report: Result<serde_json::Value, String>,
+    pub success: bool,
+    /// The `spinal sim` command line that replays this run.
+    pub replay: String,
+}
+
+/// One trial: its seed, the drawn values (in `Campaign::vary` order) and its runs.
+#[derive(Clone, Debug)]
+pub struct Trial {
+    pub index: usize,
+    pub seed: u64,
+    pub drawn: Vec<f64>,
+    pub base: Outcome,
+    pub compared: Option<Outcome>,
+}
+
+/// SplitMix64: a small, well-mixed generator; its whole state is one `u64`, so a trial's draws
+/// depend on its seed alone.
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1), 53 bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// The seed of trial `k` of a campaign seeded `seed`.
+pub fn trial_seed(seed: u64, k: usize) -> u64 {
+    SplitMix64(seed ^ (k as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)).next_u64()
+}
+
+/// The values trial `seed` draws for `vary`, in order.
+pub fn draw(seed: u64, vary: &[Vary]) -> Vec<f64> {
+    let mut g = SplitMix64(seed);
+    vary.iter()
+        .map(|v| v.lo + (v.hi - v.lo) * g.next_f64())
+        .collect()
+}
+
+/// Checks the campaign before anything runs: varied keys name a model key or a circuit
+/// parameter, and one run's arguments are accepted.
+pub fn check(c: &Campaign<'_>) -> Result<(), String> {
+    if c.trials == 0 || c.trials > 1_000_000 {
+        return Err("`--trials` must be between 1 and 1000000".into());
+    }
+    let params: Vec<String> = c
+        .compiled
+        .checked
+        .ir()
+        .params
+        .values()
+        .map(|p| p.path.clone())
+        .collect();
+    for v in &c.vary {
+        let model = crate::model_keys::KEYS.iter().any(|(k, _)| *k == v.key) && v.key != "push";
+        if !model && !params.contains(&v.key) {
+            let mut names: Vec<String> = crate::model_keys::KEYS
+                .iter()
+                .filter(|(k, _)| *k != "push")
+                .map(|(k, _)| k.to_string())
+                .collect();
+            names.extend(params.iter().cloned());
+            let hint = spinal_compiler::suggest::hint(&v.key, "model keys and parameters", &names)
+                .unwrap_or_default();
+            return Err(format!(
+                "`--vary {}`: not a model key or a parameter of the circuit; {hint}",
+                v.key
+            ));
+        }
+    }
+    for (name, _) in c.sets.iter().chain(c.compare.iter().flatten()) {
+        if !params.contains(name) {
+            let hint =
+                spinal_compiler::suggest::hint(name, "parameters", &params).unwrap_or_default();
+            return Err(format!("no parameter `{name}`; {hint}"));
+        }
+    }
+    c.robot.perturbation(&c.model)?;
+    Ok(())
+}
+
+/// Runs every trial; `progress(done)` is called on this thread.
+pub fn run(c: &Campaign<'_>, progress: &mut dyn FnMut(usize)) -> Vec<Trial> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let out: Mutex<Vec<Option<Trial>>> = Mutex::new(vec![None; c.trials]);
+    crate::sweep::on_threads(
+        c.threads.min(c.trials).max(1),
+        &done,
+        &|| {
+            loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= c.trials {
+                    break;
+                }
+                let t = one(c, k);
+                out.lock().expect("no trial panics holding it")[k] = Some(t);
+                done.fetch_add(1, Ordering::Relaxed);
+            }
+        },
+        progress,
+    );
+    out.into_inner()
+        .expect("no trial panicked")
+        .into_iter()
+        .map(|t| t.expect("every trial ran"))
+        .collect()
+}
+
+/// Trial `k`: its draws, then its runs.
+pub fn one(c: &Campaign<'_>, k: usize) -> Trial {
+    let seed = trial_seed(c.seed, k);
+    let drawn = draw(seed, &c.vary);
+    let base = arm(c, &drawn, &[]);
+    let compared = c.compare.as_ref().map(|extra| arm(c, &drawn, extra));
+    Trial {
+        index: k,
+        seed,
+        drawn,
+        base,
+        compared,
+    }
+}
+
+/// One run of a trial with the drawn values, and `extra` parameters over everything else.
+fn arm(c: &Campaign<'_>, drawn: &[f64], extra: &[(String, f64)]) -> Outcome {
+    let mut model_args = c.model.clone();
+    let mut sets = c.sets.clone();
+    for (v, x) in c.vary.iter().zip(drawn) {
+        if crate::model_keys::KEYS.iter().any(|(k, _)| *k == v.key) {
+            model_args.push(format!("{}={x:?}", v.key));
+        } else {
+            sets.push((v.key.clone(), *x));
+        }
+    }
+    sets.extend(extra.iter().cloned());
+    let replay = replay_line(c, &sets, &model_args);
+    let report = run_one(c, &sets, &model_args);
+    let success = report.as_ref().is_ok_and(|r| c.success.holds(r));
+    Outcome {
+        report,
+        success,
+        replay,
+    }
+}
+
+fn quote(s: &str) -> String {
+    if s.chars()
+        .all(|ch| ch.is_ascii_alphanumeric() || "-_./=:@,+".contains(ch))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// The `spinal sim` command line of one run (what its row carries).
+fn replay_line(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> String {
+    let mut w = vec![
+        "spinal".to_string(),
+        "sim".into(),
+        quote(&c.circuit_path),
+        "--robot".into(),
+        quote(&c.robot_path),
+        "--terrain".into(),
+        quote(&c.terrain),
+        "--duration".into(),
+        format!("{:?}", c.duration_s),
+    ];
+    for (n, v) in sets {
+        w.push("--set".into());
+        w.push(quote(&format!("{n}={v:?}")));
+    }
+    for m in model {
+        w.push("--model".into());
+        w.push(quote(m));
+    }
+    if c.backend_name != "jit" {
+        w.push("--backend".into());
+        w.push(c.backend_name.into());
+    }
+    w.join(" ")
+}
+
+/// Runs one simulation exactly as `spinal sim` with these arguments would (robot `[params]`
+/// first, then `sets`; robot `[model]`, then `model`).
+fn run_one(
+    c: &Campaign<'_>,
+    sets: &[(String, f64)],
+    model: &[String],
+) -> Result<serde_json::Value, String> {
+    let report = simulate_named(
+        c.compiled,
+        c.backend,
+        c.robot,
+        &c.robot_path,
+        &c.terrain,
+        c.duration_s,
+        sets,
+        model,
+    )?;
+    Ok(report.json())
+}
+
+/// A whole `spinal sim` run: the robot file's parameters, then `sets` by name, the robot file's
+/// `[model]`, then `model`; no record, no progress line.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_named(
+    compiled: &Compiled,
+    backend: Backend,
+    robot: &RobotFile,
+    robot_path: &str,
+    terrain: &str,
+    duration_s: f64,
+    sets: &[(String, f64)],
+    model: &[String],
+) -> Result<SimReport, String> {
+    let mut circuit = instantiate(&compiled.sources, &compiled.checked, &[], backend)
+        .map_err(|e| e.to_string())?;
+    let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
+    let index = |n: &str| {
+        names
+            .iter()
+            .position(|p| p == n)
+            .ok_or_else(|| format!("no parameter `{n}`"))
+    };
+    let mut all = Vec::new();
+    for (n, &v) in &robot.params {
+        all.push((index(n)?, v));
+    }
+    for (n, v) in sets {
+        all.push((index(n)?, *v));
+    }
+    crate::apply_sets(circuit.as_mut(), &all, compiled.checked.ir())?;
+    circuit.reset();
+    let run = SimRun {
+        robot,
+        robot_name: robot_path.to_string(),
+        terrain: terrain.to_string(),
+        duration_s,
+        holds: Vec::new(),
+        fixed: Vec::new(),
+        model: robot.perturbation(model)?,
+        on_tick: None,
+        stop: None,
+        ctrl_c: false,
+    };
+    simulate(circuit.as_mut(), run, None, &mut std::io::sink())
+}
+
+/// The summary of one arm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmSummary {
+    pub successes: usize,
+    pub n: usize,
+    pub rate: f64,
+    pub wilson: (f64, f64),
+    /// Quartiles (25 %, 50 %, 75 %) of `distance_m` and `mean_speed_mps` over the runs that
+    /// produced a report.
+    pub distance: Option<[f64; 3]>,
+    pub speed: Option<[f64; 3]>,
+    /// The trial indices of the three worst runs (failures first, then the shortest distance).
+    pub worst: Vec<usize>,
+}
+
+fn num(r: &Result<serde_json::Value, String>, f: &str) -> f64 {
+    r.as_ref()
+        .ok()
+        .and_then(|j| j[f].as_f64())
+        .unwrap_or(f64::NAN)
+}
+
+fn quartiles(xs: &[f64]) -> Option<[f64; 3]> {
+    use crate::stats::quantile;
+    Some([quantile(xs, 0.25)?, quantile(xs, 0.5)?, quantile(xs, 0.75)?])
+}
+
+pub fn summarise<'t>(trials: &'t [Trial], arm: impl Fn(&'t Trial) -> &'t Outcome) -> ArmSummary {
+    let n = trials.len();
+    let successes = trials.iter().filter(|t| arm(t).success).count();
+    let dist: Vec<f64> = trials
+        .iter()
+        .map(|t| num(&arm(t).report, "distance_m"))
+        .collect();
+    let speed: Vec<f64> = trials
+        .iter()
+        .map(|t| num(&arm(t).report, "mean_speed_mps"))
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        let key = |k: usize| (arm(&trials[k]).success, dist[k]);
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(a.cmp(&b))
+    });
+    ArmSummary {
+        successes,
+        n,
+        rate: successes as f64 / n.max(1) as f64,
+        wilson: crate::stats::wilson(successes, n),
+        distance: quartiles(&dist),
+        speed: quartiles(&speed),
+        worst: order.into_iter().take(3).map(|k| trials[k].index).collect(),
+    }
+}
+
+/// A paired comparison: `b` trials where only the first arm succeeded, `c` where only the
+/// second did, McNemar's exact p, and the median of (second − first) distance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Paired {
+    pub only_base: usize,
+    pub only_compared: usize,
+    pub p_value: f64,
+    pub median_distance_diff: Option<f64>,
+}
+
+pub fn paired(trials: &[Trial]) -> Option<Paired> {
+    let mut b = 0;
+    let mut c = 0;
+    let mut diffs = Vec::new();
+    for t in trials {
+        let x = t.compared.as_ref()?;
+        match (t.base.success, x.success) {
+            (true, false) => b += 1,
+            (false, true) => c += 1,
+            _ => {}
+        }
+        diffs.push(num(&x.report, "distance_m") - num(&t.base.report, "distance_m"));
+    }
+    Some(Paired {
+        only_base: b,
+        only_compared: c,
+        p_value: crate::stats::mcnemar_exact(b, c),
+        median_distance_diff: crate::stats::quantile(&diffs, 0.5),
+    })
+}
+
+/// The table: one row per trial (and per arm with a comparison), with its seed, drawn values,
+/// success, the report's main fields and the replay command line.
+pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
+    let mut out = String::new();
+    let mut header = vec!["trial".to_string(), "seed".into(), "arm".into()];
+    header.extend(c.vary.iter().map(|v| v.key.clone()));
+    header.extend(
+        [
+            "success",
+            "fell",
+            "fell_at_s",
+            "distance_m",
+            "mean_speed_mps",
+            "min_torso_height_m",
+            "fault",
+            "replay",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    spinal_runtime::csv::push_line(&mut out, header);
+    for t in trials {
+        let arms: Vec<(&str, &Outcome)> = std::iter::once(("base", &t.base))
+            .chain(t.compared.iter().map(|o| ("compare", o)))
+            .collect();
+        for (name, o) in arms {
+            let mut row = vec![t.index.to_string(), t.seed.to_string(), name.to_string()];
+            row.extend(t.drawn.iter().map(|x| format!("{x:?}")));
+            row.push(u8::from(o.success).to_string());
+            let field = |f: &str| match &o.report {
+                Ok(j) => match &j[f] {
+                    serde_json::Value::Null => String::new(),
+                    serde_json::Value::Bool(b) => u8::from(*b).to_string(),
+                    serde_json::Value::Number(n) => format!("{:?}", n.as_f64().unwrap_or(f64::NAN)),
+                    serde_json::Value::String(s) => s.replace(['\n', ','], " "),
+                    other => other.to_string(),
+                },
+                Err(_) => String::new(),
+            };
+            for f in [
+                "fell",
+                "fell_at_s",
+                "distance_m",
+                "mean_speed_mps",
+                "min_torso_height_m",
+            ] {
+                row.push(field(f));
+            }
+            row.push(match &o.report {
+                Ok(_) => field("fault"),
+                Err(e) => format!("not run: {}", e.replace(['\n', ','], " ")),
+            });
+            row.push(o.replay.replace(',', ";"));
+            spinal_runtime::csv::push_line(&mut out, row);
+        }
+    }
+    out
+}

@@ -1,0 +1,195 @@
+//! `spinal trials` and `--model`: perturbations reach the model (and only when asked), a trial
+//! replays from its row exactly, tables do not depend on the thread count, and every robot runs
+//! a small campaign.
+
+use crate::support::{cli, root, scratch_dir};
+
+const QUAD: &str = "circuits/robots/kimura_quadruped.circuit";
+
+fn robot(name: &str) -> String {
+    root().join("robots").join(name).display().to_string()
+}
+
+/// The rows of a trials CSV as field lists.
+fn rows(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[test]
+fn model_perturbations_reach_the_model_and_nothing_else() {
+    let r = robot("quadruped/robot.toml");
+    let (plain, _) = super::sim_run(QUAD, &r, &["--duration", "2"], true);
+    let (unit, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "mass=1.0"], false);
+    assert_eq!(
+        plain["distance_m"], unit["distance_m"],
+        "a factor of 1 changes nothing"
+    );
+    // A push from 1 s on: the record is the same to the bit before it and differs after.
+    let (_, a) = super::sim_run(QUAD, &r, &["--duration", "2"], true);
+    let (_, b) = super::sim_run(
+        QUAD,
+        &r,
+        &["--duration", "2", "--model", "push=-30@1:0.2"],
+        true,
+    );
+    let (a, b) = (a.unwrap(), b.unwrap());
+    let before = a["t"].iter().position(|&t| t >= 1.0).unwrap();
+    assert_eq!(a["torso_x"][..before], b["torso_x"][..before]);
+    assert!(
+        a["torso_x"][before + 300] > b["torso_x"][before + 300],
+        "pushed backwards"
+    );
+    // An initial pitch shows in the first tick; heavier and slipperier robots walk otherwise.
+    let (_, p) = super::sim_run(
+        QUAD,
+        &r,
+        &["--duration", "0.01", "--model", "pitch0=0.05"],
+        true,
+    );
+    assert!((p.unwrap()["pitch"][0] - a["pitch"][0] - 0.05).abs() < 0.01);
+    for m in ["mass=1.2", "friction=0.5", "strength=0.8", "damping=3"] {
+        let (j, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", m], false);
+        assert_ne!(j["distance_m"], plain["distance_m"], "{m} changed nothing");
+    }
+    // Mistakes are usage errors that name the keys.
+    let (code, _, err) = cli(&["sim", QUAD, "--robot", &r, "--model", "mas=1.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("did you mean `mass`"), "{err}");
+    let (code, _, err) = cli(&["sim", QUAD, "--robot", &r, "--model", "mass=0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("a factor must be positive"), "{err}");
+    let (code, _, err) = cli(&[
+        "sim",
+        QUAD,
+        "--robot",
+        &r,
+        "--duration",
+        "0.1",
+        "--model",
+        "roll0=0.1",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("planar robot"), "{err}");
+}
+
+#[test]
+fn a_trial_replays_from_its_row_and_tables_do_not_depend_on_threads() {
+    let dir = scratch_dir("trials-replay");
+    let r = robot("quadruped/robot.toml");
+    let table = |threads: &str, name: &str| {
+        let out = dir.join(name);
+        let (code, text, err) = cli(&[
+            "trials",
+            QUAD,
+            "--robot",
+            &r,
+            "--trials",
+            "6",
+            "--duration",
+            "3",
+            "--seed",
+            "7",
+            "--vary",
+            "mass=0.85..1.15",
+            "--vary",
+            "friction=0.6..1.6",
+            "--vary",
+            "strength=0.85..1.15",
+            "--vary",
+            "pitch0=-0.05..0.05",
+            "--compare",
+            "k_tsr=0",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{text}{err}");
+        (std::fs::read_to_string(out).unwrap(), text)
+    };
+    let (two, summary) = table("2", "two.csv");
+    let (one, _) = table("1", "one.csv");
+    assert_eq!(one, two, "the table depends on the thread count");
+    let t = rows(&two);
+    assert_eq!(t.len(), 1 + 2 * 6, "a row per trial and arm");
+    let col = |name: &str| t[0].iter().position(|h| h == name).unwrap();
+    // Replay the first trial's base arm: the same numbers, to the last digit.
+    let line = &t[1][col("replay")];
+    let args: Vec<&str> = line.split(' ').skip(1).chain(["--json"]).collect();
+    let (code, out, err) = cli(&args);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    for f in ["distance_m", "mean_speed_mps", "min_torso_height_m"] {
+        assert_eq!(
+            format!("{:?}", j[f].as_f64().unwrap()),
+            t[1][col(f)],
+            "{f} of the replay"
+        );
+    }
+    assert_eq!(
+        u8::from(j["fell"].as_bool().unwrap()).to_string(),
+        t[1][col("fell")]
+    );
+    // The summary's bookkeeping: the difference of the two arms' successes is the difference of
+    // the discordant pairs.
+    let s: serde_json::Value = serde_json::from_str(summary.lines().last().unwrap()).unwrap();
+    let (a, b) = (
+        s["base"]["successes"].as_i64().unwrap(),
+        s["compared"]["successes"].as_i64().unwrap(),
+    );
+    let (ob, oc) = (
+        s["paired"]["only_base"].as_i64().unwrap(),
+        s["paired"]["only_compared"].as_i64().unwrap(),
+    );
+    assert_eq!(a - b, ob - oc, "{s}");
+    let w = &s["base"]["wilson95"];
+    assert!(w[0].as_f64().unwrap() <= s["base"]["rate"].as_f64().unwrap());
+    assert!(summary.contains("exact McNemar p ="), "{summary}");
+}
+
+/// Every shipped robot with its default controller runs a small campaign with the standard
+/// family (mass, friction, strength, initial pitch): every trial produces a report.
+#[test]
+fn every_robot_runs_a_small_campaign() {
+    for (circuit, robot_file) in [
+        (QUAD, "quadruped/robot.toml"),
+        ("circuits/robots/dacbot_reflex.circuit", "dacbot/robot.toml"),
+        ("circuits/robots/crab_hexapod.circuit", "crab/robot.toml"),
+        ("circuits/robots/amos.circuit", "amos/robot.toml"),
+    ] {
+        let dir = scratch_dir("trials-robots");
+        let out = dir.join("t.csv");
+        let r = robot(robot_file);
+        let (code, text, err) = cli(&[
+            "trials",
+            circuit,
+            "--robot",
+            &r,
+            "--trials",
+            "4",
+            "--duration",
+            "3",
+            "--vary",
+            "mass=0.85..1.15",
+            "--vary",
+            "friction=0.6..1.6",
+            "--vary",
+            "strength=0.85..1.15",
+            "--vary",
+            "pitch0=-0.05..0.05",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{robot_file}: {text}{err}");
+        assert!(text.contains("rate         "), "{text}");
+        let t = rows(&std::fs::read_to_string(&out).unwrap());
+        let fault = t[0].iter().position(|h| h == "fault").unwrap();
+        assert_eq!(t.len(), 5, "{robot_file}");
+        for row in &t[1..] {
+            assert!(!row[fault].starts_with("not run"), "{robot_file}: {row:?}");
+        }
+    }
+}
