@@ -3,6 +3,27 @@
 
 use spinal_sim::{Perturbation, Push};
 
+/// Everything `--model` sets: the physics, and the sensors' noise and seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelSettings {
+    pub physics: Perturbation,
+    /// Factor on every sensor's noise, bias and dropout (0: ideal sensors, every imperfection
+    /// of the robot file's `[sensors]` off).
+    pub sensor_noise: f64,
+    /// The seed of the sensors' noise (and of procedural terrain).
+    pub seed: u64,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        ModelSettings {
+            physics: Perturbation::default(),
+            sensor_noise: 1.0,
+            seed: 0,
+        }
+    }
+}
+
 /// Every key, with what it changes.
 pub const KEYS: &[(&str, &str)] = &[
     (
@@ -28,6 +49,11 @@ pub const KEYS: &[(&str, &str)] = &[
         "push",
         "N@T[:DURATION]: a horizontal force on the torso along +x (default 0.1 s)",
     ),
+    (
+        "sensor_noise",
+        "factor on every sensor's noise, bias and dropout (0: ideal sensors)",
+    ),
+    ("seed", "the seed of the sensors' noise"),
 ];
 
 /// The valid keys, for messages.
@@ -35,8 +61,9 @@ pub fn key_list() -> String {
     KEYS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ")
 }
 
-/// Sets `key` of `p` from its text `value`.
-pub fn set(p: &mut Perturbation, key: &str, value: &str) -> Result<(), String> {
+/// Sets `key` of `m` from its text `value`.
+pub fn set(m: &mut ModelSettings, key: &str, value: &str) -> Result<(), String> {
+    let p = &mut m.physics;
     let num = || -> Result<f64, String> {
         value
             .trim()
@@ -64,6 +91,19 @@ pub fn set(p: &mut Perturbation, key: &str, value: &str) -> Result<(), String> {
         "roll0" => p.roll0 = num()?,
         "height0" => p.height0 = num()?,
         "push" => p.push = Some(push(value)?),
+        "sensor_noise" => {
+            let v = num()?;
+            if v < 0.0 {
+                return Err("a factor must be >= 0 (0: ideal sensors)".into());
+            }
+            m.sensor_noise = v;
+        }
+        "seed" => {
+            m.seed = value
+                .trim()
+                .parse::<u64>()
+                .map_err(|_| format!("`{value}` is not a seed (a whole number >= 0)"))?;
+        }
         other => {
             let names: Vec<String> = KEYS.iter().map(|(k, _)| k.to_string()).collect();
             let hint = spinal_compiler::suggest::hint(other, "keys", &names)
@@ -104,9 +144,10 @@ pub fn split(s: &str) -> Result<(String, String), String> {
     Ok((k.trim().to_string(), v.trim().to_string()))
 }
 
-/// The `--model` arguments that give `p` (only what differs from the model as compiled),
+/// The `--model` arguments that give `m` (only what differs from the model as compiled),
 /// written so that they parse back to the same bits.
-pub fn args_of(p: &Perturbation) -> Vec<String> {
+pub fn args_of(m: &ModelSettings) -> Vec<String> {
+    let p = &m.physics;
     let d = Perturbation::default();
     let mut out = Vec::new();
     for (k, v, dv) in [
@@ -128,6 +169,12 @@ pub fn args_of(p: &Perturbation) -> Vec<String> {
             q.force_n, q.at_s, q.duration_s
         ));
     }
+    if m.sensor_noise.to_bits() != 1.0f64.to_bits() {
+        out.push(format!("sensor_noise={:?}", m.sensor_noise));
+    }
+    if m.seed != 0 {
+        out.push(format!("seed={}", m.seed));
+    }
     out
 }
 
@@ -137,11 +184,17 @@ mod tests {
 
     #[test]
     fn keys_parse_and_print_back_to_the_same_bits() {
-        let mut p = Perturbation::default();
-        for (k, v) in [("mass", "1.1"), ("pitch0", "-0.05"), ("push", "-20@8:0.1")] {
+        let mut p = ModelSettings::default();
+        for (k, v) in [
+            ("mass", "1.1"),
+            ("pitch0", "-0.05"),
+            ("push", "-20@8:0.1"),
+            ("sensor_noise", "0"),
+            ("seed", "12"),
+        ] {
             set(&mut p, k, v).unwrap();
         }
-        let mut q = Perturbation::default();
+        let mut q = ModelSettings::default();
         for a in args_of(&p) {
             let (k, v) = split(&a).unwrap();
             set(&mut q, &k, &v).unwrap();

@@ -29,6 +29,40 @@ use serde::Deserialize;
 
 use crate::drive::BindLine;
 
+/// One `[sensors.PORT]` table: a sensor's imperfections, with where the values come from.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorLine {
+    #[serde(default)]
+    pub noise: f64,
+    #[serde(default)]
+    pub bias: f64,
+    #[serde(default)]
+    pub delay_s: f64,
+    #[serde(default)]
+    pub quantize: f64,
+    #[serde(default)]
+    pub rate_hz: f64,
+    #[serde(default)]
+    pub dropout: f64,
+    /// Where the values come from (a datasheet, an encoder's counts per turn); documentation.
+    #[serde(default)]
+    pub source: String,
+}
+
+impl SensorLine {
+    pub fn model(&self) -> spinal_runtime::sensor_model::SensorModel {
+        spinal_runtime::sensor_model::SensorModel {
+            noise: self.noise,
+            bias: self.bias,
+            delay_s: self.delay_s,
+            quantize: self.quantize,
+            rate_hz: self.rate_hz,
+            dropout: self.dropout,
+        }
+    }
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
@@ -59,6 +93,10 @@ pub struct RobotFile {
     /// `push = "-20@8:0.1"`; keys as `--model`, which overrides them).
     #[serde(default)]
     pub model: BTreeMap<String, toml::Value>,
+    /// Sensor models by input port (`[sensors.pitch]` with `noise = 0.002`, `bias`, `delay_s`,
+    /// `quantize`, `rate_hz`, `dropout`; a whole array port's name covers its elements).
+    #[serde(default)]
+    pub sensors: BTreeMap<String, SensorLine>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
     /// The folder of the file (set by [`read`]).
@@ -68,8 +106,11 @@ pub struct RobotFile {
 
 impl RobotFile {
     /// The robot file's `[model]`, then `--model KEY=VALUE` arguments over it.
-    pub fn perturbation(&self, args: &[String]) -> Result<spinal_sim::Perturbation, String> {
-        let mut p = spinal_sim::Perturbation::default();
+    pub fn perturbation(
+        &self,
+        args: &[String],
+    ) -> Result<crate::model_keys::ModelSettings, String> {
+        let mut p = crate::model_keys::ModelSettings::default();
         for (k, v) in &self.model {
             let text = match v {
                 toml::Value::String(s) => s.clone(),

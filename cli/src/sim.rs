@@ -164,8 +164,8 @@ pub struct SimRun<'a> {
     pub holds: Vec<spinal_runtime::run::SensorHold>,
     /// `--fixed RESOURCE=V`, applied after (over) the robot file's `[fixed]`.
     pub fixed: Vec<(String, f64)>,
-    /// Changes to the robot's model for this run (`--model`, `[model]`).
-    pub model: spinal_sim::Perturbation,
+    /// Changes to the robot's model and sensors for this run (`--model`, `[model]`).
+    pub model: crate::model_keys::ModelSettings,
     /// Called after every tick with its index and the body's state after it (hot reload polls
     /// its file here; the Python package's Gymnasium environment hands control back to Python).
     pub on_tick: Option<&'a mut TickHook<'a>>,
@@ -200,7 +200,7 @@ pub fn simulate(
         steps_per_tick: steps,
         torso: r.torso.clone(),
         feet: r.feet.clone(),
-        perturbation: run.model.clone(),
+        perturbation: run.model.physics.clone(),
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
     // The robot file's fixed commands, then the command line's, which override them.
@@ -242,6 +242,13 @@ pub fn simulate(
         lockstep: true,
         soft_start_s: r.soft_start,
         holds: run.holds,
+        sensors: r
+            .sensors
+            .iter()
+            .map(|(port, s)| (port.clone(), s.model().scaled(run.model.sensor_noise)))
+            .filter(|(_, m)| *m != spinal_runtime::sensor_model::SensorModel::default())
+            .collect(),
+        seed: run.model.seed,
         ..Default::default()
     };
     let signals = run.ctrl_c.then(crate::drive::signal_count);
@@ -252,7 +259,7 @@ pub fn simulate(
         e => format!("the simulation did not start: {e}"),
     })?;
     if let Some(w) = record.as_mut() {
-        let mut header = String::from("t,torso_x,torso_y,torso_z,roll,pitch,yaw");
+        let mut header = String::from("t,torso_x,torso_y,torso_z,torso_roll,torso_pitch,torso_yaw");
         for f in &r.feet {
             header.push_str(&format!(",contact_{f}"));
         }

@@ -53,7 +53,8 @@ pub struct Campaign<'a> {
     pub duration_s: f64,
     /// `--set` (after the robot file's `[params]`), by name.
     pub sets: Vec<(String, f64)>,
-    /// `--model` arguments every trial gets (after the robot file's `[model]`).
+    /// `--model` arguments every trial gets (after the robot file's `[model]`; a trial's own
+    /// `seed` comes after them).
     pub model: Vec<String>,
     pub vary: Vec<Vary>,
     pub trials: usize,
@@ -192,8 +193,8 @@ pub fn run(c: &Campaign<'_>, progress: &mut dyn FnMut(usize)) -> Vec<Trial> {
 pub fn one(c: &Campaign<'_>, k: usize) -> Trial {
     let seed = trial_seed(c.seed, k);
     let drawn = draw(seed, &c.vary);
-    let base = arm(c, &drawn, &[]);
-    let compared = c.compare.as_ref().map(|extra| arm(c, &drawn, extra));
+    let base = arm(c, seed, &drawn, &[]);
+    let compared = c.compare.as_ref().map(|extra| arm(c, seed, &drawn, extra));
     Trial {
         index: k,
         seed,
@@ -204,8 +205,10 @@ pub fn one(c: &Campaign<'_>, k: usize) -> Trial {
 }
 
 /// One run of a trial with the drawn values, and `extra` parameters over everything else.
-fn arm(c: &Campaign<'_>, drawn: &[f64], extra: &[(String, f64)]) -> Outcome {
+fn arm(c: &Campaign<'_>, seed: u64, drawn: &[f64], extra: &[(String, f64)]) -> Outcome {
     let mut model_args = c.model.clone();
+    // Each trial's sensors have their own noise: the trial's seed.
+    model_args.push(format!("seed={seed}"));
     let mut sets = c.sets.clone();
     for (v, x) in c.vary.iter().zip(drawn) {
         if crate::model_keys::KEYS.iter().any(|(k, _)| *k == v.key) {

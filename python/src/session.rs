@@ -256,7 +256,7 @@ struct Episode {
     terrain: String,
     duration: f64,
     every: u64,
-    model: spinal_sim::Perturbation,
+    model: spinal_cli::model_keys::ModelSettings,
 }
 
 fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>) {

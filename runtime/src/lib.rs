@@ -14,6 +14,7 @@ pub mod port;
 pub mod replay;
 pub mod report;
 pub mod run;
+pub mod sensor_model;
 pub mod slot_names;
 pub mod suggest;
 pub mod udp;

@@ -40,6 +40,11 @@ pub struct RunConfig {
     pub soft_start_s: f64,
     /// Fault injection: these inputs read a fixed value from a given time on.
     pub holds: Vec<SensorHold>,
+    /// Sensor models by input port (a whole array port's name covers its elements), applied
+    /// in port units before the input guard ([`crate::sensor_model`]).
+    pub sensors: Vec<(String, crate::sensor_model::SensorModel)>,
+    /// The seed of the sensors' noise, bias and dropout.
+    pub seed: u64,
 }
 
 /// `--sensor-fault PORT=VALUE@T`: from time `from_s` on, input `port` reads `value` (port
@@ -61,6 +66,8 @@ impl Default for RunConfig {
             lockstep: false,
             soft_start_s: 0.0,
             holds: Vec::new(),
+            sensors: Vec::new(),
+            seed: 0,
         }
     }
 }
@@ -275,6 +282,8 @@ pub struct Runner<'a> {
     pub counters: Counters,
     /// Resolved [`RunConfig::holds`]: (input index, value, from time).
     holds: Vec<(usize, f64, f64)>,
+    /// Each input's sensor model while the run goes, if it has one.
+    channels: Vec<Option<crate::sensor_model::SensorChannel>>,
     /// Per output: its actuator's limit, if the hardware states one.
     actuator_limits: Vec<Option<ActuatorLimit>>,
 }
@@ -324,6 +333,32 @@ impl<'a> Runner<'a> {
                 )));
             }
             holds.push((i, h.value, h.from_s));
+        }
+        let mut channels: Vec<Option<crate::sensor_model::SensorChannel>> =
+            vec![None; circuit.inputs().len()];
+        for (port, model) in &cfg.sensors {
+            let mut targets = crate::port::array_elements(circuit.inputs(), port);
+            if let Some(i) = circuit.inputs().iter().position(|p| &p.name == port) {
+                targets = vec![i];
+            }
+            if targets.is_empty() {
+                let names: Vec<&str> = circuit.inputs().iter().map(|p| p.name.as_str()).collect();
+                return Err(StartError::Config(format!(
+                    "sensor model of `{port}`: the circuit has no such input (inputs: {})",
+                    names.join(", ")
+                )));
+            }
+            if let Err(e) = model.check() {
+                return Err(StartError::Config(format!("sensor model of `{port}`: {e}")));
+            }
+            for i in targets {
+                channels[i] = Some(crate::sensor_model::SensorChannel::new(
+                    *model,
+                    cfg.seed,
+                    i,
+                    cfg.rate_hz,
+                ));
+            }
         }
         let errors =
             crate::bind::check(circuit.inputs(), circuit.outputs(), hw.describe(), &binding);
@@ -393,6 +428,7 @@ impl<'a> Runner<'a> {
             latched: None,
             counters: Counters::new(),
             holds,
+            channels,
             actuator_limits,
         })
     }
@@ -483,6 +519,9 @@ impl<'a> Runner<'a> {
         }
         for (i, p) in self.in_ports.iter().enumerate() {
             let mut v = self.binding.inputs[i].to_port(self.raw_in[i]);
+            if let Some(c) = &mut self.channels[i] {
+                v = c.read(t, v);
+            }
             for &(k, value, from) in &self.holds {
                 if k == i && t >= from {
                     v = value;

@@ -491,6 +491,16 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
                     Source::Sensor(adr + k),
                 );
             }
+            if ty == mjSENS_GYRO {
+                // A rate gyro's axes by what they measure (in the sensor site's frame).
+                for (k, axis) in ["roll_rate", "pitch_rate", "yaw_rate"].iter().enumerate() {
+                    t.sensor(
+                        format!("sensor/{name}/{axis}"),
+                        unit,
+                        Source::Sensor(adr + k),
+                    );
+                }
+            }
         } else {
             for k in 0..dim {
                 t.sensor(format!("sensor/{name}/{k}"), unit, Source::Sensor(adr + k));

@@ -155,7 +155,7 @@ fn learning_settles_on_the_slow_wave_on_the_slope() {
         p.iter().any(|&x| x != 9.0),
         "it started on the wave: nothing was learned"
     );
-    let pitch = *rec["pitch"].last().unwrap();
+    let pitch = *rec["torso_pitch"].last().unwrap();
     assert!(
         pitch < -0.1,
         "not on the incline at the end (pitch {pitch})"

@@ -82,7 +82,7 @@ fn the_combined_controller_without_the_cpg_is_the_reflex_controller() {
     let (a, ra) = sim(REFLEX, "10", &[]);
     let (b, rb) = sim(COMBINED, "10", &[]);
     assert_eq!(a["distance_m"], b["distance_m"]);
-    for c in ["v_hl", "v_hr", "v_kl", "v_kr", "torso_x", "pitch"] {
+    for c in ["v_hl", "v_hr", "v_kl", "v_kr", "torso_x", "torso_pitch"] {
         assert!(
             ra[c]
                 .iter()

@@ -10,9 +10,12 @@ use crate::support::cli;
 const CIRCUIT: &str = "circuits/robots/kimura_quadruped.circuit";
 const ROBOT: &str = "robots/quadruped/robot.toml";
 
-/// `extra`, with 20 s unless it says how long.
+/// `extra`, with 20 s unless it says how long, on ideal sensors: these claims were reproduced
+/// on the one tuned robot with ideal sensors, and are kept as that (a regression test of the
+/// model). The robot file's realistic sensors (`[sensors]`) and families of robots are where
+/// the claims are restated as rates (issue 28, `tests/sim/trials.rs`).
 fn twenty_seconds<'a>(extra: &[&'a str]) -> Vec<&'a str> {
-    let mut args = Vec::new();
+    let mut args = vec!["--model", "sensor_noise=0"];
     if !extra.contains(&"--duration") {
         args.extend(["--duration", "20"]);
     }

@@ -48,7 +48,7 @@ fn model_perturbations_reach_the_model_and_nothing_else() {
         &["--duration", "0.01", "--model", "pitch0=0.05"],
         true,
     );
-    assert!((p.unwrap()["pitch"][0] - a["pitch"][0] - 0.05).abs() < 0.01);
+    assert!((p.unwrap()["torso_pitch"][0] - a["torso_pitch"][0] - 0.05).abs() < 0.01);
     for m in ["mass=1.2", "friction=0.5", "strength=0.8", "damping=3"] {
         let (j, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", m], false);
         assert_ne!(j["distance_m"], plain["distance_m"], "{m} changed nothing");
@@ -192,4 +192,41 @@ fn every_robot_runs_a_small_campaign() {
             assert!(!row[fault].starts_with("not run"), "{robot_file}: {row:?}");
         }
     }
+}
+
+/// The robot file's sensor models reach the circuit's inputs (the record shows what was
+/// received): encoder angles are multiples of 2π/4096, the IMU pitch is the true pitch plus a
+/// bias and noise; `sensor_noise=0` is the ideal sensor, and the noise follows the seed.
+#[test]
+fn sensors_read_like_real_sensors_and_follow_their_seed() {
+    let r = robot("quadruped/robot.toml");
+    let (_, real) = super::sim_run(QUAD, &r, &["--duration", "0.5"], true);
+    let (_, ideal) = super::sim_run(
+        QUAD,
+        &r,
+        &["--duration", "0.5", "--model", "sensor_noise=0"],
+        true,
+    );
+    let (real, ideal) = (real.unwrap(), ideal.unwrap());
+    let step = std::f64::consts::TAU / 4096.0;
+    for x in &real["hip[0]"] {
+        let k = x / step;
+        assert!((k - k.round()).abs() < 1e-6, "{x} is not a count of the encoder");
+    }
+    assert!(ideal["hip[0]"].iter().any(|x| ((x / step) - (x / step).round()).abs() > 1e-3));
+    // The pitch the controller receives against the torso's true pitch: off by the bias and
+    // noise, within a few milliradians.
+    let err: Vec<f64> = real["pitch"]
+        .iter()
+        .zip(&real["torso_pitch"])
+        .skip(10)
+        .map(|(a, b)| a - b)
+        .collect();
+    let mean = err.iter().sum::<f64>() / err.len() as f64;
+    assert!(mean.abs() <= 0.012 && err.iter().any(|e| (e - mean).abs() > 1e-4), "{mean}");
+    let (a, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=5"], false);
+    let (b, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=5"], false);
+    let (c, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=6"], false);
+    assert_eq!(a["distance_m"], b["distance_m"]);
+    assert_ne!(a["distance_m"], c["distance_m"]);
 }
