@@ -163,20 +163,31 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
 
 /// Runs every trial; `progress(done)` is called on this thread.
 pub fn run(c: &Campaign<'_>, progress: &mut dyn FnMut(usize)) -> Vec<Trial> {
+    let all: Vec<usize> = (0..c.trials).collect();
+    run_indices(c, &all, progress)
+}
+
+/// Runs the trials `indices` (of `0..c.trials`), in that order: a part of a campaign, as a
+/// Ray task runs it; the rows are the whole campaign's rows for those indices.
+pub fn run_indices(
+    c: &Campaign<'_>,
+    indices: &[usize],
+    progress: &mut dyn FnMut(usize),
+) -> Vec<Trial> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let out: Mutex<Vec<Option<Trial>>> = Mutex::new(vec![None; c.trials]);
+    let out: Mutex<Vec<Option<Trial>>> = Mutex::new(vec![None; indices.len()]);
     crate::sweep::on_threads(
-        c.threads.min(c.trials).max(1),
+        c.threads.min(indices.len()).max(1),
         &done,
         &|| {
             loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                if k >= c.trials {
+                let j = next.fetch_add(1, Ordering::Relaxed);
+                if j >= indices.len() {
                     break;
                 }
-                let t = one(c, k);
-                out.lock().expect("no trial panics holding it")[k] = Some(t);
+                let t = one(c, indices[j]);
+                out.lock().expect("no trial panics holding it")[j] = Some(t);
                 done.fetch_add(1, Ordering::Relaxed);
             }
         },
@@ -418,61 +429,134 @@ pub fn paired(trials: &[Trial]) -> Option<Paired> {
     })
 }
 
-/// The table: one row per trial (and per arm with a comparison), with its seed, drawn values,
-/// success, the report's main fields and the replay command line.
+/// One row of the table: a trial's run in one arm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableRow {
+    pub trial: usize,
+    pub seed: u64,
+    /// `base`, or `compare` for the second arm.
+    pub arm: &'static str,
+    pub drawn: Vec<f64>,
+    pub success: bool,
+    /// `None` when the run did not happen.
+    pub fell: Option<bool>,
+    pub fell_at_s: f64,
+    pub distance_m: f64,
+    pub mean_speed_mps: f64,
+    pub min_torso_height_m: f64,
+    /// The fault that ended the run, or why it did not run; empty if none.
+    pub fault: String,
+    pub replay: String,
+}
+
+/// The table's columns after the drawn values.
+pub const COLUMNS: &[&str] = &[
+    "success",
+    "fell",
+    "fell_at_s",
+    "distance_m",
+    "mean_speed_mps",
+    "min_torso_height_m",
+    "fault",
+    "replay",
+];
+
+/// One row per trial (and per arm with a comparison).
+pub fn table(trials: &[Trial]) -> Vec<TableRow> {
+    let mut out = Vec::new();
+    for t in trials {
+        let arms =
+            std::iter::once(("base", &t.base)).chain(t.compared.iter().map(|o| ("compare", o)));
+        for (arm, o) in arms {
+            let n = |f: &str| num(&o.report, f);
+            out.push(TableRow {
+                trial: t.index,
+                seed: t.seed,
+                arm,
+                drawn: t.drawn.clone(),
+                success: o.success,
+                fell: o.report.as_ref().ok().and_then(|j| j["fell"].as_bool()),
+                fell_at_s: n("fell_at_s"),
+                distance_m: n("distance_m"),
+                mean_speed_mps: n("mean_speed_mps"),
+                min_torso_height_m: n("min_torso_height_m"),
+                fault: match &o.report {
+                    Ok(j) => j["fault"].as_str().unwrap_or("").to_string(),
+                    Err(e) => format!("not run: {e}"),
+                },
+                replay: o.replay.clone(),
+            });
+        }
+    }
+    out
+}
+
+/// The table as CSV (the header names the drawn keys; empty fields for NaN and null).
 pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     let mut out = String::new();
     let mut header = vec!["trial".to_string(), "seed".into(), "arm".into()];
     header.extend(c.vary.iter().map(|v| v.key.clone()));
-    header.extend(
-        [
-            "success",
-            "fell",
-            "fell_at_s",
-            "distance_m",
-            "mean_speed_mps",
-            "min_torso_height_m",
-            "fault",
-            "replay",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
+    header.extend(COLUMNS.iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
-    for t in trials {
-        let arms: Vec<(&str, &Outcome)> = std::iter::once(("base", &t.base))
-            .chain(t.compared.iter().map(|o| ("compare", o)))
-            .collect();
-        for (name, o) in arms {
-            let mut row = vec![t.index.to_string(), t.seed.to_string(), name.to_string()];
-            row.extend(t.drawn.iter().map(|x| format!("{x:?}")));
-            row.push(u8::from(o.success).to_string());
-            let field = |f: &str| match &o.report {
-                Ok(j) => match &j[f] {
-                    serde_json::Value::Null => String::new(),
-                    serde_json::Value::Bool(b) => u8::from(*b).to_string(),
-                    serde_json::Value::Number(n) => format!("{:?}", n.as_f64().unwrap_or(f64::NAN)),
-                    serde_json::Value::String(s) => s.replace(['\n', ','], " "),
-                    other => other.to_string(),
-                },
-                Err(_) => String::new(),
-            };
-            for f in [
-                "fell",
-                "fell_at_s",
-                "distance_m",
-                "mean_speed_mps",
-                "min_torso_height_m",
-            ] {
-                row.push(field(f));
-            }
-            row.push(match &o.report {
-                Ok(_) => field("fault"),
-                Err(e) => format!("not run: {}", e.replace(['\n', ','], " ")),
-            });
-            row.push(o.replay.replace(',', ";"));
-            spinal_runtime::csv::push_line(&mut out, row);
+    let f = |x: f64| {
+        if x.is_nan() {
+            String::new()
+        } else {
+            format!("{x:?}")
         }
+    };
+    for r in table(trials) {
+        let mut row = vec![r.trial.to_string(), r.seed.to_string(), r.arm.to_string()];
+        row.extend(r.drawn.iter().map(|x| format!("{x:?}")));
+        row.push(u8::from(r.success).to_string());
+        row.push(r.fell.map_or(String::new(), |b| u8::from(b).to_string()));
+        row.extend(
+            [
+                r.fell_at_s,
+                r.distance_m,
+                r.mean_speed_mps,
+                r.min_torso_height_m,
+            ]
+            .map(f),
+        );
+        row.push(r.fault.replace(['\n', ','], " "));
+        row.push(r.replay.replace(',', ";"));
+        spinal_runtime::csv::push_line(&mut out, row);
     }
     out
+}
+
+/// The summary of a campaign as one JSON object (`spinal trials --json`, Python's summary).
+pub fn summary_json(c: &Campaign<'_>, trials: &[Trial]) -> serde_json::Value {
+    let arm = |s: &ArmSummary| {
+        serde_json::json!({
+            "successes": s.successes,
+            "trials": s.n,
+            "rate": s.rate,
+            "wilson95": [s.wilson.0, s.wilson.1],
+            "distance_m_quartiles": s.distance,
+            "mean_speed_mps_quartiles": s.speed,
+            "worst": s.worst,
+        })
+    };
+    let base = summarise(trials, |t| &t.base);
+    let compared = c
+        .compare
+        .as_ref()
+        .map(|_| summarise(trials, |t| t.compared.as_ref().expect("compared")));
+    let paired = paired(trials);
+    serde_json::json!({
+        "robot": c.robot_path,
+        "terrain": c.terrain,
+        "seed": c.seed,
+        "success": c.success.text,
+        "base": arm(&base),
+        "compared": compared.as_ref().map(arm),
+        "paired": paired.as_ref().map(|p| serde_json::json!({
+            "only_base": p.only_base,
+            "only_compared": p.only_compared,
+            "mcnemar_p": p.p_value,
+            "median_distance_diff_m": p.median_distance_diff,
+        })),
+    })
 }

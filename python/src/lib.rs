@@ -11,6 +11,7 @@
 mod circuit;
 mod session;
 mod sweep;
+mod trials;
 
 use std::path::{Path, PathBuf};
 
@@ -111,6 +112,7 @@ fn _spinal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compile, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(session::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(trials::trials, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -211,9 +211,16 @@ fn sensors_read_like_real_sensors_and_follow_their_seed() {
     let step = std::f64::consts::TAU / 4096.0;
     for x in &real["hip[0]"] {
         let k = x / step;
-        assert!((k - k.round()).abs() < 1e-6, "{x} is not a count of the encoder");
+        assert!(
+            (k - k.round()).abs() < 1e-6,
+            "{x} is not a count of the encoder"
+        );
     }
-    assert!(ideal["hip[0]"].iter().any(|x| ((x / step) - (x / step).round()).abs() > 1e-3));
+    assert!(
+        ideal["hip[0]"]
+            .iter()
+            .any(|x| ((x / step) - (x / step).round()).abs() > 1e-3)
+    );
     // The pitch the controller receives against the torso's true pitch: off by the bias and
     // noise, within a few milliradians.
     let err: Vec<f64> = real["pitch"]
@@ -223,7 +230,10 @@ fn sensors_read_like_real_sensors_and_follow_their_seed() {
         .map(|(a, b)| a - b)
         .collect();
     let mean = err.iter().sum::<f64>() / err.len() as f64;
-    assert!(mean.abs() <= 0.012 && err.iter().any(|e| (e - mean).abs() > 1e-4), "{mean}");
+    assert!(
+        mean.abs() <= 0.012 && err.iter().any(|e| (e - mean).abs() > 1e-4),
+        "{mean}"
+    );
     let (a, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=5"], false);
     let (b, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=5"], false);
     let (c, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=6"], false);

@@ -169,32 +169,7 @@ pub fn trials_cmd(
         return 1;
     }
     if a.json {
-        let arm = |s: &ArmSummary| {
-            serde_json::json!({
-                "successes": s.successes,
-                "trials": s.n,
-                "rate": s.rate,
-                "wilson95": [s.wilson.0, s.wilson.1],
-                "distance_m_quartiles": s.distance,
-                "mean_speed_mps_quartiles": s.speed,
-                "worst": s.worst,
-            })
-        };
-        let j = serde_json::json!({
-            "robot": campaign.robot_path,
-            "terrain": campaign.terrain,
-            "seed": a.seed,
-            "success": campaign.success.text,
-            "base": arm(&base),
-            "compared": compared.as_ref().map(arm),
-            "paired": paired.as_ref().map(|p| serde_json::json!({
-                "only_base": p.only_base,
-                "only_compared": p.only_compared,
-                "mcnemar_p": p.p_value,
-                "median_distance_diff_m": p.median_distance_diff,
-            })),
-        });
-        let _ = writeln!(stdout, "{j}");
+        let _ = writeln!(stdout, "{}", trials::summary_json(&campaign, &results));
     }
     0
 }

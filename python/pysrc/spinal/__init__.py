@@ -12,9 +12,11 @@ functions.
 * `compile(path_or_source, backend="jit")` -> `Circuit` (ports, parameters, `run`, `step`);
 * `sweep(circuit, params, steps, metrics)`: every parameter set on every core;
 * `simulate(circuit, robot, ...)`: a closed-loop run on a simulated robot, its report;
+* `trials(circuit, robot, trials=N, vary={...})`: a family of perturbed robots, `spinal trials`'s
+  table as NumPy arrays and its summary;
 * `SimSession`: the same run, handed back to Python every few ticks;
 * `spinal.gym.RobotEnv`: a Gymnasium environment over a simulated robot;
-* `spinal.ray.sweep_sim`: closed-loop runs split into Ray tasks.
+* `spinal.ray.sweep_sim`, `spinal.ray.trials`: closed-loop runs split into Ray tasks.
 
 Errors in a circuit raise `CircuitError`, whose message is the rendered diagnostic.
 """
@@ -27,6 +29,7 @@ from ._spinal import (
     compile,
     simulate,
     sweep,
+    trials,
 )
 
 __all__ = [
@@ -37,4 +40,5 @@ __all__ = [
     "compile",
     "simulate",
     "sweep",
+    "trials",
 ]

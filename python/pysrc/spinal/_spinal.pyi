@@ -61,6 +61,23 @@ def simulate(
     backend: str = "jit",
 ) -> dict[str, Any]: ...
 
+def trials(
+    circuit: str,
+    robot: str,
+    trials: int = 20,
+    seed: int = 0,
+    duration: float = 10.0,
+    terrain: str | None = None,
+    set: Sequence[tuple[str, float]] | None = None,
+    model: dict[str, str] | None = None,
+    vary: Sequence[tuple[str, tuple[float, float]]] | None = None,
+    success: str = "!fell",
+    compare: Sequence[tuple[str, float]] | None = None,
+    threads: int | None = None,
+    backend: str = "jit",
+    indices: Sequence[int] | None = None,
+) -> tuple[dict[str, Any], dict[str, Any]]: ...
+
 class SimSession:
     def __init__(
         self,

@@ -6,6 +6,9 @@
     ...                             "robots/quadruped/robot.toml",
     ...                             params={"k_tsr": [0.5, 0.9277, 1.5]}, duration=10.0)
     >>> [(r["params"]["k_tsr"], r["report"]["mean_speed_mps"]) for r in rows]
+    >>> table = spinal.ray.trials("circuits/robots/kimura_quadruped.circuit",
+    ...                           "robots/quadruped/robot.toml", trials=100,
+    ...                           vary=[("mass", (0.85, 1.15))])
 
 Every parameter set of the Cartesian product of `params` (the first varying slowest) becomes one
 Ray task that runs `spinal.simulate` (a whole `spinal sim` run) and returns its report. The
@@ -74,3 +77,43 @@ def sweep_sim_local(
         {"params": p, "report": _run_one(circuit, robot, terrain, duration, p, fixed, backend)}
         for p in _points(params)
     ]
+
+
+def _trials_part(circuit: str, robot: str, kwargs: dict[str, Any], indices: list[int]) -> dict[str, Any]:
+    """One Ray task of `trials`: these trials of the campaign, on one thread."""
+    table, _ = spinal.trials(circuit, robot, threads=1, indices=indices, **kwargs)
+    return table
+
+
+_trials_remote = ray.remote(_trials_part)
+
+
+def trials(
+    circuit: str,
+    robot: str,
+    trials: int = 20,
+    tasks: int | None = None,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """`spinal.trials` spread over Ray tasks (`tasks` of them, default one per trial): returns
+    the same table, row for row, as `spinal.trials(circuit, robot, trials, **kwargs)[0]` (every
+    trial is a function of the campaign's seed and its index only)."""
+    import numpy as np
+
+    kwargs = {**kwargs, "trials": trials}
+    n_tasks = max(1, min(tasks or trials, trials))
+    parts = [list(range(k, trials, n_tasks)) for k in range(n_tasks)]
+    tables = ray.get([_trials_remote.remote(circuit, robot, kwargs, p) for p in parts])
+    # Back into campaign order: a row's trial index says where it goes.
+    rows_by_trial: dict[int, list[tuple[dict[str, Any], int]]] = {}
+    for t in tables:
+        for i, trial in enumerate(t["trial"]):
+            rows_by_trial.setdefault(int(trial), []).append((t, i))
+    order = [rows_by_trial[k] for k in range(trials)]
+    flat = [x for rows in order for x in rows]
+    out: dict[str, Any] = {}
+    for name in tables[0]:
+        values = [t[name][i] for t, i in flat]
+        first = tables[0][name]
+        out[name] = np.array(values, dtype=first.dtype) if isinstance(first, np.ndarray) else values
+    return out

@@ -1,0 +1,142 @@
+//! `spinal.trials`: `spinal trials` from Python, through the same engine
+//! (`spinal_cli::trials`): the table as NumPy arrays and the summary as a dict.
+
+use std::collections::HashMap;
+
+use numpy::IntoPyArray;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use spinal_cli::robot_file;
+use spinal_cli::success::Condition;
+use spinal_cli::trials::{self as engine, Campaign, TableRow, Vary};
+
+use crate::{backend_of, compile_any};
+
+/// trials(circuit, robot, trials=20, seed=0, duration=10.0, terrain=None, set=None, model=None,
+///        vary=None, success="!fell", compare=None, threads=None, backend="jit", indices=None)
+///        -> (dict[str, numpy.ndarray | list], dict)
+///
+/// Runs `trials` perturbed robots as `spinal trials` does: `vary` maps keys (model keys such as
+/// `"mass"`, or circuit parameters) to `(lo, hi)` drawn uniformly per trial from its seed;
+/// `model` maps model keys to values for every trial (`{"sensor_noise": 0}`); `compare` is a
+/// dict of parameters for a second, paired arm. Returns the table (one entry per trial and
+/// arm: `trial`, `seed`, `arm`, each varied key, `success`, `fell`, `fell_at_s`,
+/// `distance_m`, `mean_speed_mps`, `min_torso_height_m`, `fault`, `replay`) and the summary
+/// (`spinal trials --json`'s object). `indices` runs only those trials of the campaign (what a
+/// Ray task runs): their rows are the whole campaign's rows.
+#[pyfunction]
+#[pyo3(signature = (circuit, robot, trials = 20, seed = 0, duration = 10.0, terrain = None,
+    set = None, model = None, vary = None, success = "!fell", compare = None, threads = None,
+    backend = "jit", indices = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn trials<'py>(
+    py: Python<'py>,
+    circuit: &str,
+    robot: &str,
+    trials: usize,
+    seed: u64,
+    duration: f64,
+    terrain: Option<String>,
+    set: Option<Vec<(String, f64)>>,
+    model: Option<HashMap<String, String>>,
+    vary: Option<Vec<(String, (f64, f64))>>,
+    success: &str,
+    compare: Option<Vec<(String, f64)>>,
+    threads: Option<usize>,
+    backend: &str,
+    indices: Option<Vec<usize>>,
+) -> PyResult<(Bound<'py, PyDict>, Py<PyAny>)> {
+    if !(duration.is_finite() && duration > 0.0 && duration <= 1e5) {
+        return Err(PyValueError::new_err(
+            "`duration` must be a positive number of seconds",
+        ));
+    }
+    let compiled = compile_any(circuit, None)?;
+    let robot_file =
+        robot_file::read(std::path::Path::new(robot)).map_err(PyValueError::new_err)?;
+    let success = Condition::parse(success).map_err(PyValueError::new_err)?;
+    let mut model_args: Vec<String> = model
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    model_args.sort();
+    let vary: Vec<Vary> = vary
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(key, (lo, hi))| {
+            if lo.is_finite() && hi.is_finite() && lo <= hi {
+                Ok(Vary { key, lo, hi })
+            } else {
+                Err(PyValueError::new_err(format!(
+                    "`vary` of `{key}`: expected (lo, hi) with lo <= hi"
+                )))
+            }
+        })
+        .collect::<PyResult<_>>()?;
+    let backend_v = backend_of(backend)?;
+    let campaign = Campaign {
+        compiled: &compiled,
+        circuit_path: circuit.to_string(),
+        robot: &robot_file,
+        robot_path: robot.to_string(),
+        terrain: terrain.unwrap_or_else(|| robot_file.terrain.clone()),
+        duration_s: duration,
+        sets: set.unwrap_or_default(),
+        model: model_args,
+        vary,
+        trials,
+        seed,
+        success,
+        compare: compare.filter(|c| !c.is_empty()),
+        threads: threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .clamp(1, 256),
+        backend: backend_v,
+        backend_name: if backend == "jit" { "jit" } else { "interp" },
+    };
+    engine::check(&campaign).map_err(PyValueError::new_err)?;
+    let indices: Vec<usize> = indices.unwrap_or_else(|| (0..trials).collect());
+    if let Some(&bad) = indices.iter().find(|&&k| k >= trials) {
+        return Err(PyValueError::new_err(format!(
+            "index {bad} is not a trial of a campaign of {trials}"
+        )));
+    }
+    let results = py.detach(|| engine::run_indices(&campaign, &indices, &mut |_| {}));
+    let rows = engine::table(&results);
+    let t = PyDict::new(py);
+    let ints = |f: &dyn Fn(&TableRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();
+    t.set_item("trial", ints(&|r| r.trial as u64).into_pyarray(py))?;
+    t.set_item("seed", ints(&|r| r.seed).into_pyarray(py))?;
+    t.set_item("arm", rows.iter().map(|r| r.arm).collect::<Vec<_>>())?;
+    for (k, v) in campaign.vary.iter().enumerate() {
+        let col: Vec<f64> = rows.iter().map(|r| r.drawn[k]).collect();
+        t.set_item(&v.key, col.into_pyarray(py))?;
+    }
+    let bools = |f: &dyn Fn(&TableRow) -> bool| rows.iter().map(f).collect::<Vec<bool>>();
+    t.set_item("success", bools(&|r| r.success).into_pyarray(py))?;
+    t.set_item("fell", bools(&|r| r.fell.unwrap_or(true)).into_pyarray(py))?;
+    let floats = |f: &dyn Fn(&TableRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    t.set_item("fell_at_s", floats(&|r| r.fell_at_s).into_pyarray(py))?;
+    t.set_item("distance_m", floats(&|r| r.distance_m).into_pyarray(py))?;
+    t.set_item(
+        "mean_speed_mps",
+        floats(&|r| r.mean_speed_mps).into_pyarray(py),
+    )?;
+    t.set_item(
+        "min_torso_height_m",
+        floats(&|r| r.min_torso_height_m).into_pyarray(py),
+    )?;
+    t.set_item(
+        "fault",
+        rows.iter().map(|r| r.fault.clone()).collect::<Vec<_>>(),
+    )?;
+    t.set_item(
+        "replay",
+        rows.iter().map(|r| r.replay.clone()).collect::<Vec<_>>(),
+    )?;
+    let summary = engine::summary_json(&campaign, &results).to_string();
+    let json = py.import("json")?;
+    Ok((t, json.call_method1("loads", (summary,))?.unbind()))
+}

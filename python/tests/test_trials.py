@@ -1,0 +1,60 @@
+"""spinal.trials: the same table as `spinal trials`, on any thread count and on Ray."""
+
+import csv
+import os
+import signal
+import subprocess
+
+import numpy as np
+import ray
+
+import spinal
+import spinal.ray as spinal_ray
+
+CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
+ROBOT = "robots/quadruped/robot.toml"
+VARY = [("mass", (0.85, 1.15)), ("friction", (0.6, 1.6))]
+
+
+def test_trials_from_python_are_the_command_lines_table():
+    table, summary = spinal.trials(CIRCUIT, ROBOT, trials=4, duration=2.0, vary=VARY,
+                                   compare=[("k_tsr", 0.0)], threads=2)
+    one, _ = spinal.trials(CIRCUIT, ROBOT, trials=4, duration=2.0, vary=VARY,
+                           compare=[("k_tsr", 0.0)], threads=1)
+    for k in table:
+        assert list(table[k]) == list(one[k]) or np.array_equal(table[k], one[k], equal_nan=True), k
+    assert summary["base"]["trials"] == 4 and summary["paired"] is not None
+    assert summary["base"]["successes"] == int(np.sum(table["success"][table_arm(table, "base")]))
+    out = "target/trials-python.csv"
+    subprocess.run([os.environ.get("SPINAL_BIN", "target/debug/spinal"), "trials", CIRCUIT,
+                    "--robot", ROBOT, "--trials", "4", "--duration", "2", "--vary",
+                    "mass=0.85..1.15", "--vary", "friction=0.6..1.6", "--compare", "k_tsr=0",
+                    "--out", out], check=True, capture_output=True)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["distance_m"]) for r in rows] == list(table["distance_m"])
+    assert [r["replay"] for r in rows] == table["replay"]
+
+
+def table_arm(table, arm):
+    return np.array([a == arm for a in table["arm"]])
+
+
+def test_ray_trials_give_the_same_table_row_for_row():
+    signal.alarm(600)
+    try:
+        local, _ = spinal.trials(CIRCUIT, ROBOT, trials=6, duration=2.0, vary=VARY)
+        ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR")
+        try:
+            remote = spinal_ray.trials(CIRCUIT, ROBOT, trials=6, tasks=3, duration=2.0,
+                                       vary=VARY)
+        finally:
+            ray.shutdown()
+    finally:
+        signal.alarm(0)
+    for k in local:
+        a, b = local[k], remote[k]
+        if isinstance(a, np.ndarray):
+            assert np.array_equal(a, b, equal_nan=True), k
+        else:
+            assert list(a) == list(b), k
