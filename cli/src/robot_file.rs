@@ -9,6 +9,7 @@
 //! torso = "torso"                 # the body the report follows
 //! feet = ["LF", "RF", "LH", "RH"] # foot geoms: contact_<foot>, duty, swing order
 //! fall_height = 0.07              # m: the torso below this is a fall
+//! fall_tilt_rad = 1.2             # rad: pitch or roll past this is a fall too (optional)
 //! contact_debounce_s = 0.02       # s: shorter contact changes are chatter (optional)
 //! terrain = "flat"                # the default of --terrain
 //! [fixed]                         # commands no port drives, held for the whole run
@@ -72,6 +73,9 @@ pub struct RobotFile {
     pub torso: String,
     pub feet: Vec<String>,
     pub fall_height: f64,
+    /// A pitch or roll past this (rad) is a fall too (optional).
+    #[serde(default)]
+    pub fall_tilt_rad: Option<f64>,
     /// The default terrain.
     pub terrain: String,
     pub terrains: BTreeMap<String, String>,

@@ -72,6 +72,9 @@ impl SimReport {
             "yaw_change_rad": g.yaw_change_rad,
             "fell": g.fell,
             "fell_at_s": g.fell_at_s,
+            "distance_at_fall_m": g.distance_at_fall_m,
+            "body_contact_s": g.body_contact_s,
+            "flight_share": g.flight_share,
             "sim_time_s": g.sim_time_s,
             "wall_time_s": self.wall_time_s,
             "real_time_factor": self.real_time_factor(),
@@ -102,20 +105,28 @@ impl std::fmt::Display for SimReport {
             "distance     {:+.3} m forward, {:+.3} m sideways ({:.3} m/s)",
             g.distance_m, g.lateral_m, g.mean_speed_mps
         )?;
+        let roll_yaw = match (g.max_abs_roll_rad, g.roll_std_rad, g.yaw_change_rad) {
+            (Some(r), Some(sd), Some(y)) => {
+                format!(", |roll| <= {r:.3} rad (sd {sd:.4}), yaw {y:+.3} rad")
+            }
+            _ => " (planar: no roll or yaw)".to_string(),
+        };
         writeln!(
             f,
-            "posture      torso height >= {:.3} m, |pitch| <= {:.3} rad (sd {:.4}), |roll| <= {:.3} rad (sd {:.4}), yaw {:+.3} rad",
-            g.min_torso_height_m,
-            g.max_abs_pitch_rad,
-            g.pitch_std_rad,
-            g.max_abs_roll_rad,
-            g.roll_std_rad,
-            g.yaw_change_rad
+            "posture      torso height >= {:.3} m, |pitch| <= {:.3} rad (sd {:.4}){roll_yaw}",
+            g.min_torso_height_m, g.max_abs_pitch_rad, g.pitch_std_rad,
         )?;
-        match g.fell_at_s {
-            Some(t) => writeln!(f, "fell         yes, at {t:.3} s")?,
-            None => writeln!(f, "fell         no")?,
+        match (g.fell_at_s, g.distance_at_fall_m) {
+            (Some(t), Some(d)) => writeln!(f, "fell         yes, at {t:.3} s, {d:+.3} m")?,
+            (Some(t), None) => writeln!(f, "fell         yes, at {t:.3} s")?,
+            (None, _) => writeln!(f, "fell         no")?,
         }
+        writeln!(
+            f,
+            "contact      torso or belly touching for {:.3} s; no foot down in {:.1} % of ticks",
+            g.body_contact_s,
+            100.0 * g.flight_share
+        )?;
         let duty: Vec<String> = g.duty.iter().map(|(k, d)| format!("{k} {d:.2}")).collect();
         writeln!(f, "duty         {}", duty.join(", "))?;
         match g.period_s {
@@ -215,6 +226,7 @@ pub fn simulate(
         hw.fix(res, *v)?;
     }
     let probe = hw.probe();
+    let planar = hw.is_planar();
     let mut entries = crate::drive::entries_of(&r.bind);
     // Outputs the robot file does not bind are monitored: recorded, never sent.
     let mut monitors = Vec::new();
@@ -272,7 +284,9 @@ pub fn simulate(
         }
         w.line(&header);
     }
-    let mut gait = GaitRecorder::new(&r.feet, r.fall_height, r.contact_debounce_s);
+    let mut gait = GaitRecorder::new(&r.feet, r.fall_height, r.contact_debounce_s)
+        .planar(planar)
+        .fall_tilt(r.fall_tilt_rad);
     gait.push(&probe.get());
     let every = (r.control_hz.round() as u64).max(1);
     let n_out = out_names.len();

@@ -41,6 +41,9 @@ pub struct Condition {
 pub const FIELDS: &[&str] = &[
     "fell",
     "fell_at_s",
+    "distance_at_fall_m",
+    "body_contact_s",
+    "flight_share",
     "fault",
     "distance_m",
     "lateral_m",

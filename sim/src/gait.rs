@@ -20,15 +20,26 @@ pub struct GaitReport {
     pub mean_speed_mps: f64,
     pub min_torso_height_m: f64,
     pub max_abs_pitch_rad: f64,
-    pub max_abs_roll_rad: f64,
+    /// Roll and yaw: `None` for a planar robot (it has neither; a flipped planar torso would
+    /// otherwise read ±π).
+    pub max_abs_roll_rad: Option<f64>,
     /// How much the torso's pitch and roll fluctuate: their standard deviations over the run.
     pub pitch_std_rad: f64,
-    pub roll_std_rad: f64,
-    pub yaw_change_rad: f64,
-    /// The torso went below the fall height or touched the terrain.
+    pub roll_std_rad: Option<f64>,
+    pub yaw_change_rad: Option<f64>,
+    /// The robot went down: the torso below the fall height, or tilted (pitch or roll) past the
+    /// robot file's `fall_tilt_rad`.
     pub fell: bool,
     /// When it fell (s).
     pub fell_at_s: Option<f64>,
+    /// The torso's forward displacement when it fell (m).
+    pub distance_at_fall_m: Option<f64>,
+    /// Time with the torso (or belly) touching anything outside the robot (s): not a fall by
+    /// itself.
+    pub body_contact_s: f64,
+    /// Fraction of ticks with no foot touching the ground (raw contacts): a walk has none, a
+    /// hop or a run has some.
+    pub flight_share: f64,
     /// Per foot: the fraction of the run in contact.
     pub duty: Vec<(String, f64)>,
     /// The feet in order of lift-off over the last full cycle.
@@ -67,6 +78,12 @@ pub struct GaitRecorder {
     /// Per tick: n, and the sums of pitch, pitch², roll, roll².
     attitude: (f64, [f64; 4]),
     fell_at: Option<f64>,
+    distance_at_fall: Option<f64>,
+    body_contact_s: f64,
+    flight_ticks: u64,
+    ticks: u64,
+    planar: bool,
+    fall_tilt: Option<f64>,
     state: Vec<Foot>,
 }
 
@@ -86,8 +103,26 @@ impl GaitRecorder {
             max_roll: 0.0,
             attitude: (0.0, [0.0; 4]),
             fell_at: None,
+            distance_at_fall: None,
+            body_contact_s: 0.0,
+            flight_ticks: 0,
+            ticks: 0,
+            planar: false,
+            fall_tilt: None,
             state: vec![Foot::default(); feet.len()],
         }
+    }
+
+    /// A planar robot: roll and yaw are not reported.
+    pub fn planar(mut self, planar: bool) -> GaitRecorder {
+        self.planar = planar;
+        self
+    }
+
+    /// A fall is also a pitch or roll past `tilt` rad.
+    pub fn fall_tilt(mut self, tilt: Option<f64>) -> GaitRecorder {
+        self.fall_tilt = tilt;
+        self
     }
 
     pub fn push(&mut self, s: &BodySample) {
@@ -122,8 +157,22 @@ impl GaitRecorder {
         {
             *acc += v;
         }
-        if self.fell_at.is_none() && (s.pos[2] < self.fall_height || s.torso_contact) {
+        let tilted = self.fall_tilt.is_some_and(|lim| {
+            s.rpy[1].abs() > lim || (!self.planar && s.rpy[0].abs() > lim)
+        });
+        if self.fell_at.is_none() && (s.pos[2] < self.fall_height || tilted) {
             self.fell_at = Some(s.t);
+            let x0 = self.first.as_ref().map_or(s.pos[0], |f| f.pos[0]);
+            self.distance_at_fall = Some(s.pos[0] - x0);
+        }
+        if s.torso_contact {
+            self.body_contact_s += dt;
+        }
+        if dt > 0.0 {
+            self.ticks += 1;
+            if !s.contact.is_empty() && s.contact.iter().all(|&c| !c) {
+                self.flight_ticks += 1;
+            }
         }
         for (f, &raw) in self.state.iter_mut().zip(&s.contact) {
             if f.state {
@@ -175,12 +224,19 @@ impl GaitRecorder {
                 0.0
             },
             max_abs_pitch_rad: self.max_pitch,
-            max_abs_roll_rad: self.max_roll,
+            max_abs_roll_rad: (!self.planar).then_some(self.max_roll),
             pitch_std_rad: std(p1, p2),
-            roll_std_rad: std(r1, r2),
-            yaw_change_rad: self.yaw_unwrapped,
+            roll_std_rad: (!self.planar).then(|| std(r1, r2)),
+            yaw_change_rad: (!self.planar).then_some(self.yaw_unwrapped),
             fell: self.fell_at.is_some(),
             fell_at_s: self.fell_at,
+            distance_at_fall_m: self.distance_at_fall,
+            body_contact_s: self.body_contact_s,
+            flight_share: if self.ticks > 0 {
+                self.flight_ticks as f64 / self.ticks as f64
+            } else {
+                0.0
+            },
             duty,
             swing_order: order,
             period_s: period,

@@ -236,6 +236,17 @@ impl MujocoRobot {
         Ok(local)
     }
 
+    /// Whether the robot is planar: no free joint in its kinematic tree (it can have neither roll
+    /// nor yaw unless hinges give them).
+    pub fn is_planar(&self) -> bool {
+        let m = self.data.model();
+        let robot = m.body_rootid()[self.torso_body];
+        (0..m.jnt_type().len()).all(|j| {
+            let b = m.jnt_bodyid()[j] as usize;
+            m.jnt_type()[j] != mjtJoint::mjJNT_FREE || m.body_rootid()[b] != robot
+        })
+    }
+
     /// The body's state after each tick, readable while a runner drives this robot.
     pub fn probe(&self) -> BodyProbe {
         self.probe.clone()

@@ -73,40 +73,55 @@ fn a_short_bounce_in_stance_is_not_a_step() {
     assert_eq!(clean.swing_order, bouncy.swing_order);
 }
 
+fn sample(t: f64, x: f64, z: f64, pitch: f64, feet_down: bool, torso: bool) -> BodySample {
+    BodySample {
+        t,
+        pos: [x, 0.0, z],
+        rpy: [0.0, pitch, 0.0],
+        contact: vec![feet_down],
+        torso_contact: torso,
+        feet: Vec::new(),
+    }
+}
+
+/// A fall is the robot going down: the torso below the fall height (with the distance it had
+/// then) or tilted past the robot file's limit. A torso or belly touching something is counted
+/// apart (`body_contact_s`), not as a fall.
 #[test]
-fn a_low_torso_or_a_torso_on_the_ground_is_a_fall() {
+fn a_low_or_tilted_torso_is_a_fall_and_a_touching_belly_is_counted_apart() {
     let feet = vec!["f".to_string()];
     let mut g = GaitRecorder::new(&feet, 0.1, 0.02);
     for (i, z) in [0.3, 0.2, 0.09, 0.3].iter().enumerate() {
-        g.push(&BodySample {
-            t: i as f64 * 0.01,
-            pos: [0.0, 0.0, *z],
-            rpy: [0.0; 3],
-            contact: vec![true],
-            torso_contact: false,
-            feet: Vec::new(),
-        });
+        g.push(&sample(i as f64 * 0.01, 0.5 * i as f64, *z, 0.0, true, false));
     }
     let r = g.finish();
     assert!(r.fell && r.fell_at_s == Some(0.02), "{r:?}");
-    let mut g = GaitRecorder::new(&feet, 0.0, 0.02);
-    g.push(&BodySample {
-        t: 0.0,
-        pos: [0.0, 0.0, 0.3],
-        rpy: [0.0; 3],
-        contact: vec![true],
-        torso_contact: false,
-        feet: Vec::new(),
-    });
-    g.push(&BodySample {
-        t: 0.5,
-        pos: [0.0, 0.0, 0.3],
-        rpy: [0.0; 3],
-        contact: vec![true],
-        torso_contact: true,
-        feet: Vec::new(),
-    });
-    assert_eq!(g.finish().fell_at_s, Some(0.5));
+    assert_eq!(r.distance_at_fall_m, Some(1.0));
+    let mut g = GaitRecorder::new(&feet, 0.0, 0.02).fall_tilt(Some(1.0));
+    g.push(&sample(0.0, 0.0, 0.3, 0.0, true, false));
+    g.push(&sample(0.5, 0.0, 0.3, 0.2, true, true));
+    g.push(&sample(1.0, 0.0, 0.3, 0.3, true, true));
+    let r = g.finish();
+    assert!(!r.fell, "a belly on a book is not a fall: {r:?}");
+    assert_eq!(r.body_contact_s, 1.0);
+    g.push(&sample(1.5, 0.0, 0.3, -1.2, true, false));
+    assert_eq!(g.finish().fell_at_s, Some(1.5), "tilted past 1 rad");
+}
+
+/// `flight_share` counts ticks with no foot down; a planar robot reports no roll or yaw.
+#[test]
+fn flight_share_and_planar_attitude() {
+    let feet = vec!["f".to_string()];
+    let mut g = GaitRecorder::new(&feet, 0.0, 0.02).planar(true);
+    for i in 0..10 {
+        g.push(&sample(i as f64 * 0.01, 0.0, 0.3, 0.0, i % 5 != 1, false));
+    }
+    let r = g.finish();
+    // Ticks 1..9 (the first sample starts the run): ticks 1 and 6 airborne.
+    assert!((r.flight_share - 2.0 / 9.0).abs() < 1e-12, "{}", r.flight_share);
+    assert_eq!((r.max_abs_roll_rad, r.roll_std_rad, r.yaw_change_rad), (None, None, None));
+    let r = GaitRecorder::new(&feet, 0.0, 0.02).finish();
+    assert!(r.max_abs_roll_rad.is_some());
 }
 
 #[test]
