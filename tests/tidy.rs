@@ -26,7 +26,7 @@ fn sources() -> Vec<PathBuf> {
     }
     let mut out = Vec::new();
     for d in [
-        "grammar", "compiler", "runtime", "sim", "fit", "cli", "python", "tests", "fuzz",
+        "grammar", "compiler", "runtime", "sim", "fit", "lab", "cli", "python", "tests", "fuzz",
     ] {
         walk(&root().join(d), &mut out);
     }
@@ -219,6 +219,26 @@ fn the_runtime_depends_on_no_workspace_crate() {
         .filter(|l| l.trim_start().starts_with("spinal"))
         .collect();
     assert!(workspace.is_empty(), "runtime depends on {workspace:?}");
+}
+
+/// The experiment engine (`lab/`) is one home for sim runs, sweeps and trials: the command line
+/// and the Python package both call it, and neither it nor the Python package reaches into the
+/// command line's crate.
+#[test]
+fn the_engine_and_python_do_not_depend_on_the_cli() {
+    for krate in ["lab", "python"] {
+        let manifest = std::fs::read_to_string(root().join(krate).join("Cargo.toml")).unwrap();
+        assert!(
+            !manifest.contains("spinal-cli"),
+            "{krate}/Cargo.toml depends on spinal-cli"
+        );
+        assert!(
+            manifest.contains("spinal-lab") || krate == "lab",
+            "{krate} does not use the engine"
+        );
+    }
+    let cli = std::fs::read_to_string(root().join("cli/Cargo.toml")).unwrap();
+    assert!(cli.contains("spinal-lab"));
 }
 
 /// Files allowed over [`MAX_LINES`], and why.

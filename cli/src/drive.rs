@@ -15,7 +15,7 @@ use spinal_runtime::Circuit;
 use std::time::Duration;
 
 use spinal_runtime::CommandMode;
-use spinal_runtime::bind::{self, BindEntry, Resources};
+use spinal_runtime::bind::{self, BindEntry};
 use spinal_runtime::hal::{Hardware, Resource, ResourceKind};
 use spinal_runtime::mock::MockRobot;
 use spinal_runtime::replay::ReplayRobot;
@@ -58,9 +58,6 @@ fn four() -> usize {
 }
 fn five() -> f64 {
     5.0
-}
-fn one() -> f64 {
-    1.0
 }
 
 /// `[replay]`: a sensor CSV to play (relative to the manifest) and the command resources.
@@ -163,76 +160,15 @@ fn mock_check(table: &str, joints: usize, max_effort: f64) -> Result<(), String>
     Ok(())
 }
 
-/// `[[bind]]`: `port = "theta"` (or one element, `port = "hip[2]"`) with
-/// `resource = "j0/position"`, or a whole array port `port = "hip"` with
-/// `resource = ["lf_hip", "rf_hip", "rh_hip", "lh_hip"]`, one per element in index order.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BindLine {
-    pub port: String,
-    pub resource: ResourceField,
-    #[serde(default = "one")]
-    pub scale: f64,
-    #[serde(default)]
-    pub offset: f64,
-    #[serde(default)]
-    pub invert: bool,
-    pub threshold: Option<f64>,
-}
-
-/// `resource = "name"` or `resource = ["name", ...]`.
-#[derive(Debug)]
-pub struct ResourceField(pub Resources);
-
-impl<'de> Deserialize<'de> for ResourceField {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = ResourceField;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str(
-                    "a resource name, or a list of names (one per element of an array port)",
-                )
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ResourceField, E> {
-                Ok(ResourceField(Resources::One(v.to_string())))
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(
-                self,
-                mut seq: A,
-            ) -> Result<ResourceField, A::Error> {
-                let mut names = Vec::new();
-                while let Some(n) = seq.next_element::<String>()? {
-                    names.push(n);
-                }
-                Ok(ResourceField(Resources::List(names)))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
+pub use spinal_lab::bind_lines::{BindLine, ResourceField, entries_of};
 
 pub fn parse_manifest(text: &str) -> Result<Manifest, String> {
     toml::from_str(text).map_err(|e| e.to_string())
 }
 
+/// The `[[bind]]` lines of a manifest as binding entries.
 pub fn entries(m: &Manifest) -> Vec<BindEntry> {
     entries_of(&m.bind)
-}
-
-/// The `[[bind]]` lines of a manifest or robot file as binding entries.
-pub fn entries_of(lines: &[BindLine]) -> Vec<BindEntry> {
-    lines
-        .iter()
-        .map(|b| BindEntry {
-            port: b.port.clone(),
-            resource: b.resource.0.clone(),
-            scale: b.scale,
-            offset: b.offset,
-            invert: b.invert,
-            threshold: b.threshold,
-        })
-        .collect()
 }
 
 /// Makes the backend a manifest names; `schema` is the circuit's port-table hash.

@@ -8,23 +8,17 @@ pub mod bench;
 pub mod bench_host;
 mod cmd;
 pub mod drive;
-mod fs_loader;
 pub mod fuzzing;
 pub mod lsp;
-pub mod model_keys;
 pub mod plot;
-pub mod record;
 pub mod reload;
-pub mod robot_file;
-pub mod sim;
-pub mod stats;
-pub mod std_lib;
-pub mod success;
-pub mod sweep;
-pub mod sweep_engine;
-pub mod sweep_lanes;
-pub mod trials;
 mod zip;
+
+// The experiment engine lives in `spinal-lab`; the command line parses and prints around it.
+pub use spinal_lab::{
+    FsLoader, apply_sets, model_keys, record, robot_file, sim, stats, std_lib, success, sweep,
+    sweep_engine, sweep_lanes, trials,
+};
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -35,7 +29,6 @@ use spinal_compiler::pipeline::{self, Compiled, Options};
 use spinal_compiler::sources::Loader;
 
 use args::{Cli, Command};
-pub use fs_loader::FsLoader;
 
 /// Runs the CLI with `args` (including the program name).
 pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
@@ -161,20 +154,6 @@ pub(crate) fn param_index(name: &str, v: f64, names: &[String]) -> Result<usize,
             hint: spinal_compiler::suggest::hint(name, "parameters", names).unwrap_or_default(),
         }),
     }
-}
-
-/// Sets `sets` (parameter index, value) on `circuit`, compiled from `ir`, then checks that every
-/// sub-stepped node keeps its compiled step count ([`spinal_compiler::params::check_rates`]);
-/// `Err` is a usage error naming the node and the rule.
-pub fn apply_sets(
-    circuit: &mut dyn spinal_runtime::Circuit,
-    sets: &[(usize, f64)],
-    ir: &spinal_compiler::ir::FlatCircuit,
-) -> Result<(), String> {
-    for &(i, v) in sets {
-        circuit.set_param(i, v);
-    }
-    spinal_compiler::params::check_rates(ir, circuit.param_values())
 }
 
 /// `--set NAME=VALUE` flags against the parameter names (index 0 is `dt`).

@@ -121,7 +121,7 @@ impl Circuit {
             .map(|&(i, _)| (i, self.inner.param_values()[i]))
             .collect();
         let ir = self.compiled.checked.ir();
-        if let Err(e) = spinal_cli::apply_sets(self.inner.as_mut(), &sets, ir) {
+        if let Err(e) = spinal_lab::apply_sets(self.inner.as_mut(), &sets, ir) {
             for &(i, v) in &before {
                 self.inner.set_param(i, v);
             }

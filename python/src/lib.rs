@@ -2,8 +2,8 @@
 //!
 //! * [`compile`] → [`Circuit`]: a compiled circuit on the JIT or the interpreter, with `run`
 //!   (a whole run in Rust, NumPy arrays out), `step`, parameters and ports;
-//! * [`sweep`]: many parameter sets of one circuit on every core (`spinal_cli::sweep`);
-//! * [`simulate`] and [`SimSession`]: closed-loop runs on a simulated robot (`spinal_cli::sim`),
+//! * [`sweep`]: many parameter sets of one circuit on every core (`spinal_lab::sweep`);
+//! * [`simulate`] and [`SimSession`]: closed-loop runs on a simulated robot (`spinal_lab::sim`),
 //!   whole or tick by tick (the Gymnasium environment).
 //!
 //! Diagnostics become `spinal.CircuitError` with the rendered diagnostic as the message.
@@ -29,7 +29,7 @@ pyo3::create_exception!(
 
 /// The CLI's loader (the standard library, `SPINAL_PATH`), plus one file held in memory.
 struct SourceLoader {
-    fs: spinal_cli::FsLoader,
+    fs: spinal_lab::FsLoader,
     memory: Option<(PathBuf, String)>,
 }
 
@@ -55,7 +55,7 @@ pub(crate) fn compile_any(path_or_source: &str, circuit: Option<String>) -> PyRe
         (PathBuf::from(path_or_source), None)
     };
     let mut loader = SourceLoader {
-        fs: spinal_cli::FsLoader::from_env(),
+        fs: spinal_lab::FsLoader::from_env(),
         memory,
     };
     pipeline::compile(

@@ -2,7 +2,7 @@
 //! its report as a dict) and [`SimSession`] (the same run handed back to Python every few
 //! ticks, for the Gymnasium environment).
 //!
-//! A session's simulation runs on a thread of its own, inside `spinal_cli::sim::simulate`:
+//! A session's simulation runs on a thread of its own, inside `spinal_lab::sim::simulate`:
 //! after every `ticks_per_step` ticks its tick hook sends the observation and waits for the
 //! next action. The MuJoCo model never leaves that thread; Python talks to it over channels.
 
@@ -16,10 +16,10 @@ use std::thread::JoinHandle;
 use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use spinal_cli::robot_file::{self, RobotFile};
-use spinal_cli::sim::{SimRun, simulate as sim_run};
 use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::pipeline::Compiled;
+use spinal_lab::robot_file::{self, RobotFile};
+use spinal_lab::sim::{SimRun, simulate as sim_run};
 use spinal_runtime::{Circuit, PortInfo, StepError};
 
 use crate::{backend_of, compile_any};
@@ -60,7 +60,7 @@ fn instance(
 ) -> Result<Box<dyn Circuit>, String> {
     let mut c = instantiate(&compiled.sources, &compiled.checked, &[], backend)
         .map_err(|e| e.to_string())?;
-    spinal_cli::apply_sets(c.as_mut(), sets, compiled.checked.ir())?;
+    spinal_lab::apply_sets(c.as_mut(), sets, compiled.checked.ir())?;
     c.reset();
     Ok(c)
 }
@@ -129,8 +129,6 @@ pub fn simulate(
                 model: model.clone(),
                 on_tick: None,
                 stop: Some(&stop),
-                // Python keeps its own SIGINT handling (KeyboardInterrupt).
-                ctrl_c: false,
             };
             sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
         });
@@ -256,7 +254,7 @@ struct Episode {
     terrain: String,
     duration: f64,
     every: u64,
-    model: spinal_cli::model_keys::ModelSettings,
+    model: spinal_lab::model_keys::ModelSettings,
 }
 
 fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>) {
@@ -326,7 +324,6 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         model: e.model.clone(),
         on_tick: Some(&mut hook),
         stop: Some(&stop_fn),
-        ctrl_c: false,
     };
     let result = sim_run(&mut steered, run, None, &mut std::io::sink());
     let _ = answers.send(Answer::Finished(result.map(|r| r.json().to_string())));

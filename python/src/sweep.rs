@@ -1,4 +1,4 @@
-//! `spinal.sweep`: `spinal_cli::sweep` from Python.
+//! `spinal.sweep`: `spinal_lab::sweep` from Python.
 
 use std::collections::HashMap;
 
@@ -6,8 +6,8 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use spinal_cli::sweep::{self as cli_sweep, Axis, Metric};
-use spinal_cli::sweep_engine::{self, Refused, Request};
+use spinal_lab::sweep::{self as cli_sweep, Axis, Metric};
+use spinal_lab::sweep_engine::{self, Refused, Request};
 
 use crate::backend_of;
 use crate::circuit::Circuit;
@@ -16,7 +16,7 @@ use crate::circuit::Circuit;
 /// `compile` has no file), anything else from the file system.
 struct SourcesFirst {
     files: HashMap<std::path::PathBuf, String>,
-    fs: spinal_cli::FsLoader,
+    fs: spinal_lab::FsLoader,
 }
 
 impl spinal_compiler::sources::Loader for SourcesFirst {
@@ -92,7 +92,7 @@ pub fn sweep<'py>(
             .iter()
             .map(|f| (f.path.clone(), f.text.clone()))
             .collect(),
-        fs: spinal_cli::FsLoader::from_env(),
+        fs: spinal_lab::FsLoader::from_env(),
     };
     let refused = |e: Refused| match e {
         Refused::Memory(m) => pyo3::exceptions::PyMemoryError::new_err(m),

@@ -1,5 +1,5 @@
 //! `spinal.trials`: `spinal trials` from Python, through the same engine
-//! (`spinal_cli::trials`): the table as NumPy arrays and the summary as a dict.
+//! (`spinal_lab::trials`): the table as NumPy arrays and the summary as a dict.
 
 use std::collections::HashMap;
 
@@ -7,9 +7,9 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use spinal_cli::robot_file;
-use spinal_cli::success::Condition;
-use spinal_cli::trials::{self as engine, Campaign, TableRow, Vary};
+use spinal_lab::robot_file;
+use spinal_lab::success::Condition;
+use spinal_lab::trials::{self as engine, Campaign, TableRow, Vary};
 
 use crate::{backend_of, compile_any};
 

@@ -157,9 +157,9 @@ impl GaitRecorder {
         {
             *acc += v;
         }
-        let tilted = self.fall_tilt.is_some_and(|lim| {
-            s.rpy[1].abs() > lim || (!self.planar && s.rpy[0].abs() > lim)
-        });
+        let tilted = self
+            .fall_tilt
+            .is_some_and(|lim| s.rpy[1].abs() > lim || (!self.planar && s.rpy[0].abs() > lim));
         if self.fell_at.is_none() && (s.pos[2] < self.fall_height || tilted) {
             self.fell_at = Some(s.t);
             let x0 = self.first.as_ref().map_or(s.pos[0], |f| f.pos[0]);

@@ -92,7 +92,14 @@ fn a_low_or_tilted_torso_is_a_fall_and_a_touching_belly_is_counted_apart() {
     let feet = vec!["f".to_string()];
     let mut g = GaitRecorder::new(&feet, 0.1, 0.02);
     for (i, z) in [0.3, 0.2, 0.09, 0.3].iter().enumerate() {
-        g.push(&sample(i as f64 * 0.01, 0.5 * i as f64, *z, 0.0, true, false));
+        g.push(&sample(
+            i as f64 * 0.01,
+            0.5 * i as f64,
+            *z,
+            0.0,
+            true,
+            false,
+        ));
     }
     let r = g.finish();
     assert!(r.fell && r.fell_at_s == Some(0.02), "{r:?}");
@@ -118,8 +125,15 @@ fn flight_share_and_planar_attitude() {
     }
     let r = g.finish();
     // Ticks 1..9 (the first sample starts the run): ticks 1 and 6 airborne.
-    assert!((r.flight_share - 2.0 / 9.0).abs() < 1e-12, "{}", r.flight_share);
-    assert_eq!((r.max_abs_roll_rad, r.roll_std_rad, r.yaw_change_rad), (None, None, None));
+    assert!(
+        (r.flight_share - 2.0 / 9.0).abs() < 1e-12,
+        "{}",
+        r.flight_share
+    );
+    assert_eq!(
+        (r.max_abs_roll_rad, r.roll_std_rad, r.yaw_change_rad),
+        (None, None, None)
+    );
     let r = GaitRecorder::new(&feet, 0.0, 0.02).finish();
     assert!(r.max_abs_roll_rad.is_some());
 }

@@ -126,6 +126,10 @@ pub fn sim_cmd(
     let Ok(mut file) = crate::record_file(a.record.as_deref(), stderr) else {
         return 1;
     };
+    // Ctrl-C ends the run at the next tick, with its report (the safe state sent).
+    let signals = crate::drive::signal_count();
+    let baseline = signals.load(std::sync::atomic::Ordering::SeqCst);
+    let interrupted = || signals.load(std::sync::atomic::Ordering::SeqCst) != baseline;
     let run = crate::sim::SimRun {
         robot: &robot,
         robot_name: a.robot.display().to_string(),
@@ -135,8 +139,7 @@ pub fn sim_cmd(
         fixed,
         model,
         on_tick: if reloading { Some(&mut hook) } else { None },
-        stop: None,
-        ctrl_c: true,
+        stop: Some(&interrupted),
     };
     let mut record = file.as_mut().map(|f| crate::record::Record::new(f));
     // The progress line rewrites itself with `\r`: only on a terminal.

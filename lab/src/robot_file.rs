@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::drive::BindLine;
+use crate::bind_lines::BindLine;
 
 /// One `[sensors.PORT]` table: a sensor's imperfections, with where the values come from.
 #[derive(Clone, Debug, Default, Deserialize)]

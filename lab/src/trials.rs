@@ -338,7 +338,6 @@ pub fn simulate_named(
         model: robot.perturbation(model)?,
         on_tick: None,
         stop: None,
-        ctrl_c: false,
     };
     simulate(circuit.as_mut(), run, None, &mut std::io::sink())
 }

@@ -7,7 +7,6 @@
 //! every foot, then every input as received (port units) and every output as sent.
 
 use std::io::Write;
-use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use spinal_runtime::Circuit;
@@ -180,11 +179,10 @@ pub struct SimRun<'a> {
     /// Called after every tick with its index and the body's state after it (hot reload polls
     /// its file here; the Python package's Gymnasium environment hands control back to Python).
     pub on_tick: Option<&'a mut TickHook<'a>>,
-    /// Ends the run early when it returns true (checked before every tick), besides Ctrl-C.
+    /// Ends the run early when it returns true (checked before every tick): the command line's
+    /// Ctrl-C, Python's KeyboardInterrupt, a session that closed. The report then says
+    /// `stopped`.
     pub stop: Option<&'a (dyn Fn() -> bool + 'a)>,
-    /// Install the process's Ctrl-C handler, so that Ctrl-C ends the run with its report (the
-    /// command line). An embedding that owns SIGINT itself (the Python package) says false.
-    pub ctrl_c: bool,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -227,7 +225,7 @@ pub fn simulate(
     }
     let probe = hw.probe();
     let planar = hw.is_planar();
-    let mut entries = crate::drive::entries_of(&r.bind);
+    let mut entries = crate::bind_lines::entries_of(&r.bind);
     // Outputs the robot file does not bind are monitored: recorded, never sent.
     let mut monitors = Vec::new();
     for p in circuit.outputs() {
@@ -263,8 +261,6 @@ pub fn simulate(
         seed: run.model.seed,
         ..Default::default()
     };
-    let signals = run.ctrl_c.then(crate::drive::signal_count);
-    let baseline = signals.map_or(0, |s| s.load(Ordering::SeqCst));
     let start = Instant::now();
     let mut runner = Runner::new(circuit, &mut hw, binding, cfg).map_err(|e| match e {
         StartError::Binding(errors) => binding_error(errors),
@@ -294,10 +290,7 @@ pub fn simulate(
     let mut on_tick = run.on_tick;
     let stop_early = run.stop;
     let report = runner.run(
-        &|| {
-            signals.is_some_and(|s| s.load(Ordering::SeqCst) != baseline)
-                || stop_early.is_some_and(|f| f())
-        },
+        &|| stop_early.is_some_and(|f| f()),
         &mut |tick, _t, received, sent| {
             let body = probe.get();
             if let Some(f) = on_tick.as_mut() {
