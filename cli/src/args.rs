@@ -239,9 +239,9 @@ pub struct TrialsArgs {
     /// The robot file (TOML), as for `spinal sim`
     #[arg(long)]
     pub robot: PathBuf,
-    /// Number of trials
-    #[arg(long, default_value_t = 20)]
-    pub trials: usize,
+    /// Number of trials (default 20; with `--grid`, one per grid point, or a multiple of them)
+    #[arg(long)]
+    pub trials: Option<usize>,
     /// The campaign's seed: trial k's seed follows from it and k
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -261,6 +261,10 @@ pub struct TrialsArgs {
     /// repeatable)
     #[arg(long = "vary", value_name = "KEY=LO..HI")]
     pub vary: Vec<String>,
+    /// Run a full grid over KEY instead of random draws: KEY=A:B:N (N values from A to B) or
+    /// KEY=V1,V2,...; several span their product, the first varying slowest (repeatable)
+    #[arg(long = "grid", value_name = "KEY=A:B:N")]
+    pub grid: Vec<String>,
     /// What counts as a success, over the report's fields
     #[arg(long, default_value = "!fell")]
     pub success: String,

@@ -11,6 +11,7 @@ pub mod drive;
 pub mod fuzzing;
 pub mod lsp;
 pub mod plot;
+pub mod plot_trials;
 pub mod reload;
 mod zip;
 

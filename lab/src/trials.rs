@@ -57,6 +57,9 @@ pub struct Campaign<'a> {
     /// `seed` comes after them).
     pub model: Vec<String>,
     pub vary: Vec<Vary>,
+    /// A full grid instead of (or beside) random draws (`--grid KEY=A:B:N`): trial `k` runs
+    /// grid point `k mod G` (the first key varying slowest); `trials` is a multiple of `G`.
+    pub grid: Vec<crate::sweep::Axis>,
     pub trials: usize,
     pub seed: u64,
     pub success: Condition,
@@ -133,20 +136,30 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
         .values()
         .map(|p| p.path.clone())
         .collect();
-    for v in &c.vary {
-        let model = crate::model_keys::KEYS.iter().any(|(k, _)| *k == v.key) && v.key != "push";
-        if !model && !params.contains(&v.key) {
+    if !c.grid.is_empty() {
+        let g = crate::sweep::count(&c.grid);
+        if g == 0 || c.trials % g != 0 {
+            return Err(format!(
+                "`--trials {}` is not a multiple of the grid's {g} points",
+                c.trials
+            ));
+        }
+    }
+    for key in keys(c) {
+        let model = crate::model_keys::KEYS.iter().any(|(k, _)| *k == key)
+            && key != "push"
+            && key != "seed";
+        if !model && !params.contains(&key) {
             let mut names: Vec<String> = crate::model_keys::KEYS
                 .iter()
                 .filter(|(k, _)| *k != "push")
                 .map(|(k, _)| k.to_string())
                 .collect();
             names.extend(params.iter().cloned());
-            let hint = spinal_compiler::suggest::hint(&v.key, "model keys and parameters", &names)
+            let hint = spinal_compiler::suggest::hint(&key, "model keys and parameters", &names)
                 .unwrap_or_default();
             return Err(format!(
-                "`--vary {}`: not a model key or a parameter of the circuit; {hint}",
-                v.key
+                "`{key}` (varied): not a model key or a parameter of the circuit; {hint}"
             ));
         }
     }
@@ -200,10 +213,23 @@ pub fn run_indices(
         .collect()
 }
 
-/// Trial `k`: its draws, then its runs.
+/// The keys of a trial's drawn values: the varied keys, then the grid's.
+pub fn keys(c: &Campaign<'_>) -> Vec<String> {
+    c.vary
+        .iter()
+        .map(|v| v.key.clone())
+        .chain(c.grid.iter().map(|a| a.name.clone()))
+        .collect()
+}
+
+/// Trial `k`: its draws (and grid point), then its runs.
 pub fn one(c: &Campaign<'_>, k: usize) -> Trial {
     let seed = trial_seed(c.seed, k);
-    let drawn = draw(seed, &c.vary);
+    let mut drawn = draw(seed, &c.vary);
+    if !c.grid.is_empty() {
+        let g = crate::sweep::count(&c.grid);
+        drawn.extend(crate::sweep::point(&c.grid, k % g));
+    }
     let base = arm(c, seed, &drawn, &[]);
     let compared = c.compare.as_ref().map(|extra| arm(c, seed, &drawn, extra));
     Trial {
@@ -221,11 +247,11 @@ fn arm(c: &Campaign<'_>, seed: u64, drawn: &[f64], extra: &[(String, f64)]) -> O
     // Each trial's sensors have their own noise: the trial's seed.
     model_args.push(format!("seed={seed}"));
     let mut sets = c.sets.clone();
-    for (v, x) in c.vary.iter().zip(drawn) {
-        if crate::model_keys::KEYS.iter().any(|(k, _)| *k == v.key) {
-            model_args.push(format!("{}={x:?}", v.key));
+    for (key, x) in keys(c).iter().zip(drawn) {
+        if crate::model_keys::KEYS.iter().any(|(k, _)| k == key) {
+            model_args.push(format!("{key}={x:?}"));
         } else {
-            sets.push((v.key.clone(), *x));
+            sets.push((key.clone(), *x));
         }
     }
     sets.extend(extra.iter().cloned());
@@ -494,7 +520,7 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
 pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     let mut out = String::new();
     let mut header = vec!["trial".to_string(), "seed".into(), "arm".into()];
-    header.extend(c.vary.iter().map(|v| v.key.clone()));
+    header.extend(keys(c));
     header.extend(COLUMNS.iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
     let f = |x: f64| {

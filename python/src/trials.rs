@@ -86,6 +86,7 @@ pub fn trials<'py>(
         sets: set.unwrap_or_default(),
         model: model_args,
         vary,
+        grid: Vec::new(),
         trials,
         seed,
         success,
@@ -110,9 +111,9 @@ pub fn trials<'py>(
     t.set_item("trial", ints(&|r| r.trial as u64).into_pyarray(py))?;
     t.set_item("seed", ints(&|r| r.seed).into_pyarray(py))?;
     t.set_item("arm", rows.iter().map(|r| r.arm).collect::<Vec<_>>())?;
-    for (k, v) in campaign.vary.iter().enumerate() {
+    for (k, key) in engine::keys(&campaign).iter().enumerate() {
         let col: Vec<f64> = rows.iter().map(|r| r.drawn[k]).collect();
-        t.set_item(&v.key, col.into_pyarray(py))?;
+        t.set_item(key, col.into_pyarray(py))?;
     }
     let bools = |f: &dyn Fn(&TableRow) -> bool| rows.iter().map(f).collect::<Vec<bool>>();
     t.set_item("success", bools(&|r| r.success).into_pyarray(py))?;

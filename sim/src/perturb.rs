@@ -94,9 +94,9 @@ pub(crate) fn apply_to_model(
         // exceeded the foot's own).
         let bodies: Vec<usize> = m.geom_bodyid().iter().map(|&b| b as usize).collect();
         let (mut top_priority, mut terrain) = (i32::MIN, 0.0f64);
-        for g in 0..bodies.len() {
+        for (g, &b) in bodies.iter().enumerate() {
             top_priority = top_priority.max(m.geom_priority()[g]);
-            if !own_body(bodies[g]) {
+            if !own_body(b) {
                 terrain = terrain.max(m.geom_friction()[g][0]);
             }
         }

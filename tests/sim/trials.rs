@@ -240,3 +240,76 @@ fn sensors_read_like_real_sensors_and_follow_their_seed() {
     assert_eq!(a["distance_m"], b["distance_m"]);
     assert_ne!(a["distance_m"], c["distance_m"]);
 }
+
+/// `--grid` runs every point of a grid (the first key slowest), and `spinal plot` draws a trials
+/// table: a heatmap over two keys, the rate and median distance against one.
+#[test]
+fn a_grid_campaign_and_its_maps() {
+    let dir = scratch_dir("trials-grid");
+    let r = robot("quadruped/robot.toml");
+    let out = dir.join("grid.csv");
+    let (code, text, err) = cli(&[
+        "trials",
+        QUAD,
+        "--robot",
+        &r,
+        "--duration",
+        "1",
+        "--grid",
+        "mass=0.9:1.1:3",
+        "--grid",
+        "friction=0.8,1.2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(
+        text.contains(
+            "grid         mass (3 values) x friction (2 values) = 6 points, 1 trial each"
+        ),
+        "{text}"
+    );
+    let t = rows(&std::fs::read_to_string(&out).unwrap());
+    let points: Vec<(String, String)> = t[1..]
+        .iter()
+        .map(|r| (r[3].clone(), r[4].clone()))
+        .collect();
+    assert_eq!(
+        points,
+        [
+            ("0.9", "0.8"),
+            ("0.9", "1.2"),
+            ("1.0", "0.8"),
+            ("1.0", "1.2"),
+            ("1.1", "0.8"),
+            ("1.1", "1.2")
+        ]
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+    );
+    let map = dir.join("map.svg");
+    let (code, _, err) = cli(&["plot", out.to_str().unwrap(), "-o", map.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(&map).unwrap();
+    assert!(
+        svg.contains("success of 6 trials over mass and friction"),
+        "{}",
+        &svg[..400]
+    );
+    let (code, _, err) = cli(&[
+        "trials",
+        QUAD,
+        "--robot",
+        &r,
+        "--duration",
+        "1",
+        "--grid",
+        "mass=0.9:1.1:3",
+        "--trials",
+        "4",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("not a multiple of the grid's 3 points"),
+        "{err}"
+    );
+}

@@ -25,6 +25,13 @@ pub fn plot_cmd(
         Some("svg") => false,
         _ => return usage(stderr, "`-o` must name a .svg or a .png file"),
     };
+    // A trials table (`spinal trials --out`): its map.
+    if a.source.extension().is_some_and(|e| e == "csv")
+        && let Ok(text) = std::fs::read_to_string(&a.source)
+        && let Some(parsed) = crate::plot_trials::Trials::parse(&text)
+    {
+        return plot_trials(&a, parsed, png, stdout, stderr);
+    }
     let table = match read_source(&a, loader, stderr) {
         Some(t) => t,
         None => return 1,
@@ -128,6 +135,49 @@ fn read_source(a: &PlotArgs, loader: &mut dyn Loader, stderr: &mut dyn Write) ->
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
             None
+        }
+    }
+}
+
+fn plot_trials(
+    a: &PlotArgs,
+    parsed: Result<crate::plot_trials::Trials, String>,
+    png: bool,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    use crate::plot_trials as pt;
+    let t = match parsed {
+        Ok(t) => t,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {}: {e}", a.source.display());
+            return 1;
+        }
+    };
+    let chosen = match &a.xy {
+        Some(xy) => match xy.split_once(',') {
+            Some((x, y)) => Some((x.trim(), y.trim())),
+            None => return usage(stderr, "`--xy` takes two varied keys: `--xy mass,friction`"),
+        },
+        None => None,
+    };
+    let keys = match pt::pick(&t, chosen) {
+        Ok(k) => k,
+        Err(e) => return usage(stderr, &e),
+    };
+    let written = if png {
+        pt::png(&t, &keys, &a.out)
+    } else {
+        pt::svg(&t, &keys).and_then(|s| std::fs::write(&a.out, s).map_err(|e| e.to_string()))
+    };
+    match written {
+        Ok(()) => {
+            let _ = writeln!(stdout, "wrote {}", a.out.display());
+            0
+        }
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {}: {e}", a.out.display());
+            1
         }
     }
 }

@@ -22,6 +22,19 @@ pub fn trials_cmd(
         Ok(v) => v,
         Err(e) => return usage(stderr, &e),
     };
+    let grid: Vec<crate::sweep::Axis> = match a
+        .grid
+        .iter()
+        .map(|g| crate::sweep::axis(g).map_err(|e| e.replace("`--set ", "`--grid ")))
+        .collect()
+    {
+        Ok(g) => g,
+        Err(e) => return usage(stderr, &e),
+    };
+    let n_grid = crate::sweep::count(&grid);
+    let n_trials = a
+        .trials
+        .unwrap_or(if grid.is_empty() { 20 } else { n_grid });
     let success = match Condition::parse(&a.success) {
         Ok(c) => c,
         Err(e) => return usage(stderr, &e),
@@ -71,7 +84,8 @@ pub fn trials_cmd(
         sets,
         model: a.model.clone(),
         vary,
-        trials: a.trials,
+        grid,
+        trials: n_trials,
         seed: a.seed,
         success,
         compare,
@@ -101,7 +115,7 @@ pub fn trials_cmd(
         return 1;
     }
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let n = a.trials;
+    let n = n_trials;
     let mut progress = |done: usize| {
         if terminal {
             let _ = write!(stderr, "\rtrials {done}/{n}");
@@ -130,6 +144,20 @@ pub fn trials_cmd(
         threads.min(n),
         if threads.min(n) == 1 { "" } else { "s" }
     );
+    if !campaign.grid.is_empty() {
+        let g: Vec<String> = campaign
+            .grid
+            .iter()
+            .map(|x| format!("{} ({} values)", x.name, x.values.len()))
+            .collect();
+        let _ = writeln!(
+            stdout,
+            "grid         {} = {n_grid} points, {} trial{} each",
+            g.join(" x "),
+            n / n_grid.max(1),
+            if n / n_grid.max(1) == 1 { "" } else { "s" }
+        );
+    }
     if !campaign.vary.is_empty() {
         let v: Vec<String> = campaign
             .vary
@@ -206,11 +234,10 @@ fn print_arm<'t>(
     for &k in &s.worst {
         let t = &trials[k];
         let o = arm(t);
-        let drawn: Vec<String> = c
-            .vary
+        let drawn: Vec<String> = trials::keys(c)
             .iter()
             .zip(&t.drawn)
-            .map(|(v, x)| format!("{}={x:.4}", v.key))
+            .map(|(k, x)| format!("{k}={x:.4}"))
             .collect();
         let what = match &o.report {
             Ok(j) => {
