@@ -154,11 +154,20 @@ impl RobotFile {
     }
 
     /// The scene for `terrain`: the robot MJCF with the terrain pasted in.
-    pub fn scene(&self, terrain: &str) -> Result<String, String> {
+    /// The scene of `terrain`: one of the file's terrains, or a procedural one
+    /// (`rough:...`, `steps:...`, `slope:...`; [`spinal_sim::terrain_gen`]) seeded by `seed`
+    /// unless it names its own.
+    pub fn scene(&self, terrain: &str, seed: u64) -> Result<String, String> {
+        if let Some(p) = spinal_sim::terrain_gen::parse(terrain, seed) {
+            let robot = read_text(&self.base.join(&self.mjcf))?;
+            return spinal_sim::scene::compose(&robot, &spinal_sim::terrain_gen::xml(&p?))
+                .map_err(|e| format!("terrain `{terrain}` on `{}`: {e}", self.mjcf));
+        }
         let Some(t) = self.terrains.get(terrain) else {
             let names: Vec<&str> = self.terrains.keys().map(String::as_str).collect();
             return Err(format!(
-                "unknown terrain `{terrain}`; this robot has: {}",
+                "unknown terrain `{terrain}`; this robot has: {}; any robot can use \
+                 `rough:rms=0.01,corr=0.15`, `steps:height=0.03,spacing=1.2` or `slope:deg=12`",
                 names.join(", ")
             ));
         };

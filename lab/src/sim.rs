@@ -203,7 +203,7 @@ pub fn simulate(
             r.control_hz
         ));
     }
-    let xml = r.scene(&run.terrain)?;
+    let xml = r.scene(&run.terrain, run.model.seed)?;
     let opts = SimOptions {
         physics_dt: 1.0 / r.physics_hz,
         steps_per_tick: steps,

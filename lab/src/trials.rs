@@ -138,7 +138,7 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
         .collect();
     if !c.grid.is_empty() {
         let g = crate::sweep::count(&c.grid);
-        if g == 0 || c.trials % g != 0 {
+        if g == 0 || !c.trials.is_multiple_of(g) {
             return Err(format!(
                 "`--trials {}` is not a multiple of the grid's {g} points",
                 c.trials

@@ -18,6 +18,7 @@ pub mod gait;
 mod mujoco;
 pub mod perturb;
 pub mod scene;
+pub mod terrain_gen;
 mod unsafe_model;
 mod warnings;
 

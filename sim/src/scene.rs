@@ -3,8 +3,9 @@
 //! children (geoms, usually) are inserted, as text, right after the robot's `<worldbody ...>`
 //! tag. XML comments are skipped when looking for the tags. The robot file itself has no floor.
 //! Both must be self-contained (no `<include>`, no mesh files): the scene is compiled from a
-//! string. Anything in the terrain file outside its `<worldbody>` (assets, defaults) is an error,
-//! not silently dropped.
+//! string. A terrain may bring one `<asset>` section (a heightfield of a procedural terrain,
+//! [`crate::terrain_gen`]), put in before the robot's `<worldbody>`; anything else outside its
+//! `<worldbody>` (defaults, options) is an error, not silently dropped.
 
 /// The robot MJCF with the terrain's world-body content inserted.
 pub fn compose(robot_xml: &str, terrain_xml: &str) -> Result<String, String> {
@@ -14,9 +15,17 @@ pub fn compose(robot_xml: &str, terrain_xml: &str) -> Result<String, String> {
     )?;
     let t_end = find_outside_comments(terrain_xml, "</worldbody>", t_start)
         .ok_or("the terrain's `<worldbody>` is not closed")?;
+    let mut before = strip_comments(&terrain_xml[..t_open]);
+    // A terrain may bring an `<asset>` (a heightfield): it goes in before the robot's world.
+    let mut asset = String::new();
+    if let (Some(a0), Some(a1)) = (before.find("<asset>"), before.find("</asset>")) {
+        if a1 > a0 {
+            asset = before[a0..a1 + "</asset>".len()].to_string();
+            before.replace_range(a0..a1 + "</asset>".len(), "");
+        }
+    }
     let outside = format!(
-        "{}{}",
-        strip_comments(&terrain_xml[..t_open]),
+        "{before}{}",
         strip_comments(&terrain_xml[t_end + "</worldbody>".len()..])
     );
     let extra: String = outside
@@ -34,10 +43,16 @@ pub fn compose(robot_xml: &str, terrain_xml: &str) -> Result<String, String> {
         );
     }
     let inner = &terrain_xml[t_start..t_end];
-    let (_, at) =
+    let (open, at) =
         open_tag(robot_xml, "worldbody").ok_or("the robot MJCF has no `<worldbody>` tag")?;
-    let mut s = String::with_capacity(robot_xml.len() + inner.len() + 32);
-    s.push_str(&robot_xml[..at]);
+    let mut s = String::with_capacity(robot_xml.len() + inner.len() + asset.len() + 32);
+    s.push_str(&robot_xml[..open]);
+    if !asset.is_empty() {
+        s.push_str("<!-- terrain assets -->\n");
+        s.push_str(&asset);
+        s.push('\n');
+    }
+    s.push_str(&robot_xml[open..at]);
     s.push_str("\n<!-- terrain -->\n");
     s.push_str(inner);
     s.push_str("\n<!-- robot -->");

@@ -313,3 +313,37 @@ fn a_grid_campaign_and_its_maps() {
         "{err}"
     );
 }
+
+/// Procedural terrains work on any robot, follow their seed (the run's unless they name one)
+/// and change the walk.
+#[test]
+fn procedural_terrains_on_any_robot() {
+    let r = robot("quadruped/robot.toml");
+    let run = |t: &str, extra: &[&str]| {
+        let mut a = vec!["--duration", "4", "--terrain", t];
+        a.extend_from_slice(extra);
+        super::sim_run(QUAD, &r, &a, false).0
+    };
+    let flat = run("flat", &[]);
+    for t in ["rough:rms=0.02,corr=0.2", "steps:height=0.03,spacing=0.6", "slope:deg=8"] {
+        let v = run(t, &[]);
+        assert_eq!(v["terrain"], t);
+        assert_ne!(v["distance_m"], flat["distance_m"], "{t} changed nothing");
+    }
+    let a = run("rough:rms=0.02,corr=0.2", &["--model", "seed=1"]);
+    let b = run("rough:rms=0.02,corr=0.2", &["--model", "seed=1"]);
+    let c = run("rough:rms=0.02,corr=0.2,seed=7", &["--model", "seed=1"]);
+    assert_eq!(a["distance_m"], b["distance_m"]);
+    assert_ne!(a["distance_m"], c["distance_m"], "the terrain's own seed wins");
+    let crab = super::sim_run(
+        "circuits/robots/crab_hexapod.circuit",
+        &robot("crab/robot.toml"),
+        &["--duration", "3", "--terrain", "steps:height=0.02,spacing=0.3"],
+        false,
+    )
+    .0;
+    assert!(crab["distance_m"].as_f64().is_some());
+    let (code, _, err) = cli(&["sim", QUAD, "--robot", &r, "--terrain", "rough:rsm=1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("no key `rsm`"), "{err}");
+}
