@@ -7,8 +7,9 @@ use std::collections::BTreeMap;
 const CIRCUIT: &str = "circuits/robots/amos.circuit";
 const ROBOT: &str = "robots/amos/robot.toml";
 
+/// `spinal sim` on AMOS with extra flags, on ideal sensors: the report and the record.
 fn sim(extra: &[&str]) -> (serde_json::Value, BTreeMap<String, Vec<f64>>) {
-    let (v, rec) = super::sim_run(CIRCUIT, ROBOT, extra, true);
+    let (v, rec) = super::sim_run_ideal(CIRCUIT, ROBOT, extra, true);
     (v, rec.expect("a record"))
 }
 

@@ -232,7 +232,15 @@ fn a_terrain_is_pasted_into_the_world_body() {
         "{s}"
     );
     let with_asset = "<mujoco><asset><texture name=\"t\" type=\"2d\" builtin=\"checker\" width=\"8\" height=\"8\"/></asset><worldbody><geom type=\"plane\" size=\"1 1 1\"/></worldbody></mujoco>";
-    let e = spinal_sim::scene::compose(robot, with_asset).unwrap_err();
+    // A terrain's `<asset>` (a procedural heightfield) goes in before the robot's world body;
+    // anything else outside its world body (defaults) is refused.
+    let s = spinal_sim::scene::compose(robot, with_asset).unwrap();
+    assert!(
+        s.find("<texture").unwrap() < s.find("<worldbody").unwrap(),
+        "{s}"
+    );
+    let with_default = "<mujoco><default><geom rgba=\"1 0 0 1\"/></default><worldbody><geom type=\"plane\" size=\"1 1 1\"/></worldbody></mujoco>";
+    let e = spinal_sim::scene::compose(robot, with_default).unwrap_err();
     assert!(e.contains("outside its `<worldbody>`"), "{e}");
     let e = spinal_sim::scene::compose(robot, "<mujoco><worldbody><geom/></mujoco>").unwrap_err();
     assert!(e.contains("not closed"), "{e}");

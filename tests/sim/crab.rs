@@ -12,9 +12,10 @@ use crate::support::root;
 const CIRCUIT: &str = "circuits/robots/crab_hexapod.circuit";
 const ROBOT: &str = "robots/crab/robot.toml";
 
-/// `spinal sim` on the crab with extra flags; the report's JSON line (and the record, if asked).
+/// `spinal sim` on the crab with extra flags, on ideal sensors; the report's JSON line (and the
+/// record, if asked).
 fn sim(extra: &[&str], record: bool) -> (serde_json::Value, Option<BTreeMap<String, Vec<f64>>>) {
-    super::sim_run(CIRCUIT, ROBOT, extra, record)
+    super::sim_run_ideal(CIRCUIT, ROBOT, extra, record)
 }
 
 fn num(v: &serde_json::Value, key: &str) -> f64 {

@@ -10,7 +10,8 @@ const REFLEX: &str = "circuits/robots/dacbot_reflex.circuit";
 const COMBINED: &str = "circuits/robots/dacbot.circuit";
 const ROBOT: &str = "robots/dacbot/robot.toml";
 
-/// `spinal sim` for `seconds` with extra flags: the JSON report and the record's columns.
+/// `spinal sim` for `seconds` with extra flags, on ideal sensors: the JSON report and the
+/// record's columns.
 fn sim(
     circuit: &str,
     seconds: &str,
@@ -34,6 +35,7 @@ fn sim(
         "--record",
         rec.as_str(),
     ];
+    args.extend(super::IDEAL_SENSORS);
     args.extend_from_slice(extra);
     let (code, out, err) = cli(&args);
     assert_eq!(

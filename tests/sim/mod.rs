@@ -31,6 +31,27 @@ pub fn columns(text: &str) -> BTreeMap<String, Vec<f64>> {
     cols
 }
 
+/// The first arguments of a claim test's run: ideal sensors. The closed-loop claims of the seed
+/// robots were reproduced on ideal sensors and are kept as such (regression tests of each model
+/// as tuned); the robot files' sensor models and families of robots are where they are restated
+/// as rates (issues 28–30, `trials.rs`).
+pub const IDEAL_SENSORS: [&str; 2] = ["--model", "sensor_noise=0"];
+
+/// [`sim_run`] on ideal sensors ([`IDEAL_SENSORS`]).
+pub fn sim_run_ideal(
+    circuit: &str,
+    robot: &str,
+    extra: &[&str],
+    record: bool,
+) -> (serde_json::Value, Option<BTreeMap<String, Vec<f64>>>) {
+    let args: Vec<&str> = IDEAL_SENSORS
+        .iter()
+        .copied()
+        .chain(extra.iter().copied())
+        .collect();
+    sim_run(circuit, robot, &args, record)
+}
+
 /// `spinal sim CIRCUIT --robot ROBOT --json [--record] EXTRA...` in-process; the report's JSON
 /// line and, with `record`, the record file's columns.
 pub fn sim_run(

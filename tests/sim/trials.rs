@@ -325,7 +325,11 @@ fn procedural_terrains_on_any_robot() {
         super::sim_run(QUAD, &r, &a, false).0
     };
     let flat = run("flat", &[]);
-    for t in ["rough:rms=0.02,corr=0.2", "steps:height=0.03,spacing=0.6", "slope:deg=8"] {
+    for t in [
+        "rough:rms=0.02,corr=0.2",
+        "steps:height=0.03,spacing=0.6",
+        "slope:deg=8",
+    ] {
         let v = run(t, &[]);
         assert_eq!(v["terrain"], t);
         assert_ne!(v["distance_m"], flat["distance_m"], "{t} changed nothing");
@@ -334,11 +338,19 @@ fn procedural_terrains_on_any_robot() {
     let b = run("rough:rms=0.02,corr=0.2", &["--model", "seed=1"]);
     let c = run("rough:rms=0.02,corr=0.2,seed=7", &["--model", "seed=1"]);
     assert_eq!(a["distance_m"], b["distance_m"]);
-    assert_ne!(a["distance_m"], c["distance_m"], "the terrain's own seed wins");
+    assert_ne!(
+        a["distance_m"], c["distance_m"],
+        "the terrain's own seed wins"
+    );
     let crab = super::sim_run(
         "circuits/robots/crab_hexapod.circuit",
         &robot("crab/robot.toml"),
-        &["--duration", "3", "--terrain", "steps:height=0.02,spacing=0.3"],
+        &[
+            "--duration",
+            "3",
+            "--terrain",
+            "steps:height=0.02,spacing=0.3",
+        ],
         false,
     )
     .0;
