@@ -232,31 +232,42 @@ pub struct SweepArgs {
     pub backend: BackendArg,
 }
 
+/// A circuit on a simulated robot: what `spinal sim` and every trial of `spinal trials` run.
 #[derive(clap::Args, Debug)]
-pub struct TrialsArgs {
+pub struct RobotRunArgs {
     /// The .circuit file (the controller)
     pub circuit: PathBuf,
-    /// The robot file (TOML), as for `spinal sim`
+    /// The robot file (TOML): MJCF model, rates, feet, terrains and the binding
     #[arg(long)]
     pub robot: PathBuf,
+    /// Simulated seconds (of each run)
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// A terrain of the robot file (default: its `terrain`), or a procedural one:
+    /// rough:rms=M,corr=M | steps:height=M,spacing=M | slope:deg=D
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// Set a parameter of the circuit: NAME=VALUE (repeatable; overrides the robot file's
+    /// `[params]`)
+    #[arg(long = "set", value_name = "P=V")]
+    pub sets: Vec<String>,
+    /// Perturb the robot, never its files: KEY=VALUE (repeatable; overrides the robot file's
+    /// `[model]`). Keys: mass, friction, strength, damping (factors), pitch0, roll0 (rad),
+    /// height0 (m), push (N@T[:DURATION]), sensor_noise (factor; 0: ideal sensors), seed
+    #[arg(long = "model", value_name = "KEY=V")]
+    pub model: Vec<String>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TrialsArgs {
+    #[command(flatten)]
+    pub run: RobotRunArgs,
     /// Number of trials (default 20; with `--grid`, one per grid point, or a multiple of them)
     #[arg(long)]
     pub trials: Option<usize>,
     /// The campaign's seed: trial k's seed follows from it and k
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Simulated seconds per trial
-    #[arg(long, default_value_t = 10.0)]
-    pub duration: f64,
-    /// A terrain of the robot file (default: its `terrain`)
-    #[arg(long)]
-    pub terrain: Option<String>,
-    /// Set a parameter of the circuit in every trial: NAME=VALUE (repeatable)
-    #[arg(long = "set", value_name = "P=V")]
-    pub sets: Vec<String>,
-    /// Perturb every trial's robot: KEY=VALUE, as `spinal sim --model` (repeatable)
-    #[arg(long = "model", value_name = "KEY=V")]
-    pub model: Vec<String>,
     /// Draw KEY uniformly from LO..HI in every trial (a model key or a circuit parameter;
     /// repeatable)
     #[arg(long = "vary", value_name = "KEY=LO..HI")]
@@ -287,20 +298,8 @@ pub struct TrialsArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct SimArgs {
-    /// The .circuit file (the controller)
-    pub circuit: PathBuf,
-    /// The robot file (TOML): MJCF model, rates, feet, terrains and the binding
-    #[arg(long)]
-    pub robot: PathBuf,
-    /// Simulated seconds
-    #[arg(long, default_value_t = 10.0)]
-    pub duration: f64,
-    /// A terrain of the robot file (default: the robot file's `terrain`)
-    #[arg(long)]
-    pub terrain: Option<String>,
-    /// Set a parameter of the circuit: NAME=VALUE (repeatable)
-    #[arg(long = "set", value_name = "P=V")]
-    pub sets: Vec<String>,
+    #[command(flatten)]
+    pub run: RobotRunArgs,
     /// Hold a command the circuit does not drive, e.g. a treadmill's belt speed:
     /// RESOURCE=VALUE (repeatable; overrides the robot file's `[fixed]`)
     #[arg(long = "fixed", value_name = "RESOURCE=V")]
@@ -308,11 +307,6 @@ pub struct SimArgs {
     /// Hold an input at a value from time T on (port units): PORT=VALUE@T (repeatable)
     #[arg(long = "sensor-fault", value_name = "PORT=VALUE@T")]
     pub sensor_faults: Vec<String>,
-    /// Perturb the robot for this run, never its files: KEY=VALUE (repeatable; overrides the
-    /// robot file's `[model]`). Keys: mass, friction, strength, damping (factors), pitch0,
-    /// roll0 (rad), height0 (m), push (N@T[:DURATION])
-    #[arg(long = "model", value_name = "KEY=V")]
-    pub model: Vec<String>,
     /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
     #[arg(long)]
     pub record: Option<PathBuf>,

@@ -13,6 +13,7 @@ pub mod mock;
 pub mod port;
 pub mod replay;
 pub mod report;
+pub mod rng;
 pub mod run;
 pub mod sensor_model;
 pub mod slot_names;

@@ -71,28 +71,7 @@ impl SensorModel {
     }
 }
 
-/// SplitMix64, one per channel.
-#[derive(Clone, Debug)]
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in (0, 1].
-    fn unit(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Standard normal (Box–Muller, one value per call; pinned `log`, `sqrt`, `cos`).
-    fn gauss(&mut self) -> f64 {
-        let (u1, u2) = (self.unit(), self.unit());
-        math::sqrt(-2.0 * math::log(u1)) * math::cos(2.0 * std::f64::consts::PI * u2)
-    }
-}
+use crate::rng::SplitMix64 as Rng;
 
 /// One input's sensor while a run goes: its model, state and random stream.
 #[derive(Clone, Debug)]

@@ -111,24 +111,7 @@ fn parse_params(
     }
 }
 
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        ((self.next() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
-    }
-    fn gauss(&mut self) -> f64 {
-        let (a, b) = (self.unit(), self.unit());
-        math::sqrt(-2.0 * math::log(a)) * math::cos(std::f64::consts::TAU * b)
-    }
-}
+use spinal_runtime::rng::SplitMix64 as Rng;
 
 const FLOOR: &str =
     r#"<geom name="floor" type="plane" size="50 4 0.1" pos="0 0 0" rgba="0.35 0.45 0.35 1"/>"#;

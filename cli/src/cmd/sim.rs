@@ -14,7 +14,7 @@ pub fn sim_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e6) {
+    if !(a.run.duration.is_finite() && a.run.duration > 0.0 && a.run.duration <= 1e6) {
         return usage(stderr, "`--duration` must be a positive number of seconds");
     }
     let mut holds = Vec::new();
@@ -24,7 +24,7 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
-    let robot = match crate::robot_file::read(&a.robot) {
+    let robot = match crate::robot_file::read(&a.run.robot) {
         Ok(r) => r,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
@@ -38,12 +38,17 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
-    let model = match robot.perturbation(&a.model) {
+    let model = match robot.perturbation(&a.run.model) {
         Ok(m) => m,
         Err(e) => return usage(stderr, &e),
     };
-    let terrain = a.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
-    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+    let terrain = a
+        .run
+        .terrain
+        .clone()
+        .unwrap_or_else(|| robot.terrain.clone());
+    let Some(compiled) = compile_or_report(&a.run.circuit, loader, &Options::default(), stderr)
+    else {
         return 1;
     };
     let backend = backend_of(a.backend, OptArg::Speed);
@@ -85,7 +90,7 @@ pub fn sim_cmd(
         let _ = writeln!(
             stderr,
             "error: `{}`: `[params]` sets `{name} = {v}`: {why}",
-            a.robot.display()
+            a.run.robot.display()
         );
         return 1;
     }
@@ -97,7 +102,7 @@ pub fn sim_cmd(
             .collect();
         let _ = writeln!(stderr, "note: the robot file sets {}", listed.join(", "));
     }
-    let sets = match param_sets(&a.sets, &names) {
+    let sets = match param_sets(&a.run.sets, &names) {
         Ok(sets) => from_robot.into_iter().chain(sets).collect::<Vec<_>>(),
         Err(e) => return usage(stderr, &e),
     };
@@ -109,7 +114,8 @@ pub fn sim_cmd(
     // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
     let reloading = a.reload.watch || !swaps.is_empty();
     let (mut reloadable, mut session, mut plain) = if reloading {
-        let (r, w) = crate::reload::Watcher::new(a.circuit.clone(), circuit, backend, named_sets);
+        let (r, w) =
+            crate::reload::Watcher::new(a.run.circuit.clone(), circuit, backend, named_sets);
         (
             Some(r),
             Some(crate::reload::Session::new(w, swaps, a.reload.watch)),
@@ -132,9 +138,9 @@ pub fn sim_cmd(
     let interrupted = || signals.load(std::sync::atomic::Ordering::SeqCst) != baseline;
     let run = crate::sim::SimRun {
         robot: &robot,
-        robot_name: a.robot.display().to_string(),
+        robot_name: a.run.robot.display().to_string(),
         terrain,
-        duration_s: a.duration,
+        duration_s: a.run.duration,
         holds,
         fixed,
         model,
@@ -173,7 +179,7 @@ pub fn sim_cmd(
             crate::record_outcome(recorded, code, stderr)
         }
         Err(e) => {
-            let _ = writeln!(stderr, "error: {}: {e}", a.robot.display());
+            let _ = writeln!(stderr, "error: {}: {e}", a.run.robot.display());
             1
         }
     }

@@ -15,7 +15,7 @@ pub fn trials_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1e5) {
+    if !(a.run.duration.is_finite() && a.run.duration > 0.0 && a.run.duration <= 1e5) {
         return usage(stderr, "`--duration` must be a positive number of seconds");
     }
     let vary: Vec<trials::Vary> = match a.vary.iter().map(|v| trials::vary(v)).collect() {
@@ -44,7 +44,7 @@ pub fn trials_cmd(
             .map(|s| crate::split_assignment(s, flag))
             .collect()
     };
-    let sets = match named(&a.sets, "--set") {
+    let sets = match named(&a.run.sets, "--set") {
         Ok(s) => s,
         Err(e) => return usage(stderr, &e),
     };
@@ -59,15 +59,20 @@ pub fn trials_cmd(
             }
         }
     };
-    let robot = match crate::robot_file::read(&a.robot) {
+    let robot = match crate::robot_file::read(&a.run.robot) {
         Ok(r) => r,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
             return 1;
         }
     };
-    let terrain = a.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
-    let Some(compiled) = compile_or_report(&a.circuit, loader, &Options::default(), stderr) else {
+    let terrain = a
+        .run
+        .terrain
+        .clone()
+        .unwrap_or_else(|| robot.terrain.clone());
+    let Some(compiled) = compile_or_report(&a.run.circuit, loader, &Options::default(), stderr)
+    else {
         return 1;
     };
     let threads = a
@@ -76,13 +81,13 @@ pub fn trials_cmd(
         .clamp(1, 256);
     let campaign = Campaign {
         compiled: &compiled,
-        circuit_path: a.circuit.display().to_string(),
+        circuit_path: a.run.circuit.display().to_string(),
         robot: &robot,
-        robot_path: a.robot.display().to_string(),
+        robot_path: a.run.robot.display().to_string(),
         terrain,
-        duration_s: a.duration,
+        duration_s: a.run.duration,
         sets,
-        model: a.model.clone(),
+        model: a.run.model.clone(),
         vary,
         grid,
         trials: n_trials,
@@ -111,7 +116,7 @@ pub fn trials_cmd(
         &campaign.sets,
         &campaign.model,
     ) {
-        let _ = writeln!(stderr, "error: {}: {e}", a.robot.display());
+        let _ = writeln!(stderr, "error: {}: {e}", a.run.robot.display());
         return 1;
     }
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -137,9 +142,9 @@ pub fn trials_cmd(
     let _ = writeln!(
         stdout,
         "trials       {n} of {} on `{}`, {:.1} s each; campaign seed {} ({wall:.1} s wall on {} thread{})",
-        a.robot.display(),
+        a.run.robot.display(),
         campaign.terrain,
-        a.duration,
+        a.run.duration,
         a.seed,
         threads.min(n),
         if threads.min(n) == 1 { "" } else { "s" }
