@@ -10,6 +10,7 @@
 //! feet = ["LF", "RF", "LH", "RH"] # foot geoms: contact_<foot>, duty, swing order
 //! fall_height = 0.07              # m: the torso below this is a fall
 //! fall_tilt_rad = 1.2             # rad: pitch or roll past this is a fall too (optional)
+//! rhythm_joint = "LF_hip"         # the stepping rate from this joint's oscillation (optional)
 //! contact_debounce_s = 0.02       # s: shorter contact changes are chatter (optional)
 //! terrain = "flat"                # the default of --terrain
 //! [fixed]                         # commands no port drives, held for the whole run
@@ -73,6 +74,9 @@ pub struct RobotFile {
     pub torso: String,
     pub feet: Vec<String>,
     pub fall_height: f64,
+    /// A joint whose oscillation gives the stepping rate (`joint_period_s`; optional).
+    #[serde(default)]
+    pub rhythm_joint: Option<String>,
     /// A pitch or roll past this (rad) is a fall too (optional).
     #[serde(default)]
     pub fall_tilt_rad: Option<f64>,

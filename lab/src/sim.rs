@@ -82,6 +82,8 @@ impl SimReport {
             "swing_order": g.swing_order,
             "period_s": g.period_s,
             "cycles_per_300_ticks": self.cycles_per_300_ticks(),
+            "joint_period_s": g.joint_period_s,
+            "joint_cycles_per_300_ticks": g.joint_period_s.map(|p| 300.0 * self.tick_s / p),
             "phase": map(&g.phase),
         })
     }
@@ -210,6 +212,7 @@ pub fn simulate(
         torso: r.torso.clone(),
         feet: r.feet.clone(),
         perturbation: run.model.physics.clone(),
+        rhythm_joint: r.rhythm_joint.clone(),
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
     // The robot file's fixed commands, then the command line's, which override them.

@@ -21,6 +21,9 @@ pub struct BodySample {
     pub feet: Vec<[f64; 3]>,
     /// A torso geom touches the terrain (anything outside the robot's kinematic tree).
     pub torso_contact: bool,
+    /// The angle of the robot file's `rhythm_joint` (rad or m), if it names one: the gait's
+    /// stepping rate is measured from its oscillation.
+    pub rhythm: Option<f64>,
 }
 
 /// A shared view of the latest [`BodySample`], readable while the runner owns the robot.

@@ -46,6 +46,11 @@ pub struct GaitReport {
     pub swing_order: Vec<String>,
     /// Median time between lift-offs of the reference foot over the second half of the run.
     pub period_s: Option<f64>,
+    /// The stepping period from the oscillation of the robot file's `rhythm_joint`: the median
+    /// time between its upward crossings of its mean (with a hysteresis of a quarter of its
+    /// amplitude) over the second half of the run. Unlike `period_s`, a bounce or a shuffle of
+    /// the feet does not change it.
+    pub joint_period_s: Option<f64>,
     /// Per foot: lift-off phase after the reference foot's, in cycles (0..1), a circular mean
     /// over the second half of the run.
     pub phase: Vec<(String, f64)>,
@@ -84,6 +89,8 @@ pub struct GaitRecorder {
     ticks: u64,
     planar: bool,
     fall_tilt: Option<f64>,
+    /// (t, angle) of the rhythm joint, every tick.
+    rhythm: Vec<(f64, f64)>,
     state: Vec<Foot>,
 }
 
@@ -109,6 +116,7 @@ impl GaitRecorder {
             ticks: 0,
             planar: false,
             fall_tilt: None,
+            rhythm: Vec::new(),
             state: vec![Foot::default(); feet.len()],
         }
     }
@@ -167,6 +175,9 @@ impl GaitRecorder {
         }
         if s.torso_contact {
             self.body_contact_s += dt;
+        }
+        if let Some(q) = s.rhythm {
+            self.rhythm.push((s.t, q));
         }
         if dt > 0.0 {
             self.ticks += 1;
@@ -240,6 +251,7 @@ impl GaitRecorder {
             duty,
             swing_order: order,
             period_s: period,
+            joint_period_s: joint_period(&self.rhythm, first.t + t / 2.0),
             phase,
             sim_time_s: t,
         }
@@ -294,4 +306,41 @@ impl GaitRecorder {
             last.into_iter().map(|(_, n)| n.clone()).collect(),
         )
     }
+}
+
+/// The median time between upward crossings of `samples` (t, q) after `from`, with a hysteresis
+/// of a quarter of the half-range around their mean; `None` for fewer than two crossings.
+fn joint_period(samples: &[(f64, f64)], from: f64) -> Option<f64> {
+    let half: Vec<(f64, f64)> = samples
+        .iter()
+        .copied()
+        .filter(|&(t, _)| t >= from)
+        .collect();
+    if half.len() < 4 {
+        return None;
+    }
+    let n = half.len() as f64;
+    let mean = half.iter().map(|p| p.1).sum::<f64>() / n;
+    let lo = half.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = half.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let band = 0.25 * (hi - lo) / 2.0;
+    if band.partial_cmp(&1e-9) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let mut below = false;
+    let mut ups = Vec::new();
+    for &(t, q) in &half {
+        if q < mean - band {
+            below = true;
+        } else if below && q > mean + band {
+            ups.push(t);
+            below = false;
+        }
+    }
+    let mut gaps: Vec<f64> = ups.windows(2).map(|w| w[1] - w[0]).collect();
+    if gaps.is_empty() {
+        return None;
+    }
+    gaps.sort_by(f64::total_cmp);
+    Some(gaps[gaps.len() / 2])
 }

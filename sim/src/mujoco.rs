@@ -25,6 +25,8 @@ pub struct SimOptions {
     pub feet: Vec<String>,
     /// Changes to the robot for this run (mass, friction, ...; default: none).
     pub perturbation: crate::Perturbation,
+    /// A joint whose oscillation gives the stepping rate (`None`: contacts only).
+    pub rhythm_joint: Option<String>,
 }
 
 /// Where a resource's value comes from, or where a command goes.
@@ -61,6 +63,8 @@ pub struct MujocoRobot {
     /// Controls held at a value the circuit does not drive (a treadmill's belt speed).
     fixed: Vec<(usize, f64)>,
     push: Option<crate::Push>,
+    /// `qpos` address of the rhythm joint.
+    rhythm: Option<usize>,
 }
 
 fn name_of(model: &MjModel, ty: MjtObj, id: usize) -> Option<String> {
@@ -99,6 +103,15 @@ impl MujocoRobot {
                 .ok_or_else(|| format!("the model has no geom `{f}` (a foot in the robot file)"))?;
             foot_geoms.push(g);
         }
+        let rhythm = match &opts.rhythm_joint {
+            None => None,
+            Some(j) => {
+                let id = model.name_to_id(MjtObj::mjOBJ_JOINT, j).ok_or_else(|| {
+                    format!("the model has no joint `{j}` (the robot file's `rhythm_joint`)")
+                })?;
+                Some(model.jnt_qposadr()[id] as usize)
+            }
+        };
         let robot = model.body_rootid()[torso_body] as usize;
         let p = &opts.perturbation;
         crate::perturb::apply_to_model(&mut model, p, robot, &foot_geoms)?;
@@ -137,6 +150,7 @@ impl MujocoRobot {
             physics_steps: 0,
             fixed: Vec::new(),
             push: p.push,
+            rhythm,
         })
     }
 
@@ -279,6 +293,7 @@ impl MujocoRobot {
         let centres = d.geom_xpos();
         s.feet.clear();
         s.feet.extend(self.foot_geoms.iter().map(|&g| centres[g]));
+        s.rhythm = self.rhythm.map(|a| d.qpos()[a]);
         self.probe.set(&self.sample);
         self.sample.contact.iter_mut().for_each(|c| *c = false);
         self.sample.torso_contact = false;

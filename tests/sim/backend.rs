@@ -43,6 +43,7 @@ fn options(steps: u32) -> SimOptions {
         torso: "arm".into(),
         feet: vec!["foot".into()],
         perturbation: Default::default(),
+        rhythm_joint: None,
     }
 }
 

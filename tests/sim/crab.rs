@@ -54,6 +54,7 @@ fn the_model_matches_the_geometry_the_networks_were_fitted_to() {
         torso: "torso".into(),
         feet: Vec::new(),
         perturbation: Default::default(),
+        rhythm_joint: None,
     };
     let mut robot = MujocoRobot::new(&scene, &opts).unwrap();
     for leg in &g.legs {

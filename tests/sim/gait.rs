@@ -35,6 +35,7 @@ fn walk(
             contact,
             torso_contact: false,
             feet: Vec::new(),
+            rhythm: None,
         });
     }
     g
@@ -81,6 +82,7 @@ fn sample(t: f64, x: f64, z: f64, pitch: f64, feet_down: bool, torso: bool) -> B
         contact: vec![feet_down],
         torso_contact: torso,
         feet: Vec::new(),
+        rhythm: None,
     }
 }
 
@@ -143,4 +145,21 @@ fn a_standing_robot_has_no_cycle() {
     let r = walk(0.8, &[0.0, 0.5], 1.1, 0.0, 5.0, false).finish();
     assert_eq!(r.period_s, None);
     assert!(r.swing_order.is_empty() && r.phase.is_empty());
+}
+
+/// The stepping period from a joint's oscillation: a sine of period 0.8 s (with noise well
+/// inside the hysteresis) gives 0.8 s.
+#[test]
+fn the_joint_period_is_the_oscillations() {
+    let feet = vec!["f".to_string()];
+    let mut g = GaitRecorder::new(&feet, 0.0, 0.02);
+    for k in 0..10_000 {
+        let t = k as f64 * 0.001;
+        let noise = 0.02 * ((k * 7919) % 13) as f64 / 13.0;
+        let mut s = sample(t, 0.0, 0.3, 0.0, true, false);
+        s.rhythm = Some((std::f64::consts::TAU * t / 0.8).sin() + noise);
+        g.push(&s);
+    }
+    let p = g.finish().joint_period_s.unwrap();
+    assert!((p - 0.8).abs() < 0.003, "{p}");
 }

@@ -359,3 +359,45 @@ fn procedural_terrains_on_any_robot() {
     assert_eq!(code, 1);
     assert!(err.contains("no key `rsm`"), "{err}");
 }
+
+/// DACBOT's stepping rate from its hip's oscillation holds under small changes of the robot,
+/// where the one from foot contacts jumps (3.7 to 6.8 cycles per 300 ticks, measured when the
+/// joint rate was added): the joint rate stays within 10 % of its nominal value.
+#[test]
+fn the_joint_stepping_rate_is_stable_where_contact_counts_are_not() {
+    let r = robot("dacbot/robot.toml");
+    let rate = |m: &str| {
+        let (v, _) = super::sim_run(
+            "circuits/robots/dacbot_reflex.circuit",
+            &r,
+            &["--duration", "30", "--model", m],
+            false,
+        );
+        (
+            v["joint_cycles_per_300_ticks"].as_f64().unwrap(),
+            v["cycles_per_300_ticks"].as_f64().unwrap_or(0.0),
+        )
+    };
+    let (nominal, _) = rate("mass=1.0");
+    let mut contact = Vec::new();
+    for m in [
+        "mass=1.05",
+        "mass=0.95",
+        "friction=0.9",
+        "friction=1.1",
+        "strength=0.95",
+    ] {
+        let (j, c) = rate(m);
+        assert!(
+            (j / nominal - 1.0).abs() < 0.10,
+            "{m}: {j:.2} against {nominal:.2}"
+        );
+        contact.push(c);
+    }
+    let spread = contact.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - contact.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        spread > 1.0,
+        "the contact-based rate no longer jumps ({contact:?}): this test's premise"
+    );
+}
