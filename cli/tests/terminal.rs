@@ -152,3 +152,97 @@ fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+/// Issue 27, item 8, for campaigns: from the `spinal` binary every trial runs in a child
+/// process, so a MuJoCo error fails that trial with MuJoCo's message and the campaign goes on;
+/// and the isolated table is the in-process one, row for row.
+#[test]
+fn trials_survive_a_mujoco_error_and_isolated_tables_equal_in_process_ones() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("trials-isolated");
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&root().join("robots/quadruped"), &dir.join("q"));
+    let xml = dir.join("q/quadruped.xml");
+    let text = std::fs::read_to_string(&xml).unwrap();
+    std::fs::write(
+        &xml,
+        text.replace("<size memory=\"4M\"/>", "<size memory=\"8K\"/>"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
+        .args([
+            "trials",
+            "circuits/robots/kimura_quadruped.circuit",
+            "--robot",
+        ])
+        .arg(dir.join("q/robot.toml"))
+        .args([
+            "--trials",
+            "3",
+            "--duration",
+            "1",
+            "--vary",
+            "mass=0.9..1.1",
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains("rate         0 of 3"), "{out}");
+    assert!(
+        out.contains("not run: MuJoCo stopped the simulation: mj_stackAlloc"),
+        "{out}"
+    );
+
+    // The robot file by its full path: an in-process run reads it from this process's folder.
+    let robot = root()
+        .join("robots/quadruped/robot.toml")
+        .display()
+        .to_string();
+    let args = [
+        "trials",
+        "circuits/robots/kimura_quadruped.circuit",
+        "--robot",
+        robot.as_str(),
+        "--trials",
+        "4",
+        "--duration",
+        "2",
+        "--vary",
+        "mass=0.85..1.15",
+        "--vary",
+        "friction=0.6..1.6",
+        "--compare",
+        "k_tsr=0",
+        "--out",
+    ];
+    let isolated = dir.join("isolated.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
+        .args(args)
+        .arg(&isolated)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let in_process = dir.join("in_process.csv");
+    let mut argv: Vec<std::ffi::OsString> = vec!["spinal".into()];
+    argv.extend(args.iter().map(Into::into));
+    argv.push(in_process.clone().into());
+    let (mut so, mut se) = (Vec::new(), Vec::new());
+    let code = spinal_cli::run_with(
+        argv,
+        &mut spinal_cli::FsLoader::rooted(root()),
+        &mut so,
+        &mut se,
+    );
+    assert_eq!(code, 0, "{}", String::from_utf8_lossy(&se));
+    assert_eq!(
+        std::fs::read_to_string(&isolated).unwrap(),
+        std::fs::read_to_string(&in_process).unwrap()
+    );
+}

@@ -5,8 +5,11 @@
 //! With a comparison, the same seeds (so the same robots) run again with other parameters: a
 //! paired comparison, summarised by the discordant pairs and the exact McNemar test.
 //!
-//! Trials run on worker threads, each with its own MuJoCo model and circuit instance; results
-//! do not depend on the thread count (every trial is a function of its seed only).
+//! Trials run on worker threads, each with its own MuJoCo model and circuit instance (or, from
+//! the `spinal` binary, each in a child process running its replay line, so that a MuJoCo error
+//! fails one trial instead of ending the campaign); results do not depend on the thread count
+//! or on where a trial ran (every trial is a function of its seed only, and its report's
+//! numbers survive JSON exactly).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -69,6 +72,10 @@ pub struct Campaign<'a> {
     pub backend: Backend,
     /// The backend's name on a replay command line (`jit`, `interp`).
     pub backend_name: &'static str,
+    /// Run every trial in a child process of this `spinal` executable (its replay line), so
+    /// that a MuJoCo error, which ends the process it happens in, fails that trial alone;
+    /// `None`: in this process (Python, tests), where such an error ends the process.
+    pub isolate: Option<std::path::PathBuf>,
 }
 
 /// One run of one trial.
@@ -156,6 +163,35 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
     }
     c.robot.perturbation(&c.model)?;
     Ok(())
+}
+
+/// One tick of the campaign's first run (as the trials will run it: in a child process when
+/// isolated): finds what fails for every trial alike (a terrain that does not exist, a binding
+/// that does not fit) before the campaign starts.
+pub fn preflight(c: &Campaign<'_>) -> Result<(), String> {
+    let one_tick = 1.0 / c.robot.control_hz;
+    match &c.isolate {
+        Some(exe) => {
+            let mut args = sim_args(c, &c.sets, &c.model);
+            let d = args
+                .iter()
+                .position(|a| a == "--duration")
+                .expect("sim_args has it");
+            args[d + 1] = format!("{one_tick:?}");
+            run_isolated(exe, &args).map(|_| ())
+        }
+        None => simulate_named(
+            c.compiled,
+            c.backend,
+            c.robot,
+            &c.robot_path,
+            &c.terrain,
+            one_tick,
+            &c.sets,
+            &c.model,
+        )
+        .map(|_| ()),
+    }
 }
 
 /// Runs every trial; `progress(done)` is called on this thread.
@@ -259,32 +295,73 @@ fn quote(s: &str) -> String {
     }
 }
 
-/// The `spinal sim` command line of one run (what its row carries).
-fn replay_line(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> String {
+/// The `spinal sim` arguments of one run (after `spinal`).
+fn sim_args(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> Vec<String> {
     let mut w = vec![
-        "spinal".to_string(),
-        "sim".into(),
-        quote(&c.circuit_path),
+        "sim".to_string(),
+        c.circuit_path.clone(),
         "--robot".into(),
-        quote(&c.robot_path),
+        c.robot_path.clone(),
         "--terrain".into(),
-        quote(&c.terrain),
+        c.terrain.clone(),
         "--duration".into(),
         format!("{:?}", c.duration_s),
     ];
     for (n, v) in sets {
         w.push("--set".into());
-        w.push(quote(&format!("{n}={v:?}")));
+        w.push(format!("{n}={v:?}"));
     }
     for m in model {
         w.push("--model".into());
-        w.push(quote(m));
+        w.push(m.clone());
     }
     if c.backend_name != "jit" {
         w.push("--backend".into());
         w.push(c.backend_name.into());
     }
-    w.join(" ")
+    w
+}
+
+/// The `spinal sim` command line of one run (what its row carries).
+fn replay_line(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> String {
+    std::iter::once("spinal".to_string())
+        .chain(sim_args(c, sets, model).iter().map(|a| quote(a)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// A run in a child process: the `spinal` executable with the run's `spinal sim` arguments and
+/// `--json`. A MuJoCo error (which ends the process it happens in) then ends that child only:
+/// the trial fails with MuJoCo's message and the campaign goes on.
+fn run_isolated(exe: &std::path::Path, args: &[String]) -> Result<serde_json::Value, String> {
+    let out = std::process::Command::new(exe)
+        .args(args)
+        .arg("--json")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot start `{}`: {e}", exe.display()))?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if let Some(j) = stdout
+        .lines()
+        .last()
+        .and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|j| j.is_object())
+    {
+        return Ok(j);
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let why = stderr
+        .lines()
+        .find(|l| l.starts_with("error"))
+        .unwrap_or_else(|| stderr.lines().next().unwrap_or("no output"))
+        .trim_start_matches("error: ")
+        .to_string();
+    Err(format!(
+        "{why} (exit {})",
+        out.status
+            .code()
+            .map_or("by a signal".into(), |c| c.to_string())
+    ))
 }
 
 /// Runs one simulation exactly as `spinal sim` with these arguments would (robot `[params]`
@@ -294,6 +371,9 @@ fn run_one(
     sets: &[(String, f64)],
     model: &[String],
 ) -> Result<serde_json::Value, String> {
+    if let Some(exe) = &c.isolate {
+        return run_isolated(exe, &sim_args(c, sets, model));
+    }
     let report = simulate_named(
         c.compiled,
         c.backend,
@@ -453,6 +533,8 @@ pub struct TableRow {
     pub distance_m: f64,
     pub mean_speed_mps: f64,
     pub min_torso_height_m: f64,
+    pub body_contact_s: f64,
+    pub flight_share: f64,
     /// The fault that ended the run, or why it did not run; empty if none.
     pub fault: String,
     pub replay: String,
@@ -466,6 +548,8 @@ pub const COLUMNS: &[&str] = &[
     "distance_m",
     "mean_speed_mps",
     "min_torso_height_m",
+    "body_contact_s",
+    "flight_share",
     "fault",
     "replay",
 ];
@@ -489,6 +573,8 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
                 distance_m: n("distance_m"),
                 mean_speed_mps: n("mean_speed_mps"),
                 min_torso_height_m: n("min_torso_height_m"),
+                body_contact_s: n("body_contact_s"),
+                flight_share: n("flight_share"),
                 fault: match &o.report {
                     Ok(j) => j["fault"].as_str().unwrap_or("").to_string(),
                     Err(e) => format!("not run: {e}"),
@@ -525,6 +611,8 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
                 r.distance_m,
                 r.mean_speed_mps,
                 r.min_torso_height_m,
+                r.body_contact_s,
+                r.flight_share,
             ]
             .map(f),
         );

@@ -100,22 +100,12 @@ pub fn trials_cmd(
             BackendArg::Jit => "jit",
             BackendArg::Interp => "interp",
         },
+        isolate: crate::spinal_executable(),
     };
     if let Err(e) = trials::check(&campaign) {
         return usage(stderr, &e);
     }
-    // A first run finds what fails for every trial alike (a terrain that does not exist, a
-    // binding that does not fit) before the campaign starts.
-    if let Err(e) = trials::simulate_named(
-        &compiled,
-        campaign.backend,
-        &robot,
-        &campaign.robot_path,
-        &campaign.terrain,
-        campaign.duration_s.min(robot_tick(&robot)),
-        &campaign.sets,
-        &campaign.model,
-    ) {
+    if let Err(e) = trials::preflight(&campaign) {
         let _ = writeln!(stderr, "error: {}: {e}", a.run.robot.display());
         return 1;
     }
@@ -205,11 +195,6 @@ pub fn trials_cmd(
         let _ = writeln!(stdout, "{}", trials::summary_json(&campaign, &results));
     }
     0
-}
-
-/// One controller tick of the robot (a run that short checks everything but the walk).
-fn robot_tick(r: &crate::robot_file::RobotFile) -> f64 {
-    1.0 / r.control_hz
 }
 
 fn print_arm<'t>(
