@@ -70,6 +70,29 @@ fn sweep_on_a_terminal_shows_progress_and_ends() {
 }
 
 #[test]
+fn trials_on_a_terminal_show_progress_and_end() {
+    let (text, code) = on_terminal(
+        &[
+            "trials",
+            "circuits/robots/kimura_quadruped.circuit",
+            "--robot",
+            "robots/quadruped/robot.toml",
+            "--trials",
+            "4",
+            "--duration",
+            "2",
+            "--vary",
+            "mass=0.9..1.1",
+        ],
+        180.0,
+        0.0,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("trials 4/4"), "{text}");
+    assert!(text.contains("rate         "), "{text}");
+}
+
+#[test]
 fn sim_on_a_terminal_shows_progress_and_its_report() {
     let (text, code) = on_terminal(
         &[

@@ -18,11 +18,11 @@ pub fn compose(robot_xml: &str, terrain_xml: &str) -> Result<String, String> {
     let mut before = strip_comments(&terrain_xml[..t_open]);
     // A terrain may bring an `<asset>` (a heightfield): it goes in before the robot's world.
     let mut asset = String::new();
-    if let (Some(a0), Some(a1)) = (before.find("<asset>"), before.find("</asset>")) {
-        if a1 > a0 {
-            asset = before[a0..a1 + "</asset>".len()].to_string();
-            before.replace_range(a0..a1 + "</asset>".len(), "");
-        }
+    if let (Some(a0), Some(a1)) = (before.find("<asset>"), before.find("</asset>"))
+        && a1 > a0
+    {
+        asset = before[a0..a1 + "</asset>".len()].to_string();
+        before.replace_range(a0..a1 + "</asset>".len(), "");
     }
     let outside = format!(
         "{before}{}",

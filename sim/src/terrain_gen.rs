@@ -104,7 +104,7 @@ fn parse_params(
         } if !(*height > 0.0 && *height <= 1.0 && *spacing >= 0.2 && *spacing <= 20.0) => {
             Err("terrain `steps`: height must be in (0, 1] m and spacing in 0.2..20 m".into())
         }
-        Procedural::Slope { deg } if !(deg.abs() <= 45.0) => {
+        Procedural::Slope { deg } if deg.is_nan() || deg.abs() > 45.0 => {
             Err("terrain `slope`: deg must be between -45 and 45".into())
         }
         _ => Ok(p),
