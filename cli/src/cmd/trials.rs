@@ -245,11 +245,15 @@ fn print_arm<'t>(
             }
             Err(e) => format!("not run: {e}"),
         };
+        let drawn = if drawn.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", drawn.join(" "))
+        };
         let _ = writeln!(
             out,
-            "worst        trial {k} (seed {}): {what}; {}",
-            t.seed,
-            drawn.join(" ")
+            "worst        trial {k} (seed {}): {what}{drawn}",
+            t.seed
         );
     }
 }
