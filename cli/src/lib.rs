@@ -252,6 +252,25 @@ pub(crate) fn record_outcome(
     }
 }
 
+/// The robot file, the terrain (the file's default unless given) and the compiled circuit of a
+/// robot run (`spinal sim`, `spinal trials`); `None` after reporting why not.
+pub(crate) fn load_robot_run(
+    run: &args::RobotRunArgs,
+    loader: &mut dyn Loader,
+    stderr: &mut dyn Write,
+) -> Option<(robot_file::RobotFile, String, Compiled)> {
+    let robot = match robot_file::read(&run.robot) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return None;
+        }
+    };
+    let terrain = run.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
+    let compiled = compile_or_report(&run.circuit, loader, &Options::default(), stderr)?;
+    Some((robot, terrain, compiled))
+}
+
 pub(crate) fn usage(stderr: &mut dyn Write, msg: &str) -> i32 {
     let _ = writeln!(stderr, "error: {msg}");
     2

@@ -1,12 +1,11 @@
 //! `spinal sim CIRCUIT --robot ROBOT.toml`: a circuit on a simulated robot; see [`crate::sim`].
 use std::io::Write;
 
-use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
 use spinal_runtime::run::SensorHold;
 
 use crate::args::*;
-use crate::{ParamMiss, compile_or_report, param_index, param_sets, usage};
+use crate::{ParamMiss, param_index, param_sets, usage};
 
 pub fn sim_cmd(
     a: SimArgs,
@@ -24,12 +23,8 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
-    let robot = match crate::robot_file::read(&a.run.robot) {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
+    let Some((robot, terrain, compiled)) = crate::load_robot_run(&a.run, loader, stderr) else {
+        return 1;
     };
     let mut fixed = Vec::new();
     for f in &a.fixed {
@@ -41,15 +36,6 @@ pub fn sim_cmd(
     let model = match robot.perturbation(&a.run.model) {
         Ok(m) => m,
         Err(e) => return usage(stderr, &e),
-    };
-    let terrain = a
-        .run
-        .terrain
-        .clone()
-        .unwrap_or_else(|| robot.terrain.clone());
-    let Some(compiled) = compile_or_report(&a.run.circuit, loader, &Options::default(), stderr)
-    else {
-        return 1;
     };
     let backend = backend_of(a.backend, OptArg::Speed);
     let Some(mut circuit) = crate::instantiate_or_report(&compiled, backend, stderr) else {

@@ -1,13 +1,12 @@
 //! `spinal trials CIRCUIT --robot ROBOT.toml --trials N ...`: see [`crate::trials`].
 use std::io::Write;
 
-use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
 
 use crate::args::*;
 use crate::success::Condition;
 use crate::trials::{self, ArmSummary, Campaign, Trial};
-use crate::{compile_or_report, usage};
+use crate::usage;
 
 pub fn trials_cmd(
     a: TrialsArgs,
@@ -59,20 +58,7 @@ pub fn trials_cmd(
             }
         }
     };
-    let robot = match crate::robot_file::read(&a.run.robot) {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = writeln!(stderr, "error: {e}");
-            return 1;
-        }
-    };
-    let terrain = a
-        .run
-        .terrain
-        .clone()
-        .unwrap_or_else(|| robot.terrain.clone());
-    let Some(compiled) = compile_or_report(&a.run.circuit, loader, &Options::default(), stderr)
-    else {
+    let Some((robot, terrain, compiled)) = crate::load_robot_run(&a.run, loader, stderr) else {
         return 1;
     };
     let threads = a
