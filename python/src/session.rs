@@ -35,6 +35,20 @@ fn with_robot_params(robot: &RobotFile, set: Option<HashMap<String, f64>>) -> Ha
     all
 }
 
+/// A `model=` dict (`{"mass": "1.1", "push": "-20@8:0.1"}`; values may be numbers) as
+/// `--model KEY=VALUE` arguments, in key order (after the robot file's `[model]`).
+pub(crate) fn model_args(model: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+    let mut args = Vec::new();
+    for (k, v) in model.into_iter().flatten() {
+        let key: String = k.extract()?;
+        // Python's str of a float is its shortest round-trip form: the same f64 parses back.
+        let value: String = v.str()?.extract()?;
+        args.push(format!("{key}={value}"));
+    }
+    args.sort();
+    Ok(args)
+}
+
 /// The parameter sets of a `set=` dict, by index, checked against the circuit's names.
 fn param_sets(c: &dyn Circuit, set: Option<&HashMap<String, f64>>) -> PyResult<Vec<(usize, f64)>> {
     let names: Vec<String> = c.params().iter().map(|p| p.name.clone()).collect();
@@ -71,7 +85,8 @@ fn instance(
 /// `duration` seconds of simulated time and returns the run report (distance, speed, posture,
 /// falls, duty factors, swing order, faults) as the dict of `spinal sim --json`.
 #[pyfunction]
-#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit"))]
+#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", model = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
     circuit: &str,
@@ -80,6 +95,7 @@ pub fn simulate(
     duration: f64,
     set: Option<HashMap<String, f64>>,
     backend: &str,
+    model: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Py<PyAny>> {
     if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
         return Err(PyValueError::new_err(
@@ -95,7 +111,7 @@ pub fn simulate(
     drop(probe);
     let terrain = terrain.unwrap_or_else(|| robot_file.terrain.clone());
     let model = robot_file
-        .perturbation(&[])
+        .perturbation(&model_args(model)?)
         .map_err(|e| PyValueError::new_err(format!("{robot}: {e}")))?;
     // Without the GIL; every few hundred ticks the GIL is taken back briefly to look for
     // Ctrl-C, which ends the run at the next tick (the robot's safe stop) with KeyboardInterrupt.
@@ -406,7 +422,7 @@ impl SimSession {
 #[pymethods]
 impl SimSession {
     #[new]
-    #[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", ticks_per_step = 10))]
+    #[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", ticks_per_step = 10, model = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -417,6 +433,7 @@ impl SimSession {
         set: Option<HashMap<String, f64>>,
         backend: &str,
         ticks_per_step: u64,
+        model: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<SimSession> {
         if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
             return Err(PyValueError::new_err(
@@ -444,7 +461,7 @@ impl SimSession {
         let feet = robot_file.feet.clone();
         let tick_s = 1.0 / robot_file.control_hz;
         let model = robot_file
-            .perturbation(&[])
+            .perturbation(&model_args(model)?)
             .map_err(|e| PyValueError::new_err(format!("{robot}: {e}")))?;
         let episode = Episode {
             model,

@@ -1,8 +1,6 @@
 //! `spinal.trials`: `spinal trials` from Python, through the same engine
 //! (`spinal_lab::trials`): the table as NumPy arrays and the summary as a dict.
 
-use std::collections::HashMap;
-
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -24,11 +22,13 @@ use crate::{backend_of, compile_any};
 /// arm: `trial`, `seed`, `arm`, each varied key, `success`, `fell`, `fell_at_s`,
 /// `distance_m`, `mean_speed_mps`, `min_torso_height_m`, `fault`, `replay`) and the summary
 /// (`spinal trials --json`'s object). `indices` runs only those trials of the campaign (what a
-/// Ray task runs): their rows are the whole campaign's rows.
+/// Ray task runs): their rows are the whole campaign's rows. `grid` (`[("mass", [0.9, 1.0,
+/// 1.1])]`) runs every point of a grid instead of random draws, as `--grid`; `trials` is then
+/// a multiple of its points.
 #[pyfunction]
 #[pyo3(signature = (circuit, robot, trials = 20, seed = 0, duration = 10.0, terrain = None,
     set = None, model = None, vary = None, success = "!fell", compare = None, threads = None,
-    backend = "jit", indices = None))]
+    backend = "jit", indices = None, grid = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn trials<'py>(
     py: Python<'py>,
@@ -39,13 +39,14 @@ pub fn trials<'py>(
     duration: f64,
     terrain: Option<String>,
     set: Option<Vec<(String, f64)>>,
-    model: Option<HashMap<String, String>>,
+    model: Option<&Bound<'py, PyDict>>,
     vary: Option<Vec<(String, (f64, f64))>>,
     success: &str,
     compare: Option<Vec<(String, f64)>>,
     threads: Option<usize>,
     backend: &str,
     indices: Option<Vec<usize>>,
+    grid: Option<Vec<(String, Vec<f64>)>>,
 ) -> PyResult<(Bound<'py, PyDict>, Py<PyAny>)> {
     if !(duration.is_finite() && duration > 0.0 && duration <= 1e5) {
         return Err(PyValueError::new_err(
@@ -56,12 +57,7 @@ pub fn trials<'py>(
     let robot_file =
         robot_file::read(std::path::Path::new(robot)).map_err(PyValueError::new_err)?;
     let success = Condition::parse(success).map_err(PyValueError::new_err)?;
-    let mut model_args: Vec<String> = model
-        .unwrap_or_default()
-        .into_iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .collect();
-    model_args.sort();
+    let model_args = crate::session::model_args(model)?;
     let vary: Vec<Vary> = vary
         .unwrap_or_default()
         .into_iter()
@@ -86,7 +82,11 @@ pub fn trials<'py>(
         sets: set.unwrap_or_default(),
         model: model_args,
         vary,
-        grid: Vec::new(),
+        grid: grid
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(name, values)| spinal_lab::sweep::Axis { name, values })
+            .collect(),
         trials,
         seed,
         success,

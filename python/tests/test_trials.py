@@ -58,3 +58,24 @@ def test_ray_trials_give_the_same_table_row_for_row():
             assert np.array_equal(a, b, equal_nan=True), k
         else:
             assert list(a) == list(b), k
+
+
+def test_model_perturbations_and_grids_from_python():
+    plain = spinal.simulate(CIRCUIT, ROBOT, duration=2.0)
+    heavy = spinal.simulate(CIRCUIT, ROBOT, duration=2.0, model={"mass": 1.2, "sensor_noise": 0})
+    same = spinal.simulate(CIRCUIT, ROBOT, duration=2.0, model={"mass": 1.0})
+    assert same["distance_m"] == plain["distance_m"]
+    assert heavy["distance_m"] != plain["distance_m"]
+    s = spinal.SimSession(CIRCUIT, ROBOT, duration=0.5, model={"push": "-20@0.1:0.1"})
+    s.close()
+    table, summary = spinal.trials(CIRCUIT, ROBOT, trials=4, duration=1.0,
+                                   grid=[("mass", [0.9, 1.1]), ("friction", [0.8, 1.2])])
+    assert list(table["mass"]) == [0.9, 0.9, 1.1, 1.1]
+    assert list(table["friction"]) == [0.8, 1.2, 0.8, 1.2]
+    assert summary["base"]["trials"] == 4
+    try:
+        spinal.simulate(CIRCUIT, ROBOT, duration=1.0, model={"mas": 1.1})
+    except ValueError as e:
+        assert "did you mean `mass`" in str(e)
+    else:
+        raise AssertionError("an unknown model key was accepted")

@@ -59,6 +59,7 @@ def simulate(
     duration: float = 10.0,
     set: dict[str, float] | None = None,
     backend: str = "jit",
+    model: dict[str, float | str] | None = None,
 ) -> dict[str, Any]: ...
 
 def trials(
@@ -69,13 +70,14 @@ def trials(
     duration: float = 10.0,
     terrain: str | None = None,
     set: Sequence[tuple[str, float]] | None = None,
-    model: dict[str, str] | None = None,
+    model: dict[str, float | str] | None = None,
     vary: Sequence[tuple[str, tuple[float, float]]] | None = None,
     success: str = "!fell",
     compare: Sequence[tuple[str, float]] | None = None,
     threads: int | None = None,
     backend: str = "jit",
     indices: Sequence[int] | None = None,
+    grid: Sequence[tuple[str, Sequence[float]]] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 
 class SimSession:
@@ -88,6 +90,7 @@ class SimSession:
         set: dict[str, float] | None = None,
         backend: str = "jit",
         ticks_per_step: int = 10,
+        model: dict[str, float | str] | None = None,
     ) -> None: ...
     def observe(self) -> dict[str, Any] | None: ...
     def advance(
