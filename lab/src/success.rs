@@ -57,6 +57,8 @@ pub const FIELDS: &[&str] = &[
     "sim_time_s",
     "period_s",
     "cycles_per_300_ticks",
+    "joint_period_s",
+    "joint_cycles_per_300_ticks",
 ];
 
 impl Condition {
