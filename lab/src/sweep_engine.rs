@@ -8,6 +8,7 @@
 use std::path::Path;
 
 use spinal_compiler::instance::{Backend, instantiate};
+use spinal_compiler::ir::EntityRef;
 use spinal_compiler::layout::Probe;
 use spinal_compiler::pipeline::Compiled;
 use spinal_compiler::sources::Loader;
@@ -112,7 +113,10 @@ pub fn plan(req: &Request<'_>, loader: &mut dyn Loader) -> Result<Plan, Refused>
             .map_err(|e| Refused::Instance(e.to_string()))
     };
     let _ = instance(req.backend)?;
-    check_rates(req, &params, instance(Backend::Interp)?)?;
+    // Only circuits with nodes of their own step need the check (and its instance).
+    if ir.rates.iter().any(|r| r.dt.index() != 0) {
+        check_rates(req, &params, instance(Backend::Interp)?)?;
+    }
     let lanes = req.lanes.min(total);
     let (batch, note) = if lanes > 1 {
         match sweep_lanes::prepare(
@@ -153,18 +157,13 @@ pub fn plan(req: &Request<'_>, loader: &mut dyn Loader) -> Result<Plan, Refused>
 }
 
 /// Every parameter set keeps each sub-stepped node's compiled step count
-/// ([`spinal_compiler::params::check_rates`]); checked on one interpreter instance, only for
-/// circuits that have such nodes.
+/// ([`spinal_compiler::params::check_rates`]), checked on one interpreter instance.
 fn check_rates(
     req: &Request<'_>,
     params: &[usize],
     mut probe: Box<dyn spinal_runtime::Circuit>,
 ) -> Result<(), Refused> {
-    use spinal_compiler::ir::EntityRef;
     let ir = req.compiled.checked.ir();
-    if ir.rates.iter().all(|r| r.dt.index() == 0) {
-        return Ok(());
-    }
     for k in 0..sweep::count(req.axes) {
         let set: Vec<(usize, f64)> = params
             .iter()

@@ -201,41 +201,47 @@ pub(crate) fn apply_to_state(
         let q = d.qpos_mut();
         q[a + 2] += p.height0;
         // Turn the body's orientation by roll about x, then pitch about y (world axes).
-        let (sr, cr) = ((p.roll0 / 2.0).sin(), (p.roll0 / 2.0).cos());
-        let (sp, cp) = ((p.pitch0 / 2.0).sin(), (p.pitch0 / 2.0).cos());
+        // The pinned math: the same start pose on every machine.
+        use spinal_runtime::math::{cos, sin};
+        let (sr, cr) = (sin(p.roll0 / 2.0), cos(p.roll0 / 2.0));
+        let (sp, cp) = (sin(p.pitch0 / 2.0), cos(p.pitch0 / 2.0));
         let turn = quat_mul([cp, 0.0, sp, 0.0], [cr, sr, 0.0, 0.0]);
         let now = [q[a + 3], q[a + 4], q[a + 5], q[a + 6]];
         let new = quat_mul(turn, now);
         q[a + 3..a + 7].copy_from_slice(&new);
         return Ok(());
     }
-    let planar = "a planar robot (no free joint at its root)";
-    if p.roll0 != 0.0 {
-        let Some(h) = j.hinge_roll else {
+    // A planar robot: each offset goes to the root joint that carries it.
+    for (key, offset, joint, lacks) in [
+        (
+            "roll0",
+            p.roll0,
+            j.hinge_roll,
+            "cannot roll (no hinge about x at its root)",
+        ),
+        (
+            "pitch0",
+            p.pitch0,
+            j.hinge_pitch,
+            "cannot pitch (no hinge about y at its root)",
+        ),
+        (
+            "height0",
+            p.height0,
+            j.slide_z,
+            "has no slide along z at its root",
+        ),
+    ] {
+        if offset == 0.0 {
+            continue;
+        }
+        let Some(joint) = joint else {
             return Err(format!(
-                "`--model roll0`: {planar} that cannot roll (no hinge about x at its root)"
+                "`--model {key}`: a planar robot (no free joint at its root) that {lacks}"
             ));
         };
-        let a = adr(h);
-        d.qpos_mut()[a] += p.roll0;
-    }
-    if p.pitch0 != 0.0 {
-        let Some(h) = j.hinge_pitch else {
-            return Err(format!(
-                "`--model pitch0`: {planar} that cannot pitch (no hinge about y at its root)"
-            ));
-        };
-        let a = adr(h);
-        d.qpos_mut()[a] += p.pitch0;
-    }
-    if p.height0 != 0.0 {
-        let Some(s) = j.slide_z else {
-            return Err(format!(
-                "`--model height0`: {planar} without a slide along z at its root"
-            ));
-        };
-        let a = adr(s);
-        d.qpos_mut()[a] += p.height0;
+        let a = adr(joint);
+        d.qpos_mut()[a] += offset;
     }
     Ok(())
 }
