@@ -33,21 +33,7 @@ use args::{Cli, Command};
 
 /// Runs the CLI with `args` (including the program name).
 pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
-    AS_BINARY.store(true, std::sync::atomic::Ordering::Relaxed);
     run_with(args, &mut FsLoader::from_env(), stdout, stderr)
-}
-
-/// Set by [`run`]: this process is the `spinal` executable (not a test driving `run_with`).
-static AS_BINARY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// The `spinal` executable to run child processes of (trials in isolation), when this process is
-/// it; `None` in-process (tests through [`run_with`]).
-pub(crate) fn spinal_executable() -> Option<std::path::PathBuf> {
-    if AS_BINARY.load(std::sync::atomic::Ordering::Relaxed) {
-        std::env::current_exe().ok()
-    } else {
-        None
-    }
 }
 
 /// [`run`] with an explicit loader for `.circuit` files (tests use a rooted one).

@@ -130,10 +130,11 @@ fn drive_on_a_terminal_stops_at_ctrl_c_with_its_report() {
     assert!(text.contains("stopped by signal"), "{text}");
 }
 
-/// Code review 2, R1: a MuJoCo error (here an arena too small for the model) ends the process,
-/// which MuJoCo requires; it says so clearly, exits 1, and the record keeps what was flushed.
+/// Code review 2, R1, and issue 27, item 8: a MuJoCo error (here an arena too small for the
+/// model) no longer ends the process. The run ends as a latched fault carrying MuJoCo's message,
+/// with its report (exit 1, as for any fault) and a record of every tick it ran.
 #[test]
-fn a_mujoco_error_ends_the_run_with_a_clear_message() {
+fn a_mujoco_error_ends_the_run_as_a_fault_with_report_and_record() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mujoco-error");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -150,18 +151,34 @@ fn a_mujoco_error_ends_the_run_with_a_clear_message() {
     let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
         .args(["sim", "circuits/robots/kimura_quadruped.circuit", "--robot"])
         .arg(dir.join("robot.toml"))
-        .args(["--duration", "1", "--record"])
+        .args(["--duration", "1", "--json", "--record"])
         .arg(&rec)
         .current_dir(root())
         .output()
         .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(1), "{out}{err}");
+    assert!(!err.contains("error:"), "{err}");
+    let report: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    let fault = report["fault"].as_str().unwrap();
     assert!(
-        err.contains("error: MuJoCo stopped the simulation:") && err.contains("memory"),
-        "{err}"
+        fault.contains("MuJoCo stopped the simulation: mj_stackAlloc: out of memory")
+            && fault.contains("size memory"),
+        "{fault}"
     );
-    assert!(rec.is_file());
+    assert!(out.contains("safe state latched"), "{out}");
+    // One line per tick the run made, after the header; the last is the faulted tick.
+    let lines = std::fs::read_to_string(&rec).unwrap();
+    let ticks = out
+        .lines()
+        .find_map(|l| l.strip_prefix("simulated"))
+        .and_then(|l| l.split(", ").nth(1))
+        .and_then(|l| l.split(' ').next())
+        .and_then(|n| n.parse::<usize>().ok())
+        .unwrap();
+    assert!(ticks > 0 && ticks < 1000, "{out}");
+    assert_eq!(lines.lines().count(), ticks + 1, "{lines}");
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -176,11 +193,10 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
-/// Issue 27, item 8, for campaigns: from the `spinal` binary every trial runs in a child
-/// process, so a MuJoCo error fails that trial with MuJoCo's message and the campaign goes on;
-/// and the isolated table is the in-process one, row for row.
+/// Issue 27, item 8, for campaigns: a MuJoCo error fails its trial with MuJoCo's message and
+/// the campaign goes on; and the binary's table is the library's (`run_with`), row for row.
 #[test]
-fn trials_survive_a_mujoco_error_and_isolated_tables_equal_in_process_ones() {
+fn trials_survive_a_mujoco_error_and_the_binary_table_is_the_library_one() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("trials-isolated");
     let _ = std::fs::remove_dir_all(&dir);
     copy_dir(&root().join("robots/quadruped"), &dir.join("q"));
@@ -217,8 +233,12 @@ fn trials_survive_a_mujoco_error_and_isolated_tables_equal_in_process_ones() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(out.contains("rate         0 of 3"), "{out}");
-    assert!(
-        out.contains("not run: MuJoCo stopped the simulation: mj_stackAlloc"),
+    // A trial steps its physics inline on a supervised thread of its own: the error loses
+    // that thread and the trial's report, not the campaign.
+    assert_eq!(
+        out.matches("no report: MuJoCo stopped the simulation: mj_stackAlloc")
+            .count(),
+        3,
         "{out}"
     );
 
@@ -244,10 +264,10 @@ fn trials_survive_a_mujoco_error_and_isolated_tables_equal_in_process_ones() {
         "k_tsr=0",
         "--out",
     ];
-    let isolated = dir.join("isolated.csv");
+    let binary = dir.join("binary.csv");
     let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
         .args(args)
-        .arg(&isolated)
+        .arg(&binary)
         .current_dir(root())
         .output()
         .unwrap();
@@ -265,7 +285,7 @@ fn trials_survive_a_mujoco_error_and_isolated_tables_equal_in_process_ones() {
     );
     assert_eq!(code, 0, "{}", String::from_utf8_lossy(&se));
     assert_eq!(
-        std::fs::read_to_string(&isolated).unwrap(),
+        std::fs::read_to_string(&binary).unwrap(),
         std::fs::read_to_string(&in_process).unwrap()
     );
 }

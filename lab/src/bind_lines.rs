@@ -7,7 +7,7 @@ use spinal_runtime::bind::{BindEntry, Resources};
 /// `[[bind]]`: `port = "theta"` (or one element, `port = "hip[2]"`) with
 /// `resource = "j0/position"`, or a whole array port `port = "hip"` with
 /// `resource = ["lf_hip", "rf_hip", "rh_hip", "lh_hip"]`, one per element in index order.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BindLine {
     pub port: String,
@@ -22,7 +22,7 @@ pub struct BindLine {
 }
 
 /// `resource = "name"` or `resource = ["name", ...]`.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ResourceField(pub Resources);
 
 impl<'de> Deserialize<'de> for ResourceField {

@@ -65,7 +65,7 @@ impl SensorLine {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
     pub mjcf: String,

@@ -185,6 +185,11 @@ pub struct SimRun<'a> {
     /// Ctrl-C, Python's KeyboardInterrupt, a session that closed. The report then says
     /// `stopped`.
     pub stop: Option<&'a (dyn Fn() -> bool + 'a)>,
+    /// Step the physics on a supervised thread of its own, so that a MuJoCo error ends the run
+    /// as a fault with its report (`true`, the default everywhere but trials). `false`: on this
+    /// thread, which must be one [`spinal_sim::run_supervised`] started (a trial; one hand-off
+    /// per run instead of one per tick).
+    pub physics_thread: bool,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -213,6 +218,7 @@ pub fn simulate(
         feet: r.feet.clone(),
         perturbation: run.model.physics.clone(),
         rhythm_joint: r.rhythm_joint.clone(),
+        physics_thread: run.physics_thread,
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
     // The robot file's fixed commands, then the command line's, which override them.

@@ -5,11 +5,11 @@
 //! With a comparison, the same seeds (so the same robots) run again with other parameters: a
 //! paired comparison, summarised by the discordant pairs and the exact McNemar test.
 //!
-//! Trials run on worker threads, each with its own MuJoCo model and circuit instance (or, from
-//! the `spinal` binary, each in a child process running its replay line, so that a MuJoCo error
-//! fails one trial instead of ending the campaign); results do not depend on the thread count
-//! or on where a trial ran (every trial is a function of its seed only, and its report's
-//! numbers survive JSON exactly).
+//! Trials run on worker threads, each with its own MuJoCo model and circuit instance; a MuJoCo
+//! error ends its trial as a fault (the trial fails with MuJoCo's message) and the campaign goes
+//! on. Results do not depend on the thread count or on where a trial ran (every trial is a
+//! function of its seed only, and its report's numbers survive JSON exactly). A trial that ends
+//! in a fault fails whatever the success condition says.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -72,10 +72,6 @@ pub struct Campaign<'a> {
     pub backend: Backend,
     /// The backend's name on a replay command line (`jit`, `interp`).
     pub backend_name: &'static str,
-    /// Run every trial in a child process of this `spinal` executable (its replay line), so
-    /// that a MuJoCo error, which ends the process it happens in, fails that trial alone;
-    /// `None`: in this process (Python, tests), where such an error ends the process.
-    pub isolate: Option<std::path::PathBuf>,
 }
 
 /// One run of one trial.
@@ -165,33 +161,21 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
     Ok(())
 }
 
-/// One tick of the campaign's first run (as the trials will run it: in a child process when
-/// isolated): finds what fails for every trial alike (a terrain that does not exist, a binding
-/// that does not fit) before the campaign starts.
+/// One tick of the campaign's first run: finds what fails for every trial alike (a terrain
+/// that does not exist, a binding that does not fit) before the campaign starts.
 pub fn preflight(c: &Campaign<'_>) -> Result<(), String> {
     let one_tick = 1.0 / c.robot.control_hz;
-    match &c.isolate {
-        Some(exe) => {
-            let mut args = sim_args(c, &c.sets, &c.model);
-            let d = args
-                .iter()
-                .position(|a| a == "--duration")
-                .expect("sim_args has it");
-            args[d + 1] = format!("{one_tick:?}");
-            run_isolated(exe, &args).map(|_| ())
-        }
-        None => simulate_named(
-            c.compiled,
-            c.backend,
-            c.robot,
-            &c.robot_path,
-            &c.terrain,
-            one_tick,
-            &c.sets,
-            &c.model,
-        )
-        .map(|_| ()),
-    }
+    simulate_named(
+        c.compiled,
+        c.backend,
+        c.robot,
+        &c.robot_path,
+        &c.terrain,
+        one_tick,
+        &c.sets,
+        &c.model,
+    )
+    .map(|_| ())
 }
 
 /// Runs every trial; `progress(done)` is called on this thread.
@@ -277,7 +261,9 @@ fn arm(c: &Campaign<'_>, seed: u64, drawn: &[f64], extra: &[(String, f64)]) -> O
     sets.extend(extra.iter().cloned());
     let replay = replay_line(c, &sets, &model_args);
     let report = run_one(c, &sets, &model_args);
-    let success = report.as_ref().is_ok_and(|r| c.success.holds(r));
+    let success = report
+        .as_ref()
+        .is_ok_and(|r| r["fault"].is_null() && c.success.holds(r));
     Outcome {
         report,
         success,
@@ -330,40 +316,6 @@ fn replay_line(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> St
         .join(" ")
 }
 
-/// A run in a child process: the `spinal` executable with the run's `spinal sim` arguments and
-/// `--json`. A MuJoCo error (which ends the process it happens in) then ends that child only:
-/// the trial fails with MuJoCo's message and the campaign goes on.
-fn run_isolated(exe: &std::path::Path, args: &[String]) -> Result<serde_json::Value, String> {
-    let out = std::process::Command::new(exe)
-        .args(args)
-        .arg("--json")
-        .stdin(std::process::Stdio::null())
-        .output()
-        .map_err(|e| format!("cannot start `{}`: {e}", exe.display()))?;
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    if let Some(j) = stdout
-        .lines()
-        .last()
-        .and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter(|j| j.is_object())
-    {
-        return Ok(j);
-    }
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let why = stderr
-        .lines()
-        .find(|l| l.starts_with("error"))
-        .unwrap_or_else(|| stderr.lines().next().unwrap_or("no output"))
-        .trim_start_matches("error: ")
-        .to_string();
-    Err(format!(
-        "{why} (exit {})",
-        out.status
-            .code()
-            .map_or("by a signal".into(), |c| c.to_string())
-    ))
-}
-
 /// Runs one simulation exactly as `spinal sim` with these arguments would (robot `[params]`
 /// first, then `sets`; robot `[model]`, then `model`).
 fn run_one(
@@ -371,9 +323,6 @@ fn run_one(
     sets: &[(String, f64)],
     model: &[String],
 ) -> Result<serde_json::Value, String> {
-    if let Some(exe) = &c.isolate {
-        return run_isolated(exe, &sim_args(c, sets, model));
-    }
     let report = simulate_named(
         c.compiled,
         c.backend,
@@ -388,7 +337,9 @@ fn run_one(
 }
 
 /// A whole `spinal sim` run: the robot file's parameters, then `sets` by name, the robot file's
-/// `[model]`, then `model`; no record, no progress line.
+/// `[model]`, then `model`; no record, no progress line. The run has a supervised thread of its
+/// own and steps its physics there ([`spinal_sim::run_supervised`]): a MuJoCo error fails it
+/// with MuJoCo's message, and the caller goes on.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_named(
     compiled: &Compiled,
@@ -418,18 +369,29 @@ pub fn simulate_named(
     }
     crate::apply_sets(circuit.as_mut(), &all, compiled.checked.ir())?;
     circuit.reset();
-    let run = SimRun {
-        robot,
-        robot_name: robot_path.to_string(),
-        terrain: terrain.to_string(),
-        duration_s,
-        holds: Vec::new(),
-        fixed: Vec::new(),
-        model: robot.perturbation(model)?,
-        on_tick: None,
-        stop: None,
-    };
-    simulate(circuit.as_mut(), run, None, &mut std::io::sink())
+    let model = robot.perturbation(model)?;
+    let (robot, robot_name, terrain) = (robot.clone(), robot_path.to_string(), terrain.to_string());
+    spinal_sim::run_supervised(move || {
+        let run = SimRun {
+            robot: &robot,
+            robot_name,
+            terrain,
+            duration_s,
+            holds: Vec::new(),
+            fixed: Vec::new(),
+            model,
+            on_tick: None,
+            stop: None,
+            physics_thread: false,
+        };
+        simulate(circuit.as_mut(), run, None, &mut std::io::sink())
+    })
+    .map_err(|why| {
+        format!(
+            "MuJoCo stopped the simulation: {why} (the run's report is lost with its thread; \
+             `spinal sim` with the replay line gives it)"
+        )
+    })?
 }
 
 /// The summary of one arm.
@@ -577,7 +539,7 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
                 flight_share: n("flight_share"),
                 fault: match &o.report {
                     Ok(j) => j["fault"].as_str().unwrap_or("").to_string(),
-                    Err(e) => format!("not run: {e}"),
+                    Err(e) => format!("no report: {e}"),
                 },
                 replay: o.replay.clone(),
             });

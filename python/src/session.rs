@@ -145,6 +145,7 @@ pub fn simulate(
                 model: model.clone(),
                 on_tick: None,
                 stop: Some(&stop),
+                physics_thread: true,
             };
             sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
         });
@@ -340,6 +341,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         model: e.model.clone(),
         on_tick: Some(&mut hook),
         stop: Some(&stop_fn),
+        physics_thread: true,
     };
     let result = sim_run(&mut steered, run, None, &mut std::io::sink());
     let _ = answers.send(Answer::Finished(result.map(|r| r.json().to_string())));

@@ -97,7 +97,6 @@ pub fn trials<'py>(
         backend: backend_v,
         backend_name: if backend == "jit" { "jit" } else { "interp" },
         // In this process: the Python package ships no `spinal` executable to run trials in.
-        isolate: None,
     };
     engine::check(&campaign).map_err(PyValueError::new_err)?;
     let indices: Vec<usize> = indices.unwrap_or_else(|| (0..trials).collect());

@@ -15,3 +15,23 @@ def test_a_robot_files_params_apply_and_set_overrides_them():
     assert by_file["distance_m"] != overridden["distance_m"]
     assert by_file["robot"] == TRAP and by_file["terrain"] == "trap"
     assert not by_file["fell"]
+
+
+def test_a_mujoco_error_is_a_fault_and_the_interpreter_lives_on(tmp_path):
+    # Issue 27, item 8: an arena too small for the model makes MuJoCo fail inside its step.
+    # The run ends as a fault carrying MuJoCo's message; Python goes on (and can run again).
+    import shutil
+
+    robot = tmp_path / "q"
+    shutil.copytree("robots/quadruped", robot)
+    xml = robot / "quadruped.xml"
+    text = xml.read_text()
+    assert '<size memory="4M"/>' in text
+    xml.write_text(text.replace('<size memory="4M"/>', '<size memory="8K"/>'))
+    circuit = "circuits/robots/kimura_quadruped.circuit"
+    for _ in range(2):
+        report = spinal.simulate(circuit, str(robot / "robot.toml"), duration=1.0)
+        assert "MuJoCo stopped the simulation: mj_stackAlloc" in report["fault"]
+        assert report["sim_time_s"] < 0.1
+    ok = spinal.simulate(circuit, "robots/quadruped/robot.toml", duration=0.5)
+    assert ok["fault"] is None

@@ -10,7 +10,9 @@ use mujoco_rs::prelude::{MjData, MjModel};
 use spinal_runtime::CommandMode;
 use spinal_runtime::hal::{Hardware, HwError, Resource, ResourceKind};
 
-use crate::body::{BodyProbe, BodySample, quat_to_rpy};
+use crate::body::{BodyProbe, BodySample};
+use crate::physics::{Job, Mail, Physics};
+use crate::physics_thread::Supervised;
 
 /// How a scene is run and observed.
 #[derive(Clone, Debug)]
@@ -27,11 +29,15 @@ pub struct SimOptions {
     pub perturbation: crate::Perturbation,
     /// A joint whose oscillation gives the stepping rate (`None`: contacts only).
     pub rhythm_joint: Option<String>,
+    /// Step the physics on a supervised thread of its own (the default), so that a MuJoCo
+    /// error is a fault of this robot. Off: on the caller's thread, which must then be one that
+    /// [`crate::run_supervised`] started (a MuJoCo error elsewhere ends the process).
+    pub physics_thread: bool,
 }
 
 /// Where a resource's value comes from, or where a command goes.
 #[derive(Clone, Copy, Debug)]
-enum Source {
+pub(crate) enum Source {
     Qpos(usize),
     Qvel(usize),
     /// Actuator force on a joint's degree of freedom.
@@ -44,27 +50,35 @@ enum Source {
     Monitor,
 }
 
+/// A simulated robot. Until [`Hardware::activate`] its physics is here (names are resolved,
+/// commands fixed, geometry checked); from then on it is owned by a supervised thread
+/// ([`crate::physics_thread`]) that steps it once per tick and hands back what the sensors and
+/// the report need, so that a MuJoCo error becomes a fault of this robot, not the end of the
+/// process.
 pub struct MujocoRobot {
-    // `data` holds the model (boxed, so its address is stable).
-    data: MjData<Box<MjModel>>,
     resources: Vec<Resource>,
     sources: Vec<Source>,
-    sensors: Vec<Source>,
-    /// Per configured command: the control it sets (`None`: a monitor).
-    commands: Vec<Option<usize>>,
-    steps_per_tick: u32,
-    torso_body: usize,
-    foot_geoms: Vec<usize>,
     probe: BodyProbe,
-    sample: BodySample,
-    warnings: [i32; mjtWarning::mjNWARNING as usize],
+    planar: bool,
+    stage: Stage,
+    /// What goes to the physics thread (commands) and comes back (sensors, body, fault).
+    mail: Mail,
+    own_thread: bool,
     fault: Option<String>,
+    /// Simulated time and physics steps after the last tick that finished.
+    time: f64,
     physics_steps: u64,
-    /// Controls held at a value the circuit does not drive (a treadmill's belt speed).
-    fixed: Vec<(usize, f64)>,
-    push: Option<crate::Push>,
-    /// `qpos` address of the rhythm joint.
-    rhythm: Option<usize>,
+}
+
+enum Stage {
+    /// Not started: the physics is here.
+    Ready(Box<Physics>),
+    /// Stepping on its thread.
+    Running(Supervised<Mail>),
+    /// Stepping on the caller's thread ([`SimOptions::physics_thread`] off).
+    Inline(Box<Physics>),
+    /// The physics thread did not start (the reason is the fault).
+    Gone,
 }
 
 fn name_of(model: &MjModel, ty: MjtObj, id: usize) -> Option<String> {
@@ -117,11 +131,6 @@ impl MujocoRobot {
         crate::perturb::apply_to_model(&mut model, p, robot, &foot_geoms)?;
         let (resources, sources) = describe(&model)?;
         let mut data = MjData::try_new(model).map_err(|e| format!("MuJoCo: {e}"))?;
-        if p.mass != 1.0 {
-            // Masses changed: the constants MuJoCo derives from them (subtree masses, inverse
-            // weights at qpos0).
-            data.set_const();
-        }
         crate::perturb::apply_to_state(&mut data, p, robot)?;
         if let Some(push) = p.push
             && !(push.force_n.is_finite()
@@ -134,24 +143,42 @@ impl MujocoRobot {
                 "`--model push`: force, time and duration must be finite, the time >= 0 and the duration > 0 ({push:?})"
             ));
         }
+        let planar = is_planar(data.model(), torso_body);
         Ok(MujocoRobot {
-            data,
             resources,
             sources,
-            sensors: Vec::new(),
-            commands: Vec::new(),
-            steps_per_tick: opts.steps_per_tick,
-            torso_body,
-            foot_geoms,
             probe: BodyProbe::default(),
-            sample: BodySample::default(),
-            warnings: [0; mjtWarning::mjNWARNING as usize],
+            planar,
+            stage: Stage::Ready(Box::new(Physics {
+                data,
+                set_const: p.mass != 1.0,
+                sensors: Vec::new(),
+                commands: Vec::new(),
+                steps_per_tick: opts.steps_per_tick,
+                torso_body,
+                foot_geoms,
+                sample: BodySample::default(),
+                warnings: [0; mjtWarning::mjNWARNING as usize],
+                fault: None,
+                physics_steps: 0,
+                fixed: Vec::new(),
+                push: p.push,
+                rhythm,
+            })),
+            mail: Mail::default(),
+            own_thread: opts.physics_thread,
             fault: None,
+            time: 0.0,
             physics_steps: 0,
-            fixed: Vec::new(),
-            push: p.push,
-            rhythm,
         })
+    }
+
+    /// The physics before the run starts.
+    fn ready(&mut self, what: &str) -> Result<&mut Physics, String> {
+        match &mut self.stage {
+            Stage::Ready(p) => Ok(p),
+            _ => Err(format!("{what}: the simulation has started already")),
+        }
     }
 
     /// Offers `monitor/<port>`: a command that goes nowhere, for an output that is only
@@ -195,10 +222,11 @@ impl MujocoRobot {
                 "fixed command `{resource}` = {value}: outside its limit {lo}..{hi}"
             ));
         }
-        let before = self.fixed.len();
-        self.fixed.retain(|&(b, _)| b != a);
-        let replaced = self.fixed.len() < before;
-        self.fixed.push((a, value));
+        let fixed = &mut self.ready("a fixed command")?.fixed;
+        let before = fixed.len();
+        fixed.retain(|&(b, _)| b != a);
+        let replaced = fixed.len() < before;
+        fixed.push((a, value));
         Ok(replaced)
     }
 
@@ -212,7 +240,8 @@ impl MujocoRobot {
         geom: &str,
         body: &str,
     ) -> Result<[f64; 3], String> {
-        let m = self.data.model();
+        let physics = self.ready("checking the geometry")?;
+        let m = physics.data.model();
         let find = |ty: MjtObj, name: &str, what: &str| {
             if name.contains('\0') {
                 return Err(format!("a {what} name cannot contain NUL: {name:?}"));
@@ -234,147 +263,40 @@ impl MujocoRobot {
             }
             at.push((m.jnt_qposadr()[j] as usize, q));
         }
-        let saved = self.data.qpos().to_vec();
-        let qpos = self.data.qpos_mut();
+        let saved = physics.data.qpos().to_vec();
+        let qpos = physics.data.qpos_mut();
         for (a, q) in at {
             qpos[a] = q;
         }
-        self.data.kinematics();
-        let d = &self.data;
+        physics.data.kinematics();
+        let d = &physics.data;
         let (p, o, r) = (d.geom_xpos()[g], d.xpos()[b], d.xmat()[b]);
         let v = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
         // xmat is row-major body-to-world; its transpose maps world to body.
         let local = std::array::from_fn(|k| r[k] * v[0] + r[3 + k] * v[1] + r[6 + k] * v[2]);
-        self.data.qpos_mut().copy_from_slice(&saved);
-        self.data.kinematics();
+        physics.data.qpos_mut().copy_from_slice(&saved);
+        physics.data.kinematics();
         Ok(local)
     }
 
     /// Whether the robot is planar: no free joint in its kinematic tree (it can have neither roll
     /// nor yaw unless hinges give them).
     pub fn is_planar(&self) -> bool {
-        let m = self.data.model();
-        let robot = m.body_rootid()[self.torso_body];
-        (0..m.jnt_type().len()).all(|j| {
-            let b = m.jnt_bodyid()[j] as usize;
-            m.jnt_type()[j] != mjtJoint::mjJNT_FREE || m.body_rootid()[b] != robot
-        })
+        self.planar
     }
 
     /// The body's state after each tick, readable while a runner drives this robot.
     pub fn probe(&self) -> BodyProbe {
         self.probe.clone()
     }
-
-    fn value(&self, s: Source) -> f64 {
-        let d = &self.data;
-        match s {
-            Source::Qpos(i) => d.qpos()[i],
-            Source::Qvel(i) => d.qvel()[i],
-            Source::Qfrc(i) => d.qfrc_actuator()[i],
-            Source::Sensor(i) => d.sensordata()[i],
-            Source::Quat(a, k) => {
-                let q = &d.sensordata()[a..a + 4];
-                quat_to_rpy([q[0], q[1], q[2], q[3]])[k]
-            }
-            Source::Ctrl(i) => d.ctrl()[i],
-            Source::Monitor => f64::NAN,
-        }
-    }
-
-    /// The torso pose now, and the contacts seen during the tick (`touch` after each physics
-    /// step ORs them in; `observe` starts the next tick's afresh).
-    fn observe(&mut self) {
-        let d = &self.data;
-        let s = &mut self.sample;
-        s.t = d.time();
-        s.pos = d.xpos()[self.torso_body];
-        s.rpy = quat_to_rpy(d.xquat()[self.torso_body]);
-        let centres = d.geom_xpos();
-        s.feet.clear();
-        s.feet.extend(self.foot_geoms.iter().map(|&g| centres[g]));
-        s.rhythm = self.rhythm.map(|a| d.qpos()[a]);
-        self.probe.set(&self.sample);
-        self.sample.contact.iter_mut().for_each(|c| *c = false);
-        self.sample.torso_contact = false;
-    }
-
-    /// Marks the feet (and the torso) touching the terrain right now. The terrain is anything
-    /// outside the robot's kinematic tree: the world body's geoms and other bodies (a treadmill
-    /// belt).
-    fn touch(&mut self) {
-        let d = &self.data;
-        let m = d.model();
-        let s = &mut self.sample;
-        s.contact.resize(self.foot_geoms.len(), false);
-        let bodies = m.geom_bodyid();
-        let roots = m.body_rootid();
-        let robot = roots[self.torso_body];
-        for c in d.contact() {
-            let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
-            let (r1, r2) = (roots[bodies[g1] as usize], roots[bodies[g2] as usize]);
-            let own = match (r1 == robot, r2 == robot) {
-                (true, false) => g1,
-                (false, true) => g2,
-                _ => continue,
-            };
-            if let Some(k) = self.foot_geoms.iter().position(|&f| f == own) {
-                s.contact[k] = true;
-            }
-            if bodies[own] as usize == self.torso_body {
-                s.torso_contact = true;
-            }
-        }
-    }
-
-    /// A new MuJoCo warning or a non-finite state: the reason, if any.
-    fn instability(&mut self) -> Option<String> {
-        let d = &self.data;
-        for (k, w) in d.warning().iter().enumerate() {
-            if w.number > self.warnings[k] {
-                self.warnings[k] = w.number;
-                let said = crate::warnings::take()
-                    .map(|m| format!(": \"{m}\""))
-                    .unwrap_or_default();
-                return Some(format!(
-                    "MuJoCo became unstable at t = {:.4} s: warning {}{said} ({} in total; \
-                     MuJoCo would reset the simulation)",
-                    d.time(),
-                    warning_name(k),
-                    w.number
-                ));
-            }
-        }
-        let bad = |xs: &[f64]| xs.iter().position(|x| !x.is_finite());
-        if let Some(i) = bad(d.qpos()) {
-            return Some(format!(
-                "MuJoCo state is not finite at t = {:.4} s (qpos[{i}])",
-                d.time()
-            ));
-        }
-        if let Some(i) = bad(d.qvel()) {
-            return Some(format!(
-                "MuJoCo state is not finite at t = {:.4} s (qvel[{i}])",
-                d.time()
-            ));
-        }
-        None
-    }
 }
 
-fn warning_name(k: usize) -> &'static str {
-    [
-        "INERTIA (inertia matrix too close to singular)",
-        "CONTACTFULL (too many contacts)",
-        "CNSTRFULL (too many constraints)",
-        "BADQPOS (bad position)",
-        "BADQVEL (bad velocity)",
-        "BADQACC (bad acceleration)",
-        "BADCTRL (bad control)",
-    ]
-    .get(k)
-    .copied()
-    .unwrap_or("unknown")
+fn is_planar(m: &MjModel, torso_body: usize) -> bool {
+    let robot = m.body_rootid()[torso_body];
+    (0..m.jnt_type().len()).all(|j| {
+        let b = m.jnt_bodyid()[j] as usize;
+        m.jnt_type()[j] != mjtJoint::mjJNT_FREE || m.body_rootid()[b] != robot
+    })
 }
 
 /// The command interface of actuator `a`: a `motor` (no bias) takes an effort, a `position`
@@ -536,61 +458,106 @@ fn describe(m: &MjModel) -> Result<(Vec<Resource>, Vec<Source>), String> {
     Ok((t.res, t.src))
 }
 
+impl MujocoRobot {
+    /// Runs `job` on the physics thread and takes in what it hands back.
+    fn call(&mut self, job: Job) {
+        self.mail.job = job;
+        let done = match &mut self.stage {
+            Stage::Running(physics) => physics.call(&mut self.mail),
+            Stage::Inline(physics) => {
+                physics.serve(&mut self.mail);
+                Ok(())
+            }
+            _ => return,
+        };
+        match done {
+            Ok(()) => {
+                self.probe.set(&self.mail.sample);
+                self.time = self.mail.time;
+                self.physics_steps = self.mail.physics_steps;
+                if self.fault.is_none() {
+                    self.fault.clone_from(&self.mail.fault);
+                }
+            }
+            Err(why) => {
+                self.fault = Some(format!(
+                    "MuJoCo stopped the simulation: {why} (in the physics steps after t = {:.4} s; \
+                     a model's `<size memory=...>` that is too small is the usual cause)",
+                    self.time
+                ));
+            }
+        }
+    }
+}
+
 impl Hardware for MujocoRobot {
     fn describe(&self) -> &[Resource] {
         &self.resources
     }
 
     fn configure(&mut self, sensors: &[usize], commands: &[usize]) -> Result<(), HwError> {
-        self.sensors = sensors.iter().map(|&r| self.sources[r]).collect();
-        self.commands = Vec::with_capacity(commands.len());
+        let sources = &self.sources;
+        let resources = &self.resources;
+        let Stage::Ready(physics) = &mut self.stage else {
+            return Err(HwError("the simulation has started already".into()));
+        };
+        physics.sensors = sensors.iter().map(|&r| sources[r]).collect();
+        physics.commands = Vec::with_capacity(commands.len());
         for &r in commands {
-            match self.sources[r] {
-                Source::Ctrl(a) if self.fixed.iter().any(|&(b, _)| b == a) => {
+            match sources[r] {
+                Source::Ctrl(a) if physics.fixed.iter().any(|&(b, _)| b == a) => {
                     return Err(HwError(format!(
                         "`{}` is held by a fixed command (`[fixed]` or `--fixed`); it cannot also \
                          be bound",
-                        self.resources[r].name
+                        resources[r].name
                     )));
                 }
-                Source::Ctrl(a) if self.commands.contains(&Some(a)) => {
+                Source::Ctrl(a) if physics.commands.contains(&Some(a)) => {
                     // The same actuator under its two names (`j/effort` and `actuator/<name>`).
                     let other = commands
                         .iter()
-                        .find(|&&o| matches!(self.sources[o], Source::Ctrl(b) if b == a))
-                        .map_or("", |&o| self.resources[o].name.as_str());
+                        .find(|&&o| matches!(sources[o], Source::Ctrl(b) if b == a))
+                        .map_or("", |&o| resources[o].name.as_str());
                     return Err(HwError(format!(
                         "`{}` and `{other}` are the same actuator: bind it to one output only",
-                        self.resources[r].name
+                        resources[r].name
                     )));
                 }
-                Source::Ctrl(a) => self.commands.push(Some(a)),
-                Source::Monitor => self.commands.push(None),
+                Source::Ctrl(a) => physics.commands.push(Some(a)),
+                Source::Monitor => physics.commands.push(None),
                 _ => {
                     return Err(HwError(format!(
                         "`{}` is a sensor, not a command",
-                        self.resources[r].name
+                        resources[r].name
                     )));
                 }
             }
         }
+        // The commands start as the model's controls (what a sensor of a command reads).
+        self.mail.commands = physics
+            .commands
+            .iter()
+            .map(|a| a.map_or(f64::NAN, |a| physics.data.ctrl()[a]))
+            .collect();
         Ok(())
     }
 
     fn activate(&mut self) -> Result<(), HwError> {
-        let ctrl = self.data.ctrl_mut();
-        for &(a, v) in &self.fixed {
-            ctrl[a] = v;
+        let Stage::Ready(_) = &self.stage else {
+            return Err(HwError("the simulation has started already".into()));
+        };
+        let Stage::Ready(mut physics) = std::mem::replace(&mut self.stage, Stage::Gone) else {
+            unreachable!("checked above")
+        };
+        if self.own_thread {
+            let worker =
+                Supervised::spawn("spinal-physics", move |mail: &mut Mail| physics.serve(mail))
+                    .map_err(|e| HwError(format!("cannot start the physics thread: {e}")))?;
+            self.stage = Stage::Running(worker);
+        } else {
+            self.stage = Stage::Inline(physics);
         }
-        // Sensors and contacts of the initial state; a warning MuJoCo gives here is a fault too.
-        crate::warnings::take();
-        self.warnings = std::array::from_fn(|k| self.data.warning()[k].number);
-        self.data.forward();
-        if let Some(why) = self.instability() {
-            self.fault = Some(why);
-        }
-        self.touch();
-        self.observe();
+        self.call(Job::Activate);
         Ok(())
     }
 
@@ -598,20 +565,15 @@ impl Hardware for MujocoRobot {
         if let Some(f) = &self.fault {
             return Err(HwError(f.clone()));
         }
-        for (k, &s) in self.sensors.iter().enumerate() {
-            values[k] = self.value(s);
-            fresh[k] = true;
-        }
+        values.copy_from_slice(&self.mail.sensors[..values.len()]);
+        fresh.iter_mut().for_each(|f| *f = true);
         Ok(())
     }
 
     fn write(&mut self, _t: f64, commands: &[f64]) -> Result<(), HwError> {
-        let ctrl = self.data.ctrl_mut();
-        for (k, a) in self.commands.iter().enumerate() {
-            if let Some(a) = *a {
-                ctrl[a] = commands[k];
-            }
-        }
+        // Sent to the physics with the next tick's steps.
+        self.mail.commands.clear();
+        self.mail.commands.extend_from_slice(commands);
         Ok(())
     }
 
@@ -622,30 +584,13 @@ impl Hardware for MujocoRobot {
     fn status(&self) -> String {
         format!(
             "MuJoCo {} physics steps, t = {:.3} s",
-            self.physics_steps,
-            self.data.time()
+            self.physics_steps, self.time
         )
     }
 
     fn advance(&mut self, _dt: f64) {
-        if self.fault.is_some() {
-            return;
+        if self.fault.is_none() {
+            self.call(Job::Tick);
         }
-        for _ in 0..self.steps_per_tick {
-            if let Some(push) = self.push {
-                let t = self.data.time();
-                let on = t >= push.at_s && t < push.at_s + push.duration_s;
-                self.data.xfrc_applied_mut()[self.torso_body][0] =
-                    if on { push.force_n } else { 0.0 };
-            }
-            self.data.step();
-            self.physics_steps += 1;
-            if let Some(why) = self.instability() {
-                self.fault = Some(why);
-                break;
-            }
-            self.touch();
-        }
-        self.observe();
     }
 }

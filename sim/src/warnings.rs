@@ -1,8 +1,10 @@
-//! MuJoCo's warnings, captured, and its errors reported. MuJoCo ends the process on an error
-//! (`mju_error`: an arena or stack overflow, a bad model); its handler must not return, and no
-//! Rust unwinding may cross MuJoCo's C frames, so [`on_error`] says clearly what happened and
-//! exits with code 1 (the default printed a bare line and exited too). A `--record` file then holds
-//! all but about its last second (it is flushed once a second).
+//! MuJoCo's errors and warnings. MuJoCo's error hook (`mju_error`: an arena or stack overflow,
+//! a bad model) must not return, and no Rust unwinding may cross MuJoCo's C frames. On the
+//! physics thread of a running simulation [`on_error`] hands the message to the robot and parks
+//! that thread for good ([`crate::physics_thread`]): the run ends as a fault with its report and
+//! record. Anywhere else (compiling a model, checking geometry before a run: MuJoCo reports
+//! almost everything there through return values) it says clearly what happened and exits with
+//! code 1, as MuJoCo's default would.
 //!
 //! MuJoCo's warnings, captured. By default MuJoCo prints a warning to stdout and appends it to a
 //! `MUJOCO_LOG.TXT` in the working folder; here the process-wide handler keeps the last message
@@ -45,13 +47,20 @@ unsafe extern "C" fn on_error(msg: *const c_char) {
             .trim()
             .to_string()
     };
+    // Returns only off a supervised physics thread. MuJoCo's message has several lines; a
+    // fault is one.
+    let line: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    crate::physics_thread::fail_if_supervised(&line.join("; "));
     use std::io::Write as _;
     let mut err = std::io::stderr();
     let _ = writeln!(
         err,
-        "{ERROR_PREFIX} {text}\n  MuJoCo ends the process on such an error, so no report follows; a --record \
-         file holds all but about its last second. A model's `<size memory=...>` that is too small \
-         is the usual cause."
+        "{ERROR_PREFIX} {text}\n  This happened outside a running simulation, where MuJoCo's error \
+         ends the process. A model's `<size memory=...>` that is too small is the usual cause."
     );
     let _ = err.flush();
     // Never return into MuJoCo (it assumes this does not return) and never unwind through it.

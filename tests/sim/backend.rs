@@ -44,6 +44,7 @@ fn options(steps: u32) -> SimOptions {
         feet: vec!["foot".into()],
         perturbation: Default::default(),
         rhythm_joint: None,
+        physics_thread: true,
     }
 }
 
@@ -145,8 +146,23 @@ fn run(
         lockstep: true,
         ..Default::default()
     };
+    run_reading(hw, circuit, binding, cfg).0
+}
+
+/// A run and the inputs of its last tick.
+fn run_reading(
+    hw: &mut MujocoRobot,
+    circuit: &mut dyn spinal_runtime::Circuit,
+    binding: spinal_runtime::bind::Binding,
+    cfg: RunConfig,
+) -> (spinal_runtime::run::Report, Vec<f64>) {
+    let mut last = Vec::new();
     let mut runner = Runner::new(circuit, hw, binding, cfg).unwrap();
-    runner.run(&|| false, &mut |_, _, _, _| {})
+    let report = runner.run(&|| false, &mut |_, _, received, _| {
+        last.clear();
+        last.extend_from_slice(received);
+    });
+    (report, last)
 }
 
 #[test]
@@ -154,21 +170,26 @@ fn a_position_port_reads_the_sensor_and_commands_the_servo_of_the_same_name() {
     let mut hw = MujocoRobot::new(PENDULUM, &options(10)).unwrap();
     let probe = hw.probe();
     let mut c = servo(SERVO);
-    let report = run(&mut hw, c.as_mut(), 200);
+    let entries = vec![
+        BindEntry::new("angle", "swing/position"),
+        BindEntry::new("wrist_angle", "wrist/position"),
+        BindEntry::new("torque", "swing/effort"),
+        BindEntry::new("wrist", "wrist/position"),
+    ];
+    let binding = bind(c.inputs(), c.outputs(), hw.describe(), &entries).unwrap();
+    let cfg = RunConfig {
+        rate_hz: 100.0,
+        max_ticks: Some(200),
+        lockstep: true,
+        ..Default::default()
+    };
+    let (report, inputs) = run_reading(&mut hw, c.as_mut(), binding, cfg);
     assert!(report.fault.is_none(), "{report}");
     // 200 ticks of 10 physics steps of 1 ms: 2 s simulated.
     assert!((probe.get().t - 2.0).abs() < 1e-9, "{}", probe.get().t);
-    // The servo pulled the wrist towards 0.5 rad (kp 5 against a small mass: close to it).
-    let wrist = hw
-        .describe()
-        .iter()
-        .position(|r| r.name == "wrist/position")
-        .unwrap();
-    let mut v = [0.0];
-    let mut fresh = [false];
-    hw.configure(&[wrist], &[]).unwrap();
-    hw.read(0.0, &mut v, &mut fresh).unwrap();
-    assert!((v[0] - 0.5).abs() < 0.05, "wrist at {}", v[0]);
+    // The servo pulled the wrist towards 0.5 rad (kp 5 against a small mass: close to it),
+    // as the port of the same name reads it.
+    assert!((inputs[1] - 0.5).abs() < 0.05, "wrist at {}", inputs[1]);
 }
 
 #[test]

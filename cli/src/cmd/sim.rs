@@ -132,6 +132,7 @@ pub fn sim_cmd(
         model,
         on_tick: if reloading { Some(&mut hook) } else { None },
         stop: Some(&interrupted),
+        physics_thread: true,
     };
     let mut record = file.as_mut().map(|f| crate::record::Record::new(f));
     // The progress line rewrites itself with `\r`: only on a terminal.

@@ -86,7 +86,6 @@ pub fn trials_cmd(
             BackendArg::Jit => "jit",
             BackendArg::Interp => "interp",
         },
-        isolate: crate::spinal_executable(),
     };
     if let Err(e) = trials::check(&campaign) {
         return usage(stderr, &e);
@@ -229,7 +228,7 @@ fn print_arm<'t>(
                     j["distance_m"].as_f64().unwrap_or(f64::NAN)
                 )
             }
-            Err(e) => format!("not run: {e}"),
+            Err(e) => format!("no report: {e}"),
         };
         let drawn = if drawn.is_empty() {
             String::new()
