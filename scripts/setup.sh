@@ -2,6 +2,8 @@
 # Installs what the test suite needs beyond the Rust toolchain and Python (idempotent):
 #   * Debian's aarch64 cross compiler and qemu-user, for the `spinal build --target aarch64`
 #     tests (tests/export/aot.rs), and a C compiler for the x86-64 and FMU tests;
+#   * Mesa's software EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) and ffmpeg, for the video tests
+#     (tests/sim/video.rs; `spinal sim --video` renders headless, no display or GPU);
 #   * a virtual environment, target/pyenv, with python/requirements-test.txt (pinned, PyPI):
 #     fmpy for the FMU tests; maturin, pytest, NumPy, Gymnasium, Ray and matplotlib for the
 #     Python package (python/).
@@ -16,6 +18,10 @@ command -v aarch64-linux-gnu-gcc >/dev/null || need+=(gcc-aarch64-linux-gnu)
 [ -f /usr/aarch64-linux-gnu/include/stdio.h ] || need+=(libc6-dev-arm64-cross)
 command -v qemu-aarch64 >/dev/null || need+=(qemu-user)
 python3 -m venv --help >/dev/null 2>&1 || need+=(python3-venv)
+# `spinal sim --video`: headless OpenGL (Mesa's software EGL) and ffmpeg for MP4.
+for p in libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg; do
+    dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
+done
 if ((${#need[@]})); then
     echo "setup: installing ${need[*]} (Debian packages)"
     sudo=""

@@ -314,10 +314,39 @@ pub struct SimArgs {
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
+    pub video: VideoArgs,
+    #[command(flatten)]
     pub reload: ReloadArgs,
     /// Execution backend of the circuit
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,
+}
+
+/// `spinal sim --video`: a clip of the run, rendered headless while it runs.
+#[derive(clap::Args, Debug)]
+pub struct VideoArgs {
+    /// Film the run into FILE.mp4 (H.264, by ffmpeg) or FILE.gif
+    #[arg(long, value_name = "FILE")]
+    pub video: Option<PathBuf>,
+    /// Frame size in pixels
+    #[arg(long, value_name = "WxH", default_value = "480x360")]
+    pub video_size: String,
+    /// Frames per second of simulated time [default: 30 for an MP4, 25 for a GIF]
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Where the picture is taken from: `track` (follows the torso), `side` (stands beside the
+    /// start), `top`, or the name of a camera in the model
+    #[arg(long, default_value = "track")]
+    pub camera: String,
+    /// The clip starts at this simulated time (s)
+    #[arg(long, value_name = "T", default_value_t = 0.0)]
+    pub video_from: f64,
+    /// The clip ends at this simulated time (s) [default: the run's end]
+    #[arg(long, value_name = "T")]
+    pub video_to: Option<f64>,
+    /// No strip with the time and the feet's contacts along the bottom
+    #[arg(long)]
+    pub no_overlay: bool,
 }
 
 /// Hot reload, shared by `spinal drive` and `spinal sim`.

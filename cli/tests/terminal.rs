@@ -289,3 +289,43 @@ fn trials_survive_a_mujoco_error_and_the_binary_table_is_the_library_one() {
         std::fs::read_to_string(&in_process).unwrap()
     );
 }
+
+/// Issue 31: without a working EGL, or without ffmpeg for an MP4, `spinal sim --video` says what
+/// to install, before any physics is done.
+#[test]
+fn a_video_without_egl_or_ffmpeg_names_what_to_install() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("video-missing");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |video: &str, env: (&str, &str)| {
+        Command::new(env!("CARGO_BIN_EXE_spinal"))
+            .args(["sim", "circuits/robots/kimura_quadruped.circuit", "--robot"])
+            .args([
+                "robots/quadruped/robot.toml",
+                "--duration",
+                "0.2",
+                "--video",
+            ])
+            .arg(dir.join(video))
+            .env(env.0, env.1)
+            .current_dir(root())
+            .output()
+            .unwrap()
+    };
+    // glvnd finds no EGL vendor library: as on a machine without Mesa's EGL.
+    let o = run(
+        "a.gif",
+        ("__EGL_VENDOR_LIBRARY_FILENAMES", "/nonexistent.json"),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot render") && err.contains("libegl1 libegl-mesa0 libgl1-mesa-dri"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty(), "no run without its video");
+    let o = run("a.mp4", ("PATH", "/nonexistent"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("apt-get install ffmpeg"), "{err}");
+}

@@ -32,6 +32,8 @@ pub struct SimReport {
     pub monitors: Vec<String>,
     /// The controller's tick (s).
     pub tick_s: f64,
+    /// The clip of the run (`--video`), or why there is none; not part of the report.
+    pub video: Option<Result<spinal_sim::video::VideoSummary, String>>,
 }
 
 impl SimReport {
@@ -190,6 +192,9 @@ pub struct SimRun<'a> {
     /// thread, which must be one [`spinal_sim::run_supervised`] started (a trial; one hand-off
     /// per run instead of one per tick).
     pub physics_thread: bool,
+    /// Film the run (`--video`): frames in lockstep, from a rendering copy of the scene, so the
+    /// report and record are those of the run without it.
+    pub video: Option<spinal_sim::video::VideoSpec>,
 }
 
 /// Runs `circuit` on the robot; `record` gets every tick, `status` the progress line.
@@ -221,6 +226,25 @@ pub fn simulate(
         physics_thread: run.physics_thread,
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;
+    // The camera and the output are opened before any physics: a missing EGL or ffmpeg is an
+    // error now, not after the run.
+    let mut film = match &run.video {
+        Some(spec) => {
+            // The clip ends with the run at the latest: frames due before its end.
+            let mut spec = spec.clone();
+            spec.to_s = Some(spec.to_s.map_or(run.duration_s, |t| t.min(run.duration_s)));
+            if spec.from_s >= run.duration_s {
+                return Err(format!(
+                    "`--video-from {}`: the run ends at {} s",
+                    spec.from_s, run.duration_s
+                ));
+            }
+            Some(spinal_sim::video::VideoRecorder::start(
+                &xml, &r.torso, &r.feet, &spec,
+            )?)
+        }
+        None => None,
+    };
     // The robot file's fixed commands, then the command line's, which override them.
     for (res, &v) in r.fixed.iter() {
         if hw.fix(res, v)? {
@@ -306,6 +330,9 @@ pub fn simulate(
                 f(tick, &body);
             }
             gait.push(&body);
+            if let Some(f) = film.as_mut() {
+                f.observe(&body);
+            }
             if let Some(w) = record.as_mut() {
                 use std::fmt::Write as _;
                 line.clear();
@@ -348,6 +375,7 @@ pub fn simulate(
         backend: report.backend,
         monitors,
         tick_s,
+        video: film.map(spinal_sim::video::VideoRecorder::finish),
     })
 }
 

@@ -383,6 +383,7 @@ pub fn simulate_named(
             on_tick: None,
             stop: None,
             physics_thread: false,
+            video: None,
         };
         simulate(circuit.as_mut(), run, None, &mut std::io::sink())
     })

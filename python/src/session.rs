@@ -146,6 +146,7 @@ pub fn simulate(
                 on_tick: None,
                 stop: Some(&stop),
                 physics_thread: true,
+                video: None,
             };
             sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
         });
@@ -342,6 +343,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         on_tick: Some(&mut hook),
         stop: Some(&stop_fn),
         physics_thread: true,
+        video: None,
     };
     let result = sim_run(&mut steered, run, None, &mut std::io::sink());
     let _ = answers.send(Answer::Finished(result.map(|r| r.json().to_string())));

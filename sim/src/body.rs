@@ -24,6 +24,8 @@ pub struct BodySample {
     /// The angle of the robot file's `rhythm_joint` (rad or m), if it names one: the gait's
     /// stepping rate is measured from its oscillation.
     pub rhythm: Option<f64>,
+    /// Every joint position of the model (MuJoCo's `qpos`): the pose a picture is drawn in.
+    pub qpos: Vec<f64>,
 }
 
 /// A shared view of the latest [`BodySample`], readable while the runner owns the robot.

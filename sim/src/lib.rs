@@ -16,12 +16,18 @@
 pub mod body;
 pub mod gait;
 mod mujoco;
+#[cfg(feature = "render")]
+mod overlay;
 pub mod perturb;
 mod physics;
 pub mod physics_thread;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod scene;
 pub mod terrain_gen;
 mod unsafe_model;
+#[cfg(feature = "render")]
+pub mod video;
 mod warnings;
 
 pub use body::{BodyProbe, BodySample};

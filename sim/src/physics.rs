@@ -86,6 +86,8 @@ impl Physics {
         s.feet.clear();
         s.feet.extend(self.foot_geoms.iter().map(|&g| centres[g]));
         s.rhythm = self.rhythm.map(|a| d.qpos()[a]);
+        s.qpos.clear();
+        s.qpos.extend_from_slice(d.qpos());
     }
 
     /// Hands the tick's results to `mail` and starts the next tick's contacts afresh.

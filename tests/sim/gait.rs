@@ -36,6 +36,7 @@ fn walk(
             torso_contact: false,
             feet: Vec::new(),
             rhythm: None,
+            qpos: Vec::new(),
         });
     }
     g
@@ -83,6 +84,7 @@ fn sample(t: f64, x: f64, z: f64, pitch: f64, feet_down: bool, torso: bool) -> B
         torso_contact: torso,
         feet: Vec::new(),
         rhythm: None,
+        qpos: Vec::new(),
     }
 }
 

@@ -23,6 +23,10 @@ pub fn sim_cmd(
             Err(e) => return usage(stderr, &e),
         }
     }
+    let video = match video_spec(&a.video) {
+        Ok(v) => v,
+        Err(e) => return usage(stderr, &e),
+    };
     let Some((robot, terrain, compiled)) = crate::load_robot_run(&a.run, loader, stderr) else {
         return 1;
     };
@@ -133,6 +137,7 @@ pub fn sim_cmd(
         on_tick: if reloading { Some(&mut hook) } else { None },
         stop: Some(&interrupted),
         physics_thread: true,
+        video,
     };
     let mut record = file.as_mut().map(|f| crate::record::Record::new(f));
     // The progress line rewrites itself with `\r`: only on a terminal.
@@ -158,11 +163,22 @@ pub fn sim_cmd(
             if a.json {
                 let _ = writeln!(stdout, "{}", report.json());
             }
-            let code = match (&report.fault, report.stopped) {
+            let mut code = match (&report.fault, report.stopped) {
                 (Some(_), _) => 1,
                 (None, true) => 130,
                 (None, false) => 0,
             };
+            // On stderr: stdout is the report, the same with and without a video.
+            match &report.video {
+                Some(Ok(v)) => {
+                    let _ = writeln!(stderr, "video: {v}");
+                }
+                Some(Err(e)) => {
+                    let _ = writeln!(stderr, "error: the video: {e}");
+                    code = code.max(1);
+                }
+                None => {}
+            }
             crate::record_outcome(recorded, code, stderr)
         }
         Err(e) => {
@@ -170,6 +186,26 @@ pub fn sim_cmd(
             1
         }
     }
+}
+
+/// The clip `--video` asks for, checked (its file's type, size, rate and times).
+fn video_spec(a: &VideoArgs) -> Result<Option<spinal_sim::video::VideoSpec>, String> {
+    let Some(path) = &a.video else {
+        return Ok(None);
+    };
+    let (width, height) = spinal_sim::video::parse_size(&a.video_size)?;
+    let spec = spinal_sim::video::VideoSpec {
+        path: path.clone(),
+        width,
+        height,
+        fps: a.fps,
+        camera: a.camera.parse().map_err(|e| format!("`--camera`: {e}"))?,
+        from_s: a.video_from,
+        to_s: a.video_to,
+        overlay: !a.no_overlay,
+    };
+    spec.check()?;
+    Ok(Some(spec))
 }
 
 /// `PORT=VALUE@T`
