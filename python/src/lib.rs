@@ -9,6 +9,7 @@
 //! Diagnostics become `spinal.CircuitError` with the rendered diagnostic as the message.
 
 mod circuit;
+mod render;
 mod session;
 mod sweep;
 mod trials;
@@ -109,6 +110,7 @@ fn _spinal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CircuitError", m.py().get_type::<CircuitError>())?;
     m.add_class::<circuit::Circuit>()?;
     m.add_class::<session::SimSession>()?;
+    m.add_class::<render::Renderer>()?;
     m.add_function(wrap_pyfunction!(compile, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(session::simulate, m)?)?;

@@ -79,13 +79,16 @@ fn instance(
     Ok(c)
 }
 
-/// simulate(circuit, robot, terrain=None, duration=10.0, set=None, backend="jit") -> dict
+/// simulate(circuit, robot, terrain=None, duration=10.0, set=None, backend="jit", model=None,
+///          video=None, camera="track", video_size=(480, 360), fps=None) -> dict
 ///
 /// `spinal sim`: runs the circuit (a path or source) on the robot file's simulated robot for
 /// `duration` seconds of simulated time and returns the run report (distance, speed, posture,
-/// falls, duty factors, swing order, faults) as the dict of `spinal sim --json`.
+/// falls, duty factors, swing order, faults) as the dict of `spinal sim --json`. `video`
+/// films the run into an .mp4 or .gif as `spinal sim --video` does; the report then has a
+/// `video` entry (frames, bytes, render time).
 #[pyfunction]
-#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", model = None))]
+#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", model = None, video = None, camera = "track", video_size = (480, 360), fps = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -96,7 +99,28 @@ pub fn simulate(
     set: Option<HashMap<String, f64>>,
     backend: &str,
     model: Option<&Bound<'_, PyDict>>,
+    video: Option<std::path::PathBuf>,
+    camera: &str,
+    video_size: (u32, u32),
+    fps: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
+    let video = match video {
+        None => None,
+        Some(path) => {
+            let spec = spinal_sim::video::VideoSpec {
+                path,
+                width: video_size.0,
+                height: video_size.1,
+                fps,
+                camera: camera.parse().map_err(PyValueError::new_err)?,
+                from_s: 0.0,
+                to_s: None,
+                overlay: true,
+            };
+            spec.check().map_err(PyValueError::new_err)?;
+            Some(spec)
+        }
+    };
     if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
         return Err(PyValueError::new_err(
             "`duration` must be a positive number of seconds",
@@ -146,9 +170,27 @@ pub fn simulate(
                 on_tick: None,
                 stop: Some(&stop),
                 physics_thread: true,
-                video: None,
+                video: video.clone(),
             };
-            sim_run(c.as_mut(), run, None, &mut std::io::sink()).map(|r| r.json().to_string())
+            let r = sim_run(c.as_mut(), run, None, &mut std::io::sink())?;
+            let mut j = r.json();
+            match &r.video {
+                Some(Ok(v)) => {
+                    j["video"] = serde_json::json!({
+                        "path": v.path.display().to_string(),
+                        "frames": v.frames,
+                        "width": v.width,
+                        "height": v.height,
+                        "fps": v.fps,
+                        "bytes": v.bytes,
+                        "render_s": v.render_s,
+                        "encode_s": v.encode_s,
+                    });
+                }
+                Some(Err(e)) => return Err(format!("the video: {e}")),
+                None => {}
+            }
+            Ok(j.to_string())
         });
         (report, interrupted.into_inner())
     });
@@ -189,6 +231,7 @@ struct Observation {
     contact: Vec<bool>,
     feet: Vec<[f64; 3]>,
     torso_contact: bool,
+    qpos: Vec<f64>,
 }
 
 /// Between the runner and the circuit: applies Python's parameter pins before a step, adds
@@ -316,6 +359,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
                 contact: body.contact.clone(),
                 feet: body.feet.clone(),
                 torso_contact: body.torso_contact,
+                qpos: body.qpos.clone(),
             }
         };
         if answers.send(Answer::Observation(obs)).is_err() {
@@ -393,6 +437,7 @@ impl SimSession {
                 let feet: Vec<Vec<f64>> = o.feet.iter().map(|f| f.to_vec()).collect();
                 d.set_item("feet", feet)?;
                 d.set_item("torso_contact", o.torso_contact)?;
+                d.set_item("qpos", numpy::PyArray1::from_vec(py, o.qpos))?;
                 let d = d.unbind();
                 self.last = Some(d.clone_ref(py));
                 Ok(Some(d))

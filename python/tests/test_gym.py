@@ -81,3 +81,26 @@ def test_a_runner_fault_terminates_the_episode():
     env.close()
     assert terminated and not truncated
     assert "was inf" in info["report"]["fault"]
+
+
+def test_rgb_array_frames_show_the_robot_move():
+    # Issue 31: render_mode="rgb_array" as Gymnasium's MuJoCo environments: (H, W, 3) uint8.
+    env = make(render_mode="rgb_array", width=240, height=180, camera="side")
+    check_env(env, skip_render_check=False)
+    env.reset(seed=0)
+    first = env.render()
+    assert first.shape == (180, 240, 3) and first.dtype == np.uint8
+    for _ in range(20):
+        env.step(np.array([0.9277, 0.0]))
+    later = env.render()
+    assert later.shape == first.shape
+    # 1 s of walking changes the picture (the side camera stands still).
+    assert np.abs(later.astype(int) - first.astype(int)).sum(axis=2).__gt__(60).sum() > 500
+    env.close()
+
+
+def test_render_without_a_render_mode_returns_none():
+    env = make()
+    env.reset(seed=0)
+    assert env.render() is None
+    env.close()

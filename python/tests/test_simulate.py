@@ -35,3 +35,20 @@ def test_a_mujoco_error_is_a_fault_and_the_interpreter_lives_on(tmp_path):
         assert report["sim_time_s"] < 0.1
     ok = spinal.simulate(circuit, "robots/quadruped/robot.toml", duration=0.5)
     assert ok["fault"] is None
+
+
+def test_simulate_films_the_run_and_reports_the_same(tmp_path):
+    # Issue 31: video= as `spinal sim --video`; the report is the run's without it.
+    circuit = "circuits/robots/kimura_quadruped.circuit"
+    robot = "robots/quadruped/robot.toml"
+    clip = tmp_path / "walk.gif"
+    filmed = spinal.simulate(circuit, robot, duration=1.0, video=str(clip), video_size=(160, 120))
+    plain = spinal.simulate(circuit, robot, duration=1.0)
+    video = filmed.pop("video")
+    assert video["frames"] == 25 and video["bytes"] == clip.stat().st_size > 0
+    for k in ("wall_time_s", "real_time_factor"):
+        filmed.pop(k), plain.pop(k)
+    assert filmed == plain
+    r = spinal.Renderer(robot, width=64, height=48)
+    frame = r.frame(r.start_pose())
+    assert frame.shape == (48, 64, 3)

@@ -11,7 +11,9 @@ functions.
 
 * `compile(path_or_source, backend="jit")` -> `Circuit` (ports, parameters, `run`, `step`);
 * `sweep(circuit, params, steps, metrics)`: every parameter set on every core;
-* `simulate(circuit, robot, ...)`: a closed-loop run on a simulated robot, its report;
+* `simulate(circuit, robot, ...)`: a closed-loop run on a simulated robot, its report
+  (`video="walk.mp4"` films it);
+* `Renderer(robot)`: the robot's scene in a given pose, as an `(H, W, 3)` uint8 array;
 * `trials(circuit, robot, trials=N, vary={...})`: a family of perturbed robots, `spinal trials`'s
   table as NumPy arrays and its summary;
 * `SimSession`: the same run, handed back to Python every few ticks;
@@ -24,6 +26,7 @@ Errors in a circuit raise `CircuitError`, whose message is the rendered diagnost
 from ._spinal import (
     Circuit,
     CircuitError,
+    Renderer,
     SimSession,
     __version__,
     compile,
@@ -35,6 +38,7 @@ from ._spinal import (
 __all__ = [
     "Circuit",
     "CircuitError",
+    "Renderer",
     "SimSession",
     "__version__",
     "compile",

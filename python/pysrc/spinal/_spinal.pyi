@@ -60,7 +60,26 @@ def simulate(
     set: dict[str, float] | None = None,
     backend: str = "jit",
     model: dict[str, float | str] | None = None,
+    video: str | None = None,
+    camera: str = "track",
+    video_size: tuple[int, int] = (480, 360),
+    fps: float | None = None,
 ) -> dict[str, Any]: ...
+
+class Renderer:
+    """A robot file's scene drawn headless in a given pose (`qpos`)."""
+
+    def __init__(
+        self,
+        robot: str,
+        terrain: str | None = None,
+        width: int = 480,
+        height: int = 360,
+        camera: str = "track",
+        seed: int = 0,
+    ) -> None: ...
+    def start_pose(self) -> numpy.ndarray: ...
+    def frame(self, qpos: numpy.ndarray, t: float = 0.0) -> numpy.ndarray: ...
 
 def trials(
     circuit: str,

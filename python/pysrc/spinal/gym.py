@@ -15,6 +15,10 @@ observation dicts (`t`, `position`, `rpy`, `contact`, `feet`, `inputs`, `outputs
 (`terminated`) when the torso falls below the robot file's fall height or touches the ground,
 or when the runner faults (its report is then in `info["report"]`), and is truncated after
 `episode_s` seconds. Each step runs `ticks_per_step` controller ticks.
+
+`render_mode="rgb_array"` makes `render()` return the robot as it is now, an `(H, W, 3)` uint8
+array (`width`, `height`, `camera` as `spinal sim --video`), as Gymnasium's MuJoCo environments
+do; it is drawn headless from a copy of the scene, so rendering changes no result.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ def forward_speed(previous: Mapping[str, Any], current: Mapping[str, Any]) -> fl
 class RobotEnv(gymnasium.Env):
     """A circuit driving a simulated robot (MuJoCo), as a Gymnasium environment."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(
         self,
@@ -53,8 +57,17 @@ class RobotEnv(gymnasium.Env):
         set: Mapping[str, float] | None = None,
         backend: str = "jit",
         fall_height: float | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+        camera: str = "track",
     ) -> None:
         super().__init__()
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r}: None or 'rgb_array'")
+        self.render_mode = render_mode
+        self._render_args = (int(width), int(height), str(camera))
+        self._renderer: spinal.Renderer | None = None
         self._circuit = circuit
         self._robot = robot
         self._terrain = terrain
@@ -95,6 +108,8 @@ class RobotEnv(gymnasium.Env):
         robot_file = _robot_file(robot)
         self._fall_height = fall_height if fall_height is not None else float(robot_file["fall_height"])
         self._tick_s = 1.0 / float(robot_file["control_hz"])
+        # One frame per step: the environment's rate in simulated time.
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / (self._ticks * self._tick_s)}
         self._session: spinal.SimSession | None = None
         self._last: dict[str, Any] | None = None
 
@@ -139,6 +154,20 @@ class RobotEnv(gymnasium.Env):
         fell = bool(current["torso_contact"]) or current["position"][2] < self._fall_height
         truncated = current["t"] >= self._episode_s - 1e-9
         return self._obs(current), reward, fell, truncated and not fell, self._info(current)
+
+    def render(self) -> np.ndarray | None:
+        """The robot now, as an `(height, width, 3)` uint8 array (`render_mode="rgb_array"`)."""
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            w, h, camera = self._render_args
+            self._renderer = spinal.Renderer(
+                self._robot, self._terrain, width=w, height=h, camera=camera
+            )
+        if self._last is None:
+            pose = self._renderer.start_pose()
+            return self._renderer.frame(pose, 0.0)
+        return self._renderer.frame(np.asarray(self._last["qpos"]), float(self._last["t"]))
 
     def close(self) -> None:
         if self._session is not None:
