@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/pictures/: a plot of every library circuit (run with its defaults), a gait
-# diagram of every simulated robot and the graph of every robot controller. Usage: scripts/pictures.sh  (builds the release binary).
+# diagram and a short walk (GIF, rendered headless) of every simulated robot, the graph of every
+# robot controller, and a robustness map of the quadruped. Usage: scripts/pictures.sh  (builds the release binary).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p spinal-cli
@@ -36,6 +37,24 @@ sim quadruped circuits/robots/kimura_quadruped.circuit robots/quadruped/robot.to
 sim dacbot circuits/robots/dacbot_reflex.circuit robots/dacbot/robot.toml --duration 5
 sim crab circuits/robots/crab_hexapod.circuit robots/crab/robot.toml --duration 8
 sim amos circuits/robots/amos.circuit robots/amos/robot.toml --duration 8 --set force_p=4
+# Each robot's default walk, filmed (docs/simulation.md, "Video"); each GIF stays under 2 MB.
+walk() {
+    local name=$1 circuit=$2 robot=$3
+    shift 3
+    "$spinal" sim "$circuit" --robot "$robot" --video "$out/${name}.gif" --video-size 360x270 "$@" > /dev/null
+}
+walk quadruped_walk circuits/robots/kimura_quadruped.circuit robots/quadruped/robot.toml --duration 6 --fps 20
+walk dacbot_walk circuits/robots/dacbot_reflex.circuit robots/dacbot/robot.toml --duration 6 --fps 20
+walk crab_books circuits/robots/crab_hexapod.circuit robots/crab/robot.toml --terrain books --duration 15 --fps 10
+walk amos_wall circuits/robots/amos.circuit robots/amos/robot.toml --terrain wall --set force_p=4 \
+    --duration 16 --video-from 4 --fps 10
+# The quadruped over a grid of mass and friction (docs/robustness.md).
+trials=$(mktemp --suffix=.csv)
+"$spinal" trials circuits/robots/kimura_quadruped.circuit --robot robots/quadruped/robot.toml \
+    --trials 49 --grid mass=0.85:1.15:7 --grid friction=0.6:1.6:7 --duration 10 \
+    --success '!fell && body_contact_s == 0' --out "$trials" > /dev/null
+"$spinal" plot "$trials" -o "$out/quadruped_map.png"
+rm -f "$trials"
 # Hot reload while the quadruped walks: k_tsr halved at tick 10000 (docs/hot-reload.md).
 tuned=$(mktemp --suffix=.circuit)
 sed 's/param k_tsr = 0.9277/param k_tsr = 0.4638/' circuits/robots/kimura_quadruped.circuit > "$tuned"

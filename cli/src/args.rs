@@ -42,6 +42,9 @@ pub enum Command {
     /// Run a circuit on a simulated robot (MuJoCo, lockstep) and report how it walked: distance,
     /// speed, posture, falls, duty factors and the swing order (`--json`: one JSON line).
     Sim(SimArgs),
+    /// `spinal sim` in real time in MuJoCo's interactive viewer (needs a display): the same
+    /// flags; type Enter in the terminal to pause and resume, `s` to step a tick, `q` to end
+    View(SimArgs),
     /// Run a controller on many perturbed robots (a trial each: drawn mass, friction, ...) and
     /// report the success rate with its 95 % interval; `--compare` runs the same robots again
     /// with other parameters (a paired test)
@@ -126,10 +129,19 @@ pub struct GraphArgs {
     /// Every element of every node array as its own node (from the flattened circuit)
     #[arg(long)]
     pub expand: bool,
-    /// For an SVG: lay out with Graphviz's `dot` when it is installed (tidier for large
-    /// circuits); without it, spinal's own layout is used and a note says so
-    #[arg(long)]
+    /// For an SVG: `auto` lays out with Graphviz's `dot` when it is installed (tidier), else
+    /// with spinal's own layout and a note; `own` always uses spinal's own
+    #[arg(long, value_enum, default_value_t = GraphLayout::Auto)]
+    pub layout: GraphLayout,
+    /// The same as `--layout auto` (kept for scripts)
+    #[arg(long, hide = true)]
     pub dot: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum GraphLayout {
+    Auto,
+    Own,
 }
 
 #[derive(clap::Args, Debug)]

@@ -36,6 +36,34 @@ pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) 
     run_with(args, &mut FsLoader::from_env(), stdout, stderr)
 }
 
+/// `spinal view`: the window on this (the main) thread, the simulation on another; see
+/// `cmd::view`. The `spinal` binary calls this when its first argument is `view`.
+pub fn view_main_thread(args: Vec<OsString>) -> i32 {
+    cmd::view::main_thread(args)
+}
+
+/// The simulation of `spinal view`, on its worker thread.
+pub(crate) fn run_view(args: Vec<OsString>, link: &cmd::view::ViewLink) -> i32 {
+    let (mut stdout, mut stderr) = (std::io::stdout(), std::io::stderr());
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = write!(stderr, "{e}");
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match cli.command {
+        Command::View(a) => cmd::sim::sim_cmd_with(
+            a,
+            &mut FsLoader::from_env(),
+            &mut stdout,
+            &mut stderr,
+            Some(link),
+        ),
+        _ => 2,
+    }
+}
+
 /// [`run`] with an explicit loader for `.circuit` files (tests use a rooted one).
 pub fn run_with(
     args: Vec<OsString>,
@@ -64,6 +92,14 @@ pub fn run_with(
         Command::Drive(a) => cmd::drive::drive_cmd(a, loader, stdout, stderr),
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
+        Command::View(_) => {
+            let _ = writeln!(
+                stderr,
+                "error: `spinal view` runs only as the `spinal` executable (its window needs the \
+                 process's main thread)"
+            );
+            1
+        }
         Command::Trials(a) => cmd::trials::trials_cmd(a, loader, stdout, stderr),
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),

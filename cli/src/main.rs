@@ -3,12 +3,16 @@
 
 fn main() {
     let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    // `spinal view`'s window needs this, the main thread.
+    if args.get(1).is_some_and(|a| a == "view") {
+        std::process::exit(spinal_cli::view_main_thread(args));
+    }
     let worker = std::thread::Builder::new()
         .stack_size(64 << 20)
         .spawn(move || {
-            let stdout = std::io::stdout();
-            let stderr = std::io::stderr();
-            spinal_cli::run(args, &mut stdout.lock(), &mut stderr.lock())
+            // Not locked for the whole run: other threads (a simulation's physics or video
+            // thread, a panic message) may write to stderr too, and would wait forever.
+            spinal_cli::run(args, &mut std::io::stdout(), &mut std::io::stderr())
         });
     let code = match worker.map(|h| h.join()) {
         Ok(Ok(code)) => code,

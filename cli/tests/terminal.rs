@@ -329,3 +329,100 @@ fn a_video_without_egl_or_ffmpeg_names_what_to_install() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("apt-get install ffmpeg"), "{err}");
 }
+
+/// Issue 31, item 2: `spinal view` under Xvfb. It opens MuJoCo's viewer, draws frames while
+/// the run goes on in real time, and ends with the report at the run's end or when `q` is typed
+/// (the scripted close); without a display it says so.
+#[test]
+fn spinal_view_runs_in_a_window_under_xvfb_and_closes_on_q() {
+    let display = format!(":{}", 50 + std::process::id() % 200);
+    let socket = format!("/tmp/.X11-unix/X{}", &display[1..]);
+    let mut xvfb = Command::new("Xvfb")
+        .args([
+            display.as_str(),
+            "-screen",
+            "0",
+            "800x600x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("Xvfb (scripts/setup.sh installs it)");
+    let started = std::time::Instant::now();
+    while !Path::new(&socket).exists() && started.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let view = |duration: &str, input: &[u8]| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_spinal"))
+            .args([
+                "view",
+                "circuits/robots/kimura_quadruped.circuit",
+                "--robot",
+            ])
+            .args(["robots/quadruped/robot.toml", "--duration", duration])
+            .env("DISPLAY", &display)
+            .env_remove("WAYLAND_DISPLAY")
+            .current_dir(root())
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        // Typed after the window is up.
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        use std::io::Write as _;
+        let _ = stdin.write_all(input);
+        drop(stdin);
+        let t = std::time::Instant::now();
+        let out = child.wait_with_output().unwrap();
+        (out, t.elapsed().as_secs_f64())
+    };
+    // To the run's end: 1 s in real time (about), the report, frames drawn.
+    let (o, _) = view("1", b"");
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(0), "{out}{err}");
+    assert!(out.contains("simulated    1.000 s"), "{out}");
+    let frames: u64 = err
+        .lines()
+        .find_map(|l| l.strip_prefix("view: "))
+        .and_then(|l| l.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(frames >= 2, "{err}");
+    // `q` typed: a 60 s run ends at once, with its report.
+    let (o, waited) = view("60", b"q\n");
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(130), "{out}{err}");
+    assert!(out.contains("stopped      early"), "{out}");
+    assert!(waited < 20.0, "ended {waited:.1} s after the q");
+    let _ = xvfb.kill();
+    let _ = xvfb.wait();
+    // No display at all.
+    let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
+        .args([
+            "view",
+            "circuits/robots/kimura_quadruped.circuit",
+            "--robot",
+        ])
+        .arg("robots/quadruped/robot.toml")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("there is no display") && err.contains("--video"),
+        "{err}"
+    );
+}

@@ -16,6 +16,8 @@ use spinal_grammar::ast::{self, ExprKind, StmtKind};
 use crate::lower::ParsedFile;
 use crate::sources::SourceMap;
 
+mod svg;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
     Input,
@@ -37,7 +39,11 @@ pub struct GNode {
 pub struct GEdge {
     pub from: usize,
     pub to: usize,
+    /// What the picture prints: the ports it feeds (`feed_e`), a delay line, the neighbours
+    /// a node array reads of itself.
     pub label: String,
+    /// The wiring in full (`feed_e = k_tsr * theta[i] + ...`): a tooltip.
+    pub detail: String,
 }
 
 #[derive(Clone, Debug)]
@@ -91,9 +97,84 @@ pub fn build(
         files,
         sources,
     );
-    let text = |e: &ast::Expr| snippet(sources, e.span);
-    connect(&c.body, &mut g, &by_name, &text);
+    let mut delays = BTreeMap::new();
+    delay_lines(&c.body, sources, &mut delays);
+    connect(&c.body, &mut g, &by_name, &delays, sources);
     Ok(g)
+}
+
+/// A delay line: the names its source reads and its length (source text).
+struct DelayLine {
+    reads: Vec<String>,
+    len: String,
+}
+
+/// Every `delay NAME[LEN] = SOURCE` of a body (and its loops), by name.
+fn delay_lines(body: &[ast::Stmt], sources: &SourceMap, out: &mut BTreeMap<String, DelayLine>) {
+    for s in body {
+        match &s.kind {
+            StmtKind::Delay {
+                name, len, source, ..
+            } => {
+                let mut names = Vec::new();
+                reads(source, &mut names);
+                out.insert(
+                    name.name.clone(),
+                    DelayLine {
+                        reads: names,
+                        len: snippet(sources, len.span),
+                    },
+                );
+            }
+            StmtKind::For { body, .. } | StmtKind::Then(body) => delay_lines(body, sources, out),
+            _ => {}
+        }
+    }
+}
+
+/// The index texts with which `e` reads the instance `name` (`legs[(i + 1) % 4].y` gives
+/// `(i + 1) % 4`): a node array's coupling of its own elements.
+fn self_indices(e: &ast::Expr, name: &str, sources: &SourceMap, out: &mut Vec<String>) {
+    let walk = |x: &ast::Expr, out: &mut Vec<String>| self_indices(x, name, sources, out);
+    match &e.kind {
+        ExprKind::Path(p) => {
+            for seg in &p.segments {
+                seg.indices.iter().for_each(|i| walk(i, out));
+            }
+            if p.segments[0].name.name == name {
+                let ix: Vec<String> = p.segments[0]
+                    .indices
+                    .iter()
+                    .map(|i| snippet(sources, i.span))
+                    .collect();
+                let t = if ix.is_empty() {
+                    "all".to_string()
+                } else {
+                    ix.join("][")
+                };
+                if !out.contains(&t) {
+                    out.push(t);
+                }
+            }
+        }
+        ExprKind::Call { args, .. } => args.iter().for_each(|a| walk(a, out)),
+        ExprKind::Sum { range, body, .. } => {
+            walk(&range.start, out);
+            walk(&range.end, out);
+            walk(body, out);
+        }
+        ExprKind::Unary { operand, .. } => walk(operand, out),
+        ExprKind::Binary { lhs, rhs, .. } => {
+            walk(lhs, out);
+            walk(rhs, out);
+        }
+        ExprKind::If { cond, then, else_ } => {
+            walk(cond, out);
+            walk(then, out);
+            walk(else_, out);
+        }
+        ExprKind::Number(_) | ExprKind::Bool(_) => {}
+    }
 }
 
 fn add(
@@ -234,28 +315,38 @@ fn connect(
     body: &[ast::Stmt],
     g: &mut Graph,
     by_name: &BTreeMap<String, usize>,
-    text: &dyn Fn(&ast::Expr) -> String,
+    delays: &BTreeMap<String, DelayLine>,
+    sources: &SourceMap,
 ) {
+    let text = |e: &ast::Expr| snippet(sources, e.span);
     for s in body {
-        let (to, value, label) = match &s.kind {
-            StmtKind::Output { name, value, .. } => {
-                (format!("output {}", name.name), value, String::new())
+        let (to, value, port, detail) = match &s.kind {
+            StmtKind::Output { name, value, .. } => (
+                format!("output {}", name.name),
+                value,
+                String::new(),
+                String::new(),
+            ),
+            StmtKind::Let { name, value, .. } => {
+                (name.name.clone(), value, String::new(), String::new())
             }
-            StmtKind::Let { name, value, .. } => (name.name.clone(), value, String::new()),
             StmtKind::Wire { target, value } => {
                 let port = target
                     .segments
                     .last()
-                    .map(|s| s.name.name.as_str())
-                    .unwrap_or("");
-                let label = format!("{port} = {}", text(value));
-                (target.segments[0].name.name.clone(), value, label)
+                    .map(|s| s.name.name.clone())
+                    .unwrap_or_default();
+                let detail = format!("{port} = {}", text(value));
+                (target.segments[0].name.name.clone(), value, port, detail)
             }
-            StmtKind::Ode { target, rhs, .. } | StmtKind::Next { target, rhs } => {
-                (target.segments[0].name.name.clone(), rhs, String::new())
-            }
+            StmtKind::Ode { target, rhs, .. } | StmtKind::Next { target, rhs } => (
+                target.segments[0].name.name.clone(),
+                rhs,
+                String::new(),
+                String::new(),
+            ),
             StmtKind::For { body, .. } | StmtKind::Then(body) => {
-                connect(body, g, by_name, text);
+                connect(body, g, by_name, delays, sources);
                 continue;
             }
             _ => continue,
@@ -265,23 +356,54 @@ fn connect(
         };
         let mut names = Vec::new();
         reads(value, &mut names);
+        // A delay line is an edge from what it delays, labelled with its length.
+        let mut read: Vec<(String, String)> = Vec::new();
         for n in names {
+            match delays.get(&n) {
+                Some(d) => read.extend(
+                    d.reads
+                        .iter()
+                        .map(|r| (r.clone(), format!("delay {n}[{}]", d.len))),
+                ),
+                None => read.push((n, String::new())),
+            }
+        }
+        for (n, via) in read {
             let Some(&from) = by_name.get(&n) else {
                 continue;
             };
             if from == to && g.nodes[to].kind != Kind::Instance {
                 continue;
             }
+            let label = if from == to {
+                // A node array's own elements coupled: which neighbours feed which port.
+                let mut ix = Vec::new();
+                self_indices(value, &n, sources, &mut ix);
+                // (The ports it feeds are in the tooltip.)
+                format!("{n}[{}]", ix.join("], ["))
+            } else {
+                [via.as_str(), port.as_str()]
+                    .iter()
+                    .filter(|t| !t.is_empty())
+                    .copied()
+                    .collect::<Vec<_>>()
+                    .join(": ")
+            };
+            let join = |a: &str, b: &str| match (a.is_empty(), b.is_empty() || a.contains(b)) {
+                (_, true) => a.to_string(),
+                (true, false) => b.to_string(),
+                (false, false) => format!("{a}, {b}"),
+            };
             if let Some(e) = g.edges.iter_mut().find(|e| e.from == from && e.to == to) {
-                if !label.is_empty() && !e.label.contains(&label) {
-                    e.label = shorten(&format!("{}; {label}", e.label));
-                }
+                e.label = shorten(&join(&e.label, &label));
+                e.detail = join(&e.detail, &detail);
                 continue;
             }
             g.edges.push(GEdge {
                 from,
                 to,
                 label: shorten(&label),
+                detail: detail.clone(),
             });
         }
     }
@@ -320,6 +442,45 @@ fn xml(s: &str) -> String {
 }
 
 impl Graph {
+    /// Marks the instances that run sub-stepped or with their own integrator, from the checked
+    /// circuit (its rate blocks): `legs[4]: Matsuoka ×4 (4 inner steps)`. A node array is marked
+    /// when its elements are; a node with a sub-stepped node inside it is marked as containing
+    /// one.
+    pub fn mark_rates(&mut self, checked: &crate::check::Checked) {
+        for r in &checked.ir().rates {
+            let top_end = r.path.find(['[', '.']).unwrap_or(r.path.len());
+            let top = &r.path[..top_end];
+            let Some(n) = self
+                .nodes
+                .iter_mut()
+                .find(|n| n.kind == Kind::Instance && n.name == top)
+            else {
+                continue;
+            };
+            let nested = r.path[top_end..]
+                .trim_start_matches(|c: char| c == '[' || c.is_ascii_digit() || c == ']')
+                .contains('.');
+            let mut what = Vec::new();
+            if r.substeps > 1 {
+                what.push(format!("{} inner steps", r.substeps));
+            }
+            if r.integrator != crate::ir::Integrator::Euler {
+                what.push(format!("{:?}", r.integrator).to_lowercase());
+            }
+            if what.is_empty() {
+                continue;
+            }
+            let mark = if nested {
+                format!(" (a node inside: {})", what.join(", "))
+            } else {
+                format!(" ({})", what.join(", "))
+            };
+            if !n.label.ends_with(&mark) {
+                n.label.push_str(&mark);
+            }
+        }
+    }
+
     /// Graphviz DOT, left to right: inputs on the left, outputs on the right.
     pub fn to_dot(&self) -> String {
         let mut s = String::new();
@@ -372,250 +533,20 @@ impl Graph {
             }
         }
         for e in &self.edges {
-            if e.label.is_empty() {
+            let mut attrs = Vec::new();
+            if !e.label.is_empty() {
+                attrs.push(format!("label=\"{}\"", esc(&e.label)));
+            }
+            if !e.detail.is_empty() {
+                attrs.push(format!("tooltip=\"{}\"", esc(&e.detail)));
+            }
+            if attrs.is_empty() {
                 let _ = writeln!(s, "  n{} -> n{};", e.from, e.to);
             } else {
-                let _ = writeln!(
-                    s,
-                    "  n{} -> n{} [label=\"{}\"];",
-                    e.from,
-                    e.to,
-                    esc(&e.label)
-                );
+                let _ = writeln!(s, "  n{} -> n{} [{}];", e.from, e.to, attrs.join(", "));
             }
         }
         s.push_str("}\n");
-        s
-    }
-
-    /// Edges that close a cycle, found by a depth-first search from the inputs (then from any
-    /// node not yet reached), in node order: these are drawn as feedback edges.
-    fn back_edges(&self) -> Vec<bool> {
-        let n = self.nodes.len();
-        let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for (k, e) in self.edges.iter().enumerate() {
-            out[e.from].push(k);
-        }
-        let mut back = vec![false; self.edges.len()];
-        // 0 unvisited, 1 on the stack, 2 done.
-        let mut state = vec![0u8; n];
-        let mut roots: Vec<usize> = (0..n)
-            .filter(|&i| self.nodes[i].kind == Kind::Input)
-            .collect();
-        roots.extend((0..n).filter(|&i| self.nodes[i].kind != Kind::Input));
-        for r in roots {
-            if state[r] != 0 {
-                continue;
-            }
-            let mut stack = vec![(r, 0usize)];
-            state[r] = 1;
-            while let Some((v, next)) = stack.pop() {
-                if next < out[v].len() {
-                    stack.push((v, next + 1));
-                    let k = out[v][next];
-                    let w = self.edges[k].to;
-                    match state[w] {
-                        0 => {
-                            state[w] = 1;
-                            stack.push((w, 0));
-                        }
-                        1 => back[k] = true,
-                        _ => {}
-                    }
-                } else {
-                    state[v] = 2;
-                }
-            }
-        }
-        back
-    }
-
-    /// Layers: inputs at 0, everything else one past its furthest predecessor over the edges
-    /// that close no cycle, outputs in the last layer.
-    fn layers(&self) -> Vec<usize> {
-        let n = self.nodes.len();
-        let back = self.back_edges();
-        let mut layer = vec![0usize; n];
-        for _ in 0..n {
-            let mut changed = false;
-            for (k, e) in self.edges.iter().enumerate() {
-                if back[k] || self.nodes[e.to].kind == Kind::Input {
-                    continue;
-                }
-                let want = layer[e.from] + 1;
-                if want > layer[e.to] {
-                    layer[e.to] = want;
-                    changed = true;
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
-        let last = (0..n)
-            .filter(|&i| self.nodes[i].kind != Kind::Output)
-            .map(|i| layer[i])
-            .max()
-            .unwrap_or(0)
-            + 1;
-        for (i, nd) in self.nodes.iter().enumerate() {
-            if nd.kind == Kind::Output {
-                layer[i] = last;
-            }
-        }
-        layer
-    }
-
-    /// A self-contained SVG of the layered layout (no Graphviz needed).
-    pub fn to_svg(&self) -> String {
-        let layer = self.layers();
-        let n_layers = layer.iter().copied().max().unwrap_or(0) + 1;
-        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n_layers];
-        for (i, &l) in layer.iter().enumerate() {
-            rows[l].push(i);
-        }
-        // Order within a layer by the mean row of the predecessors (two sweeps).
-        let mut pos = vec![0.0f64; self.nodes.len()];
-        for row in &rows {
-            for (k, &i) in row.iter().enumerate() {
-                pos[i] = k as f64;
-            }
-        }
-        for _ in 0..2 {
-            for row in rows.iter_mut().skip(1) {
-                let key = |i: usize| {
-                    let preds: Vec<f64> = self
-                        .edges
-                        .iter()
-                        .filter(|e| e.to == i && e.from != i)
-                        .map(|e| pos[e.from])
-                        .collect();
-                    if preds.is_empty() {
-                        pos[i]
-                    } else {
-                        preds.iter().sum::<f64>() / preds.len() as f64
-                    }
-                };
-                let mut keyed: Vec<(f64, usize)> = row.iter().map(|&i| (key(i), i)).collect();
-                keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                *row = keyed.into_iter().map(|(_, i)| i).collect();
-                for (k, &i) in row.iter().enumerate() {
-                    pos[i] = k as f64;
-                }
-            }
-        }
-        let width_of =
-            |i: usize| (self.nodes[i].label.chars().count() as f64 * 6.6 + 20.0).max(50.0);
-        let col_w: Vec<f64> = rows
-            .iter()
-            .map(|r| r.iter().map(|&i| width_of(i)).fold(60.0, f64::max))
-            .collect();
-        let (gap_x, row_h, margin) = (90.0, 46.0, 20.0);
-        let mut x0 = vec![margin; n_layers];
-        for l in 1..n_layers {
-            x0[l] = x0[l - 1] + col_w[l - 1] + gap_x;
-        }
-        let tallest = rows.iter().map(Vec::len).max().unwrap_or(1) as f64;
-        let height = margin * 2.0 + tallest * row_h;
-        let width = x0[n_layers - 1] + col_w[n_layers - 1] + margin;
-        let mut centre = vec![(0.0, 0.0); self.nodes.len()];
-        for (l, row) in rows.iter().enumerate() {
-            let offset = (tallest - row.len() as f64) * row_h / 2.0;
-            for (k, &i) in row.iter().enumerate() {
-                centre[i] = (
-                    x0[l] + col_w[l] / 2.0,
-                    margin + offset + (k as f64 + 0.5) * row_h,
-                );
-            }
-        }
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"Helvetica, Arial, sans-serif\">"
-        );
-        let _ = writeln!(
-            s,
-            "<title>{}</title>\n<defs><marker id=\"arrow\" viewBox=\"0 0 10 10\" refX=\"10\" refY=\"5\" markerWidth=\"7\" markerHeight=\"7\" orient=\"auto\"><path d=\"M0,0 L10,5 L0,10 z\" fill=\"#555\"/></marker></defs>\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>",
-            xml(&self.name)
-        );
-        for e in &self.edges {
-            let ((x1, y1), (x2, y2)) = (centre[e.from], centre[e.to]);
-            let (w1, w2) = (width_of(e.from) / 2.0, width_of(e.to) / 2.0);
-            let d = if e.from == e.to {
-                format!("M{:.1},{:.1} c 30,-40 -30,-40 0,-14", x1 + 10.0, y1 - 14.0)
-            } else if x2 > x1 {
-                let (sx, tx) = (x1 + w1, x2 - w2);
-                format!(
-                    "M{sx:.1},{y1:.1} C{:.1},{y1:.1} {:.1},{y2:.1} {tx:.1},{y2:.1}",
-                    (sx + tx) / 2.0,
-                    (sx + tx) / 2.0
-                )
-            } else {
-                // A feedback edge: around below.
-                let (sx, tx) = (x1 + w1, x2 - w2);
-                let low = y1.max(y2) + row_h * 0.6;
-                format!(
-                    "M{sx:.1},{y1:.1} C{:.1},{low:.1} {:.1},{low:.1} {tx:.1},{y2:.1}",
-                    sx + 40.0,
-                    tx - 40.0
-                )
-            };
-            let _ = writeln!(
-                s,
-                "<path d=\"{d}\" fill=\"none\" stroke=\"#777\" stroke-width=\"1\" marker-end=\"url(#arrow)\"><title>{}</title></path>",
-                xml(&e.label)
-            );
-            if !e.label.is_empty() && e.from != e.to {
-                let (lx, ly) = ((x1 + x2) / 2.0, (y1 + y2) / 2.0 - 3.0);
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{lx:.1}\" y=\"{ly:.1}\" font-size=\"8\" fill=\"#444\" text-anchor=\"middle\">{}</text>",
-                    xml(&e.label)
-                );
-            }
-        }
-        for (i, nd) in self.nodes.iter().enumerate() {
-            let (cx, cy) = centre[i];
-            let w = width_of(i);
-            let (fill, rx) = match nd.kind {
-                Kind::Input | Kind::Output => ("#e8f0fe", 2.0),
-                Kind::Instance => ("#fff4e0", 8.0),
-                Kind::Value => ("#f4f4f4", 14.0),
-            };
-            let dash = if nd.cluster.is_some() {
-                " stroke-dasharray=\"4 2\""
-            } else {
-                ""
-            };
-            let _ = writeln!(
-                s,
-                "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{w:.1}\" height=\"28\" rx=\"{rx}\" fill=\"{fill}\" stroke=\"#333\"{dash}/>",
-                cx - w / 2.0,
-                cy - 14.0
-            );
-            let _ = writeln!(
-                s,
-                "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"11\" text-anchor=\"middle\">{}</text>",
-                cy + 4.0,
-                xml(&nd.label)
-            );
-        }
-        for (ci, label) in self.clusters.iter().enumerate() {
-            let members: Vec<usize> = (0..self.nodes.len())
-                .filter(|&i| self.nodes[i].cluster == Some(ci))
-                .collect();
-            if let Some(&first) = members.first() {
-                let (cx, cy) = centre[first];
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"8\" fill=\"#888\">{}</text>",
-                    cx - width_of(first) / 2.0,
-                    cy - 17.0,
-                    xml(label)
-                );
-            }
-        }
-        s.push_str("</svg>\n");
         s
     }
 }
@@ -705,6 +636,7 @@ pub fn expanded(checked: &crate::check::Checked) -> Graph {
                     from: f,
                     to: t,
                     label: String::new(),
+                    detail: String::new(),
                 });
             }
         }

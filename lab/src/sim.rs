@@ -160,7 +160,10 @@ impl std::fmt::Display for SimReport {
         }
         match &self.fault {
             Some(fault) => writeln!(f, "fault        {fault}; safe state latched"),
-            None if self.stopped => writeln!(f, "stopped      by signal; safe state sent"),
+            None if self.stopped => writeln!(
+                f,
+                "stopped      early (Ctrl-C, or the viewer closed); safe state sent"
+            ),
             None => writeln!(f, "fault        none"),
         }
     }

@@ -28,6 +28,8 @@ pub mod terrain_gen;
 mod unsafe_model;
 #[cfg(feature = "render")]
 pub mod video;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 mod warnings;
 
 pub use body::{BodyProbe, BodySample};

@@ -9,7 +9,9 @@
 //! Rendering is MuJoCo's (OpenGL through EGL: Mesa's software renderer on a machine without a
 //! GPU, through `libegl1 libegl-mesa0 libgl1-mesa-dri` on Debian; no display, no Xvfb).
 
-use mujoco_rs::mujoco_c::{_mjtObjBase as MjtObj, mjtCamLight, mjtCamera};
+use mujoco_rs::mujoco_c::{
+    _mjtGeomBase as MjtGeom, _mjtObjBase as MjtObj, mjtCamLight, mjtCamera, mjtSameFrame,
+};
 use mujoco_rs::prelude::{MjData, MjModel};
 use mujoco_rs::renderer::{MjRenderer, RendererError};
 use mujoco_rs::wrappers::mj_visualization::MjvCamera;
@@ -79,31 +81,11 @@ impl SceneRenderer {
                  offscreen buffer Spinal allocates)"
             ));
         }
-        crate::warnings::install();
-        let xml = with_scenery(scene);
-        let mut model =
-            MjModel::from_xml_string(&xml).map_err(|e| format!("MuJoCo (rendering copy): {e}"))?;
-        let torso_body = model
-            .name_to_id(MjtObj::mjOBJ_BODY, torso)
-            .ok_or_else(|| format!("the model has no body `{torso}` (the robot file's `torso`)"))?;
+        let (mut model, torso_body) = rendering_model(scene, torso)?;
         {
             let vis = model.vis_mut();
             vis.global.offwidth = width as i32;
             vis.global.offheight = height as i32;
-            // MuJoCo's defaults (4096, 4 samples) cost about 70 ms a frame in software.
-            vis.quality.shadowsize = 1024;
-            vis.quality.offsamples = 0;
-            vis.map.znear = 0.01;
-        }
-        // The floors are planes tens of metres long; an extent that large spreads the shadow
-        // map over all of it (blotches near the robot).
-        model.stat_mut().extent = 2.0;
-        // Lights follow the robot (the centre of mass of everything that moves), so that its
-        // shadow stays inside the shadow map however far it walks.
-        for mode in model.light_mode_mut() {
-            if *mode == mjtCamLight::mjCAMLIGHT_FIXED {
-                *mode = mjtCamLight::mjCAMLIGHT_TRACKCOM;
-            }
         }
         let cam = camera_of(&model, camera, torso_body)?;
         // The robot's visible geoms (groups 0-2 are drawn by default) into a group of their own.
@@ -178,6 +160,51 @@ impl SceneRenderer {
             .rgb_flat()
             .ok_or_else(|| "rendering: no RGB buffer".to_string())
     }
+}
+
+/// The rendering copy of `scene` (the simulation's MJCF): a sky, a faint grid on the ground,
+/// lights that follow the robot, a shadow map a software renderer can afford, planes a hair
+/// lower (no z-fighting with boards lying on them), the robot's geoms in a group of their own.
+/// Only pictures see it; its physics is never stepped. Returns it with the torso's body id.
+pub fn rendering_model(scene: &str, torso: &str) -> Result<(MjModel, usize), String> {
+    crate::warnings::install();
+    let xml = with_scenery(scene);
+    let mut model =
+        MjModel::from_xml_string(&xml).map_err(|e| format!("MuJoCo (rendering copy): {e}"))?;
+    let torso_body = model
+        .name_to_id(MjtObj::mjOBJ_BODY, torso)
+        .ok_or_else(|| format!("the model has no body `{torso}` (the robot file's `torso`)"))?;
+    {
+        let vis = model.vis_mut();
+        // MuJoCo's defaults (4096, 4 samples) cost about 70 ms a frame in software.
+        vis.quality.shadowsize = 1024;
+        vis.quality.offsamples = 0;
+        vis.map.znear = 0.01;
+    }
+    // The floors are planes tens of metres long; an extent that large spreads the shadow
+    // map over all of it (blotches near the robot).
+    model.stat_mut().extent = 2.0;
+    // A shadow map over a small box around the light (which follows the robot): sharper
+    // shadows, and none of the dark streaks a large one leaves on the far ground.
+    model.vis_mut().map.shadowclip = 0.5;
+    // Planes 1 mm lower: a treadmill belt or a board lying on the floor would share its
+    // surface and flicker (z-fighting). The geom's frame is then no longer its body's, so
+    // MuJoCo must compute it (`geom_sameframe`). Only this copy's pictures see it.
+    let planes: Vec<usize> = (0..model.ffi().ngeom as usize)
+        .filter(|&g| model.geom_type()[g] == MjtGeom::mjGEOM_PLANE)
+        .collect();
+    for g in planes {
+        model.geom_pos_mut()[g][2] -= 0.001;
+        model.geom_sameframe_mut()[g] = mjtSameFrame::mjSAMEFRAME_NONE;
+    }
+    // Lights follow the robot (the centre of mass of everything that moves), so that its
+    // shadow stays inside the shadow map however far it walks.
+    for mode in model.light_mode_mut() {
+        if *mode == mjtCamLight::mjCAMLIGHT_FIXED {
+            *mode = mjtCamLight::mjCAMLIGHT_TRACKCOM;
+        }
+    }
+    Ok((model, torso_body))
 }
 
 /// Why no renderer could be made, with what to install.
@@ -284,7 +311,7 @@ fn camera_of(model: &MjModel, spec: &CameraSpec, torso: usize) -> Result<MjvCame
 }
 
 /// The torso's position at the model's start pose.
-fn body_start(model: &MjModel, torso: usize) -> [f64; 3] {
+pub(crate) fn body_start(model: &MjModel, torso: usize) -> [f64; 3] {
     let mut d = MjData::new(model);
     d.kinematics();
     d.xpos()[torso]

@@ -28,24 +28,29 @@ pub fn graph_cmd(
     } else {
         graph::build(&sources, &files, a.circuit.as_deref())
     };
-    let g = match built {
+    let mut g = match built {
         Ok(g) => g,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
             return 1;
         }
     };
+    if !a.expand {
+        g.mark_rates(&compiled.checked);
+    }
     let svg = a
         .out
         .as_ref()
         .is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")));
-    let text = match (svg, a.dot) {
+    let graphviz_first = a.dot || a.layout == crate::args::GraphLayout::Auto;
+    let text = match (svg, graphviz_first) {
         (true, true) => match graphviz(&g.to_dot()) {
             Some(t) => t,
             None => {
                 let _ = writeln!(
                     stderr,
-                    "note: Graphviz's `dot` is not installed; drawn with spinal's own layout"
+                    "note: Graphviz's `dot` is not installed (Debian: `apt-get install graphviz`); \
+                     drawn with spinal's own layout"
                 );
                 g.to_svg()
             }

@@ -16,3 +16,4 @@ pub mod sim;
 pub mod sweep;
 pub mod test;
 pub mod trials;
+pub mod view;

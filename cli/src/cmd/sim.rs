@@ -13,6 +13,18 @@ pub fn sim_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
+    sim_cmd_with(a, loader, stdout, stderr, None)
+}
+
+/// `spinal sim`, or with `view` the simulation of `spinal view` (paced to real time, its poses
+/// handed to the window, ended when the window closes).
+pub(crate) fn sim_cmd_with(
+    a: SimArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+    view: Option<&crate::cmd::view::ViewLink>,
+) -> i32 {
     if !(a.run.duration.is_finite() && a.run.duration > 0.0 && a.run.duration <= 1e6) {
         return usage(stderr, "`--duration` must be a positive number of seconds");
     }
@@ -114,18 +126,33 @@ pub fn sim_cmd(
     } else {
         (None, None, Some(circuit))
     };
-    let mut hook = |tick: u64, _: &spinal_sim::body::BodySample| {
+    let mut hook = |tick: u64, body: &spinal_sim::body::BodySample| {
         if let Some(s) = session.as_mut() {
             s.after_tick(tick, loader);
         }
+        if let Some(v) = view {
+            v.after_tick(body);
+        }
     };
+    if let Some(v) = view {
+        match robot.scene(&terrain, model.seed) {
+            Ok(xml) => v.scene(xml, robot.torso.clone()),
+            Err(e) => {
+                let _ = writeln!(stderr, "error: {}: {e}", a.run.robot.display());
+                return 1;
+            }
+        }
+    }
     let Ok(mut file) = crate::record_file(a.record.as_deref(), stderr) else {
         return 1;
     };
     // Ctrl-C ends the run at the next tick, with its report (the safe state sent).
     let signals = crate::drive::signal_count();
     let baseline = signals.load(std::sync::atomic::Ordering::SeqCst);
-    let interrupted = || signals.load(std::sync::atomic::Ordering::SeqCst) != baseline;
+    let interrupted = || {
+        signals.load(std::sync::atomic::Ordering::SeqCst) != baseline
+            || view.is_some_and(|v| v.stopped())
+    };
     let run = crate::sim::SimRun {
         robot: &robot,
         robot_name: a.run.robot.display().to_string(),
@@ -134,7 +161,11 @@ pub fn sim_cmd(
         holds,
         fixed,
         model,
-        on_tick: if reloading { Some(&mut hook) } else { None },
+        on_tick: if reloading || view.is_some() {
+            Some(&mut hook)
+        } else {
+            None
+        },
         stop: Some(&interrupted),
         physics_thread: true,
         video,
