@@ -135,46 +135,23 @@ fn delay_lines(body: &[ast::Stmt], sources: &SourceMap, out: &mut BTreeMap<Strin
 /// The index texts with which `e` reads the instance `name` (`legs[(i + 1) % 4].y` gives
 /// `(i + 1) % 4`): a node array's coupling of its own elements.
 fn self_indices(e: &ast::Expr, name: &str, sources: &SourceMap, out: &mut Vec<String>) {
-    let walk = |x: &ast::Expr, out: &mut Vec<String>| self_indices(x, name, sources, out);
-    match &e.kind {
-        ExprKind::Path(p) => {
-            for seg in &p.segments {
-                seg.indices.iter().for_each(|i| walk(i, out));
-            }
-            if p.segments[0].name.name == name {
-                let ix: Vec<String> = p.segments[0]
-                    .indices
-                    .iter()
-                    .map(|i| snippet(sources, i.span))
-                    .collect();
-                let t = if ix.is_empty() {
-                    "all".to_string()
-                } else {
-                    ix.join("][")
-                };
-                if !out.contains(&t) {
-                    out.push(t);
-                }
+    each_path(e, &mut |p| {
+        if p.segments[0].name.name == name {
+            let ix: Vec<String> = p.segments[0]
+                .indices
+                .iter()
+                .map(|i| snippet(sources, i.span))
+                .collect();
+            let t = if ix.is_empty() {
+                "all".to_string()
+            } else {
+                ix.join("][")
+            };
+            if !out.contains(&t) {
+                out.push(t);
             }
         }
-        ExprKind::Call { args, .. } => args.iter().for_each(|a| walk(a, out)),
-        ExprKind::Sum { range, body, .. } => {
-            walk(&range.start, out);
-            walk(&range.end, out);
-            walk(body, out);
-        }
-        ExprKind::Unary { operand, .. } => walk(operand, out),
-        ExprKind::Binary { lhs, rhs, .. } => {
-            walk(lhs, out);
-            walk(rhs, out);
-        }
-        ExprKind::If { cond, then, else_ } => {
-            walk(cond, out);
-            walk(then, out);
-            walk(else_, out);
-        }
-        ExprKind::Number(_) | ExprKind::Bool(_) => {}
-    }
+    });
 }
 
 fn add(
@@ -279,36 +256,43 @@ fn declare(
     }
 }
 
-/// The names an expression reads (first path segments), in order, without repeats.
-fn reads(e: &ast::Expr, out: &mut Vec<String>) {
+/// Calls `f` on every path `e` reads: those in a path's indices first, then the path.
+fn each_path(e: &ast::Expr, f: &mut dyn FnMut(&ast::Path)) {
     match &e.kind {
         ExprKind::Path(p) => {
             for s in &p.segments {
-                s.indices.iter().for_each(|i| reads(i, out));
+                s.indices.iter().for_each(|i| each_path(i, f));
             }
-            let n = &p.segments[0].name.name;
-            if !out.contains(n) {
-                out.push(n.clone());
-            }
+            f(p);
         }
-        ExprKind::Call { args, .. } => args.iter().for_each(|a| reads(a, out)),
+        ExprKind::Call { args, .. } => args.iter().for_each(|a| each_path(a, f)),
         ExprKind::Sum { range, body, .. } => {
-            reads(&range.start, out);
-            reads(&range.end, out);
-            reads(body, out);
+            each_path(&range.start, f);
+            each_path(&range.end, f);
+            each_path(body, f);
         }
-        ExprKind::Unary { operand, .. } => reads(operand, out),
+        ExprKind::Unary { operand, .. } => each_path(operand, f),
         ExprKind::Binary { lhs, rhs, .. } => {
-            reads(lhs, out);
-            reads(rhs, out);
+            each_path(lhs, f);
+            each_path(rhs, f);
         }
         ExprKind::If { cond, then, else_ } => {
-            reads(cond, out);
-            reads(then, out);
-            reads(else_, out);
+            each_path(cond, f);
+            each_path(then, f);
+            each_path(else_, f);
         }
         ExprKind::Number(_) | ExprKind::Bool(_) => {}
     }
+}
+
+/// The names an expression reads (first path segments), in order, without repeats.
+fn reads(e: &ast::Expr, out: &mut Vec<String>) {
+    each_path(e, &mut |p| {
+        let n = &p.segments[0].name.name;
+        if !out.contains(n) {
+            out.push(n.clone());
+        }
+    });
 }
 
 fn connect(
