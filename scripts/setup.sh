@@ -4,8 +4,8 @@
 #     tests (tests/export/aot.rs), and a C compiler for the x86-64 and FMU tests;
 #   * Mesa's software EGL (libegl1 libegl-mesa0 libgl1-mesa-dri) and ffmpeg, for the video tests
 #     (tests/sim/video.rs; `spinal sim --video` renders headless, no display or GPU);
-#   * Graphviz, which lays out `spinal graph` pictures (tests/cli.rs), and Xvfb with the X
-#     libraries winit loads, for `spinal view` (cli/tests/terminal.rs);
+#   * Graphviz, which lays out `spinal graph` pictures (tests/cli.rs); with `--viewer`, Xvfb and
+#     the X libraries winit loads, for `spinal view`'s test (cli/tests/terminal.rs);
 #   * a virtual environment, target/pyenv, with python/requirements-test.txt (pinned, PyPI):
 #     fmpy for the FMU tests; maturin, pytest, NumPy, Gymnasium, Ray and matplotlib for the
 #     Python package (python/).
@@ -21,10 +21,14 @@ command -v aarch64-linux-gnu-gcc >/dev/null || need+=(gcc-aarch64-linux-gnu)
 command -v qemu-aarch64 >/dev/null || need+=(qemu-user)
 python3 -m venv --help >/dev/null 2>&1 || need+=(python3-venv)
 # `spinal sim --video`: headless OpenGL (Mesa's software EGL) and ffmpeg for MP4.
-# `spinal graph -o x.svg` lays out with Graphviz when it is installed; `spinal view`'s test
-# opens its window on Xvfb (winit loads the X libraries at run time).
-for p in libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg graphviz xvfb xauth libxkbcommon-x11-0 \
-    libxcursor1 libxrandr2 libxi6; do
+# `spinal graph -o x.svg` lays out with Graphviz when it is installed.
+debs=(libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg graphviz)
+# `scripts/setup.sh --viewer`: also Xvfb and the X libraries winit loads at run time, for the
+# `viewer` feature's test (its own step in .ci/run).
+if [ "${1:-}" = "--viewer" ]; then
+    debs+=(xvfb xauth libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6)
+fi
+for p in "${debs[@]}"; do
     dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
 done
 if ((${#need[@]})); then

@@ -49,6 +49,10 @@ pub enum Command {
     /// report the success rate with its 95 % interval; `--compare` runs the same robots again
     /// with other parameters (a paired test)
     Trials(TrialsArgs),
+    /// Tune circuit parameters with CMA-ES: every candidate is scored by a trials campaign (the
+    /// same seeds for all: the training set) and an objective over its summary; writes the best
+    /// parameters and every candidate
+    Tune(TuneArgs),
     /// Run one circuit for many parameter sets on every core and measure each: one CSV row per
     /// instance (the parameters, then the metrics).
     Sweep(SweepArgs),
@@ -306,6 +310,32 @@ pub struct TrialsArgs {
     /// Execution backend of the circuit
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TuneArgs {
+    #[command(flatten)]
+    pub campaign: TrialsArgs,
+    /// A parameter to tune and its range: NAME=LO..HI (repeatable)
+    #[arg(long = "param", value_name = "NAME=LO..HI", required = true)]
+    pub params: Vec<String>,
+    /// What to maximise, over a candidate's campaign summary: `rate`, `ci_low`, `ci_high`,
+    /// `median_distance_m`, `q1_distance_m`, `median_speed_mps`, ..., e.g.
+    /// `ci_low + median_distance_m / 100`
+    #[arg(long)]
+    pub objective: String,
+    /// Generations of the search
+    #[arg(long, default_value_t = 8)]
+    pub generations: usize,
+    /// Candidates per generation [default: 4 + 3 ln(number of parameters)]
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// The search's own seed (`--seed` is the campaign's: the training seeds)
+    #[arg(long, default_value_t = 0)]
+    pub tune_seed: u64,
+    /// Write the best parameters here, as a robot file's `[params]` table (TOML)
+    #[arg(long)]
+    pub best: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]

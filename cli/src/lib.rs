@@ -18,7 +18,7 @@ mod zip;
 // The experiment engine lives in `spinal-lab`; the command line parses and prints around it.
 pub use spinal_lab::{
     FsLoader, apply_sets, model_keys, record, robot_file, sim, stats, std_lib, success, sweep,
-    sweep_engine, sweep_lanes, trials,
+    sweep_engine, sweep_lanes, trials, tune,
 };
 
 use std::ffi::OsString;
@@ -38,11 +38,24 @@ pub fn run(args: Vec<OsString>, stdout: &mut dyn Write, stderr: &mut dyn Write) 
 
 /// `spinal view`: the window on this (the main) thread, the simulation on another; see
 /// `cmd::view`. The `spinal` binary calls this when its first argument is `view`.
+#[cfg(feature = "viewer")]
 pub fn view_main_thread(args: Vec<OsString>) -> i32 {
     cmd::view::main_thread(args)
 }
 
+/// `spinal view` in a build without the `viewer` feature.
+#[cfg(not(feature = "viewer"))]
+pub fn view_main_thread(_args: Vec<OsString>) -> i32 {
+    eprintln!(
+        "error: this `spinal` was built without its viewer; build it with `cargo build --release \
+         --features viewer --bin spinal` (it needs winit), or film the run: `spinal sim ... \
+         --video walk.mp4`"
+    );
+    1
+}
+
 /// The simulation of `spinal view`, on its worker thread.
+#[cfg(feature = "viewer")]
 pub(crate) fn run_view(args: Vec<OsString>, link: &cmd::view::ViewLink) -> i32 {
     let (mut stdout, mut stderr) = (std::io::stdout(), std::io::stderr());
     let cli = match Cli::try_parse_from(args) {
@@ -101,6 +114,7 @@ pub fn run_with(
             1
         }
         Command::Trials(a) => cmd::trials::trials_cmd(a, loader, stdout, stderr),
+        Command::Tune(a) => cmd::tune::tune_cmd(a, loader, stdout, stderr),
         Command::Sweep(a) => cmd::sweep::sweep_cmd(a, loader, stdout, stderr),
         Command::Fit(a) => cmd::fit::fit_cmd(a, stdout, stderr),
         Command::Graph(a) => cmd::graph::graph_cmd(a, loader, stdout, stderr),

@@ -330,9 +330,10 @@ fn a_video_without_egl_or_ffmpeg_names_what_to_install() {
     assert!(err.contains("apt-get install ffmpeg"), "{err}");
 }
 
-/// Issue 31, item 2: `spinal view` under Xvfb. It opens MuJoCo's viewer, draws frames while
+/// Issue 31, item 2: `spinal view` under Xvfb (the `viewer` feature: its own CI step). It opens MuJoCo's viewer, draws frames while
 /// the run goes on in real time, and ends with the report at the run's end or when `q` is typed
 /// (the scripted close); without a display it says so.
+#[cfg(feature = "viewer")]
 #[test]
 fn spinal_view_runs_in_a_window_under_xvfb_and_closes_on_q() {
     let display = format!(":{}", 50 + std::process::id() % 200);

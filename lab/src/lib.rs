@@ -9,6 +9,7 @@
 //! * [`FsLoader`] and [`std_lib`]: the file-system loader and the built-in standard library.
 
 pub mod bind_lines;
+pub mod cmaes;
 mod fs_loader;
 pub mod model_keys;
 pub mod record;
@@ -21,6 +22,7 @@ pub mod sweep;
 pub mod sweep_engine;
 pub mod sweep_lanes;
 pub mod trials;
+pub mod tune;
 
 pub use fs_loader::FsLoader;
 

@@ -61,18 +61,49 @@ pub const FIELDS: &[&str] = &[
     "joint_cycles_per_300_ticks",
 ];
 
+/// The fields of a trials summary an objective may name (`spinal tune --objective`).
+pub const SUMMARY_FIELDS: &[&str] = &[
+    "rate",
+    "ci_low",
+    "ci_high",
+    "successes",
+    "trials",
+    "median_distance_m",
+    "q1_distance_m",
+    "q3_distance_m",
+    "median_speed_mps",
+    "q1_speed_mps",
+    "q3_speed_mps",
+];
+
 impl Condition {
     pub fn parse(text: &str) -> Result<Condition, String> {
-        let tokens = tokenize(text)?;
+        Condition::parse_over(text, FIELDS, "--success", "report fields")
+    }
+
+    /// An objective over the fields of a trials summary (`rate + median_distance_m / 100`).
+    pub fn objective(text: &str) -> Result<Condition, String> {
+        Condition::parse_over(text, SUMMARY_FIELDS, "--objective", "summary fields")
+    }
+
+    fn parse_over(
+        text: &str,
+        fields: &[&str],
+        flag: &str,
+        what: &str,
+    ) -> Result<Condition, String> {
+        let tokens = tokenize(text).map_err(|e| e.replace("`--success ", &format!("`{flag} ")))?;
         let mut p = Parser { t: &tokens, at: 0 };
-        let root = p.or()?;
+        let root = p
+            .or()
+            .map_err(|e| e.replace("`--success ", &format!("`{flag} ")))?;
         if p.at != tokens.len() {
             return Err(format!(
-                "`--success {text}`: unexpected `{}`",
+                "`{flag} {text}`: unexpected `{}`",
                 tokens[p.at].text()
             ));
         }
-        check_fields(&root, text)?;
+        check_fields(&root, text, fields, flag, what)?;
         Ok(Condition {
             text: text.to_string(),
             root,
@@ -82,6 +113,11 @@ impl Condition {
     /// Whether the report `r` (a JSON object) meets the condition.
     pub fn holds(&self, r: &serde_json::Value) -> bool {
         truth(eval(&self.root, r))
+    }
+
+    /// The expression's value on `r` (a comparison is 1 or 0; a missing field NaN).
+    pub fn value(&self, r: &serde_json::Value) -> f64 {
+        eval(&self.root, r)
     }
 }
 
@@ -126,23 +162,29 @@ fn eval(n: &Node, r: &serde_json::Value) -> f64 {
     }
 }
 
-fn check_fields(n: &Node, text: &str) -> Result<(), String> {
+fn check_fields(
+    n: &Node,
+    text: &str,
+    fields: &[&str],
+    flag: &str,
+    what: &str,
+) -> Result<(), String> {
     match n {
         Node::Num(_) => Ok(()),
         Node::Field(f) => {
-            if FIELDS.contains(&f.as_str()) {
+            if fields.contains(&f.as_str()) {
                 Ok(())
             } else {
-                let all: Vec<String> = FIELDS.iter().map(|s| s.to_string()).collect();
-                let hint =
-                    spinal_compiler::suggest::hint(f, "report fields", &all).unwrap_or_default();
-                Err(format!("`--success {text}`: no report field `{f}`; {hint}"))
+                let all: Vec<String> = fields.iter().map(|s| s.to_string()).collect();
+                let hint = spinal_compiler::suggest::hint(f, what, &all).unwrap_or_default();
+                let one = what.trim_end_matches('s');
+                Err(format!("`{flag} {text}`: no {one} `{f}`; {hint}"))
             }
         }
-        Node::Not(a) | Node::Neg(a) => check_fields(a, text),
+        Node::Not(a) | Node::Neg(a) => check_fields(a, text, fields, flag, what),
         Node::Bin(_, a, b) => {
-            check_fields(a, text)?;
-            check_fields(b, text)
+            check_fields(a, text, fields, flag, what)?;
+            check_fields(b, text, fields, flag, what)
         }
     }
 }

@@ -47,6 +47,7 @@ pub fn vary(s: &str) -> Result<Vary, String> {
 }
 
 /// What a campaign runs.
+#[derive(Clone)]
 pub struct Campaign<'a> {
     pub compiled: &'a Compiled,
     pub circuit_path: String,

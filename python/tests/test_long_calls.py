@@ -17,7 +17,10 @@ COUNTER = "circuit Count { state x = 0  x(t+1) = x + 1  output o = x }"
 
 def ctrl_c_after(seconds):
     """Sends this process SIGINT from another thread: it only gets to run if the call in the
-    main thread released the GIL."""
+    main thread released the GIL. Python's own handler is installed first: a process started
+    in the background by a shell without job control has SIGINT ignored, and Python keeps
+    that."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     t = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
     t.start()
     return t

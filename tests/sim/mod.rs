@@ -9,6 +9,7 @@ mod gait;
 mod quadruped;
 mod reload;
 mod trials;
+mod tune;
 mod video;
 
 use std::collections::BTreeMap;

@@ -16,4 +16,6 @@ pub mod sim;
 pub mod sweep;
 pub mod test;
 pub mod trials;
+pub mod tune;
+#[cfg(feature = "viewer")]
 pub mod view;

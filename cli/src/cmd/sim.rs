@@ -5,6 +5,25 @@ use spinal_compiler::sources::Loader;
 use spinal_runtime::run::SensorHold;
 
 use crate::args::*;
+#[cfg(feature = "viewer")]
+use crate::cmd::view::ViewLink;
+
+/// Without the viewer there is no window to link to.
+#[cfg(not(feature = "viewer"))]
+pub(crate) enum ViewLink {}
+
+#[cfg(not(feature = "viewer"))]
+impl ViewLink {
+    fn scene(&self, _xml: String, _torso: String) {
+        match *self {}
+    }
+    fn stopped(&self) -> bool {
+        match *self {}
+    }
+    fn after_tick(&self, _body: &spinal_sim::BodySample) {
+        match *self {}
+    }
+}
 use crate::{ParamMiss, param_index, param_sets, usage};
 
 pub fn sim_cmd(
@@ -23,7 +42,7 @@ pub(crate) fn sim_cmd_with(
     loader: &mut dyn Loader,
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
-    view: Option<&crate::cmd::view::ViewLink>,
+    view: Option<&ViewLink>,
 ) -> i32 {
     if !(a.run.duration.is_finite() && a.run.duration > 0.0 && a.run.duration <= 1e6) {
         return usage(stderr, "`--duration` must be a positive number of seconds");

@@ -8,78 +8,94 @@ use crate::success::Condition;
 use crate::trials::{self, ArmSummary, Campaign, Trial};
 use crate::usage;
 
-pub fn trials_cmd(
-    a: TrialsArgs,
-    loader: &mut dyn Loader,
-    stdout: &mut dyn Write,
-    stderr: &mut dyn Write,
-) -> i32 {
+/// What `spinal trials`'s flags say, before the robot and circuit are loaded.
+pub(crate) struct Parsed {
+    vary: Vec<trials::Vary>,
+    grid: Vec<crate::sweep::Axis>,
+    n_grid: usize,
+    n_trials: usize,
+    success: Condition,
+    sets: Vec<(String, f64)>,
+    compare: Option<Vec<(String, f64)>>,
+}
+
+/// Checks the flags of a campaign (a usage error otherwise).
+pub(crate) fn parse(a: &TrialsArgs) -> Result<Parsed, String> {
     if !(a.run.duration.is_finite() && a.run.duration > 0.0 && a.run.duration <= 1e5) {
-        return usage(stderr, "`--duration` must be a positive number of seconds");
+        return Err("`--duration` must be a positive number of seconds".into());
     }
-    let vary: Vec<trials::Vary> = match a.vary.iter().map(|v| trials::vary(v)).collect() {
-        Ok(v) => v,
-        Err(e) => return usage(stderr, &e),
-    };
-    let grid: Vec<crate::sweep::Axis> = match a
+    let vary: Vec<trials::Vary> = a
+        .vary
+        .iter()
+        .map(|v| trials::vary(v))
+        .collect::<Result<_, _>>()?;
+    let grid: Vec<crate::sweep::Axis> = a
         .grid
         .iter()
         .map(|g| crate::sweep::axis(g).map_err(|e| e.replace("`--set ", "`--grid ")))
-        .collect()
-    {
-        Ok(g) => g,
-        Err(e) => return usage(stderr, &e),
-    };
+        .collect::<Result<_, _>>()?;
     let n_grid = crate::sweep::count(&grid);
     let n_trials = a
         .trials
         .unwrap_or(if grid.is_empty() { 20 } else { n_grid });
-    let success = match Condition::parse(&a.success) {
-        Ok(c) => c,
-        Err(e) => return usage(stderr, &e),
-    };
+    let success = Condition::parse(&a.success)?;
     let named = |list: &[String], flag: &str| -> Result<Vec<(String, f64)>, String> {
         list.iter()
             .map(|s| crate::split_assignment(s, flag))
             .collect()
     };
-    let sets = match named(&a.run.sets, "--set") {
-        Ok(s) => s,
-        Err(e) => return usage(stderr, &e),
-    };
+    let sets = named(&a.run.sets, "--set")?;
     let compare = match &a.compare {
         None => None,
         Some(c) => {
             let parts: Vec<String> = c.split(',').map(str::to_string).collect();
-            match named(&parts, "--compare") {
-                Ok(s) if !s.is_empty() => Some(s),
-                Ok(_) => return usage(stderr, "`--compare` needs at least one P=V"),
-                Err(e) => return usage(stderr, &e),
+            let s = named(&parts, "--compare")?;
+            if s.is_empty() {
+                return Err("`--compare` needs at least one P=V".into());
             }
+            Some(s)
         }
     };
-    let Some((robot, terrain, compiled)) = crate::load_robot_run(&a.run, loader, stderr) else {
-        return 1;
-    };
+    Ok(Parsed {
+        vary,
+        grid,
+        n_grid,
+        n_trials,
+        success,
+        sets,
+        compare,
+    })
+}
+
+/// The campaign of `a` on the loaded robot and circuit, checked and preflown (one tick of the
+/// first run); `Err` is the exit code, the error already written.
+pub(crate) fn campaign<'a>(
+    a: &TrialsArgs,
+    p: Parsed,
+    compiled: &'a spinal_compiler::pipeline::Compiled,
+    robot: &'a crate::robot_file::RobotFile,
+    terrain: String,
+    stderr: &mut dyn Write,
+) -> Result<Campaign<'a>, i32> {
     let threads = a
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, 256);
     let campaign = Campaign {
-        compiled: &compiled,
+        compiled,
         circuit_path: a.run.circuit.display().to_string(),
-        robot: &robot,
+        robot,
         robot_path: a.run.robot.display().to_string(),
         terrain,
         duration_s: a.run.duration,
-        sets,
+        sets: p.sets,
         model: a.run.model.clone(),
-        vary,
-        grid,
-        trials: n_trials,
+        vary: p.vary,
+        grid: p.grid,
+        trials: p.n_trials,
         seed: a.seed,
-        success,
-        compare,
+        success: p.success,
+        compare: p.compare,
         threads,
         backend: backend_of(a.backend, OptArg::Speed),
         backend_name: match a.backend {
@@ -88,12 +104,35 @@ pub fn trials_cmd(
         },
     };
     if let Err(e) = trials::check(&campaign) {
-        return usage(stderr, &e);
+        return Err(usage(stderr, &e));
     }
     if let Err(e) = trials::preflight(&campaign) {
         let _ = writeln!(stderr, "error: {}: {e}", a.run.robot.display());
-        return 1;
+        return Err(1);
     }
+    Ok(campaign)
+}
+
+pub fn trials_cmd(
+    a: TrialsArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    let parsed = match parse(&a) {
+        Ok(p) => p,
+        Err(e) => return usage(stderr, &e),
+    };
+    let n_grid = parsed.n_grid;
+    let n_trials = parsed.n_trials;
+    let Some((robot, terrain, compiled)) = crate::load_robot_run(&a.run, loader, stderr) else {
+        return 1;
+    };
+    let campaign = match campaign(&a, parsed, &compiled, &robot, terrain, stderr) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let threads = campaign.threads;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let n = n_trials;
     let mut progress = |done: usize| {

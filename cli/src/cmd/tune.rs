@@ -1,0 +1,179 @@
+//! `spinal tune CIRCUIT --robot ROBOT.toml --param NAME=LO..HI ... --objective EXPR`: see
+//! [`crate::tune`]. The campaign flags are `spinal trials`'s; `--out` gets every candidate.
+use std::io::Write;
+
+use spinal_compiler::sources::Loader;
+
+use crate::args::TuneArgs;
+use crate::success::Condition;
+use crate::tune::{self, Tuning};
+use crate::usage;
+
+pub fn tune_cmd(
+    a: TuneArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    let c = &a.campaign;
+    if c.compare.is_some() || !c.grid.is_empty() {
+        return usage(
+            stderr,
+            "`spinal tune` scores every candidate on one arm of random draws: no `--compare` or \
+             `--grid`",
+        );
+    }
+    if !(1..=10_000).contains(&a.generations) {
+        return usage(stderr, "`--generations` must be 1..10000");
+    }
+    if a.population.is_some_and(|p| !(2..=1000).contains(&p)) {
+        return usage(stderr, "`--population` must be 2..1000");
+    }
+    let params: Vec<tune::Tuned> = match a.params.iter().map(|p| tune::tuned(p)).collect() {
+        Ok(p) => p,
+        Err(e) => return usage(stderr, &e),
+    };
+    let objective = match Condition::objective(&a.objective) {
+        Ok(o) => o,
+        Err(e) => return usage(stderr, &e),
+    };
+    let parsed = match crate::cmd::trials::parse(c) {
+        Ok(p) => p,
+        Err(e) => return usage(stderr, &e),
+    };
+    let Some((robot, terrain, compiled)) = crate::load_robot_run(&c.run, loader, stderr) else {
+        return 1;
+    };
+    let campaign = match crate::cmd::trials::campaign(c, parsed, &compiled, &robot, terrain, stderr)
+    {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    // Every tuned name must be a parameter of the circuit (checked as `--vary` would be).
+    let probe = crate::trials::Campaign {
+        vary: params
+            .iter()
+            .map(|p| crate::trials::Vary {
+                key: p.name.clone(),
+                lo: p.lo,
+                hi: p.hi,
+            })
+            .collect(),
+        ..campaign.clone()
+    };
+    if let Err(e) = crate::trials::check(&probe) {
+        return usage(stderr, &e.replace("--vary", "--param"));
+    }
+    if params
+        .iter()
+        .any(|p| crate::model_keys::KEYS.iter().any(|(k, _)| *k == p.name))
+    {
+        return usage(
+            stderr,
+            "`--param` tunes circuit parameters; model keys (mass, friction, ...) are the \
+             family (`--vary`), not tunable",
+        );
+    }
+    let t = Tuning {
+        campaign,
+        params,
+        objective,
+        generations: a.generations,
+        population: a.population,
+        seed: a.tune_seed,
+        start: None,
+    };
+    let _ = writeln!(
+        stdout,
+        "tune         {} on {} (`{}`): {} trials of {:.1} s per candidate, training seed {}; \
+         objective `{}`",
+        c.run.circuit.display(),
+        c.run.robot.display(),
+        t.campaign.terrain,
+        t.campaign.trials,
+        c.run.duration,
+        c.seed,
+        t.objective.text
+    );
+    let names: Vec<&str> = t.params.iter().map(|p| p.name.as_str()).collect();
+    let start = std::time::Instant::now();
+    let mut report = |g: usize, best: &tune::Candidate| {
+        let vals: Vec<String> = names
+            .iter()
+            .zip(&best.values)
+            .map(|(n, v)| format!("{n}={v:.4}"))
+            .collect();
+        let _ = writeln!(
+            stdout,
+            "generation   {}/{}: best {:.4} (rate {:.2}, median {:.3} m) {} [{:.0} s]",
+            g + 1,
+            t.generations,
+            best.score,
+            best.summary.rate,
+            best.summary.distance.map_or(f64::NAN, |d| d[1]),
+            vals.join(" "),
+            start.elapsed().as_secs_f64()
+        );
+        let _ = stdout.flush();
+    };
+    let all = tune::run(&t, &mut report);
+    let Some(best) = tune::best(&all) else {
+        let _ = writeln!(
+            stderr,
+            "error: no candidate had a score (every objective was NaN)"
+        );
+        return 1;
+    };
+    let sets: Vec<String> = names
+        .iter()
+        .zip(&best.values)
+        .map(|(n, v)| format!("--set {n}={v:?}"))
+        .collect();
+    // The same campaign on the next seed set, with the best parameters.
+    let mut check = vec![
+        format!("spinal trials {}", c.run.circuit.display()),
+        format!("--robot {}", c.run.robot.display()),
+        format!("--terrain {}", t.campaign.terrain),
+        format!("--duration {}", c.run.duration),
+        format!("--trials {}", t.campaign.trials),
+        format!("--seed {}", c.seed.wrapping_add(1)),
+    ];
+    check.extend(c.vary.iter().map(|v| format!("--vary {v}")));
+    check.extend(c.run.model.iter().map(|m| format!("--model {m}")));
+    check.extend(
+        c.run
+            .sets
+            .iter()
+            .filter(|s| !names.iter().any(|n| s.split('=').next() == Some(n)))
+            .map(|s| format!("--set {s}")),
+    );
+    check.push(format!("--success '{}'", t.campaign.success.text));
+    check.extend(sets.iter().cloned());
+    let _ = writeln!(
+        stdout,
+        "best         {:.4}: {}\ncheck        on seeds the tuning never saw: {}",
+        best.score,
+        sets.join(" "),
+        check.join(" ")
+    );
+    if let Some(path) = &c.out
+        && let Err(e) = std::fs::write(path, tune::csv(&t, &all))
+    {
+        let _ = writeln!(stderr, "error: cannot write `{}`: {e}", path.display());
+        return 1;
+    }
+    if let Some(path) = &a.best {
+        let mut text = format!(
+            "# spinal tune: the best of {} generations, objective `{}` = {:?}, training seed {}\n[params]\n",
+            t.generations, t.objective.text, best.score, c.seed
+        );
+        for (n, v) in names.iter().zip(&best.values) {
+            text.push_str(&format!("{n} = {v:?}\n"));
+        }
+        if let Err(e) = std::fs::write(path, text) {
+            let _ = writeln!(stderr, "error: cannot write `{}`: {e}", path.display());
+            return 1;
+        }
+    }
+    0
+}
