@@ -131,6 +131,12 @@ impl MujocoRobot {
         crate::perturb::apply_to_model(&mut model, p, robot, &foot_geoms)?;
         let (resources, sources) = describe(&model)?;
         let mut data = MjData::try_new(model).map_err(|e| format!("MuJoCo: {e}"))?;
+        if p.mass != 1.0 {
+            // Masses changed: the constants MuJoCo derives from them (subtree masses, inverse
+            // weights at qpos0). Before the start pose is perturbed: `mj_setConst` leaves the
+            // data at qpos0. (On this thread: a trial's is supervised, a single run's is not.)
+            data.set_const();
+        }
         crate::perturb::apply_to_state(&mut data, p, robot)?;
         if let Some(push) = p.push
             && !(push.force_n.is_finite()
@@ -151,7 +157,6 @@ impl MujocoRobot {
             planar,
             stage: Stage::Ready(Box::new(Physics {
                 data,
-                set_const: p.mass != 1.0,
                 sensors: Vec::new(),
                 commands: Vec::new(),
                 steps_per_tick: opts.steps_per_tick,

@@ -38,8 +38,6 @@ pub(crate) enum Job {
 pub(crate) struct Physics {
     // `data` holds the model (boxed, so its address is stable).
     pub(crate) data: MjData<Box<MjModel>>,
-    /// Constants to derive again before the first step (the masses changed).
-    pub(crate) set_const: bool,
     pub(crate) sensors: Vec<Source>,
     /// Per configured command: the control it sets (`None`: a monitor).
     pub(crate) commands: Vec<Option<usize>>,
@@ -122,11 +120,6 @@ impl Physics {
     }
 
     fn activate(&mut self) {
-        if self.set_const {
-            // Masses changed: the constants MuJoCo derives from them (subtree masses, inverse
-            // weights at qpos0).
-            self.data.set_const();
-        }
         let ctrl = self.data.ctrl_mut();
         for &(a, v) in &self.fixed {
             ctrl[a] = v;

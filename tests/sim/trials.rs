@@ -49,6 +49,23 @@ fn model_perturbations_reach_the_model_and_nothing_else() {
         true,
     );
     assert!((p.unwrap()["torso_pitch"][0] - a["torso_pitch"][0] - 0.05).abs() < 0.01);
+    // ... also with another mass: the constants MuJoCo derives from the masses are computed
+    // before the start pose is perturbed (`mj_setConst` resets the pose; a regression here
+    // once dropped `pitch0` from every trial whose mass was varied).
+    let (_, q) = super::sim_run(
+        QUAD,
+        &r,
+        &[
+            "--duration",
+            "0.01",
+            "--model",
+            "pitch0=0.05",
+            "--model",
+            "mass=1.1",
+        ],
+        true,
+    );
+    assert!((q.unwrap()["torso_pitch"][0] - a["torso_pitch"][0] - 0.05).abs() < 0.01);
     for m in ["mass=1.2", "friction=0.5", "strength=0.8", "damping=3"] {
         let (j, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", m], false);
         assert_ne!(j["distance_m"], plain["distance_m"], "{m} changed nothing");
