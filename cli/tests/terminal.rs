@@ -336,25 +336,29 @@ fn a_video_without_egl_or_ffmpeg_names_what_to_install() {
 #[cfg(feature = "viewer")]
 #[test]
 fn spinal_view_runs_in_a_window_under_xvfb_and_closes_on_q() {
-    let display = format!(":{}", 50 + std::process::id() % 200);
-    let socket = format!("/tmp/.X11-unix/X{}", &display[1..]);
+    // Xvfb picks a free display and writes its number when it is ready (`-displayfd`).
     let mut xvfb = Command::new("Xvfb")
         .args([
-            display.as_str(),
+            "-displayfd",
+            "1",
             "-screen",
             "0",
             "800x600x24",
             "-nolisten",
             "tcp",
         ])
-        .stdout(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()
-        .expect("Xvfb (scripts/setup.sh installs it)");
-    let started = std::time::Instant::now();
-    while !Path::new(&socket).exists() && started.elapsed().as_secs() < 20 {
-        std::thread::sleep(std::time::Duration::from_millis(50));
+        .expect("Xvfb (scripts/setup.sh --viewer installs it)");
+    let mut number = String::new();
+    {
+        use std::io::BufRead as _;
+        let mut out = std::io::BufReader::new(xvfb.stdout.take().unwrap());
+        out.read_line(&mut number).unwrap();
     }
+    assert!(!number.trim().is_empty(), "Xvfb did not start");
+    let display = format!(":{}", number.trim());
     let view = |duration: &str, input: &[u8]| {
         let mut child = Command::new(env!("CARGO_BIN_EXE_spinal"))
             .args([
