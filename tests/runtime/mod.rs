@@ -405,7 +405,7 @@ fn a_record_is_flushed_every_second_while_the_run_goes_on() {
         root.join("examples/hip.circuit"),
         root.join("examples/mock.toml"),
     );
-    let (code, _, err) = crate::support::cli(&[
+    let (code, out, err) = crate::support::cli(&[
         "drive",
         circuit.to_str().unwrap(),
         "--binding",
@@ -421,6 +421,27 @@ fn a_record_is_flushed_every_second_while_the_run_goes_on() {
     let seen = watcher.join().unwrap();
     // 2.5 s into a 50 Hz run: at least the first 1.5 s (75 ticks) must be on disk.
     assert!(seen >= 50, "only {seen} lines written after 2.5 s");
-    let all = std::fs::read_to_string(&rec).unwrap().lines().count();
-    assert_eq!(all, 201, "header + 200 ticks");
+    // A wall-clock run skips a period it overran (on a loaded machine it may run 199 ticks in
+    // 4 s); the record has a line for every tick the report counts.
+    let report = format!("{out}{err}");
+    let field = |name: &str| -> u64 {
+        let line = report
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("no `{name}` in {report}"));
+        line[name.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (ticks, overruns) = (field("ticks"), field("overruns"));
+    assert!((190..=200).contains(&ticks), "{report}");
+    assert!(
+        ticks + overruns >= 200,
+        "every period is a tick or an overrun: {report}"
+    );
+    let all = std::fs::read_to_string(&rec).unwrap().lines().count() as u64;
+    assert_eq!(all, ticks + 1, "header + one line per tick: {report}");
 }
