@@ -336,6 +336,10 @@ pub struct TuneArgs {
     /// Write the best parameters here, as a robot file's `[params]` table (TOML)
     #[arg(long)]
     pub best: Option<PathBuf>,
+    /// Go on from the CSV an earlier run of the same search wrote (`--out`, written after every
+    /// generation): its candidates are taken as scored, the rest are run
+    #[arg(long, value_name = "CSV")]
+    pub resume: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -93,6 +93,39 @@ fn trials_on_a_terminal_show_progress_and_end() {
 }
 
 #[test]
+fn tune_on_a_terminal_shows_progress_and_its_best() {
+    let (text, code) = on_terminal(
+        &[
+            "tune",
+            "circuits/robots/kimura_quadruped.circuit",
+            "--robot",
+            "robots/quadruped/robot.toml",
+            "--param",
+            "k_tsr=0.5..1.5",
+            "--objective",
+            "rate",
+            "--trials",
+            "2",
+            "--duration",
+            "1",
+            "--generations",
+            "2",
+            "--population",
+            "2",
+        ],
+        180.0,
+        0.0,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(
+        text.contains("generation 2/2  candidate 2/2  trials 2/2"),
+        "{text}"
+    );
+    assert!(text.contains("generation   2/2: best"), "{text}");
+    assert!(text.contains("best         "), "{text}");
+}
+
+#[test]
 fn sim_on_a_terminal_shows_progress_and_its_report() {
     let (text, code) = on_terminal(
         &[

@@ -30,6 +30,10 @@ pub struct SimReport {
     pub backend: String,
     /// Outputs recorded but bound to nothing.
     pub monitors: Vec<String>,
+    /// Onsets of each monitored boolean output (by array name: `stumbling` for
+    /// `stumbling[0..4]`): how often an element turned true, summed over the array's elements. An event signal such
+    /// as the flexor response of a leg is counted this way (`onsets_stumbling` in the JSON).
+    pub onsets: Vec<(String, u64)>,
     /// The controller's tick (s).
     pub tick_s: f64,
     /// The clip of the run (`--video`), or why there is none; not part of the report.
@@ -59,7 +63,7 @@ impl SimReport {
                     .collect(),
             )
         };
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "robot": self.robot,
             "terrain": self.terrain,
             "distance_m": g.distance_m,
@@ -87,7 +91,11 @@ impl SimReport {
             "joint_period_s": g.joint_period_s,
             "joint_cycles_per_300_ticks": g.joint_period_s.map(|p| 300.0 * self.tick_s / p),
             "phase": map(&g.phase),
-        })
+        });
+        for (name, n) in &self.onsets {
+            v[format!("onsets_{name}")] = serde_json::json!(n);
+        }
+        v
     }
 }
 
@@ -157,6 +165,18 @@ impl std::fmt::Display for SimReport {
                 "monitored    {} (not bound: recorded only)",
                 self.monitors.join(", ")
             )?;
+            let counted: Vec<String> = self
+                .onsets
+                .iter()
+                .map(|(name, n)| format!("{name} {n}"))
+                .collect();
+            if !counted.is_empty() {
+                writeln!(
+                    f,
+                    "onsets       {} (times a monitored flag turned on)",
+                    counted.join(", ")
+                )?;
+            }
         }
         match &self.fault {
             Some(fault) => writeln!(f, "fault        {fault}; safe state latched"),
@@ -282,6 +302,7 @@ pub fn simulate(
     .map_err(binding_error)?;
     let in_names: Vec<String> = circuit.inputs().iter().map(|p| p.name.clone()).collect();
     let out_names: Vec<String> = circuit.outputs().iter().map(|p| p.name.clone()).collect();
+    let mut onsets = Onsets::new(circuit.outputs(), &monitors);
     let cfg = RunConfig {
         rate_hz: r.control_hz,
         max_ticks: Some((run.duration_s * r.control_hz).round().max(1.0) as u64),
@@ -333,6 +354,9 @@ pub fn simulate(
                 f(tick, &body);
             }
             gait.push(&body);
+            if let Some(sent) = sent {
+                onsets.observe(sent);
+            }
             if let Some(f) = film.as_mut() {
                 f.observe(&body);
             }
@@ -377,9 +401,60 @@ pub fn simulate(
         stopped: report.stopped.is_some(),
         backend: report.backend,
         monitors,
+        onsets: onsets.counts(),
         tick_s,
         video: film.map(spinal_sim::video::VideoRecorder::finish),
     })
+}
+
+/// Counts the rises of the monitored boolean outputs, by array.
+struct Onsets {
+    /// (output index, group index)
+    watched: Vec<(usize, usize)>,
+    groups: Vec<(String, u64)>,
+    high: Vec<bool>,
+}
+
+impl Onsets {
+    fn new(outputs: &[spinal_runtime::circuit::PortInfo], monitors: &[String]) -> Onsets {
+        let mut groups: Vec<(String, u64)> = Vec::new();
+        let mut watched = Vec::new();
+        for (k, p) in outputs.iter().enumerate() {
+            let name = &p.name;
+            if !monitors.contains(name) || p.kind != spinal_runtime::PortKind::Bool {
+                continue;
+            }
+            let base = spinal_runtime::port::array_of(name).unwrap_or(name);
+            let g = match groups.iter().position(|(n, _)| n == base) {
+                Some(g) => g,
+                None => {
+                    groups.push((base.to_string(), 0));
+                    groups.len() - 1
+                }
+            };
+            watched.push((k, g));
+        }
+        let high = vec![false; watched.len()];
+        Onsets {
+            watched,
+            groups,
+            high,
+        }
+    }
+
+    fn observe(&mut self, sent: &[f64]) {
+        for (w, &(k, g)) in self.watched.iter().enumerate() {
+            let now = sent[k] > 0.5;
+            if now && !self.high[w] {
+                self.groups[g].1 += 1;
+            }
+            self.high[w] = now;
+        }
+    }
+
+    fn counts(self) -> Vec<(String, u64)> {
+        self.groups
+    }
 }
 
 fn hw_describe(hw: &MujocoRobot) -> &[spinal_runtime::hal::Resource] {

@@ -3,7 +3,9 @@
 //!
 //! Grammar: `||`, `&&`, `!`, comparisons `< <= > >= == !=`, `+ - * /`, parentheses, numbers,
 //! `true`/`false`, and field names. A field is a number, a boolean (1 or 0), `fault` (true when
-//! the run faulted) or null (a NaN: every comparison with it is false).
+//! the run faulted) or null (a NaN: every comparison with it is false). `onsets_NAME` is the
+//! number of times the monitored (unbound) boolean output array `NAME` turned on, e.g.
+//! `onsets_stumbling <= 1`.
 
 #[derive(Clone, Debug, PartialEq)]
 enum Node {
@@ -172,7 +174,11 @@ fn check_fields(
     match n {
         Node::Num(_) => Ok(()),
         Node::Field(f) => {
-            if fields.contains(&f.as_str()) {
+            // `onsets_NAME`: the onsets of a monitored output (a circuit's own; a run without
+            // it reads null).
+            let onsets =
+                fields == FIELDS && f.strip_prefix("onsets_").is_some_and(|n| !n.is_empty());
+            if onsets || fields.contains(&f.as_str()) {
                 Ok(())
             } else {
                 let all: Vec<String> = fields.iter().map(|s| s.to_string()).collect();

@@ -352,24 +352,7 @@ pub fn simulate_named(
     sets: &[(String, f64)],
     model: &[String],
 ) -> Result<SimReport, String> {
-    let mut circuit = instantiate(&compiled.sources, &compiled.checked, &[], backend)
-        .map_err(|e| e.to_string())?;
-    let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
-    let index = |n: &str| {
-        names
-            .iter()
-            .position(|p| p == n)
-            .ok_or_else(|| format!("no parameter `{n}`"))
-    };
-    let mut all = Vec::new();
-    for (n, &v) in &robot.params {
-        all.push((index(n)?, v));
-    }
-    for (n, v) in sets {
-        all.push((index(n)?, *v));
-    }
-    crate::apply_sets(circuit.as_mut(), &all, compiled.checked.ir())?;
-    circuit.reset();
+    let mut circuit = configured(compiled, backend, robot, sets)?;
     let model = robot.perturbation(model)?;
     let (robot, robot_name, terrain) = (robot.clone(), robot_path.to_string(), terrain.to_string());
     spinal_sim::run_supervised(move || {
@@ -394,6 +377,52 @@ pub fn simulate_named(
              `spinal sim` with the replay line gives it)"
         )
     })?
+}
+
+/// The circuit of a run: the robot file's parameters, then `sets` by name, applied and reset.
+fn configured(
+    compiled: &Compiled,
+    backend: Backend,
+    robot: &RobotFile,
+    sets: &[(String, f64)],
+) -> Result<Box<dyn spinal_runtime::Circuit + Send>, String> {
+    let mut circuit = instantiate(&compiled.sources, &compiled.checked, &[], backend)
+        .map_err(|e| e.to_string())?;
+    let names: Vec<String> = circuit.params().iter().map(|p| p.name.clone()).collect();
+    let index = |n: &str| {
+        names
+            .iter()
+            .position(|p| p == n)
+            .ok_or_else(|| format!("no parameter `{n}`"))
+    };
+    let mut all = Vec::new();
+    for (n, &v) in &robot.params {
+        all.push((index(n)?, v));
+    }
+    for (n, v) in sets {
+        all.push((index(n)?, *v));
+    }
+    crate::apply_sets(circuit.as_mut(), &all, compiled.checked.ir())?;
+    circuit.reset();
+    Ok(circuit)
+}
+
+/// The values the campaign's runs give the named parameters (the circuit's defaults, the robot
+/// file's `[params]`, then `--set`).
+pub fn param_values(c: &Campaign<'_>, names: &[String]) -> Result<Vec<f64>, String> {
+    let circuit = configured(c.compiled, c.backend, c.robot, &c.sets)?;
+    let values = circuit.param_values();
+    names
+        .iter()
+        .map(|n| {
+            circuit
+                .params()
+                .iter()
+                .position(|p| &p.name == n)
+                .map(|k| values[k])
+                .ok_or_else(|| format!("no parameter `{n}`"))
+        })
+        .collect()
 }
 
 /// The summary of one arm.
@@ -424,19 +453,21 @@ fn quartiles(xs: &[f64]) -> Option<[f64; 3]> {
 }
 
 pub fn summarise<'t>(trials: &'t [Trial], arm: impl Fn(&'t Trial) -> &'t Outcome) -> ArmSummary {
-    let n = trials.len();
-    let successes = trials.iter().filter(|t| arm(t).success).count();
-    let dist: Vec<f64> = trials
-        .iter()
-        .map(|t| num(&arm(t).report, "distance_m"))
-        .collect();
-    let speed: Vec<f64> = trials
-        .iter()
-        .map(|t| num(&arm(t).report, "mean_speed_mps"))
-        .collect();
+    let success: Vec<bool> = trials.iter().map(|t| arm(t).success).collect();
+    let column = |f: &str| -> Vec<f64> { trials.iter().map(|t| num(&arm(t).report, f)).collect() };
+    let mut s = summarise_columns(&success, &column("distance_m"), &column("mean_speed_mps"));
+    s.worst = s.worst.iter().map(|&k| trials[k].index).collect();
+    s
+}
+
+/// The summary of an arm from its table's columns (`worst` holds row positions); NaN marks a
+/// run without a report. Python's tuner summarises a table with it, as the CLI does.
+pub fn summarise_columns(success: &[bool], dist: &[f64], speed: &[f64]) -> ArmSummary {
+    let n = success.len();
+    let successes = success.iter().filter(|&&s| s).count();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| {
-        let key = |k: usize| (arm(&trials[k]).success, dist[k]);
+        let key = |k: usize| (success[k], dist.get(k).copied().unwrap_or(f64::NAN));
         let (ka, kb) = (key(a), key(b));
         ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(a.cmp(&b))
     });
@@ -445,9 +476,9 @@ pub fn summarise<'t>(trials: &'t [Trial], arm: impl Fn(&'t Trial) -> &'t Outcome
         n,
         rate: successes as f64 / n.max(1) as f64,
         wilson: crate::stats::wilson(successes, n),
-        distance: quartiles(&dist),
-        speed: quartiles(&speed),
-        worst: order.into_iter().take(3).map(|k| trials[k].index).collect(),
+        distance: quartiles(dist),
+        speed: quartiles(speed),
+        worst: order.into_iter().take(3).collect(),
     }
 }
 
@@ -502,9 +533,29 @@ pub struct TableRow {
     /// The fault that ended the run, or why it did not run; empty if none.
     pub fault: String,
     pub replay: String,
+    /// The run's `onsets_NAME` counts (a monitored flag turning on), NaN without a report.
+    pub onsets: Vec<(String, f64)>,
 }
 
-/// The table's columns after the drawn values.
+/// The `onsets_NAME` fields the campaign's reports carry, in their order.
+pub fn onset_fields(trials: &[Trial]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for t in trials {
+        for o in std::iter::once(&t.base).chain(t.compared.as_ref()) {
+            if let Ok(serde_json::Value::Object(m)) = &o.report {
+                for k in m.keys().filter(|k| k.starts_with("onsets_")) {
+                    if !names.contains(k) {
+                        names.push(k.clone());
+                    }
+                }
+            }
+        }
+    }
+    names
+}
+
+/// The table's columns after the drawn values (the CSV puts the runs' `onsets_NAME` columns
+/// before `fault`).
 pub const COLUMNS: &[&str] = &[
     "success",
     "fell",
@@ -521,6 +572,7 @@ pub const COLUMNS: &[&str] = &[
 /// One row per trial (and per arm with a comparison).
 pub fn table(trials: &[Trial]) -> Vec<TableRow> {
     let mut out = Vec::new();
+    let onset_names = onset_fields(trials);
     for t in trials {
         let arms =
             std::iter::once(("base", &t.base)).chain(t.compared.iter().map(|o| ("compare", o)));
@@ -544,6 +596,7 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
                     Err(e) => format!("no report: {e}"),
                 },
                 replay: o.replay.clone(),
+                onsets: onset_names.iter().map(|k| (k.clone(), n(k))).collect(),
             });
         }
     }
@@ -555,7 +608,9 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     let mut out = String::new();
     let mut header = vec!["trial".to_string(), "seed".into(), "arm".into()];
     header.extend(keys(c));
-    header.extend(COLUMNS.iter().map(|s| s.to_string()));
+    header.extend(COLUMNS[..COLUMNS.len() - 2].iter().map(|s| s.to_string()));
+    header.extend(onset_fields(trials));
+    header.extend(COLUMNS[COLUMNS.len() - 2..].iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
     let f = |x: f64| {
         if x.is_nan() {
@@ -580,6 +635,7 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
             ]
             .map(f),
         );
+        row.extend(r.onsets.iter().map(|(_, x)| f(*x)));
         row.push(r.fault.replace(['\n', ','], " "));
         row.push(r.replay.replace(',', ";"));
         spinal_runtime::csv::push_line(&mut out, row);

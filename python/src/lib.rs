@@ -13,6 +13,7 @@ mod render;
 mod session;
 mod sweep;
 mod trials;
+mod tune;
 
 use std::path::{Path, PathBuf};
 
@@ -111,10 +112,12 @@ fn _spinal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<circuit::Circuit>()?;
     m.add_class::<session::SimSession>()?;
     m.add_class::<render::Renderer>()?;
+    m.add_class::<tune::Tuner>()?;
     m.add_function(wrap_pyfunction!(compile, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(session::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(trials::trials, m)?)?;
+    m.add_function(wrap_pyfunction!(trials::param_values, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

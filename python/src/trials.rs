@@ -130,6 +130,10 @@ pub fn trials<'py>(
         "min_torso_height_m",
         floats(&|r| r.min_torso_height_m).into_pyarray(py),
     )?;
+    // `onsets_NAME` of every monitored flag the reports count.
+    for (k, name) in engine::onset_fields(&results).iter().enumerate() {
+        t.set_item(name, floats(&|r| r.onsets[k].1).into_pyarray(py))?;
+    }
     t.set_item(
         "fault",
         rows.iter().map(|r| r.fault.clone()).collect::<Vec<_>>(),
@@ -141,4 +145,42 @@ pub fn trials<'py>(
     let summary = engine::summary_json(&campaign, &results).to_string();
     let json = py.import("json")?;
     Ok((t, json.call_method1("loads", (summary,))?.unbind()))
+}
+
+/// param_values(circuit, robot, names, set=None) -> list[float]
+///
+/// The values the runs of `spinal.trials(circuit, robot, set=set)` give the named parameters:
+/// the circuit's defaults, then the robot file's `[params]`, then `set` (where `spinal.tune`
+/// starts its search, as `spinal tune` does).
+#[pyfunction]
+#[pyo3(signature = (circuit, robot, names, set = None))]
+pub fn param_values(
+    circuit: &str,
+    robot: &str,
+    names: Vec<String>,
+    set: Option<Vec<(String, f64)>>,
+) -> PyResult<Vec<f64>> {
+    let compiled = compile_any(circuit, None)?;
+    let robot_file =
+        robot_file::read(std::path::Path::new(robot)).map_err(PyValueError::new_err)?;
+    let campaign = Campaign {
+        compiled: &compiled,
+        circuit_path: circuit.to_string(),
+        robot: &robot_file,
+        robot_path: robot.to_string(),
+        terrain: robot_file.terrain.clone(),
+        duration_s: 1.0,
+        sets: set.unwrap_or_default(),
+        model: Vec::new(),
+        vary: Vec::new(),
+        grid: Vec::new(),
+        trials: 1,
+        seed: 0,
+        success: Condition::parse("!fell").map_err(PyValueError::new_err)?,
+        compare: None,
+        threads: 1,
+        backend: backend_of("interp")?,
+        backend_name: "interp",
+    };
+    engine::param_values(&campaign, &names).map_err(PyValueError::new_err)
 }

@@ -48,12 +48,12 @@ def test_inputs_held_per_element_and_per_step(tmp_path):
     path = "circuits/robots/kimura_quadruped.circuit"
     c = spinal.compile(path)
     steps = 600
-    pitch = np.linspace(-0.1, 0.1, steps)
-    trace = c.run(steps, inputs={"hip": [0.1, 0.0, -0.1, 0.05], "pitch": pitch, "fz[2]": 30.0})
+    gyro = np.linspace(-0.1, 0.1, steps)
+    trace = c.run(steps, inputs={"hip": [0.1, 0.0, -0.1, 0.05], "gyro": gyro, "fz[2]": 30.0})
     csv = tmp_path / "inputs.csv"
     csv.write_text(
-        "hip[0],hip[1],hip[2],hip[3],pitch,fz[2]\n"
-        + "".join(f"0.1,0.0,-0.1,0.05,{float(p)!r},30.0\n" for p in pitch)
+        "hip[0],hip[1],hip[2],hip[3],gyro,fz[2]\n"
+        + "".join(f"0.1,0.0,-0.1,0.05,{float(p)!r},30.0\n" for p in gyro)
     )
     ref = spinal_run(path, "--steps", str(steps), "--inputs", str(csv))
     for name in ref:
@@ -89,11 +89,11 @@ def test_a_diagnostic_is_a_circuit_error_with_the_rendered_message():
 def test_unknown_names_raise_key_errors_with_a_hint():
     c = spinal.compile("circuits/robots/kimura_quadruped.circuit")
     with pytest.raises(KeyError, match="did you mean"):
-        c.run(10, inputs={"pitchh": 0.1})
+        c.run(10, inputs={"gyroo": 0.1})
     with pytest.raises(KeyError, match="did you mean"):
         c.run(10, set={"k_tsrr": 1.0})
     with pytest.raises(ValueError, match="one per step"):
-        c.run(10, inputs={"pitch": [0.1, 0.2]})
+        c.run(10, inputs={"gyro": [0.1, 0.2]})
 
 
 def test_a_non_finite_value_stops_the_run_at_its_step():

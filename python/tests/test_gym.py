@@ -11,7 +11,7 @@ ROBOT = "robots/quadruped/robot.toml"
 
 
 def make(**kw):
-    return RobotEnv(CIRCUIT, ROBOT, params={"k_tsr": (0.5, 1.5)}, inputs={"pitch": (-0.05, 0.05)},
+    return RobotEnv(CIRCUIT, ROBOT, params={"k_tsr": (0.5, 1.5)}, inputs={"gyro": (-0.05, 0.05)},
                     ticks_per_step=50, episode_s=2.0, **kw)
 
 
@@ -25,7 +25,7 @@ def test_the_gymnasium_checker_passes(recwarn):
 
 def test_runs_are_deterministic_and_walk_forward():
     env = make()
-    action = np.array([0.9277, 0.0])  # the paper's k_tsr, no pitch offset
+    action = np.array([0.9277, 0.0])  # the tuned k_tsr, no gyro offset
     runs = []
     for _ in range(2):
         obs, info = env.reset(seed=1)

@@ -63,10 +63,10 @@ circuit R { dt = 0.001  node c = Clock() { dt = 0.0005 }  output tt = c.o }
 
 def test_an_offset_input_stays_inside_its_ports_range():
     s = spinal.SimSession(CIRCUIT, ROBOT, duration=1.0, ticks_per_step=10)
-    pitch = s.input_names.index("pitch")
-    obs = s.advance(offsets={"pitch": 100.0})
-    # kimura_quadruped.circuit: `input pitch ... range -1.6..1.6`
-    assert obs["inputs"][pitch] == 1.6
-    obs = s.advance(offsets={"pitch": -100.0})
-    assert obs["inputs"][pitch] == -1.6
+    gyro = s.input_names.index("gyro")
+    obs = s.advance(offsets={"gyro": 100.0})
+    # kimura_quadruped.circuit: `input gyro ... range -50..50`
+    assert obs["inputs"][gyro] == 50.0
+    obs = s.advance(offsets={"gyro": -100.0})
+    assert obs["inputs"][gyro] == -50.0
     s.close()

@@ -40,18 +40,26 @@ def table_arm(table, arm):
     return np.array([a == arm for a in table["arm"]])
 
 
-def test_ray_trials_give_the_same_table_row_for_row():
+TUNE = dict(params={"k_tsr": (0.5, 1.5), "w_c": (0.5, 1.0)},
+            objective="rate + median_distance_m", generations=2, population=3, trials=2,
+            duration=1.0, vary=[("mass", (0.9, 1.1))])
+
+
+def test_ray_trials_and_tune_give_the_same_results_as_in_process():
     signal.alarm(600)
     try:
         local, _ = spinal.trials(CIRCUIT, ROBOT, trials=6, duration=2.0, vary=VARY)
+        best, history = spinal.tune(CIRCUIT, ROBOT, **TUNE)
         ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR")
         try:
             remote = spinal_ray.trials(CIRCUIT, ROBOT, trials=6, tasks=3, duration=2.0,
                                        vary=VARY)
+            ray_best, ray_history = spinal_ray.tune(CIRCUIT, ROBOT, tasks=2, **TUNE)
         finally:
             ray.shutdown()
     finally:
         signal.alarm(0)
+    assert ray_history == history and ray_best == best
     for k in local:
         a, b = local[k], remote[k]
         if isinstance(a, np.ndarray):
@@ -79,3 +87,27 @@ def test_model_perturbations_and_grids_from_python():
         assert "did you mean `mass`" in str(e)
     else:
         raise AssertionError("an unknown model key was accepted")
+
+
+def test_tune_from_python_is_the_command_lines_search():
+    best, history = spinal.tune(CIRCUIT, ROBOT, **TUNE)
+    assert len(history) == 6 and best["score"] == max(h["score"] for h in history)
+    out = "target/tune-python.csv"
+    subprocess.run([os.environ.get("SPINAL_BIN", "target/debug/spinal"), "tune", CIRCUIT,
+                    "--robot", ROBOT, "--param", "k_tsr=0.5..1.5", "--param", "w_c=0.5..1.0",
+                    "--objective", "rate + median_distance_m", "--generations", "2",
+                    "--population", "3", "--trials", "2", "--duration", "1", "--vary",
+                    "mass=0.9..1.1", "--out", out], check=True, capture_output=True)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["k_tsr"]) for r in rows] == [h["params"]["k_tsr"] for h in history]
+    assert [float(r["score"]) for r in rows] == [h["score"] for h in history]
+    # Mistakes are errors that say what is wrong.
+    for bad, said in [({"params": {"k_tsr": (2.0, 1.0)}}, "lo < hi"),
+                      ({"objective": "rat"}, "no summary field `rat`")]:
+        try:
+            spinal.tune(CIRCUIT, ROBOT, **{**TUNE, **bad})
+        except ValueError as e:
+            assert said in str(e), e
+        else:
+            raise AssertionError(f"{bad} was accepted")

@@ -124,6 +124,7 @@
     <force name="RH_force" site="RH_force"/>
     <framequat name="torso_quat" objtype="body" objname="torso"/>
     <gyro name="torso_gyro" site="torso"/>
+    <accelerometer name="torso_acc" site="torso"/>
     <jointpos name="LF_hip_pos" joint="LF_hip"/>
     <jointpos name="RF_hip_pos" joint="RF_hip"/>
     <jointpos name="LH_hip_pos" joint="LH_hip"/>

@@ -178,7 +178,7 @@ fn kimura_fmu_with_inputs_matches_spinal_run() {
         2000,
         0,
         &[],
-        &[("hip[0]", 0.1), ("fz[2]", 30.0), ("pitch", -0.05)],
+        &[("hip[0]", 0.1), ("fz[2]", 30.0), ("gyro", -0.05)],
     );
     assert_eq!(d, 0.0, "kimura_quadruped FMU vs spinal run");
     // The inputs reach the circuit: without them the trace is another.
@@ -194,7 +194,7 @@ fn kimura_fmu_with_inputs_matches_spinal_run() {
         "--input",
         "fz[2]=30.0",
         "--input",
-        "pitch=-0.05",
+        "gyro=-0.05",
     ]);
     assert_ne!(plain, driven);
 }

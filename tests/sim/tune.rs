@@ -61,7 +61,9 @@ fn tune_is_deterministic_and_writes_every_candidate_and_the_best() {
         .map(|l| l.split(',').collect())
         .collect();
     assert_eq!(rows.len(), 8, "{csv}");
-    assert!(csv.starts_with("generation,candidate,k_tsr,score,rate,ci_low,median_distance_m"));
+    assert!(csv.starts_with(
+        "generation,candidate,k_tsr,score,rate,ci_low,ci_high,successes,trials,q1_distance_m,median_distance_m"
+    ));
     // Every candidate inside its range; the best is the highest score of them.
     let scores: Vec<f64> = rows.iter().map(|r| r[3].parse().unwrap()).collect();
     for r in &rows {
@@ -75,6 +77,67 @@ fn tune_is_deterministic_and_writes_every_candidate_and_the_best() {
     let (_, csv2, best2) = run("b");
     assert_eq!(csv, csv2);
     assert_eq!(best, best2);
+}
+
+/// `--out` is written after every generation and `--resume` goes on from it: one generation,
+/// then resumed to three, is the three-generation search row for row; a file from another
+/// search is refused.
+#[test]
+fn a_resumed_search_ends_where_an_uninterrupted_one_does() {
+    let dir = scratch_dir("tune-resume");
+    let robot = robot();
+    let path = |n: &str| dir.join(n).display().to_string();
+    let run = |generations: &str, out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "tune",
+            "circuits/robots/kimura_quadruped.circuit",
+            "--robot",
+            &robot,
+            "--param",
+            "k_tsr=0.5..1.5",
+            "--param",
+            "w_c=0.5..1.0",
+            "--objective",
+            "rate + median_distance_m",
+            "--trials",
+            "2",
+            "--duration",
+            "1",
+            "--population",
+            "3",
+            "--generations",
+            generations,
+            "--out",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        cli(&args)
+    };
+    let whole = path("whole.csv");
+    let (code, _, err) = run("3", &whole, &[]);
+    assert_eq!(code, 0, "{err}");
+    let part = path("part.csv");
+    let (code, _, err) = run("1", &part, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&part).unwrap().lines().count(),
+        1 + 3
+    );
+    let (code, text, err) = run("3", &part, &["--resume", &part]);
+    assert_eq!(code, 0, "{err}");
+    assert!(text.contains("resumed      3 candidates"), "{text}");
+    assert_eq!(
+        std::fs::read_to_string(&part).unwrap(),
+        std::fs::read_to_string(&whole).unwrap()
+    );
+    // Another search (another tuning seed) asks for other candidates.
+    let (code, _, err) = run(
+        "3",
+        &path("other.csv"),
+        &["--resume", &whole, "--tune-seed", "5"],
+    );
+    assert_eq!(code, 1);
+    assert!(err.contains("is not what this search asks for"), "{err}");
 }
 
 #[test]

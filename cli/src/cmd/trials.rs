@@ -245,6 +245,21 @@ fn print_arm<'t>(
     };
     let _ = writeln!(out, "distance_m   {}", q(s.distance));
     let _ = writeln!(out, "speed_mps    {}", q(s.speed));
+    for field in trials::onset_fields(trials) {
+        let counts: Vec<f64> = trials
+            .iter()
+            .filter_map(|t| arm(t).report.as_ref().ok()?[&field].as_f64())
+            .collect();
+        let max = counts.iter().copied().fold(0.0, f64::max);
+        let any = counts.iter().filter(|&&x| x > 0.0).count();
+        let median = spinal_lab::stats::quantile(&counts, 0.5).unwrap_or(f64::NAN);
+        let _ = writeln!(
+            out,
+            "onsets       {}: median {median} per run, max {max}; {any} of {} runs had any",
+            field.trim_start_matches("onsets_"),
+            counts.len()
+        );
+    }
     for &k in &s.worst {
         let t = &trials[k];
         let o = arm(t);

@@ -74,6 +74,13 @@ pub fn tune_cmd(
              family (`--vary`), not tunable",
         );
     }
+    // The search starts where the controller is (circuit defaults, `[params]`, `--set`),
+    // clamped into the ranges.
+    let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
+    let start = match crate::trials::param_values(&campaign, &names) {
+        Ok(v) => v,
+        Err(e) => return usage(stderr, &e),
+    };
     let t = Tuning {
         campaign,
         params,
@@ -81,7 +88,22 @@ pub fn tune_cmd(
         generations: a.generations,
         population: a.population,
         seed: a.tune_seed,
-        start: None,
+        start: Some(start),
+    };
+    let resume = match &a.resume {
+        None => Vec::new(),
+        Some(path) => {
+            let parsed = std::fs::read_to_string(path)
+                .map_err(|e| e.to_string())
+                .and_then(|text| tune::parse_csv(&t, &text));
+            match parsed {
+                Ok(r) => r,
+                Err(e) => {
+                    let _ = writeln!(stderr, "error: `--resume {}`: {e}", path.display());
+                    return 1;
+                }
+            }
+        }
     };
     let _ = writeln!(
         stdout,
@@ -95,9 +117,48 @@ pub fn tune_cmd(
         c.seed,
         t.objective.text
     );
+    if !resume.is_empty() {
+        let _ = writeln!(
+            stdout,
+            "resumed      {} candidates from `{}`",
+            resume.len(),
+            a.resume
+                .as_ref()
+                .map_or(String::new(), |p| p.display().to_string())
+        );
+    }
     let names: Vec<&str> = t.params.iter().map(|p| p.name.as_str()).collect();
     let start = std::time::Instant::now();
-    let mut report = |g: usize, best: &tune::Candidate| {
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let (generations, trials_per) = (t.generations, t.campaign.trials);
+    let mut bar = |p: tune::Progress| {
+        if terminal {
+            let _ = write!(
+                stderr,
+                "\rgeneration {}/{generations}  candidate {}/{}  trials {}/{trials_per}  [{:.0} s] ",
+                p.generation + 1,
+                p.candidate + 1,
+                p.population,
+                p.trials_done,
+                start.elapsed().as_secs_f64()
+            );
+            let _ = stderr.flush();
+        }
+    };
+    let mut write_error = None;
+    let mut report = |g: usize, all: &[tune::Candidate]| {
+        // The file after every generation: an interrupted search resumes from it.
+        if let Some(path) = &c.out
+            && let Err(e) = write_whole(path, &tune::csv(&t, all))
+        {
+            write_error.get_or_insert(format!("cannot write `{}`: {e}", path.display()));
+        }
+        let Some(best) = tune::best(all) else {
+            return;
+        };
+        if terminal {
+            let _ = write!(stdout, "\r\x1b[K");
+        }
         let vals: Vec<String> = names
             .iter()
             .zip(&best.values)
@@ -116,7 +177,21 @@ pub fn tune_cmd(
         );
         let _ = stdout.flush();
     };
-    let all = tune::run(&t, &mut report);
+    let all = match tune::run(&t, &resume, &mut bar, &mut report) {
+        Ok(all) => all,
+        Err(e) => {
+            let path = a
+                .resume
+                .as_ref()
+                .map_or(String::new(), |p| p.display().to_string());
+            let _ = writeln!(stderr, "error: `--resume {path}`: {e}");
+            return 1;
+        }
+    };
+    if let Some(e) = write_error {
+        let _ = writeln!(stderr, "error: {e}");
+        return 1;
+    }
     let Some(best) = tune::best(&all) else {
         let _ = writeln!(
             stderr,
@@ -156,12 +231,6 @@ pub fn tune_cmd(
         sets.join(" "),
         check.join(" ")
     );
-    if let Some(path) = &c.out
-        && let Err(e) = std::fs::write(path, tune::csv(&t, &all))
-    {
-        let _ = writeln!(stderr, "error: cannot write `{}`: {e}", path.display());
-        return 1;
-    }
     if let Some(path) = &a.best {
         let mut text = format!(
             "# spinal tune: the best of {} generations, objective `{}` = {:?}, training seed {}\n[params]\n",
@@ -176,4 +245,13 @@ pub fn tune_cmd(
         }
     }
     0
+}
+
+/// Writes `text` to a file beside `path` and renames it over `path`: an interrupted search
+/// leaves the last whole generation, never half a row.
+fn write_whole(path: &std::path::Path, text: &str) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path)
 }

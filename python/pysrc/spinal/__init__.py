@@ -16,9 +16,12 @@ functions.
 * `Renderer(robot)`: the robot's scene in a given pose, as an `(H, W, 3)` uint8 array;
 * `trials(circuit, robot, trials=N, vary={...})`: a family of perturbed robots, `spinal trials`'s
   table as NumPy arrays and its summary;
+* `tune(circuit, robot, params={...}, objective=...)`: `spinal tune`, CMA-ES over parameters with
+  a campaign per candidate (`Tuner` is its ask/tell search);
 * `SimSession`: the same run, handed back to Python every few ticks;
 * `spinal.gym.RobotEnv`: a Gymnasium environment over a simulated robot;
-* `spinal.ray.sweep_sim`, `spinal.ray.trials`: closed-loop runs split into Ray tasks.
+* `spinal.ray.sweep_sim`, `spinal.ray.trials`, `spinal.ray.tune`: closed-loop runs split into
+  Ray tasks.
 
 Errors in a circuit raise `CircuitError`, whose message is the rendered diagnostic.
 """
@@ -28,21 +31,25 @@ from ._spinal import (
     CircuitError,
     Renderer,
     SimSession,
+    Tuner,
     __version__,
     compile,
     simulate,
     sweep,
     trials,
 )
+from .tuning import tune
 
 __all__ = [
     "Circuit",
     "CircuitError",
     "Renderer",
     "SimSession",
+    "Tuner",
     "__version__",
     "compile",
     "simulate",
     "sweep",
     "trials",
+    "tune",
 ]

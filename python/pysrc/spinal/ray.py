@@ -9,6 +9,9 @@
     >>> table = spinal.ray.trials("circuits/robots/kimura_quadruped.circuit",
     ...                           "robots/quadruped/robot.toml", trials=100,
     ...                           vary=[("mass", (0.85, 1.15))])
+    >>> best, history = spinal.ray.tune("circuits/robots/kimura_quadruped.circuit",
+    ...     "robots/quadruped/robot.toml", params={"k_tsr": (0.5, 1.5)},
+    ...     objective="rate + median_distance_m / 100", trials=16, seed=1000)
 
 Every parameter set of the Cartesian product of `params` (the first varying slowest) becomes one
 Ray task that runs `spinal.simulate` (a whole `spinal sim` run) and returns its report. The
@@ -88,6 +91,15 @@ def _trials_part(circuit: str, robot: str, kwargs: dict[str, Any], indices: list
 _trials_remote = ray.remote(_trials_part)
 
 
+def _submit(circuit: str, robot: str, trials: int, tasks: int | None,
+            kwargs: dict[str, Any]) -> list[Any]:
+    """The Ray tasks of one campaign (their futures)."""
+    kwargs = {**kwargs, "trials": trials}
+    n_tasks = max(1, min(tasks or trials, trials))
+    parts = [list(range(k, trials, n_tasks)) for k in range(n_tasks)]
+    return [_trials_remote.remote(circuit, robot, kwargs, p) for p in parts]
+
+
 def trials(
     circuit: str,
     robot: str,
@@ -98,12 +110,44 @@ def trials(
     """`spinal.trials` spread over Ray tasks (`tasks` of them, default one per trial): returns
     the same table, row for row, as `spinal.trials(circuit, robot, trials, **kwargs)[0]` (every
     trial is a function of the campaign's seed and its index only)."""
+    return _assemble(ray.get(_submit(circuit, robot, trials, tasks, kwargs)), trials)
+
+
+def tune(
+    circuit: str,
+    robot: str,
+    params: Mapping[str, tuple[float, float]],
+    objective: str,
+    generations: int = 8,
+    population: int | None = None,
+    tune_seed: int = 0,
+    set: Mapping[str, float] | None = None,
+    trials: int = 20,
+    tasks: int | None = None,
+    on_generation: Any = None,
+    **kwargs: Any,
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """`spinal.tune` with every campaign of a generation spread over Ray tasks at once (`tasks`
+    per candidate, default one per trial): the same search, the same candidates and scores, the
+    same `(best, history)` as `spinal.tune(circuit, robot, params, objective, ...)`."""
+    from .tuning import search
+
+    if "compare" in kwargs:
+        raise ValueError("`compare`: a candidate is scored on one arm")
+
+    def run_generation(sets: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        futures = [_submit(circuit, robot, trials, tasks, {**kwargs, "set": list(s.items())})
+                   for s in sets]
+        return [_assemble(ray.get(f), trials) for f in futures]
+
+    return search(circuit, robot, params, objective, run_generation, generations, population,
+                  tune_seed, set, on_generation)
+
+
+def _assemble(tables: list[dict[str, Any]], trials: int) -> dict[str, Any]:
+    """The tables of a campaign's tasks back into one, in campaign order."""
     import numpy as np
 
-    kwargs = {**kwargs, "trials": trials}
-    n_tasks = max(1, min(tasks or trials, trials))
-    parts = [list(range(k, trials, n_tasks)) for k in range(n_tasks)]
-    tables = ray.get([_trials_remote.remote(circuit, robot, kwargs, p) for p in parts])
     # Back into campaign order: a row's trial index says where it goes.
     rows_by_trial: dict[int, list[tuple[dict[str, Any], int]]] = {}
     for t in tables:
