@@ -5,7 +5,8 @@
 //! `true`/`false`, and field names. A field is a number, a boolean (1 or 0), `fault` (true when
 //! the run faulted) or null (a NaN: every comparison with it is false). `onsets_NAME` is the
 //! number of times the monitored (unbound) boolean output array `NAME` turned on, e.g.
-//! `onsets_stumbling <= 1`.
+//! `onsets_stumbling <= 1`; `phase_FOOT` and `duty_FOOT` are a foot's lift-off phase and duty
+//! factor (`phase_RF > 0.35 && phase_RF < 0.65`).
 
 #[derive(Clone, Debug, PartialEq)]
 enum Node {
@@ -127,8 +128,18 @@ fn truth(v: f64) -> bool {
     v != 0.0 && !v.is_nan()
 }
 
+/// `phase_LF` is `phase.LF` of the report, `duty_RH` is `duty.RH`; other names are top-level.
+fn lookup<'r>(r: &'r serde_json::Value, name: &str) -> &'r serde_json::Value {
+    for group in ["phase", "duty"] {
+        if let Some(foot) = name.strip_prefix(group).and_then(|n| n.strip_prefix('_')) {
+            return &r[group][foot];
+        }
+    }
+    &r[name]
+}
+
 fn field(r: &serde_json::Value, name: &str) -> f64 {
-    match &r[name] {
+    match lookup(r, name) {
         serde_json::Value::Bool(b) => f64::from(u8::from(*b)),
         serde_json::Value::Number(n) => n.as_f64().unwrap_or(f64::NAN),
         serde_json::Value::Null if name == "fault" => 0.0,
@@ -174,11 +185,12 @@ fn check_fields(
     match n {
         Node::Num(_) => Ok(()),
         Node::Field(f) => {
-            // `onsets_NAME`: the onsets of a monitored output (a circuit's own; a run without
-            // it reads null).
-            let onsets =
-                fields == FIELDS && f.strip_prefix("onsets_").is_some_and(|n| !n.is_empty());
-            if onsets || fields.contains(&f.as_str()) {
+            // `onsets_NAME` (a monitored output of the circuit), `phase_FOOT`, `duty_FOOT`: a
+            // run without them reads null.
+            let per_name = ["onsets_", "phase_", "duty_"]
+                .iter()
+                .any(|p| f.strip_prefix(p).is_some_and(|n| !n.is_empty()));
+            if (fields == FIELDS && per_name) || fields.contains(&f.as_str()) {
                 Ok(())
             } else {
                 let all: Vec<String> = fields.iter().map(|s| s.to_string()).collect();
@@ -382,5 +394,23 @@ mod tests {
         assert!(e.contains("did you mean `distance_m`"), "{e}");
         assert!(Condition::parse("fell &&").is_err());
         assert!(Condition::parse("(fell").is_err());
+    }
+
+    #[test]
+    fn per_foot_and_per_flag_fields() {
+        let r = json!({"phase": {"RF": 0.49}, "duty": {"LF": 0.45}, "onsets_stumbling": 2});
+        let ok = |s: &str| Condition::parse(s).unwrap().holds(&r);
+        assert!(ok("phase_RF > 0.35 && phase_RF < 0.65 && duty_LF < 0.5"));
+        assert!(ok("onsets_stumbling == 2"));
+        assert!(!ok("phase_XX < 1"), "a foot the report lacks reads null");
+        assert!(
+            !ok("onsets_other >= 0"),
+            "a flag the circuit lacks reads null"
+        );
+        assert!(Condition::parse("onsets_ > 1").is_err());
+        assert!(
+            Condition::objective("onsets_stumbling").is_err(),
+            "not a summary field"
+        );
     }
 }

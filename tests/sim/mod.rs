@@ -7,6 +7,7 @@ mod crab;
 mod dacbot;
 mod gait;
 mod quadruped;
+mod quadruped_rates;
 mod reload;
 mod trials;
 mod tune;

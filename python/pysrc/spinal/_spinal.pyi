@@ -99,6 +99,33 @@ def trials(
     grid: Sequence[tuple[str, Sequence[float]]] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 
+def param_values(
+    circuit: str,
+    robot: str,
+    names: Sequence[str],
+    set: Sequence[tuple[str, float]] | None = None,
+) -> list[float]: ...
+
+class Tuner:
+    """`spinal tune`'s search (CMA-ES over parameter ranges) and objective, ask/tell."""
+
+    def __init__(
+        self,
+        params: Sequence[tuple[str, tuple[float, float]]],
+        objective: str,
+        population: int | None = None,
+        seed: int = 0,
+        start: dict[str, float] | None = None,
+    ) -> None: ...
+    def ask(self) -> list[dict[str, float]]: ...
+    def tell(self, tables: Sequence[dict[str, Any]]) -> list[float]: ...
+    @property
+    def generation(self) -> int: ...
+    @property
+    def best(self) -> dict[str, Any] | None: ...
+    @property
+    def history(self) -> list[dict[str, Any]]: ...
+
 class SimSession:
     def __init__(
         self,
