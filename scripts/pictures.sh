@@ -57,7 +57,7 @@ trials=$(mktemp --suffix=.csv)
 rm -f "$trials"
 # Hot reload while the quadruped walks: k_tsr halved at tick 10000 (docs/hot-reload.md).
 tuned=$(mktemp --suffix=.circuit)
-sed 's/param k_tsr = 0.9277/param k_tsr = 0.4638/' circuits/robots/kimura_quadruped.circuit > "$tuned"
+sed 's/param k_tsr = 0.7229/param k_tsr = 0.3614/' circuits/robots/kimura_quadruped.circuit > "$tuned"
 "$spinal" sim circuits/robots/kimura_quadruped.circuit --robot robots/quadruped/robot.toml --duration 20 \
     --swap-to "$tuned@10000" --record "$rec" > /dev/null 2>&1
 rm -f "$tuned"

@@ -1,13 +1,20 @@
 """spinal.gym.RobotEnv: Gymnasium's environment checker, determinism, and the reward."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+import spinal
 from spinal.gym import RobotEnv
 
 CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
 ROBOT = "robots/quadruped/robot.toml"
+
+
+# The circuit's default: the tuned value (robots/quadruped/README.md).
+K_TSR = spinal.compile(str(Path(__file__).parents[2] / CIRCUIT)).params["k_tsr"]
 
 
 def make(**kw):
@@ -25,7 +32,7 @@ def test_the_gymnasium_checker_passes(recwarn):
 
 def test_runs_are_deterministic_and_walk_forward():
     env = make()
-    action = np.array([0.9277, 0.0])  # the tuned k_tsr, no gyro offset
+    action = np.array([K_TSR, 0.0])  # the tuned k_tsr, no gyro offset
     runs = []
     for _ in range(2):
         obs, info = env.reset(seed=1)
@@ -54,7 +61,7 @@ def test_an_action_changes_the_run():
     env = make()
     env.reset()
     for _ in range(10):
-        a = env.step(np.array([0.9277, 0.0]))[0]
+        a = env.step(np.array([K_TSR, 0.0]))[0]
     env.reset()
     for _ in range(10):
         b = env.step(np.array([0.5, 0.05]))[0]

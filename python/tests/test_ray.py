@@ -9,9 +9,8 @@ import spinal.ray as spinal_ray
 
 CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
 ROBOT = "robots/quadruped/robot.toml"
-# Values where the quadruped walks (k_tsr = 0.6 puts it on its belly within a second, where
-# k_er no longer changes anything, with the robot file's sensor models).
-PARAMS = {"k_tsr": [0.9277, 1.1], "k_er": [1.5, 2.1416]}
+# Values around the tuned controller (robots/quadruped/README.md), each a different walk
+PARAMS = {"k_tsr": [0.7229, 0.9], "k_er": [1.5, 2.1416]}
 
 
 def test_ray_sweep_equals_the_local_sweep():

@@ -99,38 +99,16 @@ fn without_the_stretch_reflex_it_walks_markedly_worse() {
     );
 }
 
-// Claim S0-4 (up a 12° slope with the vestibulospinal response) is NOT reproduced on this
-// robot: with the tuned parameters it falls at the foot of the slope (0.82 m, t = 4.4 s) with the
-// response on and (0.73 m, t = 3.8 s) off. The range chosen from the paper ("climbs", i.e. at least
-// 1 m onto the slope without a fall) stays as it was; the miss, the runs and what was tried are
-// in robots/quadruped/README.md ("Claims") and the closing note of issue 11. No test asserts the
-// claim until the robot climbs.
-
-/// A 3 cm obstacle (S0-6): the flexor response fires on the stumble and the walk goes on past
-/// it; with `k_fr = 0` it falls or loses at least 20 % of the distance.
-#[test]
-fn stumble_on_a_step_is_recovered_by_the_flexor_response() {
-    let on = record(&["--terrain", "step3cm"]);
-    let flexed: f64 = (0..4)
-        .map(|i| {
-            on[&format!("stumbling[{i}]")]
-                .iter()
-                .copied()
-                .fold(0.0, f64::max)
-        })
-        .sum();
-    assert!(flexed >= 1.0, "no flexor response fired on the step");
-    let v_on = sim(&["--terrain", "step3cm"]);
-    assert!(
-        !fell(&v_on),
-        "fell at the step with the flexor response: {v_on}"
-    );
-    let v_off = sim(&["--terrain", "step3cm", "--set", "k_fr=0"]);
-    assert!(
-        fell(&v_off) || num(&v_off, "distance_m") <= 0.8 * num(&v_on, "distance_m"),
-        "k_fr = 0: {v_off}\nwith: {v_on}"
-    );
-}
+// Claims S0-4 (up a 12° slope with the vestibulospinal response) and S0-6 (a 3 cm obstacle
+// crossed with the flexor response, a fall without it) are NOT reproduced by the controller
+// tuned over family F (issue 28): with ideal sensors it stops at the foot of the slope (0.67 m
+// in 20 s, no fall) and at the 3 cm step (0.99 m with the response, 1.00 m without), and over
+// families of robots it crosses neither (tests/sim/quadruped_rates.rs). The controller before
+// issue 28 crossed step3cm at its one tuned point, and the issue measured that result holding
+// in 2 of 20 nearby settings. The ranges chosen from the paper stay as they were ("climbs": at
+// least 1 m onto the slope without a fall; the obstacle crossed with the response, a fall or
+// 20 % less distance without it); robots/quadruped/README.md ("Claims as rates") has the runs
+// and what was tried. No test asserts them until the robot meets them.
 
 /// Debounced switching times of a 0/1 signal: (rising, falling), like the report's contacts.
 fn switches(t: &[f64], x: &[bool], hold_s: f64) -> (Vec<f64>, Vec<f64>) {

@@ -62,12 +62,26 @@ fn hot_swaps_keep_state_and_take_effect_at_the_tick() {
 
     // A gain changed (same length, so every event's state keeps its name): identical up to the
     // swap, different after it, the same number of ticks.
+    let old = src
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("param k_tsr = "))
+        .and_then(|rest| rest.split_whitespace().next())
+        .expect("k_tsr's default");
+    let new = format!("{:.*}", old.len() - 2, 0.4);
+    assert_eq!(new.len(), old.len());
     let softer = scratch(
         "gain",
-        &src.replace("param k_tsr = 0.9277", "param k_tsr = 0.4000"),
+        &src.replace(
+            &format!("param k_tsr = {old}"),
+            &format!("param k_tsr = {new}"),
+        ),
     );
     let (out, rec) = run(&["--swap-to", &format!("{softer}@1500")]);
-    assert!(out.contains("parameters: k_tsr 0.9277 -> 0.4"), "{out}");
+    let old: f64 = old.parse().unwrap();
+    assert!(
+        out.contains(&format!("parameters: k_tsr {old} -> 0.4")),
+        "{out}"
+    );
     assert_eq!(rec.len(), plain.len(), "ticks skipped or doubled");
     // Record line k (after the header) is tick k - 1; the swap happens at the start of tick 1500.
     assert_eq!(rec[..1501], plain[..1501], "changed before the swap");

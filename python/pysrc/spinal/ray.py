@@ -4,7 +4,7 @@
     >>> ray.init()                      # or ray.init(address="auto") on a cluster
     >>> rows = spinal.ray.sweep_sim("circuits/robots/kimura_quadruped.circuit",
     ...                             "robots/quadruped/robot.toml",
-    ...                             params={"k_tsr": [0.5, 0.9277, 1.5]}, duration=10.0)
+    ...                             params={"k_tsr": [0.5, 0.7229, 1.0]}, duration=10.0)
     >>> [(r["params"]["k_tsr"], r["report"]["mean_speed_mps"]) for r in rows]
     >>> table = spinal.ray.trials("circuits/robots/kimura_quadruped.circuit",
     ...                           "robots/quadruped/robot.toml", trials=100,
