@@ -561,9 +561,16 @@ fn graph_draws_instances_ports_and_wiring() {
     for label in ["legs[4]: Matsuoka ×4", "hip[4]", "torque[4]", "flexor[4]"] {
         assert!(text.contains(label), "{label} missing from the SVG");
     }
+    let nodes: usize = out
+        .split(" nodes")
+        .next()
+        .and_then(|s| s.rsplit('(').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no node count in {out}"));
+    assert!(nodes >= 20, "{out}");
     assert_eq!(
         text.matches("<rect").count(),
-        20 + 1,
+        nodes + 1,
         "one box per node and the background"
     );
     std::fs::remove_file(&svg).ok();

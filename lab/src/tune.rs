@@ -196,7 +196,10 @@ pub fn run(
                         .map(|(p, v)| format!("{}={v:?}", p.name))
                         .collect();
                     return Err(format!(
-                        "row {} of the file (generation {}, candidate {}) is not what this                          search asks for there (generation {g}, candidate {k}: {}): the file is                          another search's (other `--param` ranges, `--population`,                          `--tune-seed`, start values or flags)",
+                        "row {} of the file (generation {}, candidate {}) is not what this \
+                         search asks for there (generation {g}, candidate {k}: {}): the file is \
+                         another search's (other `--param` ranges, `--population`, \
+                         `--tune-seed`, start values or flags)",
                         all.len() + 1,
                         c.generation + 1,
                         c.index + 1,

@@ -88,7 +88,8 @@ fn campaign(name: &str, args: &[&str]) -> Campaign {
 /// Flat ground, 20 s (S0-1, S0-2): walks (no fall, body clear of the ground, ≥ 5 m) in ≥ 95 %
 /// of the family, and every trial that walks trots (lift-off phases after LF: RF and LH within
 /// ±0.15 cycle of 0.5, RH within ±0.15 of 0). The stumble detector fires at most once per 20 s
-/// in every trial (item 2: there is no obstacle on flat ground).
+/// in every trial that walks (item 2: there is no obstacle on flat ground; a robot that failed
+/// and lies on its belly kicks its legs against the ground, which is no stumble of a walk).
 #[test]
 fn on_flat_ground_the_family_walks_in_a_trot_without_false_stumbles() {
     let trot = "phase_RF >= 0.35 && phase_RF <= 0.65 && phase_LH >= 0.35 && phase_LH <= 0.65 \
@@ -113,7 +114,7 @@ fn on_flat_ground_the_family_walks_in_a_trot_without_false_stumbles() {
     );
     let trotted = c.arm("base").filter(|r| r["success"] == "1").count();
     assert_eq!(trotted, walked, "every trial that walks trots");
-    for r in c.arm("base") {
+    for r in c.arm("base").filter(|r| r["success"] == "1") {
         assert!(
             Campaign::num(r, "onsets_stumbling") <= 1.0,
             "{} flexor responses on flat ground in 20 s: {}",

@@ -212,12 +212,13 @@ fn every_robot_runs_a_small_campaign() {
 }
 
 /// The robot file's sensor models reach the circuit's inputs (the record shows what was
-/// received): encoder angles are multiples of 2π/4096, the IMU pitch is the true pitch plus a
-/// bias and noise; `sensor_noise=0` is the ideal sensor, and the noise follows the seed.
+/// received): encoder angles are multiples of 2π/4096, the pitch the controller estimates
+/// from its gyro and accelerometer is the true pitch plus a bias and noise; `sensor_noise=0` is
+/// the ideal sensor, and the noise follows the seed.
 #[test]
 fn sensors_read_like_real_sensors_and_follow_their_seed() {
     let r = robot("quadruped/robot.toml");
-    let (_, real) = super::sim_run(QUAD, &r, &["--duration", "0.5"], true);
+    let (_, real) = super::sim_run(QUAD, &r, &["--duration", "2"], true);
     let (_, ideal) = super::sim_run(
         QUAD,
         &r,
@@ -238,17 +239,19 @@ fn sensors_read_like_real_sensors_and_follow_their_seed() {
             .iter()
             .any(|x| ((x / step) - (x / step).round()).abs() > 1e-3)
     );
-    // The pitch the controller receives against the torso's true pitch: off by the bias and
-    // noise, within a few milliradians.
-    let err: Vec<f64> = real["pitch"]
+    // The controller's pitch, estimated from the modelled gyro and accelerometer, against the
+    // torso's true pitch once the filter has settled (1 s): off by at most what the sensors'
+    // biases leave (gyro 0.01 rad/s × τ 0.5 s + accelerometer 0.1 m/s² / g) and the filter's own
+    // 0.006 rad on a walk (robots/quadruped/README.md), and noisy.
+    let err: Vec<f64> = real["pitch_estimate"]
         .iter()
         .zip(&real["torso_pitch"])
-        .skip(10)
+        .skip(1000)
         .map(|(a, b)| a - b)
         .collect();
     let mean = err.iter().sum::<f64>() / err.len() as f64;
     assert!(
-        mean.abs() <= 0.012 && err.iter().any(|e| (e - mean).abs() > 1e-4),
+        mean.abs() <= 0.005 + 0.1 / 9.80665 + 0.006 && err.iter().any(|e| (e - mean).abs() > 1e-4),
         "{mean}"
     );
     let (a, _) = super::sim_run(QUAD, &r, &["--duration", "2", "--model", "seed=5"], false);
