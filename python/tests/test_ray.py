@@ -10,7 +10,7 @@ import spinal.ray as spinal_ray
 CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
 ROBOT = "robots/quadruped/robot.toml"
 # Values around the tuned controller (robots/quadruped/README.md), each a different walk
-PARAMS = {"k_tsr": [0.7229, 0.9], "k_er": [1.5, 2.1416]}
+PARAMS = {"k_tsr": [0.7229, 0.9], "w_c": [0.8, 0.838]}
 
 
 def test_ray_sweep_equals_the_local_sweep():
