@@ -133,7 +133,15 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
             ));
         }
     }
-    for key in keys(c) {
+    let all_keys = keys(c);
+    for (k, key) in all_keys.iter().enumerate() {
+        if all_keys[..k].contains(key) {
+            return Err(format!(
+                "`{key}` is varied twice (`--vary` or `--grid`): give each key one range"
+            ));
+        }
+    }
+    for key in all_keys {
         let model = crate::model_keys::KEYS.iter().any(|(k, _)| *k == key)
             && key != "push"
             && key != "seed";

@@ -127,7 +127,7 @@ fn on_flat_ground_the_family_walks_in_a_trot_without_false_stumbles() {
 // Claims of the issue NOT reproduced by this controller on this plant (measured on these seeds,
 // 32 trials; robots/quadruped/README.md "Claims as rates" has the runs and what was tried). No
 // test asserts them until the robot meets them; the bounds stay the issue's:
-// * `rough:rms=0.01`, 20 s: upright in 1 of 32 (3.1 %); with k_tsr halved 0 of 32 (McNemar
+// * `rough:rms=0.01`, 20 s: upright in 2 of 32 (6.2 %); with k_tsr halved 1 of 32 (McNemar
 //   p = 1: nothing to compare). The issue asks for a paired difference with p < 0.01.
 // * `rough:rms=0.01`, 60 s: 0 of 32 upright (bound: ≥ 80 %).
 // * `steps:height=0.03`: 0 of 32 cross 5 m, with the flexor response or without (bound: ≥ 85 %,
@@ -136,12 +136,12 @@ fn on_flat_ground_the_family_walks_in_a_trot_without_false_stumbles() {
 //   over the step.
 // * `slope:deg=12` (S0-4): 0 of 32 climb 2 m onto the slope, 0 of 32 with k_vsr = 0 (bound:
 //   ≥ 80 %, and fewer without the response).
-// * A push of 15 N backwards: 24 of 32 (75 %); forwards 27 of 32 (84 %). 12 N is the largest
-//   tried that both directions survive in ≥ 80 % (the issue: "or the largest the robot
-//   survives; state it").
+// * A push of 15 N: forwards 28 of 32 here but 78 of 100 on seed 3000, backwards 25 of 32 and
+//   77 of 100. 12 N is the largest tried that both directions survive in ≥ 80 % (the issue:
+//   "or the largest the robot survives; state it").
 
-/// A push of 12 N for 0.1 s at t = 8 s, forward and backward (15 N backward is survived in
-/// 75 % only, above): survived in ≥ 80 % of the family each way.
+/// A push of 12 N for 0.1 s at t = 8 s, forward and backward (15 N is survived in 77–78 % of
+/// 100, above): survived in ≥ 80 % of the family each way.
 #[test]
 fn pushes_of_12_newtons_either_way() {
     for push in ["push=12@8:0.1", "push=-12@8:0.1"] {

@@ -89,6 +89,21 @@ fn model_perturbations_reach_the_model_and_nothing_else() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("planar robot"), "{err}");
+    // A key varied twice would have two draws per trial: refused.
+    let (code, _, err) = cli(&[
+        "trials",
+        QUAD,
+        "--robot",
+        &r,
+        "--trials",
+        "2",
+        "--vary",
+        "mass=0.9..1.1",
+        "--grid",
+        "mass=0.9,1.1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`mass` is varied twice"), "{err}");
 }
 
 #[test]
