@@ -34,6 +34,23 @@ fn bad_inputs() {
     });
 }
 
+/// Every reserved word is refused as a name, with a hint that says it is reserved.
+#[test]
+fn a_reserved_word_as_a_name_says_so() {
+    for word in spinal_grammar::RESERVED {
+        let src = format!("circuit A {{\n    param {word} = 1\n    output y = 2\n}}\n");
+        let e = spinal_grammar::parse(0, &src).expect_err(&format!("`{word}` was taken as a name"));
+        let hint = e.hints.join(" ");
+        assert!(
+            hint.contains(&format!("`{word}` is a reserved word")),
+            "{word}: {e:?}"
+        );
+    }
+    // A word that is not reserved is a name.
+    let ok = "circuit A {\n    param initial = 1\n    output y = initial\n}\n";
+    assert!(spinal_grammar::parse(0, ok).is_ok());
+}
+
 #[test]
 fn checking_reports_all_errors_of_a_file() {
     let (n, _) = render_file(&root().join("tests/fixtures/err/type_errors.circuit"));

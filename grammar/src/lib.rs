@@ -11,7 +11,7 @@ mod parse;
 pub mod span;
 
 pub use diagnostic::{Code, Diagnostic, Label, Severity};
-pub use parse::{MAX_BRACKET_DEPTH, MAX_EXPR_DEPTH, MAX_SOURCE_BYTES, depth_of, parse};
+pub use parse::{MAX_BRACKET_DEPTH, MAX_EXPR_DEPTH, MAX_SOURCE_BYTES, RESERVED, depth_of, parse};
 pub use span::{SourceId, Span, line_col};
 
 /// Decodes raw file bytes as UTF-8, or explains where they stop being text.

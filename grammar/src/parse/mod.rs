@@ -9,6 +9,7 @@ use crate::ast::*;
 use crate::diagnostic::{Code, Diagnostic};
 mod rule_names;
 use crate::span::{SourceId, Span};
+pub use rule_names::RESERVED;
 
 #[derive(pest_derive::Parser)]
 #[grammar = "../circuit.pest"]

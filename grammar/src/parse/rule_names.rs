@@ -220,8 +220,53 @@ pub(super) fn expected_list(rules: &[Rule]) -> String {
 }
 
 /// A hint for common mistakes, looking at what was expected and what is written there.
+/// The words `ident` refuses (the `keyword` rule of `circuit.pest`; `tests/diagnostics.rs`
+/// checks that each of them is refused as a name).
+pub const RESERVED: &[&str] = &[
+    "import",
+    "circuit",
+    "param",
+    "const",
+    "input",
+    "output",
+    "state",
+    "let",
+    "node",
+    "delay",
+    "init",
+    "integrator",
+    "for",
+    "in",
+    "then",
+    "if",
+    "else",
+    "and",
+    "or",
+    "not",
+    "true",
+    "false",
+    "load",
+    "bool",
+    "num",
+    "sum",
+    "enum",
+    "test",
+    "expect",
+];
+
 pub(super) fn hint_for(rules: &[Rule], text: &str, at: usize) -> Option<String> {
     let rest = text.get(at..).unwrap_or("");
+    let word: String = rest
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect();
+    if rules.contains(&Rule::ident) && RESERVED.contains(&word.as_str()) {
+        return Some(format!(
+            "`{word}` is a reserved word of the language, not a name; choose another (e.g. \
+             `{word}_value`). Reserved: {}",
+            RESERVED.join(", ")
+        ));
+    }
     if rest.starts_with("**") {
         return Some("write powers as `x^2` or `pow(x, 2)`".into());
     }
