@@ -611,6 +611,16 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
     out
 }
 
+/// A number as a CSV field: exact (`{:?}`), empty for NaN (no value). The tables of trials and
+/// of tuning write their numbers with it.
+pub fn csv_cell(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        format!("{x:?}")
+    }
+}
+
 /// The table as CSV (the header names the drawn keys; empty fields for NaN and null).
 pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     let mut out = String::new();
@@ -620,13 +630,7 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     header.extend(onset_fields(trials));
     header.extend(COLUMNS[COLUMNS.len() - 2..].iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
-    let f = |x: f64| {
-        if x.is_nan() {
-            String::new()
-        } else {
-            format!("{x:?}")
-        }
-    };
+    let f = csv_cell;
     for r in table(trials) {
         let mut row = vec![r.trial.to_string(), r.seed.to_string(), r.arm.to_string()];
         row.extend(r.drawn.iter().map(|x| format!("{x:?}")));

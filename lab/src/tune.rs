@@ -263,13 +263,7 @@ pub fn csv(t: &Tuning<'_>, all: &[Candidate]) -> String {
     header.extend(t.params.iter().map(|p| p.name.clone()));
     header.extend(CSV_COLUMNS.iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
-    let f = |x: f64| {
-        if x.is_nan() {
-            String::new()
-        } else {
-            format!("{x:?}")
-        }
-    };
+    let f = trials::csv_cell;
     for c in all {
         let s = &c.summary;
         let q = |x: Option<[f64; 3]>| x.unwrap_or([f64::NAN; 3]);
