@@ -333,6 +333,10 @@ pub struct TuneArgs {
     /// The search's own seed (`--seed` is the campaign's: the training seeds)
     #[arg(long, default_value_t = 0)]
     pub tune_seed: u64,
+    /// The search's first step, as a fraction of each `--param` range (smaller refines a
+    /// controller that already works)
+    #[arg(long, default_value_t = spinal_lab::tune::DEFAULT_STEP)]
+    pub step: f64,
     /// Write the best parameters here, as a robot file's `[params]` table (TOML)
     #[arg(long)]
     pub best: Option<PathBuf>,

@@ -12,6 +12,9 @@ pub struct ModelSettings {
     pub sensor_noise: f64,
     /// The seed of the sensors' noise (and of procedural terrain).
     pub seed: u64,
+    /// The robot file's model values set by `[model]` or `--model`, by name, in the order set
+    /// (`physics.values` has every value's targets).
+    pub values: Vec<(String, f64)>,
 }
 
 impl Default for ModelSettings {
@@ -20,6 +23,7 @@ impl Default for ModelSettings {
             physics: Perturbation::default(),
             sensor_noise: 1.0,
             seed: 0,
+            values: Vec::new(),
         }
     }
 }
@@ -174,6 +178,9 @@ pub fn args_of(m: &ModelSettings) -> Vec<String> {
     }
     if m.seed != 0 {
         out.push(format!("seed={}", m.seed));
+    }
+    for (k, v) in &m.values {
+        out.push(format!("{k}={v:?}"));
     }
     out
 }

@@ -19,6 +19,11 @@
 //! reach = 1
 //! [terrains]
 //! flat = "terrain/flat.xml"
+//! [values.knee_kp]                # a model value: --model, --vary and `spinal tune --param`
+//! set = ["actuator/LF_knee/kp", "actuator/RF_knee/kp"]   # the MJCF numbers it sets
+//! default = 5.0                   # what the MJCF has
+//! range = [2.0, 20.0]             # where the model means what it says
+//! source = "a hobby servo's stiffness"
 //! [[bind]]
 //! port = "hip"
 //! resource = ["LF_hip/position", "RF_hip/position", "RH_hip/position", "LH_hip/position"]
@@ -48,6 +53,23 @@ pub struct SensorLine {
     #[serde(default)]
     pub dropout: f64,
     /// Where the values come from (a datasheet, an encoder's counts per turn); documentation.
+    #[serde(default)]
+    pub source: String,
+}
+
+/// One `[values.NAME]` table: a model value (a servo gain, a spring) that `--model NAME=V`,
+/// `--vary` and `spinal tune --param` set, and every MJCF number it sets
+/// ([`spinal_sim::model_values`]).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValueLine {
+    /// `KIND/NAME/ATTRIBUTE` targets, all set to the value.
+    pub set: Vec<String>,
+    /// The value of the MJCF as written (every run sets it, so it must agree with the file).
+    pub default: f64,
+    /// Where the model means what it says: values outside are errors.
+    pub range: [f64; 2],
+    /// Where the value and the range come from; documentation.
     #[serde(default)]
     pub source: String,
 }
@@ -105,6 +127,9 @@ pub struct RobotFile {
     /// `quantize`, `rate_hz`, `dropout`; a whole array port's name covers its elements).
     #[serde(default)]
     pub sensors: BTreeMap<String, SensorLine>,
+    /// Model values by name (`[values.knee_kp]`).
+    #[serde(default)]
+    pub values: BTreeMap<String, ValueLine>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
     /// The folder of the file (set by [`read`]).
@@ -113,12 +138,44 @@ pub struct RobotFile {
 }
 
 impl RobotFile {
-    /// The robot file's `[model]`, then `--model KEY=VALUE` arguments over it.
+    /// The robot file's `[model]`, then `--model KEY=VALUE` arguments over it. A key that
+    /// names one of the file's `[values]` sets that model value; every other value keeps its
+    /// `default`.
     pub fn perturbation(
         &self,
         args: &[String],
     ) -> Result<crate::model_keys::ModelSettings, String> {
         let mut p = crate::model_keys::ModelSettings::default();
+        let set = |p: &mut crate::model_keys::ModelSettings, k: &str, v: &str| match self
+            .values
+            .get(k.trim())
+        {
+            Some(line) => {
+                let x = model_value(k.trim(), line, v)?;
+                p.values.retain(|(n, _)| n != k.trim());
+                p.values.push((k.trim().to_string(), x));
+                Ok(())
+            }
+            None => crate::model_keys::set(p, k, v).map_err(|e| {
+                if self.values.is_empty() || !e.starts_with("no model key") {
+                    return e;
+                }
+                let names: Vec<String> = crate::model_keys::KEYS
+                    .iter()
+                    .map(|(n, _)| n.to_string())
+                    .chain(self.values.keys().cloned())
+                    .collect();
+                let hint =
+                    spinal_compiler::suggest::hint(k.trim(), "keys", &names).unwrap_or_else(|| {
+                        format!(
+                            "valid keys: {}; this robot's model values: {}",
+                            crate::model_keys::key_list(),
+                            self.values.keys().cloned().collect::<Vec<_>>().join(", ")
+                        )
+                    });
+                format!("no model key or model value `{}`; {hint}", k.trim())
+            }),
+        };
         for (k, v) in &self.model {
             let text = match v {
                 toml::Value::String(s) => s.clone(),
@@ -126,13 +183,37 @@ impl RobotFile {
                 toml::Value::Integer(i) => i.to_string(),
                 other => other.to_string(),
             };
-            crate::model_keys::set(&mut p, k, &text).map_err(|e| format!("`[model]`: {e}"))?;
+            set(&mut p, k, &text).map_err(|e| format!("`[model]`: {e}"))?;
         }
         for a in args {
             let (k, v) = crate::model_keys::split(a)?;
-            crate::model_keys::set(&mut p, &k, &v).map_err(|e| format!("`--model {a}`: {e}"))?;
+            set(&mut p, &k, &v).map_err(|e| format!("`--model {a}`: {e}"))?;
+        }
+        for (name, line) in &self.values {
+            let x = p
+                .values
+                .iter()
+                .find(|(n, _)| n == name)
+                .map_or(line.default, |(_, x)| *x);
+            for target in &line.set {
+                let t = spinal_sim::model_values::parse_target(target)
+                    .map_err(|e| format!("`[values.{name}]`: {e}"))?;
+                p.physics.values.push((t, x));
+            }
         }
         Ok(p)
+    }
+
+    /// The value model value `name` has in a run with these `--model` arguments, if the file
+    /// has such a value.
+    pub fn model_value(&self, name: &str, args: &[String]) -> Option<Result<f64, String>> {
+        self.values.get(name)?;
+        Some(self.perturbation(args).map(|p| {
+            p.values
+                .iter()
+                .find(|(n, _)| n == name)
+                .map_or(self.values[name].default, |(_, x)| *x)
+        }))
     }
 
     /// Physics steps per controller tick, if the rates are usable.
@@ -182,6 +263,28 @@ impl RobotFile {
     }
 }
 
+/// A model value's text, checked against its line's range.
+fn model_value(name: &str, line: &ValueLine, text: &str) -> Result<f64, String> {
+    let x = text
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("`{text}` is not a finite number"))?;
+    let [lo, hi] = line.range;
+    if !(lo..=hi).contains(&x) {
+        return Err(format!(
+            "`{name}` = {x} is outside the robot file's range {lo}..{hi} for it ({})",
+            if line.source.is_empty() {
+                "`[values]`"
+            } else {
+                &line.source
+            }
+        ));
+    }
+    Ok(x)
+}
+
 fn debounce() -> f64 {
     spinal_sim::gait::DEBOUNCE_S
 }
@@ -215,6 +318,29 @@ pub fn read(path: &Path) -> Result<RobotFile, String> {
         return Err(bad(format!(
             "`[params]`: `{name}` = {v} is not a finite number"
         )));
+    }
+    for (name, line) in &r.values {
+        let [lo, hi] = line.range;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi && (lo..=hi).contains(&line.default)) {
+            return Err(bad(format!(
+                "`[values.{name}]`: `range` must be finite, low to high, and hold `default`"
+            )));
+        }
+        if line.set.is_empty() {
+            return Err(bad(format!("`[values.{name}]`: `set` names no target")));
+        }
+        if crate::model_keys::KEYS.iter().any(|(k, _)| k == name) {
+            return Err(bad(format!(
+                "`[values.{name}]`: `{name}` is a `--model` key; give the value another name"
+            )));
+        }
+        for t in &line.set {
+            let target = spinal_sim::model_values::parse_target(t)
+                .map_err(|e| bad(format!("`[values.{name}]`: {e}")))?;
+            target
+                .check(line.default)
+                .map_err(|e| bad(format!("`[values.{name}]`: `default`: {e}")))?;
+        }
     }
     if !r.terrains.contains_key(&r.terrain) {
         return Err(bad(format!(

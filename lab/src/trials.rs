@@ -142,20 +142,23 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
         }
     }
     for key in all_keys {
-        let model = crate::model_keys::KEYS.iter().any(|(k, _)| *k == key)
+        let model = (crate::model_keys::KEYS.iter().any(|(k, _)| *k == key)
             && key != "push"
-            && key != "seed";
+            && key != "seed")
+            || c.robot.values.contains_key(&key);
         if !model && !params.contains(&key) {
             let mut names: Vec<String> = crate::model_keys::KEYS
                 .iter()
                 .filter(|(k, _)| *k != "push")
                 .map(|(k, _)| k.to_string())
+                .chain(c.robot.values.keys().cloned())
                 .collect();
             names.extend(params.iter().cloned());
             let hint = spinal_compiler::suggest::hint(&key, "model keys and parameters", &names)
                 .unwrap_or_default();
             return Err(format!(
-                "`{key}` (varied): not a model key or a parameter of the circuit; {hint}"
+                "`{key}` (varied): not a model key, a model value of the robot file or a \
+                 parameter of the circuit; {hint}"
             ));
         }
     }
@@ -261,7 +264,7 @@ fn arm(c: &Campaign<'_>, seed: u64, drawn: &[f64], extra: &[(String, f64)]) -> O
     model_args.push(format!("seed={seed}"));
     let mut sets = c.sets.clone();
     for (key, x) in keys(c).iter().zip(drawn) {
-        if crate::model_keys::KEYS.iter().any(|(k, _)| k == key) {
+        if is_model_key(c.robot, key) {
             model_args.push(format!("{key}={x:?}"));
         } else {
             sets.push((key.clone(), *x));
@@ -278,6 +281,12 @@ fn arm(c: &Campaign<'_>, seed: u64, drawn: &[f64], extra: &[(String, f64)]) -> O
         success,
         replay,
     }
+}
+
+/// Whether `key` goes to `--model` (a model key or one of the robot file's model values)
+/// rather than `--set`.
+pub fn is_model_key(robot: &RobotFile, key: &str) -> bool {
+    crate::model_keys::KEYS.iter().any(|(k, _)| *k == key) || robot.values.contains_key(key)
 }
 
 fn quote(s: &str) -> String {
@@ -416,13 +425,17 @@ fn configured(
 }
 
 /// The values the campaign's runs give the named parameters (the circuit's defaults, the robot
-/// file's `[params]`, then `--set`).
+/// file's `[params]`, then `--set`) and model values (their `default`, the robot file's
+/// `[model]`, then `--model`).
 pub fn param_values(c: &Campaign<'_>, names: &[String]) -> Result<Vec<f64>, String> {
     let circuit = configured(c.compiled, c.backend, c.robot, &c.sets)?;
     let values = circuit.param_values();
     names
         .iter()
         .map(|n| {
+            if let Some(v) = c.robot.model_value(n, &c.model) {
+                return v;
+            }
             circuit
                 .params()
                 .iter()

@@ -1,4 +1,5 @@
-//! `spinal tune`: CMA-ES ([`crate::cmaes`]) over circuit parameters, each candidate scored by a
+//! `spinal tune`: CMA-ES ([`crate::cmaes`]) over circuit parameters and the robot file's model
+//! values (`[values]`), each candidate scored by a
 //! trials campaign ([`crate::trials`]) on the *training* seeds (the campaign's seed) with its
 //! family (`--vary`), and its objective an expression over that campaign's summary
 //! (`rate`, `ci_low`, `median_distance_m`, ...; [`crate::success::SUMMARY_FIELDS`]).
@@ -43,6 +44,23 @@ pub struct Tuning<'a> {
     pub seed: u64,
     /// Where the search starts (in parameter units; `None`: the middle of each range).
     pub start: Option<Vec<f64>>,
+    /// The first step, as a fraction of each range ([`DEFAULT_STEP`]; smaller refines a
+    /// controller that already works).
+    pub step: f64,
+}
+
+/// The first step of the search when none is given: 0.3 of each range.
+pub const DEFAULT_STEP: f64 = 0.3;
+
+/// Why `step` cannot be a search's first step, if it cannot.
+pub fn check_step(step: f64) -> Result<(), String> {
+    if step.is_finite() && step > 0.0 && step <= 1.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "the first step must be in (0, 1] of each range, not {step}"
+        ))
+    }
 }
 
 /// One scored candidate.
@@ -86,9 +104,17 @@ pub fn score(t: &Tuning<'_>, x: &[f64], progress: &mut dyn FnMut(usize)) -> (f64
         .filter(|(n, _)| !t.params.iter().any(|p| &p.name == n))
         .cloned()
         .collect();
-    sets.extend(t.params.iter().zip(x).map(|(p, &v)| (p.name.clone(), v)));
+    let mut model = t.campaign.model.clone();
+    for (p, &v) in t.params.iter().zip(x) {
+        if trials::is_model_key(t.campaign.robot, &p.name) {
+            model.push(format!("{}={v:?}", p.name));
+        } else {
+            sets.push((p.name.clone(), v));
+        }
+    }
     let c = Campaign {
         sets,
+        model,
         compare: None,
         ..t.campaign.clone()
     };
@@ -111,6 +137,7 @@ impl Search {
         start: Option<&[f64]>,
         population: Option<usize>,
         seed: u64,
+        step: f64,
     ) -> Search {
         let mean = match start {
             Some(s) => params
@@ -122,7 +149,7 @@ impl Search {
         };
         Search {
             params: params.to_vec(),
-            es: Cmaes::new(mean, 0.3, population, seed),
+            es: Cmaes::new(mean, step, population, seed),
             asked: Vec::new(),
         }
     }
@@ -176,7 +203,7 @@ pub fn run(
     progress: &mut dyn FnMut(Progress),
     generation: &mut dyn FnMut(usize, &[Candidate]),
 ) -> Result<Vec<Candidate>, String> {
-    let mut search = Search::new(&t.params, t.start.as_deref(), t.population, t.seed);
+    let mut search = Search::new(&t.params, t.start.as_deref(), t.population, t.seed, t.step);
     let mut all: Vec<Candidate> = Vec::new();
     for g in 0..t.generations {
         let xs = search.ask();
@@ -199,7 +226,7 @@ pub fn run(
                         "row {} of the file (generation {}, candidate {}) is not what this \
                          search asks for there (generation {g}, candidate {k}: {}): the file is \
                          another search's (other `--param` ranges, `--population`, \
-                         `--tune-seed`, start values or flags)",
+                         `--tune-seed`, `--step`, start values or flags)",
                         all.len() + 1,
                         c.generation + 1,
                         c.index + 1,

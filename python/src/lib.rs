@@ -118,6 +118,7 @@ fn _spinal(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(session::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(trials::trials, m)?)?;
     m.add_function(wrap_pyfunction!(trials::param_values, m)?)?;
+    m.add_function(wrap_pyfunction!(trials::model_values, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

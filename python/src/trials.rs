@@ -184,3 +184,22 @@ pub fn param_values(
     };
     engine::param_values(&campaign, &names).map_err(PyValueError::new_err)
 }
+
+/// The robot file's model values (`[values.NAME]`): each name's `default`, `range` and `set`
+/// targets and `source`. `spinal.trials(model={NAME: V})` sets one; `spinal.tune` tunes them
+/// beside circuit parameters.
+#[pyfunction]
+pub fn model_values<'py>(py: Python<'py>, robot: &str) -> PyResult<Bound<'py, PyDict>> {
+    let robot_file =
+        robot_file::read(std::path::Path::new(robot)).map_err(PyValueError::new_err)?;
+    let out = PyDict::new(py);
+    for (name, line) in &robot_file.values {
+        let d = PyDict::new(py);
+        d.set_item("default", line.default)?;
+        d.set_item("range", (line.range[0], line.range[1]))?;
+        d.set_item("set", line.set.clone())?;
+        d.set_item("source", line.source.clone())?;
+        out.set_item(name, d)?;
+    }
+    Ok(out)
+}

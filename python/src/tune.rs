@@ -31,14 +31,17 @@ pub struct Tuner {
 #[pymethods]
 impl Tuner {
     #[new]
-    #[pyo3(signature = (params, objective, population = None, seed = 0, start = None))]
+    #[pyo3(signature = (params, objective, population = None, seed = 0, start = None, step = spinal_lab::tune::DEFAULT_STEP))]
     fn new(
         params: Vec<(String, (f64, f64))>,
         objective: &str,
         population: Option<usize>,
         seed: u64,
         start: Option<std::collections::HashMap<String, f64>>,
+        step: f64,
     ) -> PyResult<Tuner> {
+        spinal_lab::tune::check_step(step)
+            .map_err(|e| PyValueError::new_err(format!("`step`: {e}")))?;
         if params.is_empty() {
             return Err(PyValueError::new_err("`params`: nothing to tune"));
         }
@@ -80,7 +83,7 @@ impl Tuner {
         };
         Ok(Tuner {
             names: tuned.iter().map(|t| t.name.clone()).collect(),
-            search: Search::new(&tuned, start.as_deref(), population, seed),
+            search: Search::new(&tuned, start.as_deref(), population, seed, step),
             objective,
             asked: None,
             generation: 0,

@@ -111,3 +111,28 @@ def test_tune_from_python_is_the_command_lines_search():
             assert said in str(e), e
         else:
             raise AssertionError(f"{bad} was accepted")
+
+
+def test_model_values_are_tuned_from_python_as_on_the_command_line():
+    values = spinal.model_values(ROBOT)
+    assert values["knee_kp"]["default"] == 5.0 and values["knee_kp"]["range"] == (1.0, 30.0)
+    args = dict(params={"k_tsr": (0.5, 1.5), "knee_kp": (3.0, 12.0)},
+                objective="rate + median_distance_m", generations=1, population=3, trials=2,
+                duration=1.0, step=0.2)
+    best, history = spinal.tune(CIRCUIT, ROBOT, **args)
+    out = "target/tune-values.csv"
+    subprocess.run([os.environ.get("SPINAL_BIN", "target/debug/spinal"), "tune", CIRCUIT,
+                    "--robot", ROBOT, "--param", "k_tsr=0.5..1.5", "--param", "knee_kp=3..12",
+                    "--objective", "rate + median_distance_m", "--generations", "1",
+                    "--population", "3", "--trials", "2", "--duration", "1", "--step", "0.2",
+                    "--out", out], check=True, capture_output=True)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["knee_kp"]) for r in rows] == [h["params"]["knee_kp"] for h in history]
+    assert [float(r["score"]) for r in rows] == [h["score"] for h in history]
+    # The model value reaches the runs: a candidate's distance is the one its value gives.
+    h = history[0]["params"]
+    table, _ = spinal.trials(CIRCUIT, ROBOT, trials=2, duration=1.0,
+                             set=[("k_tsr", h["k_tsr"])], model={"knee_kp": h["knee_kp"]})
+    median = float(np.median(table["distance_m"]))
+    assert abs(median - history[0]["summary"]["median_distance_m"]) < 1e-12

@@ -15,6 +15,7 @@
 
 pub mod body;
 pub mod gait;
+pub mod model_values;
 mod mujoco;
 #[cfg(feature = "render")]
 mod overlay;

@@ -32,6 +32,8 @@ pub struct Perturbation {
     pub roll0: f64,
     pub height0: f64,
     pub push: Option<Push>,
+    /// Model values (a robot file's `[values]`), set before the factors above.
+    pub values: Vec<(crate::model_values::Target, f64)>,
 }
 
 impl Default for Perturbation {
@@ -45,6 +47,7 @@ impl Default for Perturbation {
             roll0: 0.0,
             height0: 0.0,
             push: None,
+            values: Vec::new(),
         }
     }
 }
@@ -76,6 +79,7 @@ pub(crate) fn apply_to_model(
             ));
         }
     }
+    crate::model_values::apply(m, &p.values)?;
     let roots: Vec<usize> = m.body_rootid().iter().map(|&r| r as usize).collect();
     let own_body = |b: usize| b != 0 && roots[b] == robot;
     if p.mass != 1.0 {

@@ -18,3 +18,12 @@ pub(crate) fn scale_gains(m: &mut MjModel, factor: f64) {
         }
     }
 }
+
+/// Sets actuator `a`'s first gain parameter (a position servo's stiffness; the caller has
+/// checked that it is a built-in fixed-gain actuator).
+pub(crate) fn set_gain(m: &mut MjModel, a: usize, value: f64) {
+    // SAFETY: as in `scale_gains`: one finite number of a fixed-gain actuator, before any data
+    // of this model exists; no pointer or index is written.
+    let gains = unsafe { m.actuator_gainprm_mut() };
+    gains[a][0] = value;
+}

@@ -6,6 +6,7 @@ mod backend;
 mod crab;
 mod dacbot;
 mod gait;
+mod model_values;
 mod quadruped;
 mod quadruped_rates;
 mod reload;

@@ -29,6 +29,9 @@ pub fn tune_cmd(
     if a.population.is_some_and(|p| !(2..=1000).contains(&p)) {
         return usage(stderr, "`--population` must be 2..1000");
     }
+    if let Err(e) = tune::check_step(a.step) {
+        return usage(stderr, &format!("`--step {}`: {e}", a.step));
+    }
     let params: Vec<tune::Tuned> = match a.params.iter().map(|p| tune::tuned(p)).collect() {
         Ok(p) => p,
         Err(e) => return usage(stderr, &e),
@@ -49,7 +52,8 @@ pub fn tune_cmd(
         Ok(x) => x,
         Err(code) => return code,
     };
-    // Every tuned name must be a parameter of the circuit (checked as `--vary` would be).
+    // Every tuned name must be a parameter of the circuit or a model value of the robot file
+    // (checked as `--vary` would be).
     let probe = crate::trials::Campaign {
         vary: params
             .iter()
@@ -70,9 +74,26 @@ pub fn tune_cmd(
     {
         return usage(
             stderr,
-            "`--param` tunes circuit parameters; model keys (mass, friction, ...) are the \
-             family (`--vary`), not tunable",
+            "`--param` tunes circuit parameters and the robot file's model values \
+             (`[values]`); model keys (mass, friction, ...) are the family (`--vary`), not \
+             tunable",
         );
+    }
+    // A tuned model value stays inside the range its robot file gives it.
+    for p in &params {
+        if let Some(line) = robot.values.get(&p.name) {
+            let [lo, hi] = line.range;
+            if p.lo < lo || p.hi > hi {
+                return usage(
+                    stderr,
+                    &format!(
+                        "`--param {}={}..{}`: the robot file gives model value `{}` the range \
+                         {lo}..{hi}",
+                        p.name, p.lo, p.hi, p.name
+                    ),
+                );
+            }
+        }
     }
     // The search starts where the controller is (circuit defaults, `[params]`, `--set`),
     // clamped into the ranges.
@@ -89,6 +110,7 @@ pub fn tune_cmd(
         population: a.population,
         seed: a.tune_seed,
         start: Some(start),
+        step: a.step,
     };
     let resume = match &a.resume {
         None => Vec::new(),
@@ -199,10 +221,15 @@ pub fn tune_cmd(
         );
         return 1;
     };
+    // Circuit parameters as `--set`, the robot file's model values as `--model`.
+    let is_value = |n: &str| robot.values.contains_key(n);
     let sets: Vec<String> = names
         .iter()
         .zip(&best.values)
-        .map(|(n, v)| format!("--set {n}={v:?}"))
+        .map(|(n, v)| {
+            let flag = if is_value(n) { "--model" } else { "--set" };
+            format!("{flag} {n}={v:?}")
+        })
         .collect();
     // The same campaign on the next seed set, with the best parameters.
     let mut check = vec![
@@ -236,8 +263,14 @@ pub fn tune_cmd(
             "# spinal tune: the best of {} generations, objective `{}` = {:?}, training seed {}\n[params]\n",
             t.generations, t.objective.text, best.score, c.seed
         );
-        for (n, v) in names.iter().zip(&best.values) {
+        for (n, v) in names.iter().zip(&best.values).filter(|(n, _)| !is_value(n)) {
             text.push_str(&format!("{n} = {v:?}\n"));
+        }
+        if names.iter().any(|n| is_value(n)) {
+            text.push_str("[model]\n");
+            for (n, v) in names.iter().zip(&best.values).filter(|(n, _)| is_value(n)) {
+                text.push_str(&format!("{n} = {v:?}\n"));
+            }
         }
         if let Err(e) = std::fs::write(path, text) {
             let _ = writeln!(stderr, "error: cannot write `{}`: {e}", path.display());

@@ -106,6 +106,8 @@ def param_values(
     set: Sequence[tuple[str, float]] | None = None,
 ) -> list[float]: ...
 
+def model_values(robot: str) -> dict[str, dict[str, Any]]: ...
+
 class Tuner:
     """`spinal tune`'s search (CMA-ES over parameter ranges) and objective, ask/tell."""
 
@@ -116,6 +118,7 @@ class Tuner:
         population: int | None = None,
         seed: int = 0,
         start: dict[str, float] | None = None,
+        step: float = 0.3,
     ) -> None: ...
     def ask(self) -> list[dict[str, float]]: ...
     def tell(self, tables: Sequence[dict[str, Any]]) -> list[float]: ...

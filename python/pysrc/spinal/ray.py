@@ -125,23 +125,29 @@ def tune(
     trials: int = 20,
     tasks: int | None = None,
     on_generation: Any = None,
+    step: float = 0.3,
     **kwargs: Any,
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """`spinal.tune` with every campaign of a generation spread over Ray tasks at once (`tasks`
     per candidate, default one per trial): the same search, the same candidates and scores, the
     same `(best, history)` as `spinal.tune(circuit, robot, params, objective, ...)`."""
-    from .tuning import search
+    from .tuning import search, split_model_values
 
     if "compare" in kwargs:
         raise ValueError("`compare`: a candidate is scored on one arm")
+    base_model = dict(kwargs.pop("model", None) or {})
 
     def run_generation(sets: list[dict[str, Any]]) -> list[dict[str, Any]]:
-        futures = [_submit(circuit, robot, trials, tasks, {**kwargs, "set": list(s.items())})
-                   for s in sets]
+        futures = []
+        for s in sets:
+            params, values = split_model_values(robot, s)
+            futures.append(_submit(circuit, robot, trials, tasks,
+                                   {**kwargs, "set": list(params.items()),
+                                    "model": {**base_model, **values}}))
         return [_assemble(ray.get(f), trials) for f in futures]
 
     return search(circuit, robot, params, objective, run_generation, generations, population,
-                  tune_seed, set, on_generation)
+                  tune_seed, set, on_generation, step)
 
 
 def _assemble(tables: list[dict[str, Any]], trials: int) -> dict[str, Any]:

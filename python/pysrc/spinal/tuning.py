@@ -15,15 +15,25 @@ from __future__ import annotations
 
 from typing import Any, Callable, Mapping, Sequence
 
-from ._spinal import Tuner, param_values, trials as _trials
+from ._spinal import Tuner, model_values, param_values, trials as _trials
 
 
 def start_values(circuit: str, robot: str, names: Sequence[str],
                  set: Mapping[str, float] | None = None) -> dict[str, float]:
     """Where the parameters are now: the circuit's defaults, the robot file's `[params]`, then
-    `set` (the search starts there, as `spinal tune`'s does)."""
+    `set`; a model value of the robot file (`spinal.model_values`) at its `default` or its value
+    in `set` (the search starts there, as `spinal tune`'s does)."""
     values = param_values(circuit, robot, list(names), list((set or {}).items()))
     return dict(zip(names, values))
+
+
+def split_model_values(robot: str, values: Mapping[str, float]) -> tuple[dict[str, float],
+                                                                          dict[str, float]]:
+    """`values` as (circuit parameters, the robot file's model values): `spinal.trials` takes
+    the first as `set=` and the second as `model=`."""
+    model = model_values(robot)
+    params = {k: v for k, v in values.items() if k not in model}
+    return params, {k: v for k, v in values.items() if k in model}
 
 
 def search(
@@ -37,6 +47,7 @@ def search(
     tune_seed: int = 0,
     set: Mapping[str, float] | None = None,
     on_generation: Callable[[int, dict[str, Any]], None] | None = None,
+    step: float = 0.3,
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The loop: `run_generation(candidates)` turns the full `set` of every candidate into its
     campaign's table. Returns the best candidate and every candidate."""
@@ -44,7 +55,7 @@ def search(
         raise ValueError("`generations` must be at least 1")
     fixed = dict(set or {})
     tuner = Tuner(list(params.items()), objective, population=population, seed=tune_seed,
-                  start=start_values(circuit, robot, list(params), fixed))
+                  start=start_values(circuit, robot, list(params), fixed), step=step)
     for g in range(generations):
         candidates = tuner.ask()
         tables = run_generation([{**fixed, **c} for c in candidates])
@@ -64,6 +75,7 @@ def tune(
     tune_seed: int = 0,
     set: Mapping[str, float] | None = None,
     on_generation: Callable[[int, dict[str, Any]], None] | None = None,
+    step: float = 0.3,
     **trials_kwargs: Any,
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """`spinal tune` in this process: every candidate's campaign is `spinal.trials(circuit,
@@ -72,8 +84,15 @@ def tune(
     if "compare" in trials_kwargs:
         raise ValueError("`compare`: a candidate is scored on one arm")
 
+    base_model = dict(trials_kwargs.pop("model", None) or {})
+
     def run_generation(sets: list[dict[str, Any]]) -> list[dict[str, Any]]:
-        return [_trials(circuit, robot, set=list(s.items()), **trials_kwargs)[0] for s in sets]
+        tables = []
+        for s in sets:
+            params, values = split_model_values(robot, s)
+            tables.append(_trials(circuit, robot, set=list(params.items()),
+                                  model={**base_model, **values}, **trials_kwargs)[0])
+        return tables
 
     return search(circuit, robot, params, objective, run_generation, generations, population,
-                  tune_seed, set, on_generation)
+                  tune_seed, set, on_generation, step)
