@@ -23,7 +23,7 @@ use spinal_compiler::pipeline::{self, Compiled, Options};
 use spinal_compiler::sources::Loader;
 
 pyo3::create_exception!(
-    _spinal,
+    spinal,
     CircuitError,
     pyo3::exceptions::PyValueError,
     "A circuit that does not compile; the message is the rendered diagnostic."

@@ -86,6 +86,24 @@ def test_a_diagnostic_is_a_circuit_error_with_the_rendered_message():
     assert isinstance(e.value, ValueError)
 
 
+def _compile_bad(_):
+    spinal.compile("circuit A {\n    output y = z\n}\n")
+
+
+def test_a_circuit_error_survives_pickling_and_another_process_with_its_type():
+    import multiprocessing
+    import pickle
+
+    with pytest.raises(spinal.CircuitError) as e:
+        _compile_bad(None)
+    assert type(e.value).__module__ == "spinal" and spinal.CircuitError.__qualname__ == "CircuitError"
+    again = pickle.loads(pickle.dumps(e.value))
+    assert type(again) is spinal.CircuitError and str(again) == str(e.value)
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        with pytest.raises(spinal.CircuitError, match="unknown name `z`"):
+            pool.map(_compile_bad, [0])
+
+
 def test_unknown_names_raise_key_errors_with_a_hint():
     c = spinal.compile("circuits/robots/kimura_quadruped.circuit")
     with pytest.raises(KeyError, match="did you mean"):

@@ -55,6 +55,14 @@ def test_ray_trials_and_tune_give_the_same_results_as_in_process():
             remote = spinal_ray.trials(CIRCUIT, ROBOT, trials=6, tasks=3, duration=2.0,
                                        vary=VARY)
             ray_best, ray_history = spinal_ray.tune(CIRCUIT, ROBOT, tasks=2, **TUNE)
+            # A circuit error in a task reaches the caller as `spinal.CircuitError`.
+            bad = ray.remote(lambda: spinal.compile("circuit A {\n    output y = z\n}\n"))
+            try:
+                ray.get(bad.remote())
+            except spinal.CircuitError as e:
+                assert "unknown name `z`" in str(e)
+            else:
+                raise AssertionError("the task's circuit error was lost")
         finally:
             ray.shutdown()
     finally:
