@@ -8,7 +8,8 @@
 //! | target | sets |
 //! |---|---|
 //! | `actuator/N/kp` | a position servo's stiffness (gain and bias together, N m/rad) |
-//! | `actuator/N/kv` | a position servo's damping (N m s/rad) |
+//! | `actuator/N/kv` | a position servo's damping, or a DC motor's back-EMF braking (the velocity term of an affine bias) |
+//! | `actuator/N/gain` | a fixed-gain actuator's gain alone (a DC motor's torque per volt) |
 //! | `actuator/N/forcelimit` | a force-limited actuator's range, symmetric: `-v..v` |
 //! | `actuator/N/gear` | the transmission's gear |
 //! | `joint/N/stiffness`, `joint/N/springref` | a joint's spring and its rest angle |
@@ -24,6 +25,7 @@ use mujoco_rs::prelude::MjModel;
 pub enum Attribute {
     Kp,
     Kv,
+    Gain,
     ForceLimit,
     Gear,
     Stiffness,
@@ -38,6 +40,7 @@ pub enum Attribute {
 const ATTRIBUTES: &[(&str, &str, Attribute, Domain)] = &[
     ("actuator", "kp", Attribute::Kp, Domain::Positive),
     ("actuator", "kv", Attribute::Kv, Domain::NonNegative),
+    ("actuator", "gain", Attribute::Gain, Domain::Positive),
     (
         "actuator",
         "forcelimit",
@@ -161,8 +164,8 @@ pub(crate) fn apply(m: &mut MjModel, values: &[(Target, f64)]) -> Result<(), Str
                     && m.actuator_biastype()[k] == mjtBias::mjBIAS_AFFINE;
                 if !servo {
                     return Err(format!(
-                        "actuator `{}` is not a position servo (fixed gain, affine bias): it \
-                         has no kp or kv",
+                        "actuator `{}` has no fixed gain and affine bias (a position servo, a DC \
+                         motor with back-EMF): it has no kp or kv",
                         t.name
                     ));
                 }
@@ -172,6 +175,15 @@ pub(crate) fn apply(m: &mut MjModel, values: &[(Target, f64)]) -> Result<(), Str
                 } else {
                     m.actuator_biasprm_mut()[k][2] = -v;
                 }
+            }
+            Attribute::Gain => {
+                if m.actuator_gaintype()[k] != mjtGain::mjGAIN_FIXED {
+                    return Err(format!(
+                        "actuator `{}` has no fixed gain to set (its gain type is not `fixed`)",
+                        t.name
+                    ));
+                }
+                crate::unsafe_model::set_gain(m, k, v);
             }
             Attribute::ForceLimit => {
                 if !m.actuator_forcelimited()[k] {

@@ -90,7 +90,7 @@ fn model_value_mistakes_are_errors_that_say_what_is_valid() {
     let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", &hip, "--duration", "0.01"]);
     assert_ne!(code, 0);
     assert!(
-        err.contains("actuator `LF_hip` is not a position servo"),
+        err.contains("actuator `LF_hip` has no fixed gain and affine bias"),
         "{err}"
     );
     let bad = robot_with(
