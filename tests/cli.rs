@@ -18,6 +18,34 @@ fn check_accepts_the_library() {
     );
 }
 
+/// A folder is every `.circuit` file under it, as for `test` and `fmt` (issue 34): the library's
+/// folder checks the same files as listing them; a folder without circuits is an error.
+#[test]
+fn check_accepts_folders_like_test_and_fmt() {
+    let at = |p: &str| crate::support::root().join(p).display().to_string();
+    let (code, out, err) = cli(&["check", &at("circuits")]);
+    assert_eq!(code, 0, "{err}");
+    let listed = crate::support::library().len();
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("ok ")).count(),
+        listed,
+        "{out}"
+    );
+    assert!(
+        out.contains("circuits/robots/kimura_quadruped.circuit (circuit"),
+        "{out}"
+    );
+    let (code, _, err) = cli(&["check", &at("robots")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("no .circuit file under the given folders"),
+        "{err}"
+    );
+    let (code, _, err) = cli(&["check", &at("tests/fixtures/err")]);
+    assert_eq!(code, 1, "the error fixtures fail");
+    assert!(err.contains("error[E0201]: unknown name `tua`"), "{err}");
+}
+
 #[test]
 fn check_reports_errors_with_exit_1() {
     let (code, _, err) = cli(&[

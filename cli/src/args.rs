@@ -21,7 +21,7 @@ pub struct Cli {
 pub enum Command {
     /// Check files for errors; exit 0 if all are valid.
     Check {
-        /// .circuit files to check
+        /// .circuit files, or folders to check every .circuit file under (recursively)
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },

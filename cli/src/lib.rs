@@ -6,6 +6,7 @@
 pub mod args;
 pub mod bench;
 pub mod bench_host;
+mod circuit_paths;
 mod cmd;
 pub mod drive;
 pub mod fuzzing;

@@ -1,4 +1,5 @@
-//! `spinal check FILE...`: compile each file and every `test` block in it; report diagnostics.
+//! `spinal check PATH...`: compile each file (a folder: every `.circuit` file under it) and every
+//! `test` block in it; report diagnostics.
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -13,8 +14,19 @@ pub fn check(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
+    let files = match crate::circuit_paths::circuit_files(files) {
+        Ok(f) => f,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    if files.is_empty() {
+        let _ = writeln!(stderr, "error: no .circuit file under the given folders");
+        return 1;
+    }
     let mut failed = 0;
-    for f in files {
+    for f in &files {
         let Some(c) = compile_or_report(f, loader, &Options::default(), stderr) else {
             failed += 1;
             continue;

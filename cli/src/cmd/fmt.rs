@@ -1,35 +1,19 @@
 //! `spinal fmt [--check] PATH...`: the canonical layout of `spinal_grammar::format`, written
 //! back in place (or, with `--check`, only reported).
 use std::io::Write;
-use std::path::{Path, PathBuf};
 
 use spinal_compiler::sources::SourceMap;
 
 use crate::args::FmtArgs;
 
-fn circuits_under(p: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    if p.is_dir() {
-        let mut entries: Vec<PathBuf> = std::fs::read_dir(p)?.flatten().map(|e| e.path()).collect();
-        entries.sort();
-        for e in entries {
-            if e.is_dir() || e.extension().is_some_and(|x| x == "circuit") {
-                circuits_under(&e, out)?;
-            }
-        }
-    } else {
-        out.push(p.to_path_buf());
-    }
-    Ok(())
-}
-
 pub fn fmt_cmd(a: FmtArgs, stdout: &mut dyn Write, stderr: &mut dyn Write) -> i32 {
-    let mut files = Vec::new();
-    for p in &a.paths {
-        if let Err(e) = circuits_under(p, &mut files) {
-            let _ = writeln!(stderr, "error: cannot read {}: {e}", p.display());
+    let files = match crate::circuit_paths::circuit_files(&a.paths) {
+        Ok(f) => f,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
             return 1;
         }
-    }
+    };
     let (mut failed, mut changed) = (false, 0usize);
     for f in &files {
         let text = match std::fs::read_to_string(f) {

@@ -12,37 +12,6 @@ use spinal_compiler::trace::{self};
 
 use crate::args::*;
 
-/// Every `.circuit` file under `paths`, sorted.
-fn circuit_files(paths: &[PathBuf]) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack: Vec<PathBuf> = if paths.is_empty() {
-        vec![PathBuf::from(".")]
-    } else {
-        paths.to_vec()
-    };
-    while let Some(p) = stack.pop() {
-        if p.is_dir() {
-            if let Ok(rd) = std::fs::read_dir(&p) {
-                for e in rd.flatten() {
-                    let q = e.path();
-                    if q.is_dir() || q.extension().is_some_and(|x| x == "circuit") {
-                        stack.push(if p == Path::new(".") {
-                            q.strip_prefix("./").map(Path::to_path_buf).unwrap_or(q)
-                        } else {
-                            q
-                        });
-                    }
-                }
-            }
-        } else {
-            out.push(p);
-        }
-    }
-    out.sort();
-    out.dedup();
-    out
-}
-
 pub fn test_cmd(
     a: TestArgs,
     loader: &mut dyn Loader,
@@ -52,7 +21,19 @@ pub fn test_cmd(
     let backend = backend_of(a.backend, OptArg::Speed);
     let write_pending = std::env::var_os("CI").is_none();
     let (mut passed, mut failed) = (0usize, 0usize);
-    for file in circuit_files(&a.paths) {
+    let paths = if a.paths.is_empty() {
+        vec![PathBuf::from(".")]
+    } else {
+        a.paths.clone()
+    };
+    let files = match crate::circuit_paths::circuit_files(&paths) {
+        Ok(f) => f,
+        Err(e) => {
+            let _ = writeln!(stderr, "error: {e}");
+            return 1;
+        }
+    };
+    for file in files {
         let names = match pipeline::list_tests(&file, loader) {
             Ok(n) => n,
             Err(f) => {
