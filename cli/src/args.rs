@@ -360,7 +360,8 @@ pub struct SimArgs {
     /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
     #[arg(long)]
     pub record: Option<PathBuf>,
-    /// End with the report as one JSON object on the last line of stdout
+    /// Print the report as one JSON line on stdout and nothing else there (the human report
+    /// goes to stderr; the wall-clock figures are its `timing` object)
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]

@@ -200,17 +200,19 @@ fn a_mujoco_error_ends_the_run_as_a_fault_with_report_and_record() {
             && fault.contains("size memory"),
         "{fault}"
     );
-    assert!(out.contains("safe state latched"), "{out}");
+    // `--json`: stdout is the JSON line; the human report is on stderr.
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(err.contains("safe state latched"), "{err}");
     // One line per tick the run made, after the header; the last is the faulted tick.
     let lines = std::fs::read_to_string(&rec).unwrap();
-    let ticks = out
+    let ticks = err
         .lines()
         .find_map(|l| l.strip_prefix("simulated"))
         .and_then(|l| l.split(", ").nth(1))
         .and_then(|l| l.split(' ').next())
         .and_then(|n| n.parse::<usize>().ok())
         .unwrap();
-    assert!(ticks > 0 && ticks < 1000, "{out}");
+    assert!(ticks > 0 && ticks < 1000, "{err}");
     assert_eq!(lines.lines().count(), ticks + 1, "{lines}");
 }
 

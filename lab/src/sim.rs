@@ -81,8 +81,12 @@ impl SimReport {
             "body_contact_s": g.body_contact_s,
             "flight_share": g.flight_share,
             "sim_time_s": g.sim_time_s,
-            "wall_time_s": self.wall_time_s,
-            "real_time_factor": self.real_time_factor(),
+            // Wall-clock figures apart from the results, so two identical runs compare equal
+            // once `timing` is left out.
+            "timing": {
+                "wall_time_s": self.wall_time_s,
+                "real_time_factor": self.real_time_factor(),
+            },
             "fault": self.fault.as_ref().map(|f| f.to_string()),
             "duty": map(&g.duty),
             "swing_order": g.swing_order,

@@ -34,7 +34,6 @@ def test_ray_sweep_equals_the_local_sweep():
     for a, b in zip(remote, local):
         for k in ("distance_m", "mean_speed_mps", "fell", "sim_time_s"):
             assert a["report"][k] == b["report"][k], k
-        assert a["report"] == {**b["report"], "wall_time_s": a["report"]["wall_time_s"],
-                               "real_time_factor": a["report"]["real_time_factor"]}
+        assert a["report"] == {**b["report"], "timing": a["report"]["timing"]}
     speeds = [r["report"]["mean_speed_mps"] for r in local]
     assert len(set(speeds)) == 4  # the parameters reach the circuit

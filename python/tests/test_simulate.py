@@ -46,8 +46,8 @@ def test_simulate_films_the_run_and_reports_the_same(tmp_path):
     plain = spinal.simulate(circuit, robot, duration=1.0)
     video = filmed.pop("video")
     assert video["frames"] == 25 and video["bytes"] == clip.stat().st_size > 0
-    for k in ("wall_time_s", "real_time_factor"):
-        filmed.pop(k), plain.pop(k)
+    assert filmed.pop("timing")["wall_time_s"] > 0
+    plain.pop("timing")
     assert filmed == plain
     r = spinal.Renderer(robot, width=64, height=48)
     frame = r.frame(r.start_pose())

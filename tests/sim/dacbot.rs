@@ -252,9 +252,7 @@ fn a_fixed_command_on_the_command_line_overrides_the_robot_file() {
     let by_actuator = run(&["--fixed", "actuator/belt=0"]);
     let strip = |s: &str| {
         let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
-        for k in ["wall_time_s", "real_time_factor"] {
-            v[k] = serde_json::Value::Null;
-        }
+        v["timing"] = serde_json::Value::Null;
         v
     };
     assert_eq!(strip(&by_joint), strip(&by_actuator));

@@ -150,15 +150,19 @@ fn a_run_with_a_video_has_the_report_and_record_of_the_run_without() {
         }
         let (code, out, err) = cli(&args);
         assert_eq!(code, 0, "{err}");
-        let mut report: serde_json::Value =
-            serde_json::from_str(out.lines().last().unwrap()).unwrap();
-        // Wall-clock time is not a result.
-        for k in ["wall_time_s", "real_time_factor"] {
-            report.as_object_mut().unwrap().remove(k);
-        }
-        let text: Vec<String> = out
+        assert_eq!(
+            out.lines().count(),
+            1,
+            "`--json`: stdout is the JSON line: {out}"
+        );
+        let mut report: serde_json::Value = serde_json::from_str(&out).unwrap();
+        // Wall-clock time is not a result: it is kept apart.
+        assert!(report["timing"]["wall_time_s"].as_f64().unwrap() > 0.0);
+        report.as_object_mut().unwrap().remove("timing");
+        // The human report went to stderr (with `video: FILE` after it for a video).
+        let text: Vec<String> = err
             .lines()
-            .filter(|l| !l.starts_with("simulated") && !l.starts_with('{'))
+            .filter(|l| !l.starts_with("simulated") && !l.starts_with("video:"))
             .map(str::to_string)
             .collect();
         (report, text, std::fs::read(&rec).unwrap())

@@ -204,14 +204,18 @@ pub(crate) fn sim_cmd_with(
     };
     let result = crate::sim::simulate(running, run, record.as_mut(), status);
     let ticks = result.as_ref().ok().map(|r| r.ticks);
-    crate::reload::Session::print_log(session.as_ref(), ticks, stdout);
+    let log: &mut dyn Write = if a.json { &mut *stderr } else { &mut *stdout };
+    crate::reload::Session::print_log(session.as_ref(), ticks, log);
     let finished = record.map(crate::record::Record::finish);
     let recorded = crate::record_closed(finished, file.as_ref(), a.record.as_deref());
     match result {
         Ok(report) => {
-            let _ = write!(stdout, "{report}");
+            // With `--json`, stdout is the JSON line alone (the human report goes to stderr).
             if a.json {
+                let _ = write!(stderr, "{report}");
                 let _ = writeln!(stdout, "{}", report.json());
+            } else {
+                let _ = write!(stdout, "{report}");
             }
             let mut code = match (&report.fault, report.stopped) {
                 (Some(_), _) => 1,
