@@ -46,6 +46,62 @@ fn check_accepts_folders_like_test_and_fmt() {
     assert!(err.contains("error[E0201]: unknown name `tua`"), "{err}");
 }
 
+/// `--message-format json` (issue 34): one JSON object per diagnostic on stdout, with the code,
+/// the place, every label's span and the hints, then one object per file; nothing else there.
+#[test]
+fn check_reports_diagnostics_as_json_objects() {
+    let (code, out, err) = cli(&[
+        "check",
+        "--message-format",
+        "json",
+        "tests/fixtures/err/unknown_name.circuit",
+        "circuits/bench/so2.circuit",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.is_empty(), "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    assert_eq!(lines.len(), 4, "{out}");
+    let d = &lines[0];
+    assert_eq!(d["type"], "diagnostic");
+    assert_eq!(d["code"], "E0201");
+    assert_eq!(d["message"], "unknown name `tua`");
+    assert_eq!(
+        (d["line"].as_u64(), d["column"].as_u64()),
+        (Some(4), Some(20))
+    );
+    assert!(
+        d["file"]
+            .as_str()
+            .unwrap()
+            .ends_with("unknown_name.circuit")
+    );
+    let label = &d["labels"][0];
+    assert_eq!(
+        label["end"].as_u64().unwrap() - label["start"].as_u64().unwrap(),
+        3
+    );
+    assert_eq!(label["primary"], true);
+    assert!(
+        d["hints"][0]
+            .as_str()
+            .unwrap()
+            .contains("did you mean `tau`?")
+    );
+    assert!(d["rendered"].as_str().unwrap().contains("error[E0201]"));
+    assert_eq!(lines[2]["type"], "file");
+    assert_eq!(
+        (&lines[2]["ok"], &lines[2]["errors"]),
+        (&false.into(), &2.into())
+    );
+    assert_eq!(
+        (&lines[3]["ok"], &lines[3]["errors"]),
+        (&true.into(), &0.into())
+    );
+}
+
 #[test]
 fn check_reports_errors_with_exit_1() {
     let (code, _, err) = cli(&[

@@ -24,6 +24,11 @@ pub enum Command {
         /// .circuit files, or folders to check every .circuit file under (recursively)
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// `human`: rendered diagnostics on stderr; `json`: one JSON object per diagnostic
+        /// (code, message, file, line, column, labels with spans, hints), then one per file, on
+        /// stdout
+        #[arg(long, value_enum, default_value = "human")]
+        message_format: MessageFormat,
     },
     /// Run a circuit and write its trace as CSV: `step,t,<outputs>,<probes>`.
     Run(RunArgs),
@@ -591,4 +596,15 @@ pub enum Emit {
     Asm,
     /// The port table (units, ranges, limits, modes, safe policies) and its schema hash
     Ports,
+}
+
+/// How `check` reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MessageFormat {
+    /// Rendered diagnostics on stderr, `ok FILE (...)` lines on stdout.
+    Human,
+    /// One JSON object per line on stdout: `"type": "diagnostic"` (code, severity, message,
+    /// file, line, column, labels with their spans, hints, the rendered text), then
+    /// `"type": "file"` (file, ok, errors) for every file.
+    Json,
 }

@@ -99,7 +99,10 @@ pub fn run_with(
         }
     };
     match cli.command {
-        Command::Check { files } => cmd::check::check(&files, loader, stdout, stderr),
+        Command::Check {
+            files,
+            message_format,
+        } => cmd::check::check(&files, message_format, loader, stdout, stderr),
         Command::Run(a) => cmd::run::run_cmd(a, loader, stdout, stderr),
         Command::Bench(a) => cmd::bench::bench_cmd(a, loader, stdout, stderr),
         Command::Test(a) => cmd::test::test_cmd(a, loader, stdout, stderr),
