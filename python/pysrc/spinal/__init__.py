@@ -16,8 +16,9 @@ functions.
 * `Renderer(robot)`: the robot's scene in a given pose, as an `(H, W, 3)` uint8 array;
 * `trials(circuit, robot, trials=N, vary={...})`: a family of perturbed robots, `spinal trials`'s
   table as NumPy arrays and its summary;
-* `tune(circuit, robot, params={...}, objective=...)`: `spinal tune`, CMA-ES over parameters with
-  a campaign per candidate (`Tuner` is its ask/tell search);
+* `tune(circuit, robot, params={...}, objective=...)`: `spinal tune`, CMA-ES over parameters (and
+  the robot file's model values, `model_values(robot)`) with a campaign per candidate (`Tuner`
+  is its ask/tell search);
 * `SimSession`: the same run, handed back to Python every few ticks;
 * `spinal.gym.RobotEnv`: a Gymnasium environment over a simulated robot;
 * `spinal.ray.sweep_sim`, `spinal.ray.trials`, `spinal.ray.tune`: closed-loop runs split into
