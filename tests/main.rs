@@ -7,6 +7,7 @@ mod adversarial;
 mod bench_checkpoints;
 mod claims;
 mod cli;
+mod cli_check;
 mod diagnostics;
 mod editor;
 mod export;
