@@ -82,37 +82,35 @@ fn model_value_mistakes_are_errors_that_say_what_is_valid() {
     let (code, _, err) = sim(&["--model", "knee_kpp=4"]);
     assert_ne!(code, 0);
     assert!(err.contains("did you mean `knee_kp`?"), "{err}");
-    // A target the element cannot take: the hips are motors, not servos.
-    let hip = robot_with(
-        "hip",
-        "[values.hip_kp]\nset = [\"actuator/LF_hip/kp\"]\ndefault = 5.0\nrange = [1.0, 9.0]\n",
-    );
-    let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", &hip, "--duration", "0.01"]);
-    assert_ne!(code, 0);
-    assert!(
-        err.contains("actuator `LF_hip` has no fixed gain and affine bias"),
-        "{err}"
-    );
-    let bad = robot_with(
-        "bad",
-        "[values.knee]\nset = [\"joint/LF_knee/kp\"]\ndefault = 5.0\nrange = [1.0, 9.0]\n",
-    );
-    let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", &bad, "--duration", "0.01"]);
-    assert_ne!(code, 0);
-    assert!(
-        err.contains("no such model value; targets: actuator/NAME/kp"),
-        "{err}"
-    );
-    let outside = robot_with(
-        "outside",
-        "[values.knee]\nset = [\"actuator/LF_knee/kp\"]\ndefault = 50.0\nrange = [1.0, 9.0]\n",
-    );
-    let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", &outside, "--duration", "0.01"]);
-    assert_ne!(code, 0);
-    assert!(
-        err.contains("`range` must be finite, low to high, and hold `default`"),
-        "{err}"
-    );
+    // Robot files whose `[values]` are wrong: a target the element cannot take (the hips are
+    // motors, not servos), an attribute the kind has not, a default outside the range.
+    let value = |name: &str, target: &str, default: f64| {
+        format!(
+            "[values.{name}]\nset = [\"{target}\"]\ndefault = {default:?}\nrange = [1.0, 9.0]\n"
+        )
+    };
+    for (name, values, said) in [
+        (
+            "hip",
+            value("hip_kp", "actuator/LF_hip/kp", 5.0),
+            "actuator `LF_hip` has no fixed gain and affine bias",
+        ),
+        (
+            "bad",
+            value("knee", "joint/LF_knee/kp", 5.0),
+            "no such model value; targets: actuator/NAME/kp",
+        ),
+        (
+            "outside",
+            value("knee", "actuator/LF_knee/kp", 50.0),
+            "`range` must be finite, low to high, and hold `default`",
+        ),
+    ] {
+        let file = robot_with(name, &values);
+        let (code, _, err) = cli(&["sim", CIRCUIT, "--robot", &file, "--duration", "0.01"]);
+        assert_ne!(code, 0, "{name}");
+        assert!(err.contains(said), "{name}: {err}");
+    }
 }
 
 #[test]
