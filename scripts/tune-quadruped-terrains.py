@@ -5,9 +5,9 @@ one campaign; `spinal.Tuner` is its search, ask/tell).
 
     target/pyenv/bin/python scripts/tune-quadruped-terrains.py OUT_DIR [GENERATIONS]
 
-Writes OUT_DIR/history.json (every candidate, its per-terrain rates) after every generation and
-OUT_DIR/best.toml (a `--set` file). Check the result on held-out seeds (2000, 3000) with
-`spinal trials`.
+Writes OUT_DIR/history.json (every candidate, its per-terrain rates under `rates`) after every
+generation and OUT_DIR/best.toml (a `--set` file), through `spinal.tuning.pooled_search`. Check
+the result on held-out seeds (2000, 3000) with `spinal trials`.
 """
 
 import json
@@ -15,7 +15,7 @@ import os
 import sys
 
 import spinal
-from spinal.tuning import split_model_values, start_values
+from spinal.tuning import pooled_search, split_model_values, start_values
 
 CIRCUIT = "circuits/robots/kimura_quadruped.circuit"
 ROBOT = "robots/quadruped/robot.toml"
@@ -43,48 +43,24 @@ PARAMS = {
     "knee_kp": (1.0, 30.0), "knee_kv": (0.0, 2.0),
 }
 OBJECTIVE = "rate + median_distance_m / 50"
-COLUMNS = ["arm", "success", "distance_m", "mean_speed_mps"]
 
 
 def main() -> None:
     out = sys.argv[1]
     generations = int(sys.argv[2]) if len(sys.argv) > 2 else 14
-    os.makedirs(out, exist_ok=True)
-    rates: list[dict[str, float]] = []
 
-    def run_generation(sets):
-        tables = []
-        for s in sets:
-            params, values = split_model_values(ROBOT, s)
-            pooled = {k: [] for k in COLUMNS}
-            per = {}
-            for terrain, success in TERRAINS:
-                table, _ = spinal.trials(CIRCUIT, ROBOT, trials=TRIALS, seed=SEED, duration=20.0,
-                                         terrain=terrain, set=list(params.items()),
-                                         model=values, vary=FAMILY,
-                                         success=success)
-                for k in COLUMNS:
-                    pooled[k].extend(list(table[k]))
-                per[terrain] = sum(bool(x) for x in table["success"]) / TRIALS
-            rates.append(per)
-            tables.append(pooled)
-        return tables
+    def campaigns(candidate):
+        params, values = split_model_values(ROBOT, candidate)
+        return [(terrain, spinal.trials(CIRCUIT, ROBOT, trials=TRIALS, seed=SEED, duration=20.0,
+                                        terrain=terrain, set=list(params.items()),
+                                        model=values, vary=FAMILY, success=success)[0])
+                for terrain, success in TERRAINS]
 
     # A small first step: the search refines the flat-ground controller.
     tuner = spinal.Tuner(list(PARAMS.items()), OBJECTIVE, seed=28, step=STEP,
                          start=start_values(CIRCUIT, ROBOT, list(PARAMS)))
-    for g in range(generations):
-        candidates = tuner.ask()
-        tuner.tell(run_generation(candidates))
-        history = [{**c, "terrain_rates": r} for c, r in zip(tuner.history, rates)]
-        with open(os.path.join(out, "history.json"), "w") as f:
-            json.dump(history, f, indent=1, default=str)
-        best = tuner.best
-        print(f"generation {g + 1}: best {best['score']:.3f} {best['params']}", flush=True)
-    with open(os.path.join(out, "best.toml"), "w") as f:
-        f.write(f"# scripts/tune-quadruped-terrains.py, score {best['score']}\n")
-        for k, v in best["params"].items():
-            f.write(f"{k} = {v!r}\n")
+    best = pooled_search(tuner, campaigns, generations, out,
+                         "scripts/tune-quadruped-terrains.py")
     print(json.dumps(best, default=str))
 
 

@@ -277,6 +277,31 @@ pub struct RobotRunArgs {
     /// height0 (m), push (N@T[:DURATION]), sensor_noise (factor; 0: ideal sensors), seed
     #[arg(long = "model", value_name = "KEY=V")]
     pub model: Vec<String>,
+    /// Hold a command the circuit does not drive, e.g. a treadmill's belt speed:
+    /// RESOURCE=VALUE (repeatable; overrides the robot file's `[fixed]`)
+    #[arg(long = "fixed", value_name = "RESOURCE=V")]
+    pub fixed: Vec<String>,
+    /// Hold an input at a value from time T on (port units): PORT=VALUE@T (repeatable)
+    #[arg(long = "sensor-fault", value_name = "PORT=VALUE@T")]
+    pub sensor_faults: Vec<String>,
+}
+
+impl RobotRunArgs {
+    /// `--fixed RESOURCE=V`, parsed.
+    pub fn fixed_commands(&self) -> Result<Vec<(String, f64)>, String> {
+        self.fixed
+            .iter()
+            .map(|f| crate::split_assignment(f, "--fixed"))
+            .collect()
+    }
+
+    /// `--sensor-fault PORT=VALUE@T`, parsed.
+    pub fn sensor_holds(&self) -> Result<Vec<spinal_runtime::run::SensorHold>, String> {
+        self.sensor_faults
+            .iter()
+            .map(|s| spinal_runtime::run::SensorHold::parse(s))
+            .collect()
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -355,13 +380,6 @@ pub struct TuneArgs {
 pub struct SimArgs {
     #[command(flatten)]
     pub run: RobotRunArgs,
-    /// Hold a command the circuit does not drive, e.g. a treadmill's belt speed:
-    /// RESOURCE=VALUE (repeatable; overrides the robot file's `[fixed]`)
-    #[arg(long = "fixed", value_name = "RESOURCE=V")]
-    pub fixed: Vec<String>,
-    /// Hold an input at a value from time T on (port units): PORT=VALUE@T (repeatable)
-    #[arg(long = "sensor-fault", value_name = "PORT=VALUE@T")]
-    pub sensor_faults: Vec<String>,
     /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
     #[arg(long)]
     pub record: Option<PathBuf>,

@@ -34,6 +34,17 @@ pub struct SimReport {
     /// `stumbling[0..4]`): how often an element turned true, summed over the array's elements. An event signal such
     /// as the flexor response of a leg is counted this way (`onsets_stumbling` in the JSON).
     pub onsets: Vec<(String, u64)>,
+    /// When each of them first turned on (s; `None`: never), in `onsets`' order
+    /// (`first_onset_s_NAME` in the JSON: when the enable unit switched, say).
+    pub first_onsets: Vec<Option<f64>>,
+    /// Forward distance from the first `--sensor-fault`'s time to the end of the run (m;
+    /// `None` without one, or a run that ended before it): whether a robot walks on with a dead
+    /// sensor.
+    pub distance_after_fault_m: Option<f64>,
+    /// Share of the ticks in the second half of the run (the steady gait) in which every bound
+    /// output with a `limit` was within 1 % of its larger end of zero: no motor driven (DACBOT's
+    /// passive walking, S2-5). `None` when no bound output has a limit.
+    pub idle_share: Option<f64>,
     /// The controller's tick (s).
     pub tick_s: f64,
     /// The clip of the run (`--video`), or why there is none; not part of the report.
@@ -96,9 +107,12 @@ impl SimReport {
             "joint_cycles_per_300_ticks": g.joint_period_s.map(|p| 300.0 * self.tick_s / p),
             "phase": map(&g.phase),
         });
-        for (name, n) in &self.onsets {
+        for ((name, n), first) in self.onsets.iter().zip(&self.first_onsets) {
             v[format!("onsets_{name}")] = serde_json::json!(n);
+            v[format!("first_onset_s_{name}")] = serde_json::json!(first);
         }
+        v["distance_after_fault_m"] = serde_json::json!(self.distance_after_fault_m);
+        v["idle_share"] = serde_json::json!(self.idle_share);
         v
     }
 }
@@ -307,6 +321,24 @@ pub fn simulate(
     let in_names: Vec<String> = circuit.inputs().iter().map(|p| p.name.clone()).collect();
     let out_names: Vec<String> = circuit.outputs().iter().map(|p| p.name.clone()).collect();
     let mut onsets = Onsets::new(circuit.outputs(), &monitors);
+    // The first sensor fault's time, and the torso's x there and at the end.
+    let fault_from = run.holds.iter().map(|h| h.from_s).reduce(f64::min);
+    let mut x_at_fault: Option<f64> = None;
+    let mut x_last = 0.0;
+    // The bound outputs with a limit, and how close to zero counts as idle.
+    let idle_watch: Vec<(usize, f64)> = circuit
+        .outputs()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| !monitors.contains(&p.name))
+        .filter_map(|(k, p)| {
+            p.meta
+                .limit
+                .map(|(lo, hi)| (k, 0.01 * lo.abs().max(hi.abs())))
+        })
+        .collect();
+    let (mut idle_ticks, mut counted_ticks) = (0u64, 0u64);
+    let second_half_s = 0.5 * run.duration_s;
     let cfg = RunConfig {
         rate_hz: r.control_hz,
         max_ticks: Some((run.duration_s * r.control_hz).round().max(1.0) as u64),
@@ -359,7 +391,17 @@ pub fn simulate(
             }
             gait.push(&body);
             if let Some(sent) = sent {
-                onsets.observe(sent);
+                onsets.observe(sent, body.t);
+                if !idle_watch.is_empty() && body.t >= second_half_s - 1e-9 {
+                    counted_ticks += 1;
+                    if idle_watch.iter().all(|&(k, tol)| sent[k].abs() <= tol) {
+                        idle_ticks += 1;
+                    }
+                }
+            }
+            x_last = body.pos[0];
+            if x_at_fault.is_none() && fault_from.is_some_and(|t0| body.t >= t0 - 1e-9) {
+                x_at_fault = Some(body.pos[0]);
             }
             if let Some(f) = film.as_mut() {
                 f.observe(&body);
@@ -405,7 +447,10 @@ pub fn simulate(
         stopped: report.stopped.is_some(),
         backend: report.backend,
         monitors,
+        first_onsets: onsets.first.clone(),
         onsets: onsets.counts(),
+        distance_after_fault_m: x_at_fault.map(|x0| x_last - x0),
+        idle_share: (counted_ticks > 0).then(|| idle_ticks as f64 / counted_ticks as f64),
         tick_s,
         video: film.map(spinal_sim::video::VideoRecorder::finish),
     })
@@ -416,6 +461,8 @@ struct Onsets {
     /// (output index, group index)
     watched: Vec<(usize, usize)>,
     groups: Vec<(String, u64)>,
+    /// When each group first turned on.
+    first: Vec<Option<f64>>,
     high: Vec<bool>,
 }
 
@@ -441,16 +488,18 @@ impl Onsets {
         let high = vec![false; watched.len()];
         Onsets {
             watched,
+            first: vec![None; groups.len()],
             groups,
             high,
         }
     }
 
-    fn observe(&mut self, sent: &[f64]) {
+    fn observe(&mut self, sent: &[f64], t: f64) {
         for (w, &(k, g)) in self.watched.iter().enumerate() {
             let now = sent[k] > 0.5;
             if now && !self.high[w] {
                 self.groups[g].1 += 1;
+                self.first[g].get_or_insert(t);
             }
             self.high[w] = now;
         }

@@ -62,6 +62,8 @@ pub const FIELDS: &[&str] = &[
     "cycles_per_300_ticks",
     "joint_period_s",
     "joint_cycles_per_300_ticks",
+    "distance_after_fault_m",
+    "idle_share",
 ];
 
 /// The fields of a trials summary an objective may name (`spinal tune --objective`).
@@ -185,9 +187,10 @@ fn check_fields(
     match n {
         Node::Num(_) => Ok(()),
         Node::Field(f) => {
-            // `onsets_NAME` (a monitored output of the circuit), `phase_FOOT`, `duty_FOOT`: a
+            // `onsets_NAME`, `first_onset_s_NAME` (a monitored output of the circuit),
+            // `phase_FOOT`, `duty_FOOT`: a
             // run without them reads null.
-            let per_name = ["onsets_", "phase_", "duty_"]
+            let per_name = ["onsets_", "first_onset_s_", "phase_", "duty_"]
                 .iter()
                 .any(|p| f.strip_prefix(p).is_some_and(|n| !n.is_empty()));
             if (fields == FIELDS && per_name) || fields.contains(&f.as_str()) {

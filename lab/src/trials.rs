@@ -60,6 +60,11 @@ pub struct Campaign<'a> {
     /// `--model` arguments every trial gets (after the robot file's `[model]`; a trial's own
     /// `seed` comes after them).
     pub model: Vec<String>,
+    /// `--fixed` commands every trial holds (after the robot file's `[fixed]`), e.g. a
+    /// treadmill's belt speed.
+    pub fixed: Vec<(String, f64)>,
+    /// `--sensor-fault` holds every trial gets (a dead sensor from a time on).
+    pub holds: Vec<spinal_runtime::run::SensorHold>,
     pub vary: Vec<Vary>,
     /// A full grid instead of (or beside) random draws (`--grid KEY=A:B:N`): trial `k` runs
     /// grid point `k mod G` (the first key varying slowest); `trials` is a multiple of `G`.
@@ -133,6 +138,24 @@ pub fn check(c: &Campaign<'_>) -> Result<(), String> {
             ));
         }
     }
+    let inputs: Vec<String> = c
+        .compiled
+        .checked
+        .ir()
+        .inputs
+        .values()
+        .map(|p| p.name.clone())
+        .collect();
+    for h in &c.holds {
+        if !inputs.contains(&h.port) {
+            let hint =
+                spinal_compiler::suggest::hint(&h.port, "inputs", &inputs).unwrap_or_default();
+            return Err(format!(
+                "`--sensor-fault`: the circuit has no input `{}`; {hint}",
+                h.port
+            ));
+        }
+    }
     let all_keys = keys(c);
     for (k, key) in all_keys.iter().enumerate() {
         if all_keys[..k].contains(key) {
@@ -186,6 +209,8 @@ pub fn preflight(c: &Campaign<'_>) -> Result<(), String> {
         one_tick,
         &c.sets,
         &c.model,
+        &c.fixed,
+        &c.holds,
     )
     .map(|_| ())
 }
@@ -319,6 +344,14 @@ fn sim_args(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> Vec<S
         w.push("--model".into());
         w.push(m.clone());
     }
+    for (res, v) in &c.fixed {
+        w.push("--fixed".into());
+        w.push(format!("{res}={v:?}"));
+    }
+    for h in &c.holds {
+        w.push("--sensor-fault".into());
+        w.push(h.arg());
+    }
     if c.backend_name != "jit" {
         w.push("--backend".into());
         w.push(c.backend_name.into());
@@ -350,6 +383,8 @@ fn run_one(
         c.duration_s,
         sets,
         model,
+        &c.fixed,
+        &c.holds,
     )?;
     Ok(report.json())
 }
@@ -368,9 +403,12 @@ pub fn simulate_named(
     duration_s: f64,
     sets: &[(String, f64)],
     model: &[String],
+    fixed: &[(String, f64)],
+    holds: &[spinal_runtime::run::SensorHold],
 ) -> Result<SimReport, String> {
     let mut circuit = configured(compiled, backend, robot, sets)?;
     let model = robot.perturbation(model)?;
+    let (fixed, holds) = (fixed.to_vec(), holds.to_vec());
     let (robot, robot_name, terrain) = (robot.clone(), robot_path.to_string(), terrain.to_string());
     spinal_sim::run_supervised(move || {
         let run = SimRun {
@@ -378,8 +416,8 @@ pub fn simulate_named(
             robot_name,
             terrain,
             duration_s,
-            holds: Vec::new(),
-            fixed: Vec::new(),
+            holds,
+            fixed,
             model,
             on_tick: None,
             stop: None,
@@ -554,17 +592,35 @@ pub struct TableRow {
     /// The fault that ended the run, or why it did not run; empty if none.
     pub fault: String,
     pub replay: String,
-    /// The run's `onsets_NAME` counts (a monitored flag turning on), NaN without a report.
-    pub onsets: Vec<(String, f64)>,
+    /// The run's per-run fields ([`per_run_fields`]: `onsets_NAME`, `first_onset_s_NAME`,
+    /// `distance_after_fault_m`), NaN without a report or a value.
+    pub per_run: Vec<(String, f64)>,
 }
 
-/// The `onsets_NAME` fields the campaign's reports carry, in their order.
-pub fn onset_fields(trials: &[Trial]) -> Vec<String> {
+/// Report fields that are columns of the table where some run has them: the stepping rates
+/// (a run with fewer than two cycles has none), `distance_after_fault_m` (with
+/// `--sensor-fault`) and `idle_share` (a circuit with limited outputs).
+const OPTIONAL_COLUMNS: &[&str] = &[
+    "cycles_per_300_ticks",
+    "joint_cycles_per_300_ticks",
+    "distance_after_fault_m",
+    "idle_share",
+];
+
+/// The per-run fields the campaign's reports carry beyond the fixed columns, in their order:
+/// `onsets_NAME` and `first_onset_s_NAME` of the monitored flags, and the
+/// [`OPTIONAL_COLUMNS`] some run has.
+pub fn per_run_fields(trials: &[Trial]) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
     for t in trials {
         for o in std::iter::once(&t.base).chain(t.compared.as_ref()) {
             if let Ok(serde_json::Value::Object(m)) = &o.report {
-                for k in m.keys().filter(|k| k.starts_with("onsets_")) {
+                let per_run = |k: &String| {
+                    k.starts_with("onsets_")
+                        || k.starts_with("first_onset_s_")
+                        || (OPTIONAL_COLUMNS.contains(&k.as_str()) && !m[k.as_str()].is_null())
+                };
+                for k in m.keys().filter(|k| per_run(k)) {
                     if !names.contains(k) {
                         names.push(k.clone());
                     }
@@ -593,7 +649,7 @@ pub const COLUMNS: &[&str] = &[
 /// One row per trial (and per arm with a comparison).
 pub fn table(trials: &[Trial]) -> Vec<TableRow> {
     let mut out = Vec::new();
-    let onset_names = onset_fields(trials);
+    let per_run_names = per_run_fields(trials);
     for t in trials {
         let arms =
             std::iter::once(("base", &t.base)).chain(t.compared.iter().map(|o| ("compare", o)));
@@ -617,7 +673,7 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
                     Err(e) => format!("no report: {e}"),
                 },
                 replay: o.replay.clone(),
-                onsets: onset_names.iter().map(|k| (k.clone(), n(k))).collect(),
+                per_run: per_run_names.iter().map(|k| (k.clone(), n(k))).collect(),
             });
         }
     }
@@ -640,7 +696,7 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     let mut header = vec!["trial".to_string(), "seed".into(), "arm".into()];
     header.extend(keys(c));
     header.extend(COLUMNS[..COLUMNS.len() - 2].iter().map(|s| s.to_string()));
-    header.extend(onset_fields(trials));
+    header.extend(per_run_fields(trials));
     header.extend(COLUMNS[COLUMNS.len() - 2..].iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
     let f = csv_cell;
@@ -660,7 +716,7 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
             ]
             .map(f),
         );
-        row.extend(r.onsets.iter().map(|(_, x)| f(*x)));
+        row.extend(r.per_run.iter().map(|(_, x)| f(*x)));
         row.push(r.fault.replace(['\n', ','], " "));
         row.push(r.replay.replace(',', ";"));
         spinal_runtime::csv::push_line(&mut out, row);

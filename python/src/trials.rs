@@ -12,7 +12,8 @@ use spinal_lab::trials::{self as engine, Campaign, TableRow, Vary};
 use crate::{backend_of, compile_any};
 
 /// trials(circuit, robot, trials=20, seed=0, duration=10.0, terrain=None, set=None, model=None,
-///        vary=None, success="!fell", compare=None, threads=None, backend="jit", indices=None)
+///        vary=None, success="!fell", compare=None, threads=None, backend="jit", indices=None,
+///        grid=None, fixed=None, sensor_faults=None)
 ///        -> (dict[str, numpy.ndarray | list], dict)
 ///
 /// Runs `trials` perturbed robots as `spinal trials` does: `vary` maps keys (model keys such as
@@ -24,11 +25,13 @@ use crate::{backend_of, compile_any};
 /// (`spinal trials --json`'s object). `indices` runs only those trials of the campaign (what a
 /// Ray task runs): their rows are the whole campaign's rows. `grid` (`[("mass", [0.9, 1.0,
 /// 1.1])]`) runs every point of a grid instead of random draws, as `--grid`; `trials` is then
-/// a multiple of its points.
+/// a multiple of its points. `fixed` (`[("actuator/belt", -0.15)]`) holds commands the
+/// circuit does not drive, as `--fixed` (after the robot file's `[fixed]`); `sensor_faults`
+/// (`["piezo_l=4095@10"]`) holds inputs from a time on, as `--sensor-fault`.
 #[pyfunction]
 #[pyo3(signature = (circuit, robot, trials = 20, seed = 0, duration = 10.0, terrain = None,
     set = None, model = None, vary = None, success = "!fell", compare = None, threads = None,
-    backend = "jit", indices = None, grid = None))]
+    backend = "jit", indices = None, grid = None, fixed = None, sensor_faults = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn trials<'py>(
     py: Python<'py>,
@@ -47,6 +50,8 @@ pub fn trials<'py>(
     backend: &str,
     indices: Option<Vec<usize>>,
     grid: Option<Vec<(String, Vec<f64>)>>,
+    fixed: Option<Vec<(String, f64)>>,
+    sensor_faults: Option<Vec<String>>,
 ) -> PyResult<(Bound<'py, PyDict>, Py<PyAny>)> {
     if !(duration.is_finite() && duration > 0.0 && duration <= 1e5) {
         return Err(PyValueError::new_err(
@@ -81,6 +86,13 @@ pub fn trials<'py>(
         duration_s: duration,
         sets: set.unwrap_or_default(),
         model: model_args,
+        fixed: fixed.unwrap_or_default(),
+        holds: sensor_faults
+            .unwrap_or_default()
+            .iter()
+            .map(|s| spinal_runtime::run::SensorHold::parse(s))
+            .collect::<Result<_, _>>()
+            .map_err(PyValueError::new_err)?,
         vary,
         grid: grid
             .unwrap_or_default()
@@ -131,8 +143,8 @@ pub fn trials<'py>(
         floats(&|r| r.min_torso_height_m).into_pyarray(py),
     )?;
     // `onsets_NAME` of every monitored flag the reports count.
-    for (k, name) in engine::onset_fields(&results).iter().enumerate() {
-        t.set_item(name, floats(&|r| r.onsets[k].1).into_pyarray(py))?;
+    for (k, name) in engine::per_run_fields(&results).iter().enumerate() {
+        t.set_item(name, floats(&|r| r.per_run[k].1).into_pyarray(py))?;
     }
     t.set_item(
         "fault",
@@ -172,6 +184,8 @@ pub fn param_values(
         duration_s: 1.0,
         sets: set.unwrap_or_default(),
         model: Vec::new(),
+        fixed: Vec::new(),
+        holds: Vec::new(),
         vary: Vec::new(),
         grid: Vec::new(),
         trials: 1,

@@ -144,3 +144,30 @@ def test_model_values_are_tuned_from_python_as_on_the_command_line():
                              set=[("k_tsr", h["k_tsr"])], model={"knee_kp": h["knee_kp"]})
     median = float(np.median(table["distance_m"]))
     assert abs(median - history[0]["summary"]["median_distance_m"]) < 1e-12
+
+
+def test_fixed_commands_and_sensor_faults_from_python_are_the_command_lines():
+    dac, tread = "circuits/robots/dacbot.circuit", "robots/dacbot/treadmill.toml"
+    kw = dict(trials=2, duration=6.0, fixed=[("actuator/belt", -0.15)],
+              sensor_faults=["piezo_l=4095@3"], set=[("use_cpg", 1.0)])
+    table, _ = spinal.trials(dac, tread, **kw)
+    assert all("--fixed actuator/belt=-0.15" in r and "--sensor-fault piezo_l=4095.0@3.0" in r
+               for r in table["replay"])
+    assert np.all(np.isfinite(table["distance_after_fault_m"]))
+    assert "first_onset_s_enable" in table and "idle_share" in table
+    out = "target/trials-python-fixed.csv"
+    subprocess.run([os.environ.get("SPINAL_BIN", "target/debug/spinal"), "trials", dac,
+                    "--robot", tread, "--trials", "2", "--duration", "6", "--fixed",
+                    "actuator/belt=-0.15", "--sensor-fault", "piezo_l=4095@3", "--set",
+                    "use_cpg=1", "--out", out], check=True, capture_output=True)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["distance_after_fault_m"]) for r in rows] == list(
+        table["distance_after_fault_m"])
+    at_rest, _ = spinal.trials(dac, tread, **{**kw, "fixed": [("actuator/belt", 0.0)]})
+    assert list(at_rest["distance_m"]) != list(table["distance_m"])
+    try:
+        spinal.trials(dac, tread, **{**kw, "sensor_faults": ["piezo_l=4095"]})
+        raise AssertionError("a fault without a time was accepted")
+    except ValueError as e:
+        assert "PORT=VALUE@T" in str(e)

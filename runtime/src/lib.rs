@@ -15,6 +15,7 @@ pub mod replay;
 pub mod report;
 pub mod rng;
 pub mod run;
+pub mod sensor_hold;
 pub mod sensor_model;
 pub mod slot_names;
 pub mod suggest;

@@ -47,14 +47,7 @@ pub struct RunConfig {
     pub seed: u64,
 }
 
-/// `--sensor-fault PORT=VALUE@T`: from time `from_s` on, input `port` reads `value` (port
-/// units, after the binding's transform and before the input guard), whatever the sensor says.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SensorHold {
-    pub port: String,
-    pub value: f64,
-    pub from_s: f64,
-}
+pub use crate::sensor_hold::SensorHold;
 
 impl Default for RunConfig {
     fn default() -> Self {

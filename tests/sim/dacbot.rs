@@ -163,21 +163,25 @@ fn combined_control_keeps_walking_after_the_switch() {
     );
 }
 
-/// Claim S2-5: all four motor voltages are zero (|V| < 0.05 V) for ≈ 32 % of the reflexive gait
-/// (the passive part of the cycle), measured over the last 20 of 30 s; range 22–42 %.
+/// The report's `idle_share` is the record's share of ticks in the second half of the run with
+/// every bound, limited output (the four voltages, limit ±5 V) within 1 % of 5 V of zero: the
+/// passive share of claim S2-5, counted the same way from outside.
 #[test]
-fn a_third_of_the_reflexive_gait_is_passive() {
-    let (_, r) = sim(REFLEX, "30", &[]);
+fn the_idle_share_is_the_records_share_of_zero_commands() {
+    let (v, r) = sim(REFLEX, "10", &[]);
     let n = r["t"].len();
-    let zero = (n / 3..n)
-        .filter(|&k| {
+    let half: Vec<usize> = (0..n).filter(|&k| r["t"][k] >= 5.0 - 1e-9).collect();
+    let zero = half
+        .iter()
+        .filter(|&&k| {
             ["v_hl", "v_hr", "v_kl", "v_kr"]
                 .iter()
-                .all(|c| r[*c][k].abs() < 0.05)
+                .all(|c| r[*c][k].abs() <= 0.05)
         })
         .count();
-    let share = zero as f64 / (n - n / 3) as f64;
-    assert!((0.22..=0.42).contains(&share), "passive share {share:.3}");
+    let share = zero as f64 / half.len() as f64;
+    assert_eq!(num(&v, "idle_share"), share, "{v}");
+    assert!(share > 0.0 && share < 1.0, "{share}");
 }
 
 /// Claim S2-4, the gait's side: on the treadmill, with the boom holding the robot in place, a
@@ -218,11 +222,15 @@ fn a_faster_treadmill_makes_the_gait_step_faster() {
     );
 }
 
-// Not reproduced on this robot (see the closing note of issue 12): the paper's values of S2-4
-// (≈ 0.020 / 0.023 / 0.027 cycles per step): held on the tethered treadmill the gait steps at
-// 0.0083 / 0.0118 / 0.0137, half of it, and slower than on flat ground (0.023); and the adaptive
-// CPG's tracking of that rhythm: over 60 s its frequency is 0.0009 / 0.0096 / 0.0141 against the
-// hip's 0.0086 / 0.0118 / 0.0153 (it fails at 0.09 m/s).
+// Not reproduced on this robot (robots/dacbot/README.md "Claims as rates", issue 29), bounds
+// the paper's, no test until the robot meets them:
+// * S2-4's values (≈ 6 / 7 / 8 cycles per 300 steps at 0.09 / 0.15 / 0.23 m/s): held over the
+//   belt the gait steps 2.2 / 2.8 / 3.5 times per 300 steps, medians over the family
+//   (`dacbot_family.rs` asserts the rise and the CPG's tracking of it).
+// * S2-5 (all four voltages zero for ≈ 32 % of the cycle; the rigid-sole body was tuned to 28 %
+//   and tested against 22–42 %): the ankle-and-foot body that walks is passive for 53 % of the
+//   second half of a 30 s walk on ideal sensors, 42–53 % over the family (median 48 %, README);
+//   `the_idle_share_is_the_records_share_of_zero_commands` checks how the report counts it.
 
 /// `--fixed` overrides the robot file's `[fixed]` for the same actuator under either of its
 /// names (`actuator/belt` in the file, `belt/velocity` on the command line).

@@ -3,8 +3,10 @@
 
 mod amos;
 mod backend;
+mod campaign;
 mod crab;
 mod dacbot;
+mod dacbot_family;
 mod gait;
 mod model_values;
 mod quadruped;

@@ -9,7 +9,7 @@
 //! short; the 100-trial figures (seed 3000) are in the README and the closing note of issue 28.
 //! Every bound is the issue's, chosen from the paper before the runs.
 
-use crate::support::{cli, root, scratch_dir};
+use super::campaign::Campaign;
 
 const CIRCUIT: &str = "circuits/robots/kimura_quadruped.circuit";
 /// Held out: the tuning ran on campaign seed 1000.
@@ -28,61 +28,17 @@ const FAMILY: [&str; 8] = [
 /// Walks: no fall, the body never on the ground.
 const UPRIGHT: &str = "!fell && body_contact_s == 0";
 
-/// One campaign's summary (`--json`) and its table (`--out`), by column.
-struct Campaign {
-    summary: serde_json::Value,
-    rows: Vec<std::collections::BTreeMap<String, String>>,
-}
-
-impl Campaign {
-    fn rate(&self) -> f64 {
-        self.summary["base"]["rate"].as_f64().unwrap()
-    }
-    fn num(row: &std::collections::BTreeMap<String, String>, k: &str) -> f64 {
-        row[k].parse().unwrap_or(f64::NAN)
-    }
-    /// The rows of one arm (`base` or `compare`).
-    fn arm(&self, arm: &str) -> impl Iterator<Item = &std::collections::BTreeMap<String, String>> {
-        self.rows.iter().filter(move |r| r["arm"] == arm)
-    }
-}
-
 fn campaign(name: &str, args: &[&str]) -> Campaign {
-    let robot = root().join("robots/quadruped/robot.toml");
-    let out = scratch_dir(&format!("q-rates-{name}")).join("trials.csv");
-    let trials = TRIALS.to_string();
-    let mut argv = vec![
-        "trials",
-        CIRCUIT,
-        "--robot",
-        robot.to_str().unwrap(),
-        "--trials",
-        &trials,
-        "--seed",
-        SEED,
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    argv.extend_from_slice(&FAMILY);
+    let mut argv: Vec<&str> = FAMILY.to_vec();
     argv.extend_from_slice(args);
-    let (code, text, err) = cli(&argv);
-    assert_eq!(code, 0, "{text}{err}");
-    let summary: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
-    let csv = std::fs::read_to_string(&out).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows = lines
-        .map(|l| {
-            header
-                .iter()
-                .zip(l.split(','))
-                .map(|(h, x)| (h.to_string(), x.to_string()))
-                .collect()
-        })
-        .collect();
-    println!("{name}:\n{text}");
-    Campaign { summary, rows }
+    super::campaign::campaign(
+        &format!("q-rates-{name}"),
+        CIRCUIT,
+        "robots/quadruped/robot.toml",
+        TRIALS,
+        SEED,
+        &argv,
+    )
 }
 
 /// Flat ground, 20 s (S0-1, S0-2): walks (no fall, body clear of the ground, ≥ 5 m) in ≥ 95 %

@@ -395,11 +395,12 @@ fn procedural_terrains_on_any_robot() {
     assert!(err.contains("no key `rsm`"), "{err}");
 }
 
-/// DACBOT's stepping rate from its hip's oscillation holds under small changes of the robot,
-/// where the one from foot contacts jumps (3.7 to 6.8 cycles per 300 ticks, measured when the
-/// joint rate was added): the joint rate stays within 10 % of its nominal value.
+/// DACBOT's stepping rate from its hip's oscillation holds under small changes of the robot:
+/// it stays within 10 % of its nominal value. It was added because the one from foot contacts
+/// jumped (3.7 to 6.8 cycles per 300 ticks) on the first body, whose rigid capsule soles rocked;
+/// on the ankle-and-foot body (issue 29) the contacts are clean, and the two agree within 5 %.
 #[test]
-fn the_joint_stepping_rate_is_stable_where_contact_counts_are_not() {
+fn the_joint_stepping_rate_is_stable_under_small_changes() {
     let r = robot("dacbot/robot.toml");
     let rate = |m: &str| {
         let (v, _) = super::sim_run(
@@ -427,12 +428,84 @@ fn the_joint_stepping_rate_is_stable_where_contact_counts_are_not() {
             (j / nominal - 1.0).abs() < 0.10,
             "{m}: {j:.2} against {nominal:.2}"
         );
-        contact.push(c);
+        contact.push((j, c));
     }
-    let spread = contact.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-        - contact.iter().copied().fold(f64::INFINITY, f64::min);
+    for (m, (j, c)) in contact.iter().enumerate() {
+        assert!(
+            (c / j - 1.0).abs() < 0.05,
+            "perturbation {m}: contacts give {c:.2}, the hip {j:.2} cycles per 300 ticks"
+        );
+    }
+}
+
+/// `--fixed` and `--sensor-fault` reach every trial and its replay line: a DACBOT campaign on
+/// the treadmill with its left foot switch dead from 5 s. The table has the report's
+/// `distance_after_fault_m` and `first_onset_s_NAME`, the replay of a row gives its numbers, a
+/// belt at rest is another run, and a fault on a port the circuit lacks is refused before any
+/// trial runs.
+#[test]
+fn fixed_commands_and_sensor_faults_reach_every_trial_and_its_replay() {
+    let r = robot("dacbot/treadmill.toml");
+    let out = scratch_dir("trials-fixed").join("t.csv");
+    let o = out.display().to_string();
+    let run = |belt: &str, fault: &str| {
+        let fixed = format!("actuator/belt={belt}");
+        let (code, text, err) = cli(&[
+            "trials",
+            "circuits/robots/dacbot_reflex.circuit",
+            "--robot",
+            &r,
+            "--duration",
+            "8",
+            "--trials",
+            "2",
+            "--fixed",
+            &fixed,
+            "--sensor-fault",
+            fault,
+            "--out",
+            &o,
+        ]);
+        (
+            code,
+            text,
+            err,
+            std::fs::read_to_string(&out).unwrap_or_default(),
+        )
+    };
+    let (code, _, err, csv) = run("-0.15", "piezo_l=4095@5");
+    assert_eq!(code, 0, "{err}");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let cell = |k: &str| {
+        row[header
+            .iter()
+            .position(|h| *h == k)
+            .unwrap_or_else(|| panic!("{k}"))]
+    };
+    assert!(header.contains(&"first_onset_s_stance_l"), "{header:?}");
+    let replay = cell("replay");
     assert!(
-        spread > 1.0,
-        "the contact-based rate no longer jumps ({contact:?}): this test's premise"
+        replay.contains("--fixed actuator/belt=-0.15")
+            && replay.contains("--sensor-fault piezo_l=4095.0@5.0"),
+        "{replay}"
+    );
+    let after: f64 = cell("distance_after_fault_m").parse().unwrap();
+    let argv: Vec<&str> = replay.split(' ').skip(1).chain(["--json"]).collect();
+    let (code, text, err) = cli(&argv);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(v["distance_after_fault_m"].as_f64(), Some(after));
+    assert_eq!(
+        v["distance_m"].as_f64().unwrap().to_string(),
+        cell("distance_m")
+    );
+    let (_, _, _, at_rest) = run("0", "piezo_l=4095@5");
+    assert_ne!(at_rest, csv, "the belt's speed changed nothing");
+    let (code, _, err, _) = run("-0.15", "piezo_x=4095@5");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("no input `piezo_x`") && err.contains("piezo_l"),
+        "{err}"
     );
 }

@@ -2,7 +2,6 @@
 use std::io::Write;
 
 use spinal_compiler::sources::Loader;
-use spinal_runtime::run::SensorHold;
 
 use crate::args::*;
 #[cfg(feature = "viewer")]
@@ -47,13 +46,10 @@ pub(crate) fn sim_cmd_with(
     if !(a.run.duration.is_finite() && a.run.duration > 0.0 && a.run.duration <= 1e6) {
         return usage(stderr, "`--duration` must be a positive number of seconds");
     }
-    let mut holds = Vec::new();
-    for s in &a.sensor_faults {
-        match sensor_fault(s) {
-            Ok(h) => holds.push(h),
-            Err(e) => return usage(stderr, &e),
-        }
-    }
+    let holds = match a.run.sensor_holds() {
+        Ok(h) => h,
+        Err(e) => return usage(stderr, &e),
+    };
     let video = match video_spec(&a.video) {
         Ok(v) => v,
         Err(e) => return usage(stderr, &e),
@@ -61,13 +57,10 @@ pub(crate) fn sim_cmd_with(
     let Some((robot, terrain, compiled)) = crate::load_robot_run(&a.run, loader, stderr) else {
         return 1;
     };
-    let mut fixed = Vec::new();
-    for f in &a.fixed {
-        match crate::split_assignment(f, "--fixed") {
-            Ok(x) => fixed.push(x),
-            Err(e) => return usage(stderr, &e),
-        }
-    }
+    let fixed = match a.run.fixed_commands() {
+        Ok(f) => f,
+        Err(e) => return usage(stderr, &e),
+    };
     let model = match robot.perturbation(&a.run.model) {
         Ok(m) => m,
         Err(e) => return usage(stderr, &e),
@@ -260,23 +253,4 @@ fn video_spec(a: &VideoArgs) -> Result<Option<spinal_sim::video::VideoSpec>, Str
     };
     spec.check()?;
     Ok(Some(spec))
-}
-
-/// `PORT=VALUE@T`
-fn sensor_fault(s: &str) -> Result<SensorHold, String> {
-    let bad = || format!("`--sensor-fault {s}`: expected PORT=VALUE@T, e.g. `piezo_l=0@5`");
-    let (port, rest) = s.split_once('=').ok_or_else(bad)?;
-    let (value, at) = rest.split_once('@').ok_or_else(bad)?;
-    let value: f64 = value.trim().parse().map_err(|_| bad())?;
-    let from_s: f64 = at.trim().parse().map_err(|_| bad())?;
-    if !(value.is_finite() && from_s.is_finite() && from_s >= 0.0) {
-        return Err(format!(
-            "`--sensor-fault {s}`: the value must be finite and the time a number of seconds >= 0"
-        ));
-    }
-    Ok(SensorHold {
-        port: port.trim().to_string(),
-        value,
-        from_s,
-    })
 }

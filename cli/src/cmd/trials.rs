@@ -77,6 +77,10 @@ pub(crate) fn campaign<'a>(
     terrain: String,
     stderr: &mut dyn Write,
 ) -> Result<Campaign<'a>, i32> {
+    let (fixed, holds) = match (a.run.fixed_commands(), a.run.sensor_holds()) {
+        (Ok(f), Ok(h)) => (f, h),
+        (Err(e), _) | (_, Err(e)) => return Err(usage(stderr, &e)),
+    };
     let threads = a
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -90,6 +94,8 @@ pub(crate) fn campaign<'a>(
         duration_s: a.run.duration,
         sets: p.sets,
         model: a.run.model.clone(),
+        fixed,
+        holds,
         vary: p.vary,
         grid: p.grid,
         trials: p.n_trials,
@@ -245,7 +251,10 @@ fn print_arm<'t>(
     };
     let _ = writeln!(out, "distance_m   {}", q(s.distance));
     let _ = writeln!(out, "speed_mps    {}", q(s.speed));
-    for field in trials::onset_fields(trials) {
+    for field in trials::per_run_fields(trials) {
+        if !field.starts_with("onsets_") {
+            continue;
+        }
         let counts: Vec<f64> = trials
             .iter()
             .filter_map(|t| arm(t).report.as_ref().ok()?[&field].as_f64())

@@ -97,6 +97,8 @@ def trials(
     backend: str = "jit",
     indices: Sequence[int] | None = None,
     grid: Sequence[tuple[str, Sequence[float]]] | None = None,
+    fixed: Sequence[tuple[str, float]] | None = None,
+    sensor_faults: Sequence[str] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 
 def param_values(

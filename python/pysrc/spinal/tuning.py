@@ -13,6 +13,8 @@ search with every candidate's campaign split into Ray tasks, and ends where this
 
 from __future__ import annotations
 
+import json
+import os
 from typing import Any, Callable, Mapping, Sequence
 
 from ._spinal import Tuner, model_values, param_values, trials as _trials
@@ -34,6 +36,47 @@ def split_model_values(robot: str, values: Mapping[str, float]) -> tuple[dict[st
     model = model_values(robot)
     params = {k: v for k, v in values.items() if k not in model}
     return params, {k: v for k, v in values.items() if k in model}
+
+
+POOLED_COLUMNS = ["arm", "success", "distance_m", "mean_speed_mps"]
+
+
+def pooled_search(
+    tuner: Tuner,
+    campaigns: Callable[[dict[str, float]], list[tuple[str, dict[str, Any]]]],
+    generations: int,
+    out: str,
+    script: str,
+) -> dict[str, Any]:
+    """A search whose every candidate runs several campaigns (`campaigns(candidate)`: a list of
+    (name, `spinal.trials` table), e.g. one per terrain, each with its own success condition)
+    and is scored on their pooled table. Writes OUT/history.json (every candidate with each
+    campaign's success rate) after every generation and OUT/best.toml (a `--set` file,
+    headed by `script`); returns the best candidate."""
+    os.makedirs(out, exist_ok=True)
+    rates: list[dict[str, float]] = []
+    for g in range(generations):
+        tables = []
+        for candidate in tuner.ask():
+            pooled: dict[str, list[Any]] = {k: [] for k in POOLED_COLUMNS}
+            per = {}
+            for name, table in campaigns(candidate):
+                for k in POOLED_COLUMNS:
+                    pooled[k].extend(list(table[k]))
+                per[name] = sum(bool(x) for x in table["success"]) / len(table["success"])
+            rates.append(per)
+            tables.append(pooled)
+        tuner.tell(tables)
+        history = [{**c, "rates": r} for c, r in zip(tuner.history, rates)]
+        with open(os.path.join(out, "history.json"), "w") as f:
+            json.dump(history, f, indent=1, default=str)
+        best = tuner.best
+        print(f"generation {g + 1}: best {best['score']:.3f} {best['params']}", flush=True)
+    with open(os.path.join(out, "best.toml"), "w") as f:
+        f.write(f"# {script}, score {best['score']}\n")
+        for k, v in best["params"].items():
+            f.write(f"{k} = {v!r}\n")
+    return best
 
 
 def search(
