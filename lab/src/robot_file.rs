@@ -11,6 +11,7 @@
 //! fall_height = 0.07              # m: the torso below this is a fall
 //! fall_tilt_rad = 1.2             # rad: pitch or roll past this is a fall too (optional)
 //! rhythm_joint = "LF_hip"         # the stepping rate from this joint's oscillation (optional)
+//! start = "home"                  # start from this MJCF keyframe, not qpos0 (optional)
 //! contact_debounce_s = 0.02       # s: shorter contact changes are chatter (optional)
 //! terrain = "flat"                # the default of --terrain
 //! [fixed]                         # commands no port drives, held for the whole run
@@ -99,6 +100,9 @@ pub struct RobotFile {
     /// A joint whose oscillation gives the stepping rate (`joint_period_s`; optional).
     #[serde(default)]
     pub rhythm_joint: Option<String>,
+    /// The MJCF keyframe the robot starts from (optional; default: qpos0).
+    #[serde(default)]
+    pub start: Option<String>,
     /// A pitch or roll past this (rad) is a fall too (optional).
     #[serde(default)]
     pub fall_tilt_rad: Option<f64>,

@@ -264,6 +264,7 @@ pub fn simulate(
         feet: r.feet.clone(),
         perturbation: run.model.physics.clone(),
         rhythm_joint: r.rhythm_joint.clone(),
+        start_key: r.start.clone(),
         physics_thread: run.physics_thread,
     };
     let mut hw = MujocoRobot::new(&xml, &opts)?;

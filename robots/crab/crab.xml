@@ -22,15 +22,15 @@
       <geom contype="2" conaffinity="1"/>
       <!-- coxa: yaw about +z, 0 = leg straight out (along the leg's local x) -->
       <default class="coxa">
-        <joint type="hinge" axis="0 0 1" range="-1 1" damping="0.05" armature="0.002"/>
+        <joint type="hinge" axis="0 0 1" range="-1 1" damping="0.90" armature="0.002"/>
       </default>
       <!-- femur: axis local -y, 0 = horizontal, positive lifts the knee -->
       <default class="femur">
-        <joint type="hinge" axis="0 -1 0" range="-1 1.5" damping="0.05" armature="0.002"/>
+        <joint type="hinge" axis="0 -1 0" range="-1 1.5" damping="0.90" armature="0.002"/>
       </default>
       <!-- tibia: axis local +y, 0 = in line with the femur, positive bends the foot down -->
       <default class="tibia">
-        <joint type="hinge" axis="0 1 0" range="-0.3 2.6" damping="0.05" armature="0.002"/>
+        <joint type="hinge" axis="0 1 0" range="-0.3 2.6" damping="0.90" armature="0.002"/>
       </default>
       <default class="limb">
         <geom type="capsule" contype="0" conaffinity="0" density="0" rgba="0.6 0.6 0.7 1"/>
@@ -41,8 +41,15 @@
       <default class="touch">
         <site type="sphere" size="0.015" rgba="0 1 0 0.2"/>
       </default>
+      <!-- Servos: Robotis Dynamixel XM430-W350 at 12 V in position mode (README "Actuators"):
+           stall torque 4.1 N m, no-load speed 46 rpm (4.82 rad/s). The servo's P controller
+           drives the motor's PWM, which saturates at 12.4 deg of error (position P gain 800:
+           885 PWM units at 141.6 counts), so kp = 4.1 / 0.2172 rad = 18.9 N m/rad, forcerange =
+           the stall torque, no D gain (the control table's default 0). The motor's back-EMF is
+           the joints' damping: 4.1 / 4.82 = 0.85 N m s/rad (plus 0.05 of the gearbox), so at
+           full PWM the joint cannot turn faster than the no-load speed. -->
       <default class="servo">
-        <position kp="60" kv="0.4" forcelimited="true" forcerange="-2.5 2.5"/>
+        <position kp="18.9" kv="0" forcelimited="true" forcerange="-4.1 4.1"/>
       </default>
     </default>
   </default>

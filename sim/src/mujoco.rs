@@ -29,6 +29,9 @@ pub struct SimOptions {
     pub perturbation: crate::Perturbation,
     /// A joint whose oscillation gives the stepping rate (`None`: contacts only).
     pub rhythm_joint: Option<String>,
+    /// Start from this MJCF keyframe (`<key name=…>`: its qpos, qvel, act and ctrl) instead of
+    /// qpos0; the start-pose perturbations (pitch0, roll0, height0) apply after it.
+    pub start_key: Option<String>,
     /// Step the physics on a supervised thread of its own (the default), so that a MuJoCo
     /// error is a fault of this robot. Off: on the caller's thread, which must then be one that
     /// [`crate::run_supervised`] started (a MuJoCo error elsewhere ends the process).
@@ -136,6 +139,16 @@ impl MujocoRobot {
             // weights at qpos0). Before the start pose is perturbed: `mj_setConst` leaves the
             // data at qpos0. (On this thread: a trial's is supervised, a single run's is not.)
             data.set_const();
+        }
+        if let Some(key) = &opts.start_key {
+            let k = data
+                .model()
+                .name_to_id(MjtObj::mjOBJ_KEY, key)
+                .ok_or_else(|| {
+                    format!("the model has no keyframe `{key}` (the robot file's `start`)")
+                })?;
+            data.reset_keyframe(k)
+                .map_err(|e| format!("keyframe `{key}`: {e}"))?;
         }
         crate::perturb::apply_to_state(&mut data, p, robot)?;
         if let Some(push) = p.push

@@ -6,7 +6,12 @@
 //! * `steps:height=0.03,spacing=1.2,seed=3` — obstacles across the path, 10 cm deep, from
 //!   x = 1 m on, their heights uniform in 0.5..1.5 × `height`, their gaps in 0.7..1.3 ×
 //!   `spacing`;
-//! * `slope:deg=12` — flat for 1 m, a 12 m slope of `deg` degrees (negative: down), then flat.
+//! * `slope:deg=12` — flat for 1 m, a 12 m slope of `deg` degrees (negative: down), then flat;
+//! * `books:count=3,min=0.01,max=0.03,seed=3` — `count` flat boxes ("books") lying on the floor
+//!   one after another from x = 0.35 m on: each 16–22 cm long, 22–32 cm wide, turned up to
+//!   ±0.2 rad about z, its centre at y uniform in ±0.2 m, its thickness uniform in `min..max`;
+//! * `pit:min=0.015,max=0.03,width=0.12,seed=3` — a pit across the path: ground at z = 0 with a
+//!   gap from x uniform in 0.35..0.5 m on, 0.8..1.2 × `width` wide and `min..max` deep.
 //!
 //! `seed` defaults to the run's seed (`--model seed=S`; every trial its own). The randomness is
 //! SplitMix64 and the pinned math (`spinal_runtime::math`), so a terrain is the same on every
@@ -29,15 +34,30 @@ pub enum Procedural {
     Slope {
         deg: f64,
     },
+    Books {
+        count: f64,
+        min: f64,
+        max: f64,
+        seed: u64,
+    },
+    Pit {
+        min: f64,
+        max: f64,
+        width: f64,
+        seed: u64,
+    },
 }
 
-/// `None` when `spec` names no procedural terrain (no `rough:`, `steps:` or `slope:` prefix).
+/// `None` when `spec` names no procedural terrain (no `rough:`, `steps:`, `slope:`, `books:` or
+/// `pit:` prefix).
 pub fn parse(spec: &str, default_seed: u64) -> Option<Result<Procedural, String>> {
     let (kind, rest) = spec.split_once(':')?;
     let keys: &[&str] = match kind {
         "rough" => &["rms", "corr", "seed"],
         "steps" => &["height", "spacing", "seed"],
         "slope" => &["deg"],
+        "books" => &["count", "min", "max", "seed"],
+        "pit" => &["min", "max", "width", "seed"],
         _ => return None,
     };
     Some(parse_params(kind, rest, keys, default_seed))
@@ -89,6 +109,18 @@ fn parse_params(
             spacing: get("spacing", 1.2),
             seed,
         },
+        "books" => Procedural::Books {
+            count: get("count", 3.0),
+            min: get("min", 0.01),
+            max: get("max", 0.03),
+            seed,
+        },
+        "pit" => Procedural::Pit {
+            min: get("min", 0.015),
+            max: get("max", 0.03),
+            width: get("width", 0.12),
+            seed,
+        },
         _ => Procedural::Slope {
             deg: get("deg", 12.0),
         },
@@ -106,6 +138,24 @@ fn parse_params(
         }
         Procedural::Slope { deg } if deg.is_nan() || deg.abs() > 45.0 => {
             Err("terrain `slope`: deg must be between -45 and 45".into())
+        }
+        Procedural::Books {
+            count, min, max, ..
+        } if !(count.fract() == 0.0
+            && (1.0..=20.0).contains(count)
+            && *min > 0.0
+            && min <= max
+            && *max <= 0.2) =>
+        {
+            Err(
+                "terrain `books`: count must be a whole number 1..20 and 0 < min <= max <= 0.2 m"
+                    .into(),
+            )
+        }
+        Procedural::Pit {
+            min, max, width, ..
+        } if !(*min > 0.0 && min <= max && *max <= 0.5 && *width >= 0.02 && *width <= 2.0) => {
+            Err("terrain `pit`: 0 < min <= max <= 0.5 m and width 0.02..2 m".into())
         }
         _ => Ok(p),
     }
@@ -126,7 +176,63 @@ pub fn xml(p: &Procedural) -> String {
             seed,
         } => steps(height, spacing, seed),
         Procedural::Rough { rms, corr, seed } => rough(rms, corr, seed),
+        Procedural::Books {
+            count,
+            min,
+            max,
+            seed,
+        } => books(count as usize, min, max, seed),
+        Procedural::Pit {
+            min,
+            max,
+            width,
+            seed,
+        } => pit(min, max, width, seed),
     }
+}
+
+fn books(count: usize, min: f64, max: f64, seed: u64) -> String {
+    let mut g = Rng(seed ^ 0x424F_4F4B_5300_0000);
+    let mut geoms = String::new();
+    let mut x = 0.35;
+    for k in 0..count {
+        let length = 0.16 + 0.06 * g.unit();
+        let width = 0.22 + 0.10 * g.unit();
+        let yaw = 0.4 * g.unit() - 0.2;
+        let y = 0.4 * g.unit() - 0.2;
+        let h = min + (max - min) * g.unit();
+        let (qw, qz) = (math::cos(yaw / 2.0), math::sin(yaw / 2.0));
+        geoms.push_str(&format!(
+            "    <geom name=\"book{}\" type=\"box\" size=\"{:.5} {:.5} {:.5}\" pos=\"{:.5} {y:.5} {:.5}\" quat=\"{qw:.6} 0 0 {qz:.6}\" rgba=\"0.7 0.3 0.3 1\"/>\n",
+            k + 1,
+            length / 2.0,
+            width / 2.0,
+            h / 2.0,
+            x + length / 2.0,
+            h / 2.0
+        ));
+        x += length + 0.03 + 0.09 * g.unit();
+    }
+    format!(
+        "<mujoco>\n  <!-- books:count={count},min={min},max={max},seed={seed} -->\n  <worldbody>\n    {FLOOR}\n{geoms}  </worldbody>\n</mujoco>\n"
+    )
+}
+
+fn pit(min: f64, max: f64, width: f64, seed: u64) -> String {
+    let mut g = Rng(seed ^ 0x5049_5400_0000_0000);
+    let x0 = 0.35 + 0.15 * g.unit();
+    let w = width * (0.8 + 0.4 * g.unit());
+    let depth = min + (max - min) * g.unit();
+    let far = 20.0;
+    format!(
+        "<mujoco>\n  <!-- pit:min={min},max={max},width={width},seed={seed}: x {x0:.4}..{:.4}, {depth:.4} m deep -->\n  <worldbody>\n    <geom name=\"floor\" type=\"plane\" size=\"50 4 0.1\" pos=\"0 0 {:.5}\" rgba=\"0.3 0.35 0.3 1\"/>\n    <geom name=\"ground_near\" type=\"box\" size=\"{:.5} 4 0.05\" pos=\"{:.5} 0 -0.05\" rgba=\"0.35 0.45 0.35 1\"/>\n    <geom name=\"ground_far\" type=\"box\" size=\"{:.5} 4 0.05\" pos=\"{:.5} 0 -0.05\" rgba=\"0.35 0.45 0.35 1\"/>\n  </worldbody>\n</mujoco>\n",
+        x0 + w,
+        -depth,
+        (x0 + 5.0) / 2.0,
+        (x0 - 5.0) / 2.0,
+        far / 2.0,
+        x0 + w + far / 2.0,
+    )
 }
 
 fn slope(deg: f64) -> String {
@@ -269,6 +375,29 @@ mod tests {
             }))
         );
         assert!(parse("slope:deg=80", 0).unwrap().is_err());
+        assert!(parse("books:count=2.5", 0).unwrap().is_err());
+        assert!(parse("books:min=0.03,max=0.01", 0).unwrap().is_err());
+        assert!(parse("pit:width=0", 0).unwrap().is_err());
+        assert_eq!(
+            parse("pit:max=0.02", 7),
+            Some(Ok(Procedural::Pit {
+                min: 0.015,
+                max: 0.02,
+                width: 0.12,
+                seed: 7
+            }))
+        );
+        let b = |seed| {
+            xml(&Procedural::Books {
+                count: 3.0,
+                min: 0.01,
+                max: 0.03,
+                seed,
+            })
+        };
+        assert_eq!(b(1), b(1));
+        assert_ne!(b(1), b(2));
+        assert_eq!(b(1).matches("name=\"book").count(), 3);
         assert!(
             parse("rough:rsm=1", 0)
                 .unwrap()

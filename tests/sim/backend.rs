@@ -44,6 +44,7 @@ fn options(steps: u32) -> SimOptions {
         feet: vec!["foot".into()],
         perturbation: Default::default(),
         rhythm_joint: None,
+        start_key: None,
         physics_thread: true,
     }
 }

@@ -55,6 +55,7 @@ fn the_model_matches_the_geometry_the_networks_were_fitted_to() {
         feet: Vec::new(),
         perturbation: Default::default(),
         rhythm_joint: None,
+        start_key: None,
         physics_thread: true,
     };
     let mut robot = MujocoRobot::new(&scene, &opts).unwrap();
