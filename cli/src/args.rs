@@ -325,6 +325,10 @@ pub struct TrialsArgs {
     /// What counts as a success, over the report's fields
     #[arg(long, default_value = "!fell")]
     pub success: String,
+    /// Add a column to the `--out` table: an expression over the report's fields, as in
+    /// `--success` (`roll_std_rad`, `phase_L2`, `distance_m / sim_time_s`); repeatable
+    #[arg(long = "column", value_name = "EXPR")]
+    pub columns: Vec<String>,
     /// Run the same trials again with these parameters: P=V[,P=V] (a paired comparison)
     #[arg(long, value_name = "P=V[,P=V]")]
     pub compare: Option<String>,

@@ -86,6 +86,19 @@ impl Condition {
         Condition::parse_over(text, FIELDS, "--success", "report fields")
     }
 
+    /// A table column (`spinal trials --column EXPR`): a `--success` expression whose text heads
+    /// a CSV column, so it has no comma.
+    pub fn column(text: &str) -> Result<Condition, String> {
+        let text = text.trim();
+        if text.contains(',') {
+            return Err(format!(
+                "`--column {text}`: a column's expression cannot contain a comma (its text heads \
+                 a CSV column); give one expression per `--column`"
+            ));
+        }
+        Condition::parse_over(text, FIELDS, "--column", "report fields")
+    }
+
     /// An objective over the fields of a trials summary (`rate + median_distance_m / 100`).
     pub fn objective(text: &str) -> Result<Condition, String> {
         Condition::parse_over(text, SUMMARY_FIELDS, "--objective", "summary fields")

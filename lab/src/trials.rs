@@ -72,6 +72,9 @@ pub struct Campaign<'a> {
     pub trials: usize,
     pub seed: u64,
     pub success: Condition,
+    /// Extra table columns (`--column EXPR`): each expression's value on every run's report,
+    /// headed by its text, before the per-run fields.
+    pub columns: Vec<Condition>,
     /// The second arm's parameters (`--compare`), if any.
     pub compare: Option<Vec<(String, f64)>>,
     pub threads: usize,
@@ -592,8 +595,9 @@ pub struct TableRow {
     /// The fault that ended the run, or why it did not run; empty if none.
     pub fault: String,
     pub replay: String,
-    /// The run's per-run fields ([`per_run_fields`]: `onsets_NAME`, `first_onset_s_NAME`,
-    /// `distance_after_fault_m`), NaN without a report or a value.
+    /// The campaign's `--column` values, then the run's per-run fields ([`per_run_fields`]:
+    /// `onsets_NAME`, `first_onset_s_NAME`, `distance_after_fault_m`), NaN without a report or
+    /// a value; [`per_run_names`] gives their names.
     pub per_run: Vec<(String, f64)>,
 }
 
@@ -631,6 +635,18 @@ pub fn per_run_fields(trials: &[Trial]) -> Vec<String> {
     names
 }
 
+/// The names of a [`TableRow::per_run`]: the `--column` expressions' texts, then the
+/// [`per_run_fields`] that are not among them.
+pub fn per_run_names(trials: &[Trial], columns: &[Condition]) -> Vec<String> {
+    let mut names: Vec<String> = columns.iter().map(|c| c.text.clone()).collect();
+    for f in per_run_fields(trials) {
+        if !names.contains(&f) {
+            names.push(f);
+        }
+    }
+    names
+}
+
 /// The table's columns after the drawn values (the CSV puts the runs' `onsets_NAME` columns
 /// before `fault`).
 pub const COLUMNS: &[&str] = &[
@@ -646,10 +662,11 @@ pub const COLUMNS: &[&str] = &[
     "replay",
 ];
 
-/// One row per trial (and per arm with a comparison).
-pub fn table(trials: &[Trial]) -> Vec<TableRow> {
+/// One row per trial (and per arm with a comparison); `columns` are the campaign's
+/// `--column` expressions.
+pub fn table(trials: &[Trial], columns: &[Condition]) -> Vec<TableRow> {
     let mut out = Vec::new();
-    let per_run_names = per_run_fields(trials);
+    let fields: Vec<String> = per_run_names(trials, columns).split_off(columns.len());
     for t in trials {
         let arms =
             std::iter::once(("base", &t.base)).chain(t.compared.iter().map(|o| ("compare", o)));
@@ -673,7 +690,14 @@ pub fn table(trials: &[Trial]) -> Vec<TableRow> {
                     Err(e) => format!("no report: {e}"),
                 },
                 replay: o.replay.clone(),
-                per_run: per_run_names.iter().map(|k| (k.clone(), n(k))).collect(),
+                per_run: columns
+                    .iter()
+                    .map(|c| {
+                        let v = o.report.as_ref().map_or(f64::NAN, |j| c.value(j));
+                        (c.text.clone(), v)
+                    })
+                    .chain(fields.iter().map(|k| (k.clone(), n(k))))
+                    .collect(),
             });
         }
     }
@@ -696,11 +720,11 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
     let mut header = vec!["trial".to_string(), "seed".into(), "arm".into()];
     header.extend(keys(c));
     header.extend(COLUMNS[..COLUMNS.len() - 2].iter().map(|s| s.to_string()));
-    header.extend(per_run_fields(trials));
+    header.extend(per_run_names(trials, &c.columns));
     header.extend(COLUMNS[COLUMNS.len() - 2..].iter().map(|s| s.to_string()));
     spinal_runtime::csv::push_line(&mut out, header);
     let f = csv_cell;
-    for r in table(trials) {
+    for r in table(trials, &c.columns) {
         let mut row = vec![r.trial.to_string(), r.seed.to_string(), r.arm.to_string()];
         row.extend(r.drawn.iter().map(|x| format!("{x:?}")));
         row.push(u8::from(r.success).to_string());

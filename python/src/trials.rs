@@ -13,7 +13,7 @@ use crate::{backend_of, compile_any};
 
 /// trials(circuit, robot, trials=20, seed=0, duration=10.0, terrain=None, set=None, model=None,
 ///        vary=None, success="!fell", compare=None, threads=None, backend="jit", indices=None,
-///        grid=None, fixed=None, sensor_faults=None)
+///        grid=None, fixed=None, sensor_faults=None, columns=None)
 ///        -> (dict[str, numpy.ndarray | list], dict)
 ///
 /// Runs `trials` perturbed robots as `spinal trials` does: `vary` maps keys (model keys such as
@@ -27,11 +27,14 @@ use crate::{backend_of, compile_any};
 /// 1.1])]`) runs every point of a grid instead of random draws, as `--grid`; `trials` is then
 /// a multiple of its points. `fixed` (`[("actuator/belt", -0.15)]`) holds commands the
 /// circuit does not drive, as `--fixed` (after the robot file's `[fixed]`); `sensor_faults`
-/// (`["piezo_l=4095@10"]`) holds inputs from a time on, as `--sensor-fault`.
+/// (`["piezo_l=4095@10"]`) holds inputs from a time on, as `--sensor-fault`; `columns`
+/// (`["roll_std_rad", "phase_L2"]`) adds each expression's value on every run's report as a
+/// column named by its text, as `--column`.
 #[pyfunction]
 #[pyo3(signature = (circuit, robot, trials = 20, seed = 0, duration = 10.0, terrain = None,
     set = None, model = None, vary = None, success = "!fell", compare = None, threads = None,
-    backend = "jit", indices = None, grid = None, fixed = None, sensor_faults = None))]
+    backend = "jit", indices = None, grid = None, fixed = None, sensor_faults = None,
+    columns = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn trials<'py>(
     py: Python<'py>,
@@ -52,6 +55,7 @@ pub fn trials<'py>(
     grid: Option<Vec<(String, Vec<f64>)>>,
     fixed: Option<Vec<(String, f64)>>,
     sensor_faults: Option<Vec<String>>,
+    columns: Option<Vec<String>>,
 ) -> PyResult<(Bound<'py, PyDict>, Py<PyAny>)> {
     if !(duration.is_finite() && duration > 0.0 && duration <= 1e5) {
         return Err(PyValueError::new_err(
@@ -62,6 +66,11 @@ pub fn trials<'py>(
     let robot_file =
         robot_file::read(std::path::Path::new(robot)).map_err(PyValueError::new_err)?;
     let success = Condition::parse(success).map_err(PyValueError::new_err)?;
+    let columns: Vec<Condition> = columns
+        .unwrap_or_default()
+        .iter()
+        .map(|c| Condition::column(c).map_err(PyValueError::new_err))
+        .collect::<PyResult<_>>()?;
     let model_args = crate::session::model_args(model)?;
     let vary: Vec<Vary> = vary
         .unwrap_or_default()
@@ -102,6 +111,7 @@ pub fn trials<'py>(
         trials,
         seed,
         success,
+        columns,
         compare: compare.filter(|c| !c.is_empty()),
         threads: threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -118,7 +128,7 @@ pub fn trials<'py>(
         )));
     }
     let results = py.detach(|| engine::run_indices(&campaign, &indices, &mut |_| {}));
-    let rows = engine::table(&results);
+    let rows = engine::table(&results, &campaign.columns);
     let t = PyDict::new(py);
     let ints = |f: &dyn Fn(&TableRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();
     t.set_item("trial", ints(&|r| r.trial as u64).into_pyarray(py))?;
@@ -142,8 +152,11 @@ pub fn trials<'py>(
         "min_torso_height_m",
         floats(&|r| r.min_torso_height_m).into_pyarray(py),
     )?;
-    // `onsets_NAME` of every monitored flag the reports count.
-    for (k, name) in engine::per_run_fields(&results).iter().enumerate() {
+    // The `columns`, then `onsets_NAME` of every monitored flag the reports count.
+    for (k, name) in engine::per_run_names(&results, &campaign.columns)
+        .iter()
+        .enumerate()
+    {
         t.set_item(name, floats(&|r| r.per_run[k].1).into_pyarray(py))?;
     }
     t.set_item(
@@ -191,6 +204,7 @@ pub fn param_values(
         trials: 1,
         seed: 0,
         success: Condition::parse("!fell").map_err(PyValueError::new_err)?,
+        columns: Vec::new(),
         compare: None,
         threads: 1,
         backend: backend_of("interp")?,

@@ -36,6 +36,26 @@ def test_trials_from_python_are_the_command_lines_table():
     assert [r["replay"] for r in rows] == table["replay"]
 
 
+def test_columns_from_python_are_the_command_lines():
+    speed = "distance_m / sim_time_s"
+    table, _ = spinal.trials(CIRCUIT, ROBOT, trials=3, duration=1.0, vary=VARY,
+                             columns=["roll_std_rad", speed])
+    assert np.allclose(table[speed], table["distance_m"] / 1.0, rtol=1e-3)
+    out = "target/trials-python-columns.csv"
+    subprocess.run([os.environ.get("SPINAL_BIN", "target/debug/spinal"), "trials", CIRCUIT,
+                    "--robot", ROBOT, "--trials", "3", "--duration", "1", "--vary",
+                    "mass=0.85..1.15", "--vary", "friction=0.6..1.6", "--column", "roll_std_rad",
+                    "--column", speed, "--out", out], check=True, capture_output=True)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["roll_std_rad"]) for r in rows] == list(table["roll_std_rad"])
+    try:
+        spinal.trials(CIRCUIT, ROBOT, trials=1, duration=1.0, columns=["max(a, b)"])
+        raise AssertionError("a column with a comma was accepted")
+    except ValueError as e:
+        assert "comma" in str(e)
+
+
 def table_arm(table, arm):
     return np.array([a == arm for a in table["arm"]])
 

@@ -509,3 +509,62 @@ fn fixed_commands_and_sensor_faults_reach_every_trial_and_its_replay() {
         "{err}"
     );
 }
+
+/// `--column EXPR` puts an expression over each run's report into the table, headed by its text
+/// (a field, or arithmetic over fields); a comma, which would split the CSV's header, is refused
+/// with the flag's name.
+#[test]
+fn columns_are_report_expressions_in_the_table() {
+    let r = robot("quadruped/robot.toml");
+    let out = scratch_dir("trials-columns").join("t.csv");
+    let o = out.display().to_string();
+    let run = |cols: &[&str]| {
+        let mut argv = vec![
+            "trials",
+            QUAD,
+            "--robot",
+            &r,
+            "--duration",
+            "1",
+            "--trials",
+            "2",
+            "--vary",
+            "mass=0.85..1.15",
+            "--out",
+            &o,
+        ];
+        for c in cols {
+            argv.extend_from_slice(&["--column", c]);
+        }
+        let (code, _, err) = cli(&argv);
+        (code, err, std::fs::read_to_string(&out).unwrap_or_default())
+    };
+    let (code, err, csv) = run(&["roll_std_rad", "distance_m / sim_time_s"]);
+    assert_eq!(code, 0, "{err}");
+    let t = rows(&csv);
+    let at = |k: &str| {
+        t[0].iter()
+            .position(|h| h == k)
+            .unwrap_or_else(|| panic!("{k}: {:?}", t[0]))
+    };
+    let (speed, dist, time) = (
+        at("distance_m / sim_time_s"),
+        at("distance_m"),
+        at("sim_time_s"),
+    );
+    assert!(at("roll_std_rad") < at("fault"));
+    for row in &t[1..] {
+        let f = |i: usize| row[i].parse::<f64>().unwrap();
+        assert!(f(at("roll_std_rad")) > 0.0, "{row:?}");
+        assert!((f(speed) - f(dist) / f(time)).abs() < 1e-9, "{row:?}");
+    }
+    let (code, err, _) = run(&["max(a, b)"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("`--column max(a, b)`") && err.contains("comma"),
+        "{err}"
+    );
+    let (code, err, _) = run(&["roll_stdd"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`--column roll_stdd`"), "{err}");
+}

@@ -15,6 +15,7 @@ pub(crate) struct Parsed {
     n_grid: usize,
     n_trials: usize,
     success: Condition,
+    columns: Vec<Condition>,
     sets: Vec<(String, f64)>,
     compare: Option<Vec<(String, f64)>>,
 }
@@ -39,6 +40,11 @@ pub(crate) fn parse(a: &TrialsArgs) -> Result<Parsed, String> {
         .trials
         .unwrap_or(if grid.is_empty() { 20 } else { n_grid });
     let success = Condition::parse(&a.success)?;
+    let columns = a
+        .columns
+        .iter()
+        .map(|c| Condition::column(c))
+        .collect::<Result<Vec<_>, _>>()?;
     let named = |list: &[String], flag: &str| -> Result<Vec<(String, f64)>, String> {
         list.iter()
             .map(|s| crate::split_assignment(s, flag))
@@ -62,6 +68,7 @@ pub(crate) fn parse(a: &TrialsArgs) -> Result<Parsed, String> {
         n_grid,
         n_trials,
         success,
+        columns,
         sets,
         compare,
     })
@@ -101,6 +108,7 @@ pub(crate) fn campaign<'a>(
         trials: p.n_trials,
         seed: a.seed,
         success: p.success,
+        columns: p.columns,
         compare: p.compare,
         threads,
         backend: backend_of(a.backend, OptArg::Speed),

@@ -99,6 +99,7 @@ def trials(
     grid: Sequence[tuple[str, Sequence[float]]] | None = None,
     fixed: Sequence[tuple[str, float]] | None = None,
     sensor_faults: Sequence[str] | None = None,
+    columns: Sequence[str] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 
 def param_values(
