@@ -741,8 +741,8 @@ pub fn csv(c: &Campaign<'_>, trials: &[Trial]) -> String {
             .map(f),
         );
         row.extend(r.per_run.iter().map(|(_, x)| f(*x)));
-        row.push(r.fault.replace(['\n', ','], " "));
-        row.push(r.replay.replace(',', ";"));
+        row.push(spinal_runtime::csv::text_field(&r.fault.replace('\n', " ")));
+        row.push(spinal_runtime::csv::text_field(&r.replay));
         spinal_runtime::csv::push_line(&mut out, row);
     }
     out

@@ -1,7 +1,8 @@
 //! The one CSV dialect of Spinal, read and written here for traces (`spinal run`), input and
 //! replay files and the scenario runner: comma-separated, a header line of names, then one line
 //! of numbers per row; blank lines and lines starting with `#` are skipped; `true`/`false` read
-//! as 1/0. No quoting (names are identifiers, values numbers).
+//! as 1/0. No quoting in what [`parse`] reads (names are identifiers, values numbers); the
+//! trials table's text fields are written with [`text_field`].
 
 /// A parsed CSV file.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +54,18 @@ pub fn parse(text: &str, what: &str) -> Result<Table, String> {
         return Err(format!("{what} has a header but no rows"));
     }
     Ok(table)
+}
+
+/// A text field as RFC 4180 writes it: as is, unless it holds a comma, a quote or a line break;
+/// then in quotes, with its quotes doubled (what spreadsheets, Python's `csv` and pandas read
+/// back). The trials table's replay lines need it: a terrain spec has commas
+/// (`--terrain books:count=3,min=0.01`).
+pub fn text_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
 }
 
 /// Appends one CSV line (fields joined by commas, then a newline) to `out`.

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::support::{cli, root, scratch_dir};
+use crate::support::{cli, csv_fields, root, scratch_dir};
 
 pub struct Campaign {
     pub summary: serde_json::Value,
@@ -71,15 +71,9 @@ pub fn campaign(
     let summary: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
     let csv = std::fs::read_to_string(&out).unwrap();
     let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let header = csv_fields(lines.next().unwrap());
     let rows = lines
-        .map(|l| {
-            header
-                .iter()
-                .zip(l.split(','))
-                .map(|(h, x)| (h.to_string(), x.to_string()))
-                .collect()
-        })
+        .map(|l| header.iter().cloned().zip(csv_fields(l)).collect())
         .collect();
     println!("{name}:\n{text}");
     Campaign { summary, rows }

@@ -30,7 +30,7 @@ fn phase_gap(a: f64, b: f64) -> f64 {
 }
 
 /// §2.2: the swing onset of leg `n` after leg 6's, in cycles.
-fn table_phase(beta: f64, leg: usize) -> f64 {
+pub(super) fn table_phase(beta: f64, leg: usize) -> f64 {
     let segment = ((leg - 1) / 2 + 1) as f64;
     let left = if leg % 2 == 1 { 0.5 } else { 0.0 };
     ((3.0 - segment) * (1.0 - beta) + left).rem_euclid(1.0)

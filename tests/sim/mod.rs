@@ -5,6 +5,7 @@ mod amos;
 mod backend;
 mod campaign;
 mod crab;
+mod crab_family;
 mod dacbot;
 mod dacbot_family;
 mod gait;

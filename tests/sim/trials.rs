@@ -2,7 +2,7 @@
 //! replays from its row exactly, tables do not depend on the thread count, and every robot runs
 //! a small campaign.
 
-use crate::support::{cli, root, scratch_dir};
+use crate::support::{cli, csv_fields, root, scratch_dir};
 
 const QUAD: &str = "circuits/robots/kimura_quadruped.circuit";
 
@@ -12,9 +12,7 @@ fn robot(name: &str) -> String {
 
 /// The rows of a trials CSV as field lists.
 fn rows(text: &str) -> Vec<Vec<String>> {
-    text.lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
+    text.lines().map(csv_fields).collect()
 }
 
 #[test]
@@ -364,6 +362,8 @@ fn procedural_terrains_on_any_robot() {
         "rough:rms=0.02,corr=0.2",
         "steps:height=0.03,spacing=0.6",
         "slope:deg=8",
+        "books:count=3,min=0.01,max=0.03",
+        "pit:min=0.015,max=0.03",
     ] {
         let v = run(t, &[]);
         assert_eq!(v["terrain"], t);
@@ -475,13 +475,14 @@ fn fixed_commands_and_sensor_faults_reach_every_trial_and_its_replay() {
     };
     let (code, _, err, csv) = run("-0.15", "piezo_l=4095@5");
     assert_eq!(code, 0, "{err}");
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let header = csv_fields(csv.lines().next().unwrap());
+    let row = csv_fields(csv.lines().nth(1).unwrap());
     let cell = |k: &str| {
         row[header
             .iter()
             .position(|h| *h == k)
             .unwrap_or_else(|| panic!("{k}"))]
+        .as_str()
     };
     assert!(header.contains(&"first_onset_s_stance_l"), "{header:?}");
     let replay = cell("replay");
@@ -567,4 +568,48 @@ fn columns_are_report_expressions_in_the_table() {
     let (code, err, _) = run(&["roll_stdd"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("`--column roll_stdd`"), "{err}");
+}
+
+/// A trial on a procedural terrain family replays from its CSV row: the spec's commas are
+/// quoted in the table (RFC 4180), not rewritten.
+#[test]
+fn a_terrain_family_trial_replays_from_its_quoted_row() {
+    let out = scratch_dir("trials-books").join("t.csv");
+    let o = out.display().to_string();
+    let r = robot("crab/robot.toml");
+    let (code, _, err) = cli(&[
+        "trials",
+        "circuits/robots/crab_hexapod.circuit",
+        "--robot",
+        &r,
+        "--terrain",
+        "books:count=3,min=0.02,max=0.03",
+        "--duration",
+        "6",
+        "--trials",
+        "2",
+        "--out",
+        &o,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.contains("\"spinal sim "),
+        "the replay is not quoted: {text}"
+    );
+    let t = rows(&text);
+    let col = |name: &str| t[0].iter().position(|h| h == name).unwrap();
+    let line = &t[1][col("replay")];
+    assert!(
+        line.contains("--terrain books:count=3,min=0.02,max=0.03"),
+        "{line}"
+    );
+    let args: Vec<&str> = line.split(' ').skip(1).chain(["--json"]).collect();
+    let (code, out, err) = cli(&args);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
+    assert_eq!(
+        format!("{:?}", j["distance_m"].as_f64().unwrap()),
+        t[1][col("distance_m")]
+    );
 }
