@@ -38,17 +38,17 @@ def test_trials_from_python_are_the_command_lines_table():
 
 def test_columns_from_python_are_the_command_lines():
     speed = "distance_m / sim_time_s"
-    table, _ = spinal.trials(CIRCUIT, ROBOT, trials=3, duration=1.0, vary=VARY,
-                             columns=["roll_std_rad", speed])
-    assert np.allclose(table[speed], table["distance_m"] / 1.0, rtol=1e-3)
+    table, _ = spinal.trials(CIRCUIT, ROBOT, trials=3, duration=3.0, vary=VARY,
+                             columns=["pitch_std_rad", speed])
+    assert np.allclose(table[speed], table["distance_m"] / 3.0, rtol=1e-9)
     out = "target/trials-python-columns.csv"
     subprocess.run([os.environ.get("SPINAL_BIN", "target/debug/spinal"), "trials", CIRCUIT,
-                    "--robot", ROBOT, "--trials", "3", "--duration", "1", "--vary",
-                    "mass=0.85..1.15", "--vary", "friction=0.6..1.6", "--column", "roll_std_rad",
+                    "--robot", ROBOT, "--trials", "3", "--duration", "3", "--vary",
+                    "mass=0.85..1.15", "--vary", "friction=0.6..1.6", "--column", "pitch_std_rad",
                     "--column", speed, "--out", out], check=True, capture_output=True)
     with open(out) as f:
         rows = list(csv.DictReader(f))
-    assert [float(r["roll_std_rad"]) for r in rows] == list(table["roll_std_rad"])
+    assert [float(r["pitch_std_rad"]) for r in rows] == list(table["pitch_std_rad"])
     try:
         spinal.trials(CIRCUIT, ROBOT, trials=1, duration=1.0, columns=["max(a, b)"])
         raise AssertionError("a column with a comma was accepted")

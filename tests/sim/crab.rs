@@ -153,7 +153,9 @@ fn beta_alone_sets_the_gait_and_the_speed() {
 /// numbers and what was tried; no test asserts it until it holds.
 #[test]
 fn the_books_are_crossed_on_the_planned_path_with_the_reflexes() {
-    let (v, rec) = sim(&["--duration", "30", "--terrain", "books"], true);
+    // 35 s: on the Dynamixel XM430 servos (issue 30) the crossing takes longer than the 30 s of
+    // the first, stiff-servo model (1.36 m at 30 s, 1.66 m at 35 s).
+    let (v, rec) = sim(&["--duration", "35", "--terrain", "books"], true);
     let rec = rec.unwrap();
     assert!(!v["fell"].as_bool().unwrap(), "fell: {v}");
     assert!(num(&v, "distance_m") > 1.4, "{v}");

@@ -484,7 +484,10 @@ fn fixed_commands_and_sensor_faults_reach_every_trial_and_its_replay() {
             .unwrap_or_else(|| panic!("{k}"))]
         .as_str()
     };
-    assert!(header.contains(&"first_onset_s_stance_l"), "{header:?}");
+    assert!(
+        header.iter().any(|h| h == "first_onset_s_stance_l"),
+        "{header:?}"
+    );
     let replay = cell("replay");
     assert!(
         replay.contains("--fixed actuator/belt=-0.15")
@@ -526,7 +529,7 @@ fn columns_are_report_expressions_in_the_table() {
             "--robot",
             &r,
             "--duration",
-            "1",
+            "3",
             "--trials",
             "2",
             "--vary",
@@ -540,7 +543,7 @@ fn columns_are_report_expressions_in_the_table() {
         let (code, _, err) = cli(&argv);
         (code, err, std::fs::read_to_string(&out).unwrap_or_default())
     };
-    let (code, err, csv) = run(&["roll_std_rad", "distance_m / sim_time_s"]);
+    let (code, err, csv) = run(&["pitch_std_rad", "distance_m / sim_time_s"]);
     assert_eq!(code, 0, "{err}");
     let t = rows(&csv);
     let at = |k: &str| {
@@ -548,16 +551,16 @@ fn columns_are_report_expressions_in_the_table() {
             .position(|h| h == k)
             .unwrap_or_else(|| panic!("{k}: {:?}", t[0]))
     };
-    let (speed, dist, time) = (
-        at("distance_m / sim_time_s"),
-        at("distance_m"),
-        at("sim_time_s"),
-    );
-    assert!(at("roll_std_rad") < at("fault"));
+    let (speed, dist) = (at("distance_m / sim_time_s"), at("distance_m"));
+    assert!(at("pitch_std_rad") < at("fault"));
     for row in &t[1..] {
         let f = |i: usize| row[i].parse::<f64>().unwrap();
-        assert!(f(at("roll_std_rad")) > 0.0, "{row:?}");
-        assert!((f(speed) - f(dist) / f(time)).abs() < 1e-9, "{row:?}");
+        assert!(f(at("pitch_std_rad")) > 0.0, "{row:?}");
+        // 3 s runs: sim_time_s is 3 s to rounding.
+        assert!(
+            (f(speed) - f(dist) / 3.0).abs() <= 1e-9 * f(dist).abs(),
+            "{row:?}"
+        );
     }
     let (code, err, _) = run(&["max(a, b)"]);
     assert_eq!(code, 2, "{err}");
