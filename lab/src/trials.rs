@@ -666,7 +666,11 @@ pub const COLUMNS: &[&str] = &[
 /// `--column` expressions.
 pub fn table(trials: &[Trial], columns: &[Condition]) -> Vec<TableRow> {
     let mut out = Vec::new();
-    let fields: Vec<String> = per_run_names(trials, columns).split_off(columns.len());
+    // The per-run fields a `--column` does not already show.
+    let fields: Vec<String> = per_run_fields(trials)
+        .into_iter()
+        .filter(|f| !columns.iter().any(|c| &c.text == f))
+        .collect();
     for t in trials {
         let arms =
             std::iter::once(("base", &t.base)).chain(t.compared.iter().map(|o| ("compare", o)));
