@@ -44,6 +44,10 @@ pub enum Command {
     /// Serve the reference robot side of the UDP protocol (mock joints) for a circuit and
     /// binding, e.g. to try `spinal drive` with `backend = "udp"` from another terminal.
     FakeRobot(FakeRobotArgs),
+    /// Emulate the Dynamixel servo bus a binding manifest describes (`backend = "dynamixel"`),
+    /// on a pseudo-terminal linked from the manifest's `device`: control tables, status
+    /// packets, hardware errors, a motor model; `--fault` injects faults. Ctrl-C to stop
+    FakeDynamixel(FakeDynamixelArgs),
     /// Run a circuit on a simulated robot (MuJoCo, lockstep) and report how it walked: distance,
     /// speed, posture, falls, duty factors and the swing order (`--json`: one JSON line).
     Sim(SimArgs),
@@ -458,6 +462,26 @@ pub struct FakeRobotArgs {
     /// Do not answer every N-th command (fault injection; N >= 1)
     #[arg(long)]
     pub drop_every: Option<u64>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FakeDynamixelArgs {
+    /// The binding manifest (`backend = "dynamixel"`) whose servos to emulate
+    #[arg(long)]
+    pub binding: PathBuf,
+    /// Where to link the pseudo-terminal from (default: the manifest's `device`)
+    #[arg(long)]
+    pub link: Option<PathBuf>,
+    /// Serve for this many seconds (default: until Ctrl-C)
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Inject a fault: ID:KIND@SECONDS after the first packet, KIND one of silent, bad-crc,
+    /// position=RAD, voltage, overheating, encoder, shock, overload (repeatable)
+    #[arg(long = "fault")]
+    pub faults: Vec<String>,
+    /// Every servo's Return Delay Time at power-on (the factory setting is 500 us)
+    #[arg(long, default_value_t = 500)]
+    pub return_delay_us: u32,
 }
 
 #[derive(clap::Args, Debug)]

@@ -31,6 +31,7 @@ pub struct Manifest {
     pub mock: MockOptions,
     pub udp: Option<UdpOptions>,
     pub replay: Option<ReplayOptions>,
+    pub dynamixel: Option<crate::drive_dynamixel::DynamixelOptions>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
 }
@@ -214,8 +215,14 @@ pub fn backend(m: &Manifest, schema: u64) -> Result<Box<dyn Hardware>, String> {
                 ReplayRobot::from_csv(&text, &cmds).map_err(|e| e.0)?,
             ))
         }
+        "dynamixel" => {
+            let d = m.dynamixel.as_ref().ok_or(
+                "backend `dynamixel` needs a `[dynamixel]` table with `device` and `[[dynamixel.servo]]` lines",
+            )?;
+            Ok(Box::new(d.open()?))
+        }
         other => Err(format!(
-            "unknown backend `{other}`; available: mock, udp, replay"
+            "unknown backend `{other}`; available: mock, udp, replay, dynamixel"
         )),
     }
 }
@@ -253,6 +260,9 @@ pub fn drive_with(
     let signals = signal_count();
     let baseline = signals.load(Ordering::SeqCst);
     let mut runner = Runner::new(circuit, hw, binding, cfg)?;
+    for w in runner.warnings() {
+        let _ = writeln!(status, "warning: {w}");
+    }
     if let Some(w) = record.as_mut() {
         let mut header = String::from("tick,t");
         for n in in_names.iter().chain(&out_names) {
@@ -305,8 +315,12 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
     let mut m = parse_manifest(&text).map_err(|e| format!("`{}`: {e}", path.display()))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     if let Some(r) = m.replay.as_mut() {
-        r.base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        r.base = base.clone();
+    }
+    if let Some(d) = m.dynamixel.as_mut() {
+        d.base = base;
     }
     Ok(m)
 }

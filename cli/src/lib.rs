@@ -9,6 +9,7 @@ pub mod bench_host;
 mod circuit_paths;
 mod cmd;
 pub mod drive;
+pub mod drive_dynamixel;
 pub mod fuzzing;
 pub mod lsp;
 pub mod plot;
@@ -108,6 +109,7 @@ pub fn run_with(
         Command::Test(a) => cmd::test::test_cmd(a, loader, stdout, stderr),
         Command::Drive(a) => cmd::drive::drive_cmd(a, loader, stdout, stderr),
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
+        Command::FakeDynamixel(a) => cmd::fake_dynamixel::fake_dynamixel_cmd(a, stdout, stderr),
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
         Command::View(_) => {
             let _ = writeln!(

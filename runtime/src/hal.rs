@@ -2,7 +2,7 @@
 //! resources, is configured with the ones a binding uses, and is read and written once per tick.
 //! All safety logic lives in [`crate::run::Runner`], not in backends.
 
-use crate::port::CommandMode;
+use crate::port::{CommandMode, SafePolicy};
 
 /// Something a robot can sense or actuate, named `joint/interface` or `sensor/field`.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +36,12 @@ pub trait Hardware {
     /// The resources the binding uses (indices into `describe()`), sensors and commands in the
     /// order `read` and `write` use them.
     fn configure(&mut self, sensors: &[usize], commands: &[usize]) -> Result<(), HwError>;
+    /// The safe policy of each configured command (same order), before `activate`: a backend
+    /// whose actuators have a safe state of their own (a servo's torque off) can use it in
+    /// `safe_stop`. The default ignores it: `safe_stop`'s values already follow the policies.
+    fn safe_policies(&mut self, policies: &[SafePolicy]) {
+        let _ = policies;
+    }
     fn activate(&mut self) -> Result<(), HwError> {
         Ok(())
     }
@@ -47,6 +53,12 @@ pub trait Hardware {
     /// Sends safe commands after a fault; best effort, never blocks for long.
     fn safe_stop(&mut self, commands: &[f64]);
     fn deactivate(&mut self) {}
+    /// What the backend expects to go wrong at a control rate (say, a bus too slow for it),
+    /// after `activate`: printed as warnings before the first tick; the run goes on.
+    fn warnings(&self, rate_hz: f64) -> Vec<String> {
+        let _ = rate_hz;
+        Vec::new()
+    }
     /// Backend counters for the run report (e.g. frames sent, lost, rejected).
     fn status(&self) -> String {
         String::new()

@@ -389,6 +389,8 @@ impl<'a> Runner<'a> {
         let commands: Vec<usize> = binding.outputs.iter().map(|b| b.resource).collect();
         hw.configure(&sensors, &commands)
             .map_err(StartError::Hardware)?;
+        let policies: Vec<SafePolicy> = circuit.outputs().iter().map(|p| p.meta.safe).collect();
+        hw.safe_policies(&policies);
         hw.activate().map_err(StartError::Hardware)?;
         let in_ports = circuit.inputs().to_vec();
         let out_ports = circuit.outputs().to_vec();
@@ -427,6 +429,11 @@ impl<'a> Runner<'a> {
             channels,
             actuator_limits,
         })
+    }
+
+    /// The backend's warnings for this run's rate ([`Hardware::warnings`]).
+    pub fn warnings(&self) -> Vec<String> {
+        self.hw.warnings(self.cfg.rate_hz)
     }
 
     pub fn fault(&self) -> Option<&Fault> {

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod build;
 pub mod check;
 pub mod drive;
+pub mod fake_dynamixel;
 pub mod fake_robot;
 pub mod fit;
 pub mod fmt;

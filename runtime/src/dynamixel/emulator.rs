@@ -9,18 +9,8 @@
 //! current mode it accelerates with the commanded torque against viscous friction. It moves
 //! only with torque on. Present current (or load) is the torque the model uses.
 
-use super::packet::{BROADCAST, Packet, inst};
+use super::packet::{BROADCAST, Packet, inst, status_error};
 use super::table::{self, Mode, Model, addr};
-
-/// The status packet's error field: instruction and range errors, and the alert bit (a
-/// hardware error is latched).
-pub mod status_error {
-    pub const INSTRUCTION: u8 = 0x02;
-    pub const DATA_RANGE: u8 = 0x04;
-    pub const DATA_LENGTH: u8 = 0x05;
-    pub const ACCESS: u8 = 0x07;
-    pub const ALERT: u8 = 0x80;
-}
 
 /// How big an emulated control table is (the X series' registers up to the present
 /// temperature, 146).
@@ -47,6 +37,8 @@ pub struct Servo {
     /// The torque the model applies (N m).
     pub torque: f64,
     pub fault: Option<Injected>,
+    /// Reported instead of `angle` (an injected implausible reading).
+    pub forced_angle: Option<f64>,
 }
 
 impl Servo {
@@ -59,6 +51,7 @@ impl Servo {
             velocity: 0.0,
             torque: 0.0,
             fault: None,
+            forced_angle: None,
         };
         s.put(addr::MODEL_NUMBER, &model.number.to_le_bytes());
         s.put(addr::FIRMWARE, &[46]);
@@ -122,7 +115,7 @@ impl Servo {
         );
         self.put(
             addr::PRESENT_BLOCK + 6,
-            &table::position_counts(self.angle).to_le_bytes(),
+            &table::position_counts(self.forced_angle.unwrap_or(self.angle)).to_le_bytes(),
         );
     }
 
@@ -151,7 +144,33 @@ impl Servo {
         0
     }
 
-    fn mode(&self) -> Option<Mode> {
+    pub fn hardware_error(&self) -> u8 {
+        self.get(addr::HARDWARE_ERROR, 1)[0]
+    }
+
+    /// Return Delay Time in us (the register counts 2 us steps).
+    pub fn return_delay_us(&self) -> u32 {
+        u32::from(self.get(addr::RETURN_DELAY, 1)[0]) * 2
+    }
+
+    pub fn set_return_delay_us(&mut self, us: u32) {
+        self.put(addr::RETURN_DELAY, &[(us / 2).min(254) as u8]);
+    }
+
+    pub fn goal_position_counts(&self) -> i32 {
+        self.i32_at(addr::GOAL_POSITION)
+    }
+
+    pub fn goal_velocity_counts(&self) -> i32 {
+        self.i32_at(addr::GOAL_VELOCITY)
+    }
+
+    pub fn goal_current_counts(&self) -> i16 {
+        let b = self.get(addr::GOAL_CURRENT, 2);
+        i16::from_le_bytes([b[0], b[1]])
+    }
+
+    pub fn mode(&self) -> Option<Mode> {
         match self.get(addr::OPERATING_MODE, 1)[0] {
             0 => Some(Mode::Current),
             1 => Some(Mode::Velocity),
@@ -212,9 +231,9 @@ impl Bus {
         self.servos.iter_mut().find(|s| s.id == id)
     }
 
-    /// The status packets (wire bytes, in the order the servos send them) that answer one
-    /// instruction packet.
-    pub fn handle(&mut self, p: &Packet) -> Vec<Vec<u8>> {
+    /// The status packets (sender's ID and wire bytes, in the order the servos send them) that
+    /// answer one instruction packet.
+    pub fn handle(&mut self, p: &Packet) -> Vec<(u8, Vec<u8>)> {
         let mut out = Vec::new();
         match p.instruction {
             inst::PING => {
@@ -297,16 +316,16 @@ fn parse_read(params: &[u8]) -> Option<(u16, usize)> {
 }
 
 /// `s`'s status packet, unless it is silent; with a corrupted CRC if it is told to.
-fn answer(s: &Servo, error: u8, data: &[u8], out: &mut Vec<Vec<u8>>) {
+fn answer(s: &Servo, error: u8, data: &[u8], out: &mut Vec<(u8, Vec<u8>)>) {
     match s.fault {
         Some(Injected::Silent) => {}
         Some(Injected::BadCrc) => {
             let mut w = Packet::status(s.id, error, data).encode();
             let n = w.len();
             w[n - 1] ^= 0x5A;
-            out.push(w);
+            out.push((s.id, w));
         }
-        None => out.push(Packet::status(s.id, error, data).encode()),
+        None => out.push((s.id, Packet::status(s.id, error, data).encode())),
     }
 }
 
@@ -335,12 +354,12 @@ mod tests {
         let ping = bus.handle(&Packet::new(BROADCAST, inst::PING, vec![]));
         assert_eq!(ping.len(), 2);
         assert_eq!(
-            status(&ping[0]).status_parts(),
+            status(&ping[0].1).status_parts(),
             Some((0, &[0xFC, 0x03, 46][..]))
         );
         for id in [1, 2] {
             let r = bus.handle(&write(id, addr::TORQUE_ENABLE, &[1]));
-            assert_eq!(status(&r[0]).status_parts().unwrap().0, 0);
+            assert_eq!(status(&r[0].1).status_parts().unwrap().0, 0);
         }
         // Goal 3072 (+90°) for servo 1 by sync write; servo 2 stays at the centre.
         let mut params = addr::GOAL_POSITION.to_le_bytes().to_vec();
@@ -359,11 +378,11 @@ mod tests {
         params.extend_from_slice(&[1, 2]);
         let r = bus.handle(&Packet::new(BROADCAST, inst::SYNC_READ, params));
         assert_eq!(r.len(), 2);
-        let p = status(&r[0]);
+        let p = status(&r[0].1);
         let (_, d) = p.status_parts().unwrap();
         let pos = i32::from_le_bytes([d[6], d[7], d[8], d[9]]);
         assert!((pos - 3072).abs() <= 1, "{pos}");
-        assert_eq!(status(&r[1]).id, 2);
+        assert_eq!(status(&r[1].1).id, 2);
     }
 
     #[test]
@@ -372,26 +391,26 @@ mod tests {
         bus.handle(&write(1, addr::TORQUE_ENABLE, &[1]));
         let r = bus.handle(&write(1, addr::OPERATING_MODE, &[0]));
         assert_eq!(
-            status(&r[0]).status_parts().unwrap().0,
+            status(&r[0].1).status_parts().unwrap().0,
             status_error::ACCESS
         );
         bus.servo_mut(1).unwrap().set_hardware_error(1 << 5);
         let mut params = addr::HARDWARE_ERROR.to_le_bytes().to_vec();
         params.extend_from_slice(&1u16.to_le_bytes());
         let r = bus.handle(&Packet::new(1, inst::READ, params.clone()));
-        let p = status(&r[0]);
+        let p = status(&r[0].1);
         assert_eq!(p.status_parts(), Some((status_error::ALERT, &[0x20][..])));
         assert!(!bus.servos[0].torque_on(), "an error turns the torque off");
         bus.servo_mut(1).unwrap().fault = Some(Injected::BadCrc);
         let r = bus.handle(&Packet::new(1, inst::READ, params.clone()));
-        assert!(matches!(decode(&r[0]), Decoded::Bad { .. }));
+        assert!(matches!(decode(&r[0].1), Decoded::Bad { .. }));
         bus.servo_mut(1).unwrap().fault = Some(Injected::Silent);
         assert!(bus.handle(&Packet::new(1, inst::READ, params)).is_empty());
         let xl = Servo::new(3, &super::super::table::XL430_W250);
         let mut bus = Bus::new(vec![xl]);
         let r = bus.handle(&write(3, addr::OPERATING_MODE, &[0]));
         assert_eq!(
-            status(&r[0]).status_parts().unwrap().0,
+            status(&r[0].1).status_parts().unwrap().0,
             status_error::DATA_RANGE,
             "an XL430 has no current mode"
         );

@@ -26,6 +26,16 @@ pub mod inst {
     pub const STATUS: u8 = 0x55;
 }
 
+/// The status packet's error field: instruction and range errors, and the alert bit (a
+/// hardware error is latched).
+pub mod status_error {
+    pub const INSTRUCTION: u8 = 0x02;
+    pub const DATA_RANGE: u8 = 0x04;
+    pub const DATA_LENGTH: u8 = 0x05;
+    pub const ACCESS: u8 = 0x07;
+    pub const ALERT: u8 = 0x80;
+}
+
 /// CRC-16 of Protocol 2.0: polynomial 0x8005, initial value 0, no reflection, no final XOR.
 pub fn crc16(data: &[u8]) -> u16 {
     let mut crc: u16 = 0;
