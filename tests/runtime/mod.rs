@@ -348,6 +348,7 @@ fn spinal_drive_runs_a_library_oscillator_on_the_mock() {
 }
 
 mod array_ports;
+mod dynamixel_link;
 mod guards;
 mod link;
 mod udp_link;

@@ -354,6 +354,7 @@ impl DynamixelBus {
         self.tx.extend_from_slice(&p.encode());
         // A write that cannot drain shows up as missing answers at the next read.
         let _ = self.port.write_all(&self.tx, Duration::from_millis(5));
+        self.stats.sync_writes += 1;
     }
 
     /// The goal register, its size and its bytes for a command `v` (the mode's unit).
@@ -392,7 +393,6 @@ impl DynamixelBus {
                 .map(|k| self.goal(k, value_of(k)).2)
                 .collect();
             self.sync_write(at, size, &group, &|k| bytes[k]);
-            self.stats.sync_writes += 1;
         }
     }
 
