@@ -163,6 +163,80 @@ fn drive_on_a_terminal_stops_at_ctrl_c_with_its_report() {
     assert!(text.contains("stopped by signal"), "{text}");
 }
 
+/// `spinal fake-dynamixel` and `spinal drive` on its emulated bus, each on a terminal: the
+/// drive stops at Ctrl-C with its report and leaves the servos limp; the fake bus stops at
+/// Ctrl-C with its summary (every servo's torque off) and removes its link.
+#[test]
+fn dynamixel_drive_and_fake_bus_stop_at_ctrl_c_on_a_terminal() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("terminal_dynamixel");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let link = dir.join("bus");
+    let manifest = dir.join("bus.toml");
+    // Patient settings: the other tests of this binary keep both cores busy, and a busy machine
+    // delays a pty's bytes by tens of milliseconds (tests/runtime/dynamixel_link.rs, `PATIENT`).
+    let text = std::fs::read_to_string(root().join("examples/dynamixel.toml"))
+        .unwrap()
+        .replace("/tmp/spinal-dynamixel", link.to_str().unwrap())
+        .replace("max_missed = 3", "max_missed = 1000");
+    std::fs::write(&manifest, text).unwrap();
+    let quad = std::fs::read_to_string(root().join("examples/quad.circuit"))
+        .unwrap()
+        .replace("\"../circuits/neurons/matsuoka.circuit\"", "\"std/neurons/matsuoka\"")
+        .replace("stale 0.05 }", "stale 1 }");
+    let circuit = dir.join("quad.circuit");
+    std::fs::write(&circuit, quad).unwrap();
+    let m = manifest.to_str().unwrap().to_string();
+    let fake =
+        std::thread::spawn(move || on_terminal(&["fake-dynamixel", "--binding", &m], 60.0, 5.0));
+    let t0 = std::time::Instant::now();
+    while std::fs::symlink_metadata(&link).is_err() {
+        assert!(
+            t0.elapsed().as_secs() < 4,
+            "the fake bus never linked its pty"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (text, code) = on_terminal(
+        &[
+            "drive",
+            circuit.to_str().unwrap(),
+            "--binding",
+            manifest.to_str().unwrap(),
+            "--rate",
+            "500",
+            "--duration",
+            "30",
+        ],
+        30.0,
+        1.5,
+    );
+    assert_eq!(code, Some(130), "{text}");
+    assert!(text.contains("tick 500 t"), "{text}");
+    assert!(text.contains("stopped by signal"), "{text}");
+    assert!(
+        text.contains("dynamixel    4 servos at 4000000 bit/s"),
+        "{text}"
+    );
+    let (fake_text, fake_code) = fake.join().unwrap();
+    assert_eq!(fake_code, Some(0), "{fake_text}");
+    assert!(
+        fake_text.contains("fake Dynamixel bus on /dev/pts/"),
+        "{fake_text}"
+    );
+    for id in 1..=4 {
+        assert!(
+            fake_text.contains(&format!("servo {id} XM430-W350: torque off, current mode")),
+            "{fake_text}"
+        );
+    }
+    assert!(
+        std::fs::symlink_metadata(&link).is_err(),
+        "the link is gone"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Code review 2, R1, and issue 27, item 8: a MuJoCo error (here an arena too small for the
 /// model) no longer ends the process. The run ends as a latched fault carrying MuJoCo's message,
 /// with its report (exit 1, as for any fault) and a record of every tick it ran.

@@ -89,6 +89,8 @@ pub struct Counts {
 pub struct Shared {
     pub bus: Bus,
     pub counts: Counts,
+    /// Whether the bus thread runs with real-time priority ([`try_realtime`]).
+    pub realtime: bool,
 }
 
 /// A running emulated bus; stops (and joins its thread) on drop.
@@ -117,6 +119,7 @@ impl FakeBus {
         let shared = Arc::new(Mutex::new(Shared {
             bus: Bus::new(servos),
             counts: Counts::default(),
+            realtime: false,
         }));
         let stop = Arc::new(AtomicBool::new(false));
         let thread = {
@@ -199,7 +202,28 @@ fn apply(bus: &mut Bus, f: &Fault) {
     }
 }
 
+/// Asks for real-time scheduling (SCHED_FIFO, priority 10) for the calling thread, where the
+/// system allows it (root or CAP_SYS_NICE): a servo answers within microseconds whatever else
+/// the computer does, and an emulator starved by a busy machine would not. Quietly keeps the
+/// normal policy otherwise; true if granted.
+pub fn try_realtime() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 10 };
+        // SAFETY: `param` is a valid sched_param; pthread_self names the calling thread.
+        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) == 0 }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
 fn serve(pty: Pty, shared: &Mutex<Shared>, stop: &AtomicBool, mut faults: Vec<Fault>) {
+    let realtime = try_realtime();
+    if let Ok(mut g) = shared.lock() {
+        g.realtime = realtime;
+    }
     let fd = pty.master.as_raw_fd();
     let mut buf: Vec<u8> = Vec::with_capacity(4096);
     let mut chunk = [0u8; 1024];

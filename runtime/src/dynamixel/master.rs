@@ -60,6 +60,8 @@ pub struct Stats {
     pub sync_writes: u64,
     pub status_packets: u64,
     pub missing: u64,
+    /// The longest run of sync reads in a row one servo did not answer.
+    pub longest_gap: u32,
     pub corrupt: u64,
     pub safe_frames: u64,
     /// From sending a sync read to the last status packet of the tick (ticks where all came).
@@ -291,7 +293,7 @@ impl DynamixelBus {
         let mut params = at.to_le_bytes().to_vec();
         params.extend_from_slice(data);
         let p = Packet::new(self.joints[k].id, inst::WRITE, params);
-        match self.ask(k, &p, Duration::from_millis(50)) {
+        match self.ask(k, &p, Duration::from_millis(200)) {
             Ok((0, _)) => Ok(()),
             Ok((e, _)) if e & status_error::ALERT != 0 => Err(HwError(self.alert_message(k))),
             Ok((e, _)) => Err(HwError(format!(
@@ -310,7 +312,7 @@ impl DynamixelBus {
         let mut params = at.to_le_bytes().to_vec();
         params.extend_from_slice(&n.to_le_bytes());
         let p = Packet::new(self.joints[k].id, inst::READ, params);
-        let (e, d) = self.ask(k, &p, Duration::from_millis(50))?;
+        let (e, d) = self.ask(k, &p, Duration::from_millis(200))?;
         if d.len() != usize::from(n) && e & 0x7F == 0 {
             return Err(format!("{} bytes where {n} were asked for", d.len()));
         }
@@ -470,6 +472,7 @@ impl DynamixelBus {
             if !r.got {
                 self.stats.missing += 1;
                 self.missed[k] += 1;
+                self.stats.longest_gap = self.stats.longest_gap.max(self.missed[k]);
                 if self.last_problem[k].is_empty() {
                     self.last_problem[k] =
                         format!("none within {} us", self.opts.timeout.as_micros());
@@ -623,7 +626,7 @@ impl Hardware for DynamixelBus {
             let ping = Packet::new(id, inst::PING, vec![]);
             let mut answer = Err(String::new());
             for _ in 0..3 {
-                answer = self.ask(k, &ping, Duration::from_millis(20));
+                answer = self.ask(k, &ping, Duration::from_millis(100));
                 if answer.is_ok() {
                     break;
                 }
@@ -786,7 +789,7 @@ impl Hardware for DynamixelBus {
                 .map_or("-".into(), |v| v.to_string())
         };
         format!(
-            "dynamixel    {} servos at {} bit/s: {} sync reads, {} sync writes, {} status packets, {} missing, {} corrupt\n\
+            "dynamixel    {} servos at {} bit/s: {} sync reads, {} sync writes, {} status packets, {} missing (at most {} in a row), {} corrupt\n\
              reply        median {} us, p99 {} us (a sync read sent to its last status packet)",
             self.joints.len(),
             self.opts.baud,
@@ -794,6 +797,7 @@ impl Hardware for DynamixelBus {
             s.sync_writes,
             s.status_packets,
             s.missing,
+            s.longest_gap,
             s.corrupt,
             q(0.5),
             q(0.99)
