@@ -32,6 +32,7 @@ pub struct Manifest {
     pub udp: Option<UdpOptions>,
     pub replay: Option<ReplayOptions>,
     pub dynamixel: Option<crate::drive_dynamixel::DynamixelOptions>,
+    pub zenoh: Option<crate::drive_zenoh::ZenohOptions>,
     #[serde(default)]
     pub bind: Vec<BindLine>,
 }
@@ -221,8 +222,13 @@ pub fn backend(m: &Manifest, schema: u64) -> Result<Box<dyn Hardware>, String> {
             )?;
             Ok(Box::new(d.open()?))
         }
+        "zenoh" => m
+            .zenoh
+            .as_ref()
+            .ok_or("backend `zenoh` needs a `[zenoh]` table with `connect` and `[[zenoh.joint]]` lines")?
+            .open(),
         other => Err(format!(
-            "unknown backend `{other}`; available: mock, udp, replay, dynamixel"
+            "unknown backend `{other}`; available: mock, udp, replay, dynamixel, zenoh"
         )),
     }
 }
@@ -306,6 +312,7 @@ pub fn drive_with(
     if report.stopped.is_some() {
         report.stopped = Some("signal");
     }
+    runner.report_to_backend(&report.to_string());
     let _ = writeln!(status);
     Ok(report)
 }

@@ -10,6 +10,7 @@ mod circuit_paths;
 mod cmd;
 pub mod drive;
 pub mod drive_dynamixel;
+pub mod drive_zenoh;
 pub mod fuzzing;
 pub mod lsp;
 pub mod plot;

@@ -182,7 +182,10 @@ fn dynamixel_drive_and_fake_bus_stop_at_ctrl_c_on_a_terminal() {
     std::fs::write(&manifest, text).unwrap();
     let quad = std::fs::read_to_string(root().join("examples/quad.circuit"))
         .unwrap()
-        .replace("\"../circuits/neurons/matsuoka.circuit\"", "\"std/neurons/matsuoka\"")
+        .replace(
+            "\"../circuits/neurons/matsuoka.circuit\"",
+            "\"std/neurons/matsuoka\"",
+        )
         .replace("stale 0.05 }", "stale 1 }");
     let circuit = dir.join("quad.circuit");
     std::fs::write(&circuit, quad).unwrap();

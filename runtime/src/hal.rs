@@ -59,6 +59,11 @@ pub trait Hardware {
         let _ = rate_hz;
         Vec::new()
     }
+    /// The run's report (as printed), once at the end: a backend with a diagnostics channel
+    /// publishes it there.
+    fn report(&mut self, text: &str) {
+        let _ = text;
+    }
     /// Backend counters for the run report (e.g. frames sent, lost, rejected).
     fn status(&self) -> String {
         String::new()

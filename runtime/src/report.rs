@@ -48,8 +48,10 @@ impl std::fmt::Display for Report {
         if self.skipped_periods > 0 {
             writeln!(
                 f,
-                "overruns     {} ({} periods skipped)",
-                self.overruns, self.skipped_periods
+                "overruns     {} ({} period{} skipped)",
+                self.overruns,
+                self.skipped_periods,
+                if self.skipped_periods == 1 { "" } else { "s" }
             )?;
         } else {
             writeln!(f, "overruns     {}", self.overruns)?;

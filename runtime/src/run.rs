@@ -431,6 +431,11 @@ impl<'a> Runner<'a> {
         })
     }
 
+    /// Hands the run's report to the backend ([`Hardware::report`]).
+    pub fn report_to_backend(&mut self, text: &str) {
+        self.hw.report(text);
+    }
+
     /// The backend's warnings for this run's rate ([`Hardware::warnings`]).
     pub fn warnings(&self) -> Vec<String> {
         self.hw.warnings(self.cfg.rate_hz)
