@@ -128,6 +128,10 @@ const UNSAFE_ALLOWED: &[(&str, &str)] = &[
         "ppoll/poll for a microsecond reply deadline (std has no readiness API)",
     ),
     (
+        "runtime/src/dynamixel/serial.rs",
+        "termios raw mode, open/read/write/ppoll on a serial device and a pseudo-terminal, SCHED_FIFO for the emulator's thread (std has no serial or pty API)",
+    ),
+    (
         "cli/src/bench_host.rs",
         "calls the AVX2 build of the hand-written baseline after detecting AVX2 on the CPU",
     ),

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use super::emulator::{Bus, Injected, Servo};
 use super::packet::{Decoded, decode, inst};
-use super::serial::{Pty, wait};
+use super::serial::{Pty, read_some, try_realtime, wait, write_some};
 use super::table::{self, Model};
 
 /// A fault to inject into one servo, some time after the first instruction packet.
@@ -202,23 +202,6 @@ fn apply(bus: &mut Bus, f: &Fault) {
     }
 }
 
-/// Asks for real-time scheduling (SCHED_FIFO, priority 10) for the calling thread, where the
-/// system allows it (root or CAP_SYS_NICE): a servo answers within microseconds whatever else
-/// the computer does, and an emulator starved by a busy machine would not. Quietly keeps the
-/// normal policy otherwise; true if granted.
-pub fn try_realtime() -> bool {
-    #[cfg(target_os = "linux")]
-    {
-        let param = libc::sched_param { sched_priority: 10 };
-        // SAFETY: `param` is a valid sched_param; pthread_self names the calling thread.
-        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) == 0 }
-    }
-    #[cfg(not(target_os = "linux"))]
-    {
-        false
-    }
-}
-
 fn serve(pty: Pty, shared: &Mutex<Shared>, stop: &AtomicBool, mut faults: Vec<Fault>) {
     let realtime = try_realtime();
     if let Ok(mut g) = shared.lock() {
@@ -231,8 +214,7 @@ fn serve(pty: Pty, shared: &Mutex<Shared>, stop: &AtomicBool, mut faults: Vec<Fa
     let mut last_model = Instant::now();
     while !stop.load(Ordering::SeqCst) {
         wait(fd, libc::POLLIN, Duration::from_millis(1));
-        // SAFETY: `chunk` has `chunk.len()` writable bytes; `fd` stays open while `pty` lives.
-        let n = unsafe { libc::read(fd, chunk.as_mut_ptr().cast(), chunk.len()) };
+        let n = read_some(fd, &mut chunk);
         if n > 0 {
             buf.extend_from_slice(&chunk[..n as usize]);
         }
@@ -312,8 +294,7 @@ fn spin_for(d: Duration) {
 fn write_all(fd: libc::c_int, mut bytes: &[u8]) {
     let until = Instant::now() + Duration::from_millis(50);
     while !bytes.is_empty() && Instant::now() < until {
-        // SAFETY: `bytes` is a valid buffer of `bytes.len()` readable bytes.
-        let n = unsafe { libc::write(fd, bytes.as_ptr().cast(), bytes.len()) };
+        let n = write_some(fd, bytes);
         if n > 0 {
             bytes = &bytes[n as usize..];
         } else {

@@ -22,8 +22,8 @@
 use std::time::{Duration, Instant};
 
 use super::budget::{Latency, Tick};
-use super::packet::{BROADCAST, Decoded, HEADER, Packet, decode, inst, status_error};
-use super::serial::SerialPort;
+use super::packet::{BROADCAST, Decoded, HEADER, Packet, decode, error_name, inst, status_error};
+use super::serial::{SerialPort, device_name, latency_timer_ms};
 use super::table::{self, Mode, Model, addr};
 use crate::hal::{Hardware, HwError, Resource, ResourceKind};
 use crate::port::{CommandMode, SafePolicy};
@@ -558,34 +558,6 @@ impl DynamixelBus {
         }
         out
     }
-}
-
-fn device_name(path: &str) -> &str {
-    path.rsplit('/').next().unwrap_or(path)
-}
-
-/// The FTDI latency timer of a `/dev/ttyUSBn` device, if the kernel exposes one.
-fn latency_timer_ms(device: &str) -> Option<u32> {
-    let resolved = std::fs::canonicalize(device).ok()?;
-    let name = resolved.file_name()?.to_str()?.to_string();
-    let path = format!("/sys/bus/usb-serial/devices/{name}/latency_timer");
-    std::fs::read_to_string(path).ok()?.trim().parse().ok()
-}
-
-/// A status packet's error field, as the protocol names it.
-pub fn error_name(e: u8) -> String {
-    let what = match e & 0x7F {
-        0 => "no error",
-        1 => "a result fail",
-        2 => "an instruction error",
-        3 => "a CRC error (the servo received a corrupt packet)",
-        4 => "a data range error",
-        5 => "a data length error",
-        6 => "a data limit error",
-        7 => "an access error",
-        _ => "an unknown error",
-    };
-    format!("{what} (error field {e:#04x})")
 }
 
 impl Hardware for DynamixelBus {

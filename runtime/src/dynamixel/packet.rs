@@ -183,6 +183,22 @@ pub fn decode(buf: &[u8]) -> Decoded {
     )
 }
 
+/// A status packet's error field, as the protocol names it.
+pub fn error_name(e: u8) -> String {
+    let what = match e & 0x7F {
+        0 => "no error",
+        1 => "a result fail",
+        2 => "an instruction error",
+        3 => "a CRC error (the servo received a corrupt packet)",
+        4 => "a data range error",
+        5 => "a data length error",
+        6 => "a data limit error",
+        7 => "an access error",
+        _ => "an unknown error",
+    };
+    format!("{what} (error field {e:#04x})")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

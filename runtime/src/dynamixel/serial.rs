@@ -245,6 +245,50 @@ pub(crate) fn wait(fd: libc::c_int, events: libc::c_short, timeout: Duration) {
     }
 }
 
+pub fn device_name(path: &str) -> &str {
+    path.rsplit('/').next().unwrap_or(path)
+}
+
+/// The FTDI latency timer of a `/dev/ttyUSBn` device, if the kernel exposes one.
+pub fn latency_timer_ms(device: &str) -> Option<u32> {
+    let resolved = std::fs::canonicalize(device).ok()?;
+    let name = resolved.file_name()?.to_str()?.to_string();
+    let path = format!("/sys/bus/usb-serial/devices/{name}/latency_timer");
+    std::fs::read_to_string(path).ok()?.trim().parse().ok()
+}
+
+/// Reads what is there from `fd` into `buf` (never blocks on a non-blocking descriptor): the
+/// byte count, 0 or a negative value as read(2) returns them.
+#[cfg(unix)]
+pub(crate) fn read_some(fd: libc::c_int, buf: &mut [u8]) -> isize {
+    // SAFETY: `buf` is a valid, writable buffer of `buf.len()` bytes; `fd` is open.
+    unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) }
+}
+
+/// Writes some of `bytes` to `fd`: the count written, or a negative value as write(2).
+#[cfg(unix)]
+pub(crate) fn write_some(fd: libc::c_int, bytes: &[u8]) -> isize {
+    // SAFETY: `bytes` is a valid buffer of `bytes.len()` readable bytes; `fd` is open.
+    unsafe { libc::write(fd, bytes.as_ptr().cast(), bytes.len()) }
+}
+
+/// Asks for real-time scheduling (SCHED_FIFO, priority 10) for the calling thread, where the
+/// system allows it (root or CAP_SYS_NICE): a servo answers within microseconds whatever else
+/// the computer does, and an emulator starved by a busy machine would not. Quietly keeps the
+/// normal policy otherwise; true if granted.
+pub fn try_realtime() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 10 };
+        // SAFETY: `param` is a valid sched_param; pthread_self names the calling thread.
+        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) == 0 }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
 /// A pseudo-terminal: the controller side (`master`, which an emulated bus reads and writes)
 /// and the path of its terminal side, which a Dynamixel master opens as if it were a serial
 /// device. The terminal side is kept open here, in raw mode, so that it survives masters that
