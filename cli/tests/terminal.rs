@@ -210,12 +210,33 @@ fn dynamixel_drive_and_fake_bus_stop_at_ctrl_c_on_a_terminal() {
             "500",
             "--duration",
             "30",
+            "--record",
+            dir.join("rec.csv").to_str().unwrap(),
         ],
         30.0,
         1.5,
     );
     assert_eq!(code, Some(130), "{text}");
     assert!(text.contains("tick 500 t"), "{text}");
+    // The record has every tick, all finite; the safe frame went out after the last tick (the
+    // fake bus's summary below shows every servo limp).
+    let at = text.find("ticks        ").expect("a report") + 13;
+    let ticks: usize = text[at..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect::<String>()
+        .parse()
+        .unwrap();
+    let record = std::fs::read_to_string(dir.join("rec.csv")).unwrap();
+    assert!(record.ends_with('\n'));
+    let rows: Vec<&str> = record.lines().skip(1).collect();
+    assert_eq!(rows.len(), ticks, "one row per tick");
+    assert!(
+        rows.iter().all(|r| r
+            .split(',')
+            .all(|v| v.parse::<f64>().is_ok_and(f64::is_finite))),
+        "finite rows"
+    );
     assert!(text.contains("stopped by signal"), "{text}");
     assert!(
         text.contains("dynamixel    4 servos at 4000000 bit/s"),

@@ -190,7 +190,7 @@ fn drive_runs_the_quadruped_on_a_zenoh_robot_and_ends_safe() {
 fn a_silent_or_nan_robot_ends_in_the_safe_state() {
     for (flag, want) in [
         ("--silent-after", "input `hip[0]` is stale at tick"),
-        ("--nan-after", "input `hip[1]` "),
+        ("--nan-after", "input `hip[1]` read NaN at tick"),
     ] {
         let dir = scratch("zenoh_fault");
         let port = free_port();

@@ -26,12 +26,20 @@ import numpy as np
 import zenoh
 from rosbags.typesys import Stores, get_typestore
 
-JOINT_STATE = "sensor_msgs::msg::dds_::JointState_/RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"
-STRING = "std_msgs::msg::dds_::String_/RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
-
 endpoint, ns, joints, summary_path = sys.argv[1], sys.argv[2].strip("/"), sys.argv[3].split(","), sys.argv[4]
 opts = dict(zip(sys.argv[5::2], (float(v) for v in sys.argv[6::2])))
 ts = get_typestore(Stores.ROS2_JAZZY)
+
+
+def type_key(msgtype):
+    """rmw_zenoh's type part of a key: the DDS type name and the type hash, both computed here
+    (the hash by rosbags from the Jazzy type description), not copied from Spinal."""
+    pkg, kind, name = msgtype.split("/")
+    return f"{pkg}::{kind}::dds_::{name}_/{ts.hash_rihs01(msgtype)}"
+
+
+JOINT_STATE = type_key("sensor_msgs/msg/JointState")
+STRING = type_key("std_msgs/msg/String")
 JointState = ts.types["sensor_msgs/msg/JointState"]
 Header = ts.types["std_msgs/msg/Header"]
 Time = ts.types["builtin_interfaces/msg/Time"]

@@ -106,9 +106,10 @@ pub(super) fn spinal_drive_runs_the_quadruped_controller_on_the_emulated_bus() {
     let ticks = number_after(&out, "ticks        ");
     // Wall time: fewer ticks than 500 when a busy machine made the loop skip periods.
     assert!((250..=500).contains(&ticks), "{out}");
-    // One sync read and one sync write per tick, and the safe stop's torque-off sync write.
+    // One sync read and one sync write per tick, the first tick's torque on (after its goals)
+    // and the safe stop's torque off.
     assert!(
-        out.contains(&format!("{ticks} sync reads, {} sync writes", ticks + 1)),
+        out.contains(&format!("{ticks} sync reads, {} sync writes", ticks + 2)),
         "{out}"
     );
     let missing = number_after(&out, "status packets, ");
@@ -127,14 +128,14 @@ pub(super) fn spinal_drive_runs_the_quadruped_controller_on_the_emulated_bus() {
         rows.iter()
             .all(|r| r.len() < 7 || r[6..].iter().all(|t| t.abs() <= 2.0))
     );
-    let counts = bus.counts();
     bus.stop();
+    let counts = bus.counts();
     // Activation: 4 pings; then per servo reads of the error status, the return delay and the
     // position; the writes of torque, return delay, mode, goal and torque. The rest is one
-    // sync read and one sync write per tick; the safe stop is one more sync write.
+    // sync read and one sync write per tick, the torque on, and the safe stop's torque off.
     assert_eq!(counts.pings, 4);
     assert_eq!(counts.sync_reads, ticks, "{counts:?}");
-    assert_eq!(counts.sync_writes, ticks + 1, "{counts:?}");
+    assert_eq!(counts.sync_writes, ticks + 2, "{counts:?}");
     bus.with_bus(|b| {
         for s in &b.servos {
             assert!(!s.torque_on(), "limp: servo {} torque off", s.id);
@@ -183,7 +184,12 @@ pub(super) fn at_1_khz_each_mode_stops_in_its_own_safe_state() {
     let mut bus = FakeBus::spawn(
         vec![
             Servo::new(1, &XM430_W350),
-            Servo::new(2, &XM430_W350),
+            // Away from the centre, so that holding it is not the same as centring it.
+            {
+                let mut s = Servo::new(2, &XM430_W350);
+                s.angle = 0.7;
+                s
+            },
             Servo::new(3, &table::XL430_W250),
         ],
         vec![],
@@ -198,25 +204,31 @@ pub(super) fn at_1_khz_each_mode_stops_in_its_own_safe_state() {
     assert_eq!(code, 0, "{out}\n{err}");
     let ticks = number_after(&out, "ticks        ");
     assert!(ticks >= 150, "{out}");
-    // Three goal registers: three sync writes a tick. The safe stop: torque off for the limp
-    // servo, the held goal for the position servo, and four for the current servo's switch to
-    // position mode (torque off, mode, goal, torque on).
+    // Three goal registers: three sync writes a tick, and the first tick's torque on. The safe
+    // stop: torque off for the limp servo, the held goal for the position servo, and four for
+    // the current servo's switch to position mode (torque off, mode, goal, torque on).
     assert!(
         out.contains(&format!(
             "{ticks} sync reads, {} sync writes",
-            3 * ticks + 6
+            3 * ticks + 7
         )),
         "{out}"
     );
     let rows = record_rows(&rec);
     assert_eq!(rows.len() as u64, ticks);
-    let last_q1 = rows.last().unwrap()[3];
+    let (last_q0, last_q1) = (rows.last().unwrap()[2], rows.last().unwrap()[3]);
     bus.stop();
     bus.with_bus(|b| {
         let a = &b.servos[0];
         assert!(
             a.torque_on() && a.mode() == Some(Mode::Position),
             "hold: position mode, torque on"
+        );
+        // The position servo's goal moved with the sine; its hold is its last reading.
+        let a_goal = table::position_rad(a.goal_position_counts());
+        assert!(
+            (a_goal - last_q0).abs() < 0.004,
+            "held {a_goal} at its last reading {last_q0}"
         );
         // Hold = the position it last reported (one count is 1.5 mrad).
         let (b2, c) = (&b.servos[1], &b.servos[2]);
@@ -226,8 +238,8 @@ pub(super) fn at_1_khz_each_mode_stops_in_its_own_safe_state() {
         );
         let held = table::position_rad(b2.goal_position_counts());
         assert!(
-            (held - last_q1).abs() < 0.01,
-            "held {held} at its last reading {last_q1}"
+            (held - last_q1).abs() < 0.004 && held.abs() > 0.1,
+            "held {held} at its last reading {last_q1}, away from the centre"
         );
         assert!(!c.torque_on(), "limp velocity servo: torque off");
         assert!(a.angle.abs() <= 0.5 + 1e-3);
@@ -237,10 +249,10 @@ pub(super) fn at_1_khz_each_mode_stops_in_its_own_safe_state() {
 
 /// A loaded 2-core test machine can delay a pty's bytes by tens of milliseconds (the kernel
 /// moves them in a worker thread that competes with every busy test): the fault tests run at
-/// 200 Hz, wait 4 ms a tick and 25 ticks in a row before a servo is missing, and use the
+/// 500 Hz, wait 1.5 ms a tick and 100 ticks in a row before a servo is missing, and use the
 /// quadruped controller with its hips' `stale` limit at 0.5 s instead of 0.05 s, so that only
 /// the injected fault can trip.
-const PATIENT: &str = "max_missed = 25\ntimeout_us = 4000";
+const PATIENT: &str = "max_missed = 100\ntimeout_us = 1500";
 
 /// examples/quad.circuit with `stale 0.5`, in `dir`.
 fn patient_quad(dir: &std::path::Path) -> String {
@@ -273,12 +285,12 @@ pub(super) fn every_bus_fault_ends_in_the_safe_state_with_a_complete_record() {
         FaultCase {
             fault: "3:silent@0.3",
             extra: PATIENT,
-            message: "servo 3 (`hip2`): no valid status packet in 25 sync reads in a row (the last: none within 4000 us)",
+            message: "servo 3 (`hip2`): no valid status packet in 100 sync reads in a row (the last: none within 1500 us)",
         },
         FaultCase {
             fault: "1:bad-crc@0.3",
             extra: PATIENT,
-            message: "servo 1 (`hip0`): no valid status packet in 25 sync reads in a row (the last: a status packet with a CRC of",
+            message: "servo 1 (`hip0`): no valid status packet in 100 sync reads in a row (the last: a status packet with a CRC of",
         },
         FaultCase {
             fault: "4:position=5@0.3",
@@ -288,7 +300,7 @@ pub(super) fn every_bus_fault_ends_in_the_safe_state_with_a_complete_record() {
         // With a bus that never gives up, the port's `stale` limit is what trips on a silent servo.
         FaultCase {
             fault: "3:silent@0.3",
-            extra: "max_missed = 100000\ntimeout_us = 4000",
+            extra: "max_missed = 100000\ntimeout_us = 1500",
             message: "input `hip[2]` is stale at tick",
         },
     ];
@@ -302,12 +314,15 @@ pub(super) fn every_bus_fault_ends_in_the_safe_state_with_a_complete_record() {
         let manifest = quad_manifest(&dir, &bus.path, case.extra);
         let rec = dir.join("rec.csv");
         let circuit = patient_quad(&dir);
-        let (code, out, err) = drive(&circuit, &manifest, "200", "3", &rec);
+        let (code, out, err) = drive(&circuit, &manifest, "500", "3", &rec);
         assert_eq!(code, 1, "{}: {out}\n{err}", case.fault);
         assert!(out.contains(case.message), "{}: {out}", case.fault);
         assert!(out.contains("safe state latched"), "{out}");
         let ticks = number_after(&out, "ticks        ");
-        assert!(ticks < 500, "the fault ended the 600-tick run early: {out}");
+        assert!(
+            ticks < 1400,
+            "the fault ended the 1500-tick run early: {out}"
+        );
         let rows = record_rows(&rec);
         assert_eq!(
             rows.len() as u64,
@@ -318,8 +333,9 @@ pub(super) fn every_bus_fault_ends_in_the_safe_state_with_a_complete_record() {
         let last = rows.last().unwrap();
         assert_eq!(&last[last.len() - 4..], &[0.0; 4], "{last:?}");
         assert!(rows.iter().all(|r| r.iter().all(|v| v.is_finite())));
-        let counts = bus.counts();
+        // Stopping the bus first lets it take the last packets still in the pty.
         bus.stop();
+        let counts = bus.counts();
         assert!(counts.sync_writes >= ticks, "{counts:?}");
         bus.with_bus(|b| {
             for s in &b.servos {

@@ -89,7 +89,8 @@ pub fn check(opts: &Options, joints: &[Joint]) -> Result<(), String> {
         );
     }
     for e in opts.connect.iter().chain(&opts.listen) {
-        if !e.starts_with("tcp/") || e.contains('"') {
+        let allowed = |c: char| c.is_ascii_alphanumeric() || ".:-_[]%".contains(c);
+        if !e.starts_with("tcp/") || !e["tcp/".len().min(e.len())..].chars().all(allowed) {
             return Err(format!(
                 "endpoint `{e}`: this build speaks TCP only (`tcp/HOST:PORT`)"
             ));

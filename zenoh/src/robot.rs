@@ -5,7 +5,7 @@
 //! sample delivers nothing fresh, so the ports' `stale` guard sees the robot go quiet.
 
 use std::sync::{Arc, Condvar, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use spinal_runtime::CommandMode;
 use spinal_runtime::dynamixel::budget::Latency;
@@ -330,6 +330,19 @@ impl Hardware for ZenohRobot {
 
     fn safe_stop(&mut self, commands: &[f64]) {
         let _ = self.publish_commands(commands);
+    }
+
+    fn warnings(&self, rate_hz: f64) -> Vec<String> {
+        let period = Duration::from_secs_f64(1.0 / rate_hz);
+        if self.opts.timeout >= period {
+            vec![format!(
+                "the state wait (`timeout_us` = {}) is not shorter than the period ({} us at {rate_hz} Hz): each tick without a state sample will also overrun",
+                self.opts.timeout.as_micros(),
+                period.as_micros()
+            )]
+        } else {
+            Vec::new()
+        }
     }
 
     fn report(&mut self, text: &str) {

@@ -59,6 +59,12 @@ impl Servo {
         s.put(addr::BAUD_RATE, &[3]);
         s.put(addr::RETURN_DELAY, &[250]);
         s.put(addr::OPERATING_MODE, &[Mode::Position as u8]);
+        s.put(addr::VELOCITY_LIMIT, &model.velocity_limit.to_le_bytes());
+        if let Some(c) = model.current_limit {
+            s.put(addr::CURRENT_LIMIT, &c.to_le_bytes());
+        }
+        s.put(addr::MAX_POSITION_LIMIT, &4095i32.to_le_bytes());
+        s.put(addr::MIN_POSITION_LIMIT, &0i32.to_le_bytes());
         s.put(
             addr::GOAL_POSITION,
             &table::position_counts(0.0).to_le_bytes(),
@@ -140,8 +146,44 @@ impl Servo {
         if at == addr::TORQUE_ENABLE && data[0] > 1 {
             return status_error::DATA_RANGE;
         }
+        if !self.goal_in_range(at, data) {
+            return status_error::DATA_RANGE;
+        }
+        // A servo with a latched hardware error keeps its torque off until it is rebooted.
+        if at == addr::TORQUE_ENABLE && data[0] == 1 && self.hardware_error() != 0 {
+            return 0;
+        }
+        let to_position = at == addr::OPERATING_MODE
+            && data[0] == Mode::Position as u8
+            && self.mode() != Some(Mode::Position);
         self.put(at, data);
+        if to_position {
+            // Entering position mode, Present Position is re-based to one turn.
+            let c = table::position_counts(self.angle).rem_euclid(4096);
+            self.angle = table::position_rad(c);
+        }
         0
+    }
+
+    /// Goals beyond the limit registers are a range error (as the firmware answers).
+    fn goal_in_range(&self, at: u16, data: &[u8]) -> bool {
+        let i32_of =
+            |d: &[u8]| (d.len() >= 4).then(|| i32::from_le_bytes([d[0], d[1], d[2], d[3]]));
+        match at {
+            addr::GOAL_POSITION => i32_of(data).is_none_or(|c| {
+                c >= self.i32_at(addr::MIN_POSITION_LIMIT)
+                    && c <= self.i32_at(addr::MAX_POSITION_LIMIT)
+            }),
+            addr::GOAL_VELOCITY => i32_of(data).is_none_or(|c| {
+                c.unsigned_abs() <= self.i32_at(addr::VELOCITY_LIMIT).unsigned_abs()
+            }),
+            addr::GOAL_CURRENT if data.len() >= 2 && self.model.current_limit.is_some() => {
+                let b = self.get(addr::CURRENT_LIMIT, 2);
+                let limit = i16::from_le_bytes([b[0], b[1]]).unsigned_abs();
+                i16::from_le_bytes([data[0], data[1]]).unsigned_abs() <= limit
+            }
+            _ => true,
+        }
     }
 
     pub fn hardware_error(&self) -> u8 {

@@ -212,9 +212,26 @@ fn serve(pty: Pty, shared: &Mutex<Shared>, stop: &AtomicBool, mut faults: Vec<Fa
     let mut chunk = [0u8; 1024];
     let mut first: Option<Instant> = None;
     let mut last_model = Instant::now();
-    while !stop.load(Ordering::SeqCst) {
+    // After a stop request, keep serving until the line has been quiet for 20 ms (at most
+    // 500 ms): the master's last packets, its safe stop, are still in the pty.
+    let mut quiet_since: Option<Instant> = None;
+    let mut stopping_since: Option<Instant> = None;
+    loop {
+        if stop.load(Ordering::SeqCst) {
+            let now = Instant::now();
+            let since = *stopping_since.get_or_insert(now);
+            let quiet = quiet_since.is_some_and(|q| now - q > Duration::from_millis(20));
+            if quiet || now - since > Duration::from_millis(500) {
+                break;
+            }
+        }
         wait(fd, libc::POLLIN, Duration::from_millis(1));
         let n = read_some(fd, &mut chunk);
+        if n <= 0 {
+            quiet_since.get_or_insert_with(Instant::now);
+        } else {
+            quiet_since = None;
+        }
         if n > 0 {
             buf.extend_from_slice(&chunk[..n as usize]);
         }

@@ -28,6 +28,8 @@ use super::table::{self, Mode, Model, addr};
 use crate::hal::{Hardware, HwError, Resource, ResourceKind};
 use crate::port::{CommandMode, SafePolicy};
 
+mod start;
+
 /// One servo of the bus, as the binding manifest declares it.
 #[derive(Clone, Debug)]
 pub struct Joint {
@@ -105,6 +107,11 @@ pub struct DynamixelBus {
     rx: Vec<u8>,
     fault: Option<String>,
     held: bool,
+    /// The commanded servos' torque goes on with the first command, after its goals: a run
+    /// that ends before it leaves them as activation left them, torque off.
+    torque_pending: bool,
+    /// Each servo's limit registers, as counts (read at activation).
+    limits: Vec<start::Limits>,
     pub stats: Stats,
 }
 
@@ -212,6 +219,7 @@ impl DynamixelBus {
         check(&joints).map_err(HwError)?;
         let port = SerialPort::open(&opts.device, opts.baud)?;
         let n = joints.len();
+        let joints_limits = joints.iter().map(|j| start::Limits::of(j.model)).collect();
         Ok(DynamixelBus {
             resources: resources(&joints),
             ids: joints.iter().map(|j| j.id).collect(),
@@ -231,6 +239,8 @@ impl DynamixelBus {
             rx: Vec::with_capacity(4096),
             fault: None,
             held: false,
+            torque_pending: false,
+            limits: joints_limits,
             stats: Stats::default(),
         })
     }
@@ -313,7 +323,13 @@ impl DynamixelBus {
         params.extend_from_slice(&n.to_le_bytes());
         let p = Packet::new(self.joints[k].id, inst::READ, params);
         let (e, d) = self.ask(k, &p, Duration::from_millis(200))?;
-        if d.len() != usize::from(n) && e & 0x7F == 0 {
+        if e & 0x7F != 0 {
+            return Err(format!(
+                "the read of address {at} was answered with {}",
+                error_name(e)
+            ));
+        }
+        if d.len() != usize::from(n) {
             return Err(format!("{} bytes where {n} were asked for", d.len()));
         }
         Ok((e, d))
@@ -362,17 +378,19 @@ impl DynamixelBus {
     /// The goal register, its size and its bytes for a command `v` (the mode's unit).
     fn goal(&self, k: usize, v: f64) -> (u16, usize, [u8; 4]) {
         let j = &self.joints[k];
+        let lim = &self.limits[k];
         match j.mode {
             Mode::Position => {
-                let c = table::position_counts(v).clamp(0, 4095);
+                let c = table::position_counts(v).clamp(lim.min_position, lim.max_position);
                 (addr::GOAL_POSITION, 4, c.to_le_bytes())
             }
             Mode::Velocity => {
-                let c = table::velocity_counts(v);
+                let c = table::velocity_counts(v).clamp(-lim.velocity, lim.velocity);
                 (addr::GOAL_VELOCITY, 4, c.to_le_bytes())
             }
             Mode::Current => {
                 let c = j.model.current_counts(v).unwrap_or(0);
+                let c = lim.current.map_or(c, |m| c.clamp(-m, m));
                 let b = c.to_le_bytes();
                 (addr::GOAL_CURRENT, 2, [b[0], b[1], 0, 0])
             }
@@ -539,6 +557,7 @@ impl DynamixelBus {
             &self.return_delays_us,
         );
         out.extend(plan.warning(rate_hz, self.opts.baud, self.joints.len()));
+        out.extend(self.limit_warnings());
         let period = Duration::from_secs_f64(1.0 / rate_hz);
         if self.opts.timeout >= period {
             out.push(format!(
@@ -588,83 +607,12 @@ impl Hardware for DynamixelBus {
         }
     }
 
-    /// Pings every servo and checks its model and Hardware Error Status, sets the return delay
-    /// if the manifest gives one, then for each commanded servo: torque off, its operating mode,
-    /// a goal that does not move it (its present position; zero velocity or current), torque on.
+    /// Pings every servo and checks its model and Hardware Error Status, reads its limits, sets
+    /// the return delay if the manifest gives one, then for each commanded servo: torque off,
+    /// its operating mode and a goal that does not move it. Torque goes on with the first
+    /// command ([`start`]).
     fn activate(&mut self) -> Result<(), HwError> {
-        let device = self.opts.device.clone();
-        for k in 0..self.joints.len() {
-            let id = self.joints[k].id;
-            let ping = Packet::new(id, inst::PING, vec![]);
-            let mut answer = Err(String::new());
-            for _ in 0..3 {
-                answer = self.ask(k, &ping, Duration::from_millis(100));
-                if answer.is_ok() {
-                    break;
-                }
-            }
-            let (_, d) = answer.map_err(|e| {
-                HwError(format!(
-                    "{} does not answer a ping on `{device}` at {} bit/s ({e}); no command was sent",
-                    self.label(k),
-                    self.opts.baud
-                ))
-            })?;
-            let number = u16::from_le_bytes([
-                d.first().copied().unwrap_or(0),
-                d.get(1).copied().unwrap_or(0),
-            ]);
-            let want = self.joints[k].model;
-            if number != want.number {
-                let is = table::MODELS
-                    .iter()
-                    .find(|m| m.number == number)
-                    .map_or(format!("model number {number}"), |m| {
-                        format!("an {} (model number {number})", m.name)
-                    });
-                return Err(HwError(format!(
-                    "{} is {is}, but the manifest says {} ({}); no command was sent",
-                    self.label(k),
-                    want.name,
-                    want.number
-                )));
-            }
-            let (_, e) = self.read_reg(k, addr::HARDWARE_ERROR, 1).map_err(HwError)?;
-            if e.first().is_some_and(|&b| b != 0) {
-                return Err(HwError(format!(
-                    "{} reports a hardware error before the start: {} (Hardware Error Status {:#04x}); reboot it and check the cause; no command was sent",
-                    self.label(k),
-                    table::hardware_errors(e[0]).join(", "),
-                    e[0]
-                )));
-            }
-        }
-        let mut commanded = self.commands.clone();
-        commanded.sort_unstable();
-        commanded.dedup();
-        for k in 0..self.joints.len() {
-            if let Some(us) = self.opts.return_delay_us {
-                self.write_reg(k, addr::TORQUE_ENABLE, &[0])?;
-                self.write_reg(k, addr::RETURN_DELAY, &[(us / 2).min(254) as u8])?;
-            }
-            let (_, d) = self.read_reg(k, addr::RETURN_DELAY, 1).map_err(HwError)?;
-            self.return_delays_us[k] = u32::from(d[0]) * 2;
-        }
-        for &k in &commanded {
-            self.write_reg(k, addr::TORQUE_ENABLE, &[0])?;
-            self.write_reg(k, addr::OPERATING_MODE, &[self.joints[k].mode as u8])?;
-            let (_, d) = self
-                .read_reg(k, addr::PRESENT_BLOCK + 6, 4)
-                .map_err(HwError)?;
-            let here = i32::from_le_bytes([d[0], d[1], d[2], d[3]]);
-            match self.joints[k].mode {
-                Mode::Position => self.write_reg(k, addr::GOAL_POSITION, &here.to_le_bytes())?,
-                Mode::Velocity => self.write_reg(k, addr::GOAL_VELOCITY, &0i32.to_le_bytes())?,
-                Mode::Current => self.write_reg(k, addr::GOAL_CURRENT, &0i16.to_le_bytes())?,
-            }
-            self.write_reg(k, addr::TORQUE_ENABLE, &[1])?;
-        }
-        Ok(())
+        self.start()
     }
 
     fn read(&mut self, _t: f64, values: &mut [f64], fresh: &mut [bool]) -> Result<(), HwError> {
@@ -695,11 +643,19 @@ impl Hardware for DynamixelBus {
         }
         let ks = self.commands.clone();
         self.write_goals(&ks, &|k| value[k]);
+        if self.torque_pending {
+            self.sync_write(addr::TORQUE_ENABLE, 1, &ks, &|_| [1, 0, 0, 0]);
+            self.torque_pending = false;
+        }
         Ok(())
     }
 
     fn safe_stop(&mut self, commands: &[f64]) {
         self.stats.safe_frames += 1;
+        if self.torque_pending {
+            // Nothing was commanded: the servos are still torque off, as activation left them.
+            return;
+        }
         let mut limp = Vec::new();
         let mut hold_switch = Vec::new();
         let mut hold = Vec::new();
@@ -709,13 +665,19 @@ impl Hardware for DynamixelBus {
             match self.policies[j] {
                 SafePolicy::Limp => limp.push(k),
                 SafePolicy::Hold => {
-                    // The position it last reported; the last command if it never reported.
-                    value[k] = if self.ever_read[k] {
-                        self.present[k].position
+                    // The position it last reported. A servo that never reported: in position
+                    // mode its last command; in another mode there is no position to hold,
+                    // so limp.
+                    let position_mode = self.joints[k].mode == Mode::Position;
+                    if self.ever_read[k] {
+                        value[k] = self.present[k].position;
+                    } else if position_mode {
+                        value[k] = commands[j];
                     } else {
-                        commands[j]
-                    };
-                    if self.joints[k].mode == Mode::Position {
+                        limp.push(k);
+                        continue;
+                    }
+                    if position_mode {
                         hold.push(k);
                     } else {
                         hold_switch.push(k);
@@ -736,10 +698,12 @@ impl Hardware for DynamixelBus {
             self.sync_write(addr::OPERATING_MODE, 1, &hold_switch, &|_| {
                 [Mode::Position as u8, 0, 0, 0]
             });
+            // Outside position mode the position counts whole turns; entering position mode the
+            // servo re-bases it to one turn, so the goal is the reading modulo a turn.
             let goals: Vec<[u8; 4]> = (0..self.joints.len())
                 .map(|k| {
-                    table::position_counts(value[k])
-                        .clamp(0, 4095)
+                    let c = table::position_counts(value[k]).rem_euclid(4096);
+                    c.clamp(self.limits[k].min_position, self.limits[k].max_position)
                         .to_le_bytes()
                 })
                 .collect();

@@ -199,6 +199,10 @@ impl SerialPort {
             let n = unsafe { libc::read(self.fd.as_raw_fd(), chunk.as_mut_ptr().cast(), room) };
             if n > 0 {
                 buf.extend_from_slice(&chunk[..n as usize]);
+                // A line that keeps talking must not stretch the deadline.
+                if Instant::now() >= deadline {
+                    return Ok(done(buf));
+                }
                 continue;
             }
             if n < 0 {

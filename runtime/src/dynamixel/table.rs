@@ -16,6 +16,11 @@ pub mod addr {
     pub const BAUD_RATE: u16 = 8;
     pub const RETURN_DELAY: u16 = 9;
     pub const OPERATING_MODE: u16 = 11;
+    /// Limits (EEPROM): current (XM only, 2 bytes), velocity, the position range (4 bytes).
+    pub const CURRENT_LIMIT: u16 = 38;
+    pub const VELOCITY_LIMIT: u16 = 44;
+    pub const MAX_POSITION_LIMIT: u16 = 48;
+    pub const MIN_POSITION_LIMIT: u16 = 52;
     pub const TORQUE_ENABLE: u16 = 64;
     pub const HARDWARE_ERROR: u16 = 70;
     pub const GOAL_CURRENT: u16 = 102;
@@ -52,6 +57,10 @@ pub struct Model {
     pub stall_torque: f64,
     /// No-load speed at 12 V (rad/s).
     pub no_load_speed: f64,
+    /// Factory values of the limit registers: Velocity Limit (counts) and, where the model
+    /// has one, Current Limit (counts).
+    pub velocity_limit: i32,
+    pub current_limit: Option<i16>,
 }
 
 /// ROBOTIS XM430-W350: 4.1 N m stall torque at 2.3 A (12 V): 1.78 N m/A; current 2.69 mA per
@@ -64,6 +73,8 @@ pub const XM430_W350: Model = Model {
     torque_constant: 4.1 / 2.3,
     stall_torque: 4.1,
     no_load_speed: 46.0 * 2.0 * PI / 60.0,
+    velocity_limit: 200,
+    current_limit: Some(1193),
 };
 
 /// ROBOTIS XL430-W250: 1.5 N m stall torque at 12 V; present load in 0.1 % steps; no current
@@ -76,6 +87,8 @@ pub const XL430_W250: Model = Model {
     torque_constant: 1.5,
     stall_torque: 1.5,
     no_load_speed: 57.0 * 2.0 * PI / 60.0,
+    velocity_limit: 265,
+    current_limit: None,
 };
 
 /// Every model a manifest may name.
@@ -103,11 +116,13 @@ pub const CENTRE: i32 = 2048;
 pub const RPM_PER_COUNT: f64 = 0.229;
 
 pub fn position_rad(counts: i32) -> f64 {
-    f64::from(counts - CENTRE) * 2.0 * PI / COUNTS_PER_TURN
+    (f64::from(counts) - f64::from(CENTRE)) * 2.0 * PI / COUNTS_PER_TURN
 }
 
+/// The count of an angle, saturating at the register's range (a non-finite angle is 0 rad).
 pub fn position_counts(rad: f64) -> i32 {
-    (rad * COUNTS_PER_TURN / (2.0 * PI)).round() as i32 + CENTRE
+    let rad = if rad.is_finite() { rad } else { 0.0 };
+    ((rad * COUNTS_PER_TURN / (2.0 * PI)).round() + f64::from(CENTRE)) as i32
 }
 
 pub fn velocity_rad_s(counts: i32) -> f64 {
@@ -178,6 +193,10 @@ mod tests {
     #[test]
     fn units_round_trip_and_mean_what_the_datasheets_say() {
         assert_eq!(position_counts(0.0), 2048);
+        // Readings and angles at the ends of the register do not overflow.
+        assert!(position_rad(i32::MIN).is_finite() && position_rad(i32::MAX) > 0.0);
+        assert_eq!(position_counts(1e30), i32::MAX);
+        assert_eq!(position_counts(f64::NAN), 2048);
         assert!((position_rad(3072) - PI / 2.0).abs() < 1e-12);
         for c in [0, 1, 2047, 2048, 4095] {
             assert_eq!(position_counts(position_rad(c)), c);
