@@ -386,7 +386,9 @@ impl Gen {
             }
             4 => format!(
                 "{}({})",
-                self.pick(&["tanh", "sin", "cos", "abs", "sigmoid", "floor", "round"]),
+                self.pick(&[
+                    "tanh", "sin", "cos", "abs", "sigmoid", "floor", "round", "sign"
+                ]),
                 self.expr(atoms, d)
             ),
             5 => format!("exp(-abs({}))", self.expr(atoms, d)),
@@ -397,11 +399,16 @@ impl Gen {
             ),
             7 => format!(
                 "{}({}, {})",
-                self.pick(&["max", "min"]),
+                self.pick(&["max", "min", "atan2"]),
                 self.expr(atoms, d),
                 self.expr(atoms, d)
             ),
-            8 => format!("clamp({}, -1, 1)", self.expr(atoms, d)),
+            8 => format!(
+                "clamp({}, -1, 1) + {}(clamp({}, -5, 5))",
+                self.expr(atoms, d),
+                self.pick(&["sinh", "cosh"]),
+                self.expr(atoms, d)
+            ),
             9 => {
                 let cmp = self.pick(&["<", "<=", ">", ">=", "==", "!="]);
                 let logic = self.pick(&["and", "or"]);

@@ -538,3 +538,80 @@ fn a_pulse_restarts_on_the_step_after_it_ends() {
     let o: Vec<f64> = r.iter().map(|row| row[0]).collect();
     assert_eq!(o, [0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0]);
 }
+
+/// Issue 33, item 3: `atan2`, `sign`, `sinh` and `cosh`, the pinned `libm` functions (and for
+/// `sign` comparisons only), bit-identical on both backends; `atan2` keeps its quadrant and
+/// `sign` keeps a zero's sign.
+#[test]
+fn atan2_sign_and_the_hyperbolic_functions() {
+    let src = "circuit H {
+        input y = 0
+        input x = 0
+        output q = atan2(y, x)
+        output s = sign(y)
+        output sh = sinh(x)
+        output ch = cosh(x)
+        output id = cosh(x) * cosh(x) - sinh(x) * sinh(x)
+    }";
+    let pi = std::f64::consts::PI;
+    for (y, x, q) in [
+        (1.0, 1.0, pi / 4.0),
+        (1.0, -1.0, 3.0 * pi / 4.0),
+        (-1.0, -1.0, -3.0 * pi / 4.0),
+        (0.0, -1.0, pi),
+        (-0.0, -1.0, -pi),
+        (0.0, 0.0, 0.0),
+    ] {
+        let r = both_backends(src, &[y, x], 1);
+        assert_eq!(r[0][0], q, "atan2({y}, {x})");
+        assert_eq!(r[0][0], libm::atan2(y, x));
+        let s = if y > 0.0 {
+            1.0
+        } else if y < 0.0 {
+            -1.0
+        } else {
+            y
+        };
+        assert_eq!(r[0][1].to_bits(), s.to_bits(), "sign({y})");
+        assert_eq!(r[0][2], libm::sinh(x));
+        assert_eq!(r[0][3], libm::cosh(x));
+        assert!((r[0][4] - 1.0).abs() < 1e-12);
+    }
+    let r = both_backends(src, &[f64::NAN, 0.5], 1);
+    assert!(r[0][1].is_nan(), "sign(NaN) is NaN");
+    assert!((r[0][2] - 0.521_095_305_493_747_4).abs() < 1e-15);
+}
+
+/// Issue 33, item 2: a branch a compile-time condition rules out is not lowered, so an open
+/// chain needs no modulo trick: `if i > 0 then r[i - 1] else 0` is fine at i = 0. The live
+/// branch is still checked (an index out of range there is an error).
+#[test]
+fn a_compile_time_condition_rules_its_dead_branch_out() {
+    let src = "circuit Chain {
+        const N = 4
+        state r[i in 0..N] = i + 1
+        for i in 0..N {
+            r[i](t+1) = r[i] + (if i > 0 then r[i - 1] else 0)
+        }
+        output head = r[0]
+        output tail = r[N - 1]
+    }";
+    let rows = both_backends(src, &[], 2);
+    // r = 1, 2, 3, 4 → 1, 3, 5, 7 → 1, 4, 8, 12.
+    assert_eq!(rows[0], [1.0, 7.0]);
+    assert_eq!(rows[1], [1.0, 12.0]);
+    let live = "circuit Bad {
+        state r[i in 0..3] = 0
+        for i in 0..3 {
+            r[i](t+1) = if i < 5 then r[i + 1] else 0
+        }
+        output o = r[0]
+    }";
+    let Err(e) = compile_src(live) else {
+        panic!("an index out of range in the live branch must be an error");
+    };
+    assert!(
+        e.contains("E0305") && e.contains("index 3 is out of range"),
+        "{e}"
+    );
+}

@@ -48,8 +48,11 @@ pub fn call1(f: Func, x: f64) -> f64 {
         Func::Floor => math::floor(x),
         Func::Ceil => math::ceil(x),
         Func::Round => math::round(x),
+        Func::Sinh => math::sinh(x),
+        Func::Cosh => math::cosh(x),
+        Func::Sign => math::sign(x),
         // Two-argument functions never reach here (the lowering checks arity).
-        Func::Min | Func::Max | Func::Pow => f64::NAN,
+        Func::Min | Func::Max | Func::Pow | Func::Atan2 => f64::NAN,
     }
 }
 
@@ -59,6 +62,7 @@ pub fn call2(f: Func, a: f64, b: f64) -> f64 {
         Func::Min => math::min(a, b),
         Func::Max => math::max(a, b),
         Func::Pow => math::pow(a, b),
+        Func::Atan2 => math::atan2(a, b),
         _ => f64::NAN,
     }
 }

@@ -43,6 +43,29 @@ pub extern "C" fn round(x: f64) -> f64 {
 pub extern "C" fn fmod(a: f64, b: f64) -> f64 {
     libm::fmod(a, b)
 }
+/// Hyperbolic sine.
+pub extern "C" fn sinh(x: f64) -> f64 {
+    libm::sinh(x)
+}
+/// Hyperbolic cosine.
+pub extern "C" fn cosh(x: f64) -> f64 {
+    libm::cosh(x)
+}
+/// The angle of the point `(x, y)` in (-pi, pi] (`atan2(0, 0) = 0`).
+pub extern "C" fn atan2(y: f64, x: f64) -> f64 {
+    libm::atan2(y, x)
+}
+/// `1` for a positive number, `-1` for a negative one; a zero (of either sign) and NaN are
+/// returned as they are.
+pub extern "C" fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
 /// Logistic sigmoid `1 / (1 + exp(-x))`, evaluated in exactly that order.
 pub extern "C" fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + libm::exp(-x))

@@ -381,8 +381,8 @@ impl Server {
         }
         for f in [
             "tanh", "exp", "log", "sin", "cos", "sigmoid", "abs", "sqrt", "floor", "ceil", "round",
-            "min", "max", "pow", "clamp", "sum", "rising", "falling", "latch", "since", "pulse",
-            "deriv", "load",
+            "sinh", "cosh", "sign", "atan2", "min", "max", "pow", "clamp", "sum", "rising",
+            "falling", "latch", "since", "pulse", "deriv", "load",
         ] {
             items.push(item(f.into(), 3, "built-in"));
         }

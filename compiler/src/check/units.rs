@@ -335,9 +335,16 @@ impl Units<'_> {
                     },
                     other => other,
                 },
+                // A sign is a pure number whatever the unit of its argument.
+                Func::Sign => U::Literal,
                 other => self.number_arg(e, arg, other.name()),
             },
             ExprKind::Call2 { func, a, b } => match func {
+                // An angle (a pure number, or radians by declaration) of two lengths of one unit.
+                Func::Atan2 => {
+                    self.same(e, "`atan2` needs one unit for y and x, not", &[a, b]);
+                    U::Literal
+                }
                 Func::Min | Func::Max => self.same(
                     e,
                     &format!("`{}` needs one unit, not", func.name()),

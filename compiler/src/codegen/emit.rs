@@ -551,7 +551,10 @@ impl Emitter<'_, '_> {
                     Func::Cos => self.call("spinal_cos", &[a]),
                     Func::Sigmoid => self.call("spinal_sigmoid", &[a]),
                     Func::Round => self.call("spinal_round", &[a]),
-                    Func::Min | Func::Max | Func::Pow => {
+                    Func::Sinh => self.call("spinal_sinh", &[a]),
+                    Func::Cosh => self.call("spinal_cosh", &[a]),
+                    Func::Sign => self.call("spinal_sign", &[a]),
+                    Func::Min | Func::Max | Func::Pow | Func::Atan2 => {
                         unreachable!("{func:?} takes two arguments (the checker guarantees it)")
                     }
                 }
@@ -562,6 +565,7 @@ impl Emitter<'_, '_> {
                     Func::Max => self.max(x, y),
                     Func::Min => self.min(x, y),
                     Func::Pow => self.call("spinal_pow", &[x, y]),
+                    Func::Atan2 => self.call("spinal_atan2", &[x, y]),
                     other => {
                         unreachable!("{other:?} takes one argument (the checker guarantees it)")
                     }

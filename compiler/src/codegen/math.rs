@@ -20,7 +20,11 @@ pub(super) const MATH_IMPORTS: &[(&str, usize)] = &[
     ("spinal_cos", 1),
     ("spinal_sigmoid", 1),
     ("spinal_round", 1),
+    ("spinal_sinh", 1),
+    ("spinal_cosh", 1),
+    ("spinal_sign", 1),
     ("spinal_pow", 2),
+    ("spinal_atan2", 2),
     ("spinal_fmod", 2),
 ];
 
@@ -34,6 +38,10 @@ pub(super) fn math_address(name: &str) -> *const u8 {
         "spinal_cos" => m::cos as *const u8,
         "spinal_sigmoid" => m::sigmoid as *const u8,
         "spinal_round" => m::round as *const u8,
+        "spinal_sinh" => m::sinh as *const u8,
+        "spinal_cosh" => m::cosh as *const u8,
+        "spinal_sign" => m::sign as *const u8,
+        "spinal_atan2" => m::atan2 as *const u8,
         "spinal_pow" => m::pow as *const u8,
         "spinal_fmod" => m::fmod as *const u8,
         other => unreachable!("`{other}` is not in MATH_IMPORTS"),
@@ -53,8 +61,14 @@ pub(super) fn used_math(ir: &FlatCircuit) -> Vec<&'static str> {
                 Func::Cos => "spinal_cos",
                 Func::Sigmoid => "spinal_sigmoid",
                 Func::Round => "spinal_round",
+                Func::Sinh => "spinal_sinh",
+                Func::Cosh => "spinal_cosh",
+                Func::Sign => "spinal_sign",
                 _ => continue,
             },
+            ExprKind::Call2 {
+                func: Func::Atan2, ..
+            } => "spinal_atan2",
             ExprKind::Call2 {
                 func: Func::Pow, ..
             }

@@ -303,6 +303,11 @@ pub fn math_source(imports: &[&str]) -> String {
         // C's round() rounds half away from zero, like spinal_runtime::math::round.
         "double spinal_round(double x) { return round(x); }",
         "double spinal_pow(double x, double y) { return pow(x, y); }",
+        "double spinal_sinh(double x) { return sinh(x); }",
+        "double spinal_cosh(double x) { return cosh(x); }",
+        "double spinal_atan2(double y, double x) { return atan2(y, x); }",
+        // Comparisons only: exact everywhere. A zero keeps its sign, NaN stays NaN.
+        "double spinal_sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x); }",
         // fmod is exact in IEEE arithmetic: no library can differ.
         "double spinal_fmod(double a, double b) { return fmod(a, b); }",
     ] {

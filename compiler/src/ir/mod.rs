@@ -402,9 +402,13 @@ pub enum Func {
     Floor,
     Ceil,
     Round,
+    Sinh,
+    Cosh,
+    Sign,
     Min,
     Max,
     Pow,
+    Atan2,
 }
 
 impl Func {
@@ -420,9 +424,13 @@ impl Func {
         Func::Floor,
         Func::Ceil,
         Func::Round,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Sign,
         Func::Min,
         Func::Max,
         Func::Pow,
+        Func::Atan2,
     ];
     pub fn name(self) -> &'static str {
         match self {
@@ -440,11 +448,15 @@ impl Func {
             Func::Min => "min",
             Func::Max => "max",
             Func::Pow => "pow",
+            Func::Sinh => "sinh",
+            Func::Cosh => "cosh",
+            Func::Sign => "sign",
+            Func::Atan2 => "atan2",
         }
     }
     pub fn arity(self) -> usize {
         match self {
-            Func::Min | Func::Max | Func::Pow => 2,
+            Func::Min | Func::Max | Func::Pow | Func::Atan2 => 2,
             _ => 1,
         }
     }

@@ -110,6 +110,14 @@ impl<'a> Lowerer<'a> {
             }
             A::If { cond, then, else_ } => {
                 let c = self.expr(fr, cond);
+                // A condition known at compile time (a loop variable's `i > 0`) rules a branch
+                // out: only the other one is lowered, so an open chain's `if i > 0 then r[i - 1]
+                // else 0` is fine at i = 0 (`docs/language.md`, "Compile-time structure").
+                if c.ty == Some(Ty::Bool)
+                    && let ExprKind::Const(v) = self.ir.exprs[c.id].kind
+                {
+                    return self.expr(fr, if v != 0.0 { then } else { else_ });
+                }
                 let a = self.expr(fr, then);
                 let b = self.expr(fr, else_);
                 self.expect_ty(c, Ty::Bool, cond.span, "the condition of `if`");
