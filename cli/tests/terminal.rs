@@ -177,7 +177,7 @@ fn dynamixel_drive_and_fake_bus_stop_at_ctrl_c_on_a_terminal() {
     // delays a pty's bytes by tens of milliseconds (tests/runtime/dynamixel_link.rs, `PATIENT`).
     let text = std::fs::read_to_string(root().join("examples/dynamixel.toml"))
         .unwrap()
-        .replace("/tmp/spinal-dynamixel", link.to_str().unwrap())
+        .replace("../target/dynamixel-bus", link.to_str().unwrap())
         .replace("max_missed = 3", "max_missed = 1000");
     std::fs::write(&manifest, text).unwrap();
     let quad = std::fs::read_to_string(root().join("examples/quad.circuit"))

@@ -9,6 +9,7 @@ pub mod circuit;
 pub mod csv;
 pub mod dynamixel;
 pub mod hal;
+pub mod joint_resources;
 pub mod math;
 pub mod mock;
 pub mod port;

@@ -12,7 +12,7 @@ fn quad_manifest(dir: &std::path::Path, device: &str, extra: &str) -> std::path:
     let example =
         std::fs::read_to_string(crate::support::root().join("examples/dynamixel.toml")).unwrap();
     let text = example.replace(
-        "device = \"/tmp/spinal-dynamixel\"",
+        "device = \"../target/dynamixel-bus\"",
         &format!("device = \"{device}\"\n{extra}"),
     );
     assert!(text.contains(device));

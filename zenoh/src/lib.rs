@@ -16,7 +16,7 @@ pub mod robot;
 use std::time::Duration;
 
 use spinal_runtime::CommandMode;
-use spinal_runtime::hal::{Resource, ResourceKind};
+use spinal_runtime::hal::Resource;
 
 /// One joint of the robot, as the binding manifest declares it.
 #[derive(Clone, Debug)]
@@ -49,33 +49,10 @@ pub struct Options {
 /// Four resources per joint: the sensors `NAME/position`, `NAME/velocity`, `NAME/effort` and
 /// the command `NAME/goal_<mode>`.
 pub fn resources(joints: &[Joint]) -> Vec<Resource> {
-    let mut out = Vec::with_capacity(4 * joints.len());
-    for j in joints {
-        for (field, unit) in [
-            ("position", "rad"),
-            ("velocity", "rad/s"),
-            ("effort", "N*m"),
-        ] {
-            out.push(Resource {
-                name: format!("{}/{field}", j.name),
-                kind: ResourceKind::Sensor,
-                unit: Some(unit.into()),
-                limit: None,
-            });
-        }
-        let unit = match j.mode {
-            CommandMode::Position => "rad",
-            CommandMode::Velocity => "rad/s",
-            _ => "N*m",
-        };
-        out.push(Resource {
-            name: format!("{}/goal_{}", j.name, j.mode.name()),
-            kind: ResourceKind::Command(j.mode),
-            unit: Some(unit.into()),
-            limit: j.limit,
-        });
-    }
-    out
+    joints
+        .iter()
+        .flat_map(|j| spinal_runtime::joint_resources::joint_resources(&j.name, j.mode, j.limit))
+        .collect()
 }
 
 /// What a manifest may get wrong, said before anything is opened.

@@ -251,14 +251,8 @@ impl Hardware for ZenohRobot {
     }
 
     fn configure(&mut self, sensors: &[usize], commands: &[usize]) -> Result<(), HwError> {
-        self.sensors = sensors.iter().map(|&r| (r / 4, r % 4)).collect();
-        if let Some(&(k, _)) = self.sensors.iter().find(|&&(_, f)| f == 3) {
-            return Err(HwError(format!(
-                "`{}` is a command, not a sensor",
-                self.resources[k * 4 + 3].name
-            )));
-        }
-        self.commands = commands.iter().map(|&r| r / 4).collect();
+        let c = spinal_runtime::joint_resources::configured(&self.resources, sensors, commands)?;
+        (self.sensors, self.commands) = (c.sensors, c.commands);
         self.last = vec![0.0; sensors.len()];
         Ok(())
     }

@@ -25,7 +25,8 @@ use super::budget::{Latency, Tick};
 use super::packet::{BROADCAST, Decoded, HEADER, Packet, decode, error_name, inst, status_error};
 use super::serial::{SerialPort, device_name, latency_timer_ms};
 use super::table::{self, Mode, Model, addr};
-use crate::hal::{Hardware, HwError, Resource, ResourceKind};
+use crate::hal::{Hardware, HwError, Resource};
+use crate::joint_resources::{configured, joint_resources};
 use crate::port::{CommandMode, SafePolicy};
 
 mod start;
@@ -141,30 +142,10 @@ fn command_mode(m: Mode) -> CommandMode {
 
 /// The resources a bus of `joints` offers, four per joint (three sensors, one command).
 pub fn resources(joints: &[Joint]) -> Vec<Resource> {
-    let mut out = Vec::with_capacity(joints.len() * 4);
-    for j in joints {
-        let sensor = |field: &str, unit: &str| Resource {
-            name: format!("{}/{field}", j.name),
-            kind: ResourceKind::Sensor,
-            unit: Some(unit.into()),
-            limit: None,
-        };
-        out.push(sensor("position", "rad"));
-        out.push(sensor("velocity", "rad/s"));
-        out.push(sensor("effort", "N*m"));
-        let (name, unit) = match j.mode {
-            Mode::Current => ("goal_effort", "N*m"),
-            Mode::Velocity => ("goal_velocity", "rad/s"),
-            Mode::Position => ("goal_position", "rad"),
-        };
-        out.push(Resource {
-            name: format!("{}/{name}", j.name),
-            kind: ResourceKind::Command(command_mode(j.mode)),
-            unit: Some(unit.into()),
-            limit: Some(rad_limit(j)),
-        });
-    }
-    out
+    joints
+        .iter()
+        .flat_map(|j| joint_resources(&j.name, command_mode(j.mode), Some(rad_limit(j))))
+        .collect()
 }
 
 /// Checks what a manifest declares: IDs 0..=252 and distinct, names distinct, modes the
@@ -585,14 +566,8 @@ impl Hardware for DynamixelBus {
     }
 
     fn configure(&mut self, sensors: &[usize], commands: &[usize]) -> Result<(), HwError> {
-        self.sensors = sensors.iter().map(|&r| (r / 4, r % 4)).collect();
-        if let Some(&(k, _)) = self.sensors.iter().find(|&&(_, f)| f == 3) {
-            return Err(HwError(format!(
-                "`{}` is a command, not a sensor",
-                self.resources[k * 4 + 3].name
-            )));
-        }
-        self.commands = commands.iter().map(|&r| r / 4).collect();
+        let c = configured(&self.resources, sensors, commands)?;
+        (self.sensors, self.commands) = (c.sensors, c.commands);
         self.policies = self
             .commands
             .iter()

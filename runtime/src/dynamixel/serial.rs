@@ -107,7 +107,11 @@ impl SerialPort {
     #[cfg(unix)]
     pub fn open(path: &str, baud: u32) -> Result<SerialPort, HwError> {
         use std::os::fd::AsRawFd;
-        let fd = open_fd(path).map_err(|e| HwError(format!("cannot open `{path}`: {e}")))?;
+        let fd = open_fd(path).map_err(|e| {
+            HwError(format!(
+                "cannot open `{path}`: {e} (is the adapter plugged in, or `spinal fake-dynamixel` running?)"
+            ))
+        })?;
         raw_mode(fd.as_raw_fd(), Some(baud))
             .map_err(|e| HwError(format!("serial device `{path}`: {e}")))?;
         let port = SerialPort {
