@@ -39,6 +39,22 @@ fn compare(c: &Compiled, steps: u64, opt: OptLevel) -> Result<Agreed, String> {
     differential::compare(&c.checked, steps, &opts, &inputs)
 }
 
+/// [`compare`] with inputs that change: input `k` steps between its default and that plus 1
+/// every 3 + k steps, so edges, pulses and slopes of inputs fire (and outputs' event twins run).
+fn compare_varying(c: &Compiled, steps: u64, opt: OptLevel) -> Result<Agreed, String> {
+    let defaults: Vec<f64> = c.checked.ir().inputs.values().map(|p| p.default).collect();
+    let opts = JitOptions {
+        opt_level: opt,
+        ..JitOptions::default()
+    };
+    differential::compare_driven(&c.checked, steps, &opts, &mut |step, ins| {
+        for (k, (slot, d)) in ins.iter_mut().zip(&defaults).enumerate() {
+            let on = (step / (3 + k as u64)) % 2 == 1;
+            *slot = d + if on { 1.0 } else { 0.0 };
+        }
+    })
+}
+
 /// Cases of the random differential test: `SPINAL_DIFF_CASES` (default 300).
 pub(crate) fn diff_cases() -> u32 {
     std::env::var("SPINAL_DIFF_CASES")
@@ -337,7 +353,7 @@ fn parameters_change_without_recompiling() {
 pub(crate) struct Gen {
     pub(crate) s: u64,
     /// Event functions and `deriv` are run-time, and may only be read in first-phase updates
-    /// (E0331 elsewhere): on only while generating such an update.
+    /// and outputs (E0331 in a `then` phase): on only while generating those.
     pub(crate) events: bool,
 }
 
@@ -517,8 +533,11 @@ impl Gen {
             }
             src.push_str("  }\n");
         }
+        // Outputs read events too (of the input, through lets): their output twins.
         for o in 0..2 {
+            self.events = true;
             let e = self.expr(&atoms, 3);
+            self.events = false;
             src.push_str(&format!("  output o{o} = {e}\n"));
         }
         src.push_str("}\n");
@@ -537,7 +556,7 @@ proptest! {
         let c = compile_str("random.circuit", &src, &Options::default())
             .unwrap_or_else(|f| panic!("generator produced an invalid circuit:\n{src}\n{}", spinal_compiler::render::render_all(&f.diags, &f.sources)));
         for opt in [OptLevel::None, OptLevel::Speed] {
-            if let Err(e) = compare(&c, 200, opt) {
+            if let Err(e) = compare_varying(&c, 200, opt) {
                 panic!("{opt:?}: {e}\n{src}");
             }
         }

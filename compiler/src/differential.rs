@@ -44,18 +44,32 @@ pub fn compare(
     opts: &JitOptions,
     inputs: &[f64],
 ) -> Result<Agreed, String> {
+    let inputs = inputs.to_vec();
+    compare_driven(checked, steps, opts, &mut |_, ins| {
+        for (slot, v) in ins.iter_mut().zip(&inputs) {
+            *slot = *v;
+        }
+    })
+}
+
+/// [`compare`] with inputs that change: before each step `drive(step, inputs)` writes them
+/// (they start at their defaults), so edges and slopes of inputs are exercised.
+pub fn compare_driven(
+    checked: &Arc<Checked>,
+    steps: u64,
+    opts: &JitOptions,
+    drive: &mut dyn FnMut(u64, &mut [f64]),
+) -> Result<Agreed, String> {
     let layout = Layout::new(checked, &[]);
     let mut interp = Interp::new(Arc::new(Program::new(Arc::clone(checked), layout.clone())));
     let (code, _) = compile_cached(checked, &layout, opts).map_err(|e| e.to_string())?;
     let mut jit = JitCircuit::new(code, Arc::clone(checked), Arc::new(layout.clone()))
         .map_err(|e| e.to_string())?;
     let mut ins: Vec<f64> = interp.inputs().iter().map(|p| p.default).collect();
-    for (slot, v) in ins.iter_mut().zip(inputs) {
-        *slot = *v;
-    }
     let n = interp.outputs().len();
     let (mut oi, mut oj) = (vec![0.0; n], vec![0.0; n]);
     for step in 1..=steps {
+        drive(step, &mut ins);
         interp.step(&ins, &mut oi);
         jit.step(&ins, &mut oj);
         let mut non_finite = false;

@@ -89,6 +89,9 @@ pub struct Program {
     output_regs: Vec<u32>,
     /// Delay lines of the root's phases: (head slot, len, source register).
     delays: Vec<(u32, u32, u32)>,
+    /// The outputs' event twins (`ir::Delay::in_outputs`): their sources are computed by the
+    /// output program, and they shift after it (after the probes too).
+    out_delays: Vec<(u32, u32, u32)>,
     /// Sub-stepped blocks (`ir.rates`), run after the commit of phase 0.
     rates: Vec<RateProgram>,
     /// Registers (computed by phase 0) of every block's held inputs, in `Interp::held` order.
@@ -113,7 +116,7 @@ impl Program {
         let root_delays: Vec<DelayId> = ir
             .delays
             .keys()
-            .filter(|&d| ir.rate_of_delay(d).is_none())
+            .filter(|&d| ir.rate_of_delay(d).is_none() && !ir.delays[d].in_outputs)
             .collect();
         // Held inputs of every block, evaluated by the root's phase 0.
         let held_roots: Vec<ExprId> = ir
@@ -178,9 +181,22 @@ impl Program {
                 out_roots.push(value_root(ir, *v));
             }
         }
+        let twins: Vec<DelayId> = ir
+            .delays
+            .keys()
+            .filter(|&d| ir.delays[d].in_outputs)
+            .collect();
+        out_roots.extend(twins.iter().map(|&d| ir.delays[d].source));
         b.reset();
         let mut outputs = Vec::new();
         b.emit(&out_roots, &mut outputs);
+        let out_delays = twins
+            .iter()
+            .map(|&d| {
+                let dl = &ir.delays[d];
+                (layout.delay_head[d], dl.len, b.reg(dl.source))
+            })
+            .collect();
         let output_regs = ir
             .outputs
             .values()
@@ -203,6 +219,7 @@ impl Program {
             outputs,
             output_regs,
             delays,
+            out_delays,
             rates,
             held_src,
             consts,
@@ -658,6 +675,11 @@ impl CircuitTrait for Interp {
             if let Some(o) = outputs.get_mut(prog.layout.n_ports + k) {
                 *o = v;
             }
+        }
+        for &(head, len, src) in &prog.out_delays {
+            let h = self.state[head as usize] as usize;
+            self.state[head as usize + 1 + h] = self.regs[src as usize];
+            self.state[head as usize] = ((h + 1) % len as usize) as f64;
         }
     }
     fn state_names(&self) -> &spinal_runtime::SlotNames {

@@ -5,8 +5,23 @@ use crate::span::Span;
 #[derive(Clone, Debug, PartialEq)]
 pub struct File {
     pub imports: Vec<Import>,
+    /// File-level `const` declarations (`StmtKind::Const`): seen by every circuit and test of
+    /// the file, not by files that import it.
+    pub consts: Vec<Stmt>,
+    pub functions: Vec<Function>,
     pub circuits: Vec<Circuit>,
     pub tests: Vec<Test>,
+}
+
+/// `fn name(a, b) = expr`: a pure function, inlined at every call. Its body sees its arguments,
+/// the file-level constants of its file, other functions and the built-ins.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Function {
+    pub docs: Vec<String>,
+    pub name: Ident,
+    pub params: Vec<Ident>,
+    pub body: Expr,
+    pub span: Span,
 }
 
 /// `test name { ... }`: a scenario. `body` is a circuit body (the harness); `settings` say how

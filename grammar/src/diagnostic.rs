@@ -110,6 +110,8 @@ codes! {
     NoCircuit = "E0212": "no circuit to run",
     ReservedName = "E0213": "reserved name",
     DeclInLoop = "E0214": "declaration inside a for loop",
+    RecursiveFunction = "E0215": "function calls itself",
+    ImpureFunction = "E0216": "function body keeps a memory or reads the time",
     // E03xx: checks
     TypeMismatch = "E0301": "type mismatch (number vs boolean)",
     AlgebraicLoop = "E0302": "algebraic loop",

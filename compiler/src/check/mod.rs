@@ -6,6 +6,7 @@
 
 mod events;
 mod order;
+mod output_events;
 mod units;
 mod walk;
 
@@ -29,14 +30,23 @@ impl Checked {
     }
 }
 
-pub fn check(ir: FlatCircuit) -> Result<Checked, Vec<Diagnostic>> {
+pub fn check(mut ir: FlatCircuit) -> Result<Checked, Vec<Diagnostic>> {
     let mut diags = Vec::new();
-    let value_order = order::values(&ir, &mut diags);
+    let mut value_order = order::values(&ir, &mut diags);
     let param_order = order::params(&ir, &mut diags);
     order::delays(&ir, &mut diags);
-    events::check(&ir, &mut diags);
+    let twins = if diags.is_empty() {
+        Some(output_events::plan(&ir))
+    } else {
+        None
+    };
+    events::check(&ir, twins.as_ref(), &mut diags);
     if diags.is_empty() {
         units::check(&ir, &value_order, &mut diags);
+    }
+    if let Some(plan) = twins.filter(|p| diags.is_empty() && !p.twins.is_empty()) {
+        output_events::apply(&mut ir, &plan);
+        value_order = order::values(&ir, &mut diags);
     }
     if diags.is_empty() {
         let checked = Checked {

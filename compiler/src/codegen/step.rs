@@ -125,7 +125,7 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>, groups: &[LoopGroup], scratch_
     let root_delays: Vec<DelayId> = ir
         .delays
         .keys()
-        .filter(|&d| ir.rate_of_delay(d).is_none())
+        .filter(|&d| ir.rate_of_delay(d).is_none() && !ir.delays[d].in_outputs)
         .collect();
     let root_sources: Vec<ExprId> = root_delays.iter().map(|&d| ir.delays[d].source).collect();
     let mut samples: Vec<Value> = Vec::new();
@@ -192,6 +192,17 @@ pub(super) fn emit_step(em: &mut Emitter<'_, '_>, groups: &[LoopGroup], scratch_
     em.overrides.clear();
     em.time = em.b.ins().fmul(tick1, dt);
     emit_outputs(em);
+    // The outputs' event twins: sampled in the output context, shifted after it.
+    let twins: Vec<DelayId> = ir
+        .delays
+        .keys()
+        .filter(|&d| ir.delays[d].in_outputs)
+        .collect();
+    let samples: Vec<Value> = twins
+        .iter()
+        .map(|&d| em.value(ir.delays[d].source))
+        .collect();
+    emit_shift(em, &twins, samples);
 }
 
 /// Body of the AOT `outputs(state, inputs, outputs, params)`: the outputs and probes of the

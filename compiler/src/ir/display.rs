@@ -67,11 +67,16 @@ pub fn dump(checked: &Checked) -> String {
     for (d, dl) in ir.delays.iter() {
         let _ = writeln!(
             o,
-            "  {d} {}[{}] = {} init {}",
+            "  {d} {}[{}] = {} init {}{}",
             dl.path,
             dl.len,
             expr(ir, dl.source),
-            expr(ir, dl.init)
+            expr(ir, dl.init),
+            if dl.in_outputs {
+                " (sampled with the outputs)"
+            } else {
+                ""
+            }
         );
     }
     section(&mut o, "values", ir.values.len());

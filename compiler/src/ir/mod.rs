@@ -242,6 +242,14 @@ pub struct Delay {
     /// The memory of an edge or a derivative (`rising`, `falling`, `pulse`, `deriv`): it
     /// compares its source with the source one step earlier (see `check::events`).
     pub edge: Option<&'static str>,
+    /// The event call a hidden memory belongs to: the id of the call's first delay line, shared
+    /// by every memory of one `pulse(...)` or `deriv(...)`. `None` for a declared `delay`.
+    pub call: Option<u32>,
+    /// The output twin of an event memory (`check::output_events`): its source is evaluated
+    /// with the outputs, after the step's phases, and it shifts after them, so an output
+    /// compares what it sees now with what it saw one tick earlier. Read only by outputs and
+    /// probes; never by a phase or a sub-stepped block.
+    pub in_outputs: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -462,6 +470,42 @@ impl Func {
     }
     pub fn from_name(s: &str) -> Option<Func> {
         Func::ALL.iter().copied().find(|f| f.name() == s)
+    }
+}
+
+impl ExprKind {
+    /// The same expression with every operand replaced by `f(operand)` (leaves unchanged).
+    pub fn map_operands(self, mut f: impl FnMut(ExprId) -> ExprId) -> ExprKind {
+        use ExprKind as K;
+        match self {
+            K::Const(_) | K::Param(_) | K::Input(_) | K::State(_) | K::Value(_) | K::Time => self,
+            K::DelayRead { delay, index } => K::DelayRead {
+                delay,
+                index: f(index),
+            },
+            K::Unary { op, arg } => K::Unary { op, arg: f(arg) },
+            K::Binary { op, lhs, rhs } => K::Binary {
+                op,
+                lhs: f(lhs),
+                rhs: f(rhs),
+            },
+            K::Call1 { func, arg } => K::Call1 { func, arg: f(arg) },
+            K::Call2 { func, a, b } => K::Call2 {
+                func,
+                a: f(a),
+                b: f(b),
+            },
+            K::Clamp { x, lo, hi } => K::Clamp {
+                x: f(x),
+                lo: f(lo),
+                hi: f(hi),
+            },
+            K::Select { cond, then, else_ } => K::Select {
+                cond: f(cond),
+                then: f(then),
+                else_: f(else_),
+            },
+        }
     }
 }
 

@@ -12,6 +12,7 @@
 //! | `dt` | parameter 0 is `dt` |
 //! | `arrays` | node-array ranges lie inside the arena, instance `k` owns exactly the states and parameters named `path[k].…`, and every instance has instance 0's local names, types and update kinds (what loop rerolling assumes) |
 //! | `rates` | a sub-stepped block's `dt` exists, it has at least one inner step and phase, its state and delay ranges lie in the arena and overlap no other block's, its held values are node inputs, its updates' phases are below its `n_phases`, and everything its updates and delay sources read (through values, up to the held inputs) is its own state or delay line, a parameter, a constant or the time: never a root input or another state |
+//! | `twins` | an output twin (`Delay::in_outputs`) belongs to no sub-stepped block and is read by no state update, held input or other delay line's source (through values): only by outputs, probes and twins |
 //! | `layout` ([`verify_layout`]) | every state and delay slot lies in `1..n_state`, none overlaps another, and every slot is covered |
 
 use cranelift_entity::EntityRef;
@@ -54,6 +55,7 @@ pub fn verify(ir: &FlatCircuit) -> Result<(), Vec<VerifyError>> {
     }
     arrays(ir, &mut r);
     rates(ir, &mut r);
+    twins(ir, &mut r);
     if r.0.is_empty() { Ok(()) } else { Err(r.0) }
 }
 
@@ -356,6 +358,53 @@ pub fn verify_layout(ir: &FlatCircuit, layout: &Layout) -> Result<(), Vec<Verify
         );
     }
     if r.0.is_empty() { Ok(()) } else { Err(r.0) }
+}
+
+fn twins(ir: &FlatCircuit, r: &mut Report) {
+    if !ir.delays.values().any(|d| d.in_outputs) {
+        return;
+    }
+    for (d, dl) in ir.delays.iter() {
+        if dl.in_outputs && ir.rate_of_delay(d).is_some() {
+            r.fail(
+                "twins",
+                format!("output twin `{}` lies in a sub-stepped block", dl.path),
+            );
+        }
+    }
+    let mut roots: Vec<(String, ExprId)> = Vec::new();
+    for (_, st) in ir.states.iter() {
+        if let Some(u) = &st.update {
+            roots.push((format!("the update of `{}`", st.path), u.rhs));
+        }
+    }
+    for (_, dl) in ir.delays.iter().filter(|(_, d)| !d.in_outputs) {
+        roots.push((format!("the source of `{}`", dl.path), dl.source));
+    }
+    for rate in &ir.rates {
+        for &v in &rate.held {
+            if let Some(e) = ir.values[v].expr {
+                roots.push((format!("held input `{}`", ir.values[v].path), e));
+            }
+        }
+    }
+    let mut seen = vec![false; ir.exprs.len()];
+    for (what, root) in roots {
+        let mut stack = vec![root];
+        while let Some(e) = stack.pop() {
+            if e.index() >= seen.len() || std::mem::replace(&mut seen[e.index()], true) {
+                continue;
+            }
+            match ir.exprs[e].kind {
+                ExprKind::DelayRead { delay, .. } if ir.delays[delay].in_outputs => {
+                    let path = &ir.delays[delay].path;
+                    r.fail("twins", format!("{what} reads the output twin `{path}`"));
+                }
+                ExprKind::Value(v) => stack.extend(ir.values[v].expr),
+                _ => stack.extend(ir.operands(e)),
+            }
+        }
+    }
 }
 
 fn rates(ir: &FlatCircuit, r: &mut Report) {

@@ -312,6 +312,8 @@ impl<'a> Lowerer<'a> {
                     init: dummy,
                     span: name.span,
                     edge: None,
+                    call: None,
+                    in_outputs: false,
                 });
                 self.declare_name(fr, name, Sym::Delay(id));
             }

@@ -16,6 +16,7 @@
 //! | `pulse(c, T)` | `n > 0` with `n = if rising(c) and m[1] <= 1 then N else max(m[1] - 1, 0)`, `N = max(1, round(T / dt))` steps; an edge while the pulse runs is ignored | `n` (0) |
 //! | `deriv(x)` | `(x - m[1]) / dt`, and 0 on the first step | `x` (0), plus a "primed" flag |
 
+use cranelift_entity::EntityRef;
 use spinal_grammar::ast;
 use spinal_grammar::{Code, Diagnostic, Span};
 
@@ -86,7 +87,9 @@ impl<'a> Lowerer<'a> {
         if !ok {
             return Some(self.poison(span));
         }
-        Some(match name {
+        // Every memory this call makes (its arguments' own calls were lowered above).
+        let first_memory = self.ir.delays.len();
+        let value = match name {
             "rising" | "falling" => {
                 let c = ids[0];
                 let m = self.memory(fr, name, span, c, 0.0, Ty::Bool);
@@ -194,7 +197,11 @@ impl<'a> Lowerer<'a> {
                     ty: Some(Ty::Num),
                 }
             }
-        })
+        };
+        for d in first_memory..self.ir.delays.len() {
+            self.ir.delays[ir::DelayId::new(d)].call = Some(first_memory as u32);
+        }
+        Some(value)
     }
 
     /// A one-step delay line named after the call site (its path shows in reports).
@@ -220,6 +227,8 @@ impl<'a> Lowerer<'a> {
             init,
             span,
             edge: None,
+            call: None,
+            in_outputs: false,
         })
     }
 

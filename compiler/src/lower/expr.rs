@@ -195,10 +195,30 @@ impl<'a> Lowerer<'a> {
         args: &'a [ast::Expr],
         span: spinal_grammar::Span,
     ) -> Typed {
+        let name = func.name.as_str();
+        let builtin = name == "clamp" || Func::from_name(name).is_some();
+        let event = super::events::EVENT_FUNCTIONS.contains(&name);
+        if let Some((file, f)) = self.find_function(fr.file, name) {
+            if builtin || event {
+                self.error(
+                    Diagnostic::error(
+                        Code::DuplicateName,
+                        format!("function `{name}` has the name of a built-in function"),
+                        f.name.span,
+                    )
+                    .with_label_text("a built-in's name")
+                    .with_hint("rename the function; built-ins keep their names"),
+                );
+                return self.poison(span);
+            }
+            return self.user_call(fr, file, f, args, span);
+        }
+        if event && fr.function.is_some() {
+            return self.impure(fr, &format!("calls `{name}`, which keeps a memory"), span);
+        }
         if let Some(t) = self.event_call(fr, func, args, span) {
             return t;
         }
-        let name = func.name.as_str();
         let arity = match name {
             "clamp" => 3,
             _ => match Func::from_name(name) {
@@ -214,6 +234,7 @@ impl<'a> Lowerer<'a> {
                         func.span,
                     )
                     .with_label_text("not a built-in function");
+                    names.extend(self.visible_functions(fr.file));
                     if self.find_circuit(fr.file, name).is_some() {
                         d = d.with_hint(format!("`{name}` is a circuit; instantiate it with `node n = {name}()` and read `n.output`"));
                     } else if let Some(h) = crate::suggest::hint(name, "functions", &names) {
@@ -316,15 +337,22 @@ impl<'a> Lowerer<'a> {
                 if !seg.indices.is_empty() || !no_more(self, "built-in") {
                     return self.poison(span);
                 }
+                if name == "t" && fr.function.is_some() {
+                    return self.impure(fr, "reads the time `t`", span);
+                }
                 return self.typed(kind, Ty::Num, span);
             }
             let names = fr.all_names();
+            let label = match fr.function {
+                Some(f) => format!("not an argument of `{f}` nor a constant of its file"),
+                None => "not declared in this circuit".to_string(),
+            };
             let mut d = Diagnostic::error(
                 Code::UnknownName,
                 format!("unknown name `{name}`"),
                 seg.name.span,
             )
-            .with_label_text("not declared in this circuit");
+            .with_label_text(label);
             if let Some(h) = crate::suggest::hint(name, "names", &names) {
                 d = d.with_hint(h);
             }
@@ -332,6 +360,12 @@ impl<'a> Lowerer<'a> {
             return self.poison(span);
         };
         match sym {
+            Sym::Arg { id, ty } => {
+                if !seg.indices.is_empty() || !no_more(self, "a function argument") {
+                    return self.poison(span);
+                }
+                Typed { id, ty: Some(ty) }
+            }
             Sym::Enum(variants) => {
                 let (Some(v), 2, true) =
                     (p.segments.get(1), p.segments.len(), seg.indices.is_empty())

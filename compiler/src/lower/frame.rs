@@ -45,6 +45,11 @@ pub(crate) enum Sym {
     Delay(DelayId),
     /// Variant names; `E.V` is the index of `V`.
     Enum(Rc<[String]>),
+    /// An argument of the function being inlined: the caller's lowered expression.
+    Arg {
+        id: crate::ir::ExprId,
+        ty: Ty,
+    },
 }
 
 impl Sym {
@@ -59,6 +64,7 @@ impl Sym {
             Sym::Node { .. } => "a node",
             Sym::Delay(_) => "a delay line",
             Sym::Enum(_) => "an enum",
+            Sym::Arg { .. } => "a function argument",
         }
     }
 }
@@ -92,6 +98,9 @@ pub(crate) struct Frame<'a> {
     /// The circuit's own `dt = ...` / `integrator = ...` lines (a node's; see `rates`).
     pub own_dt: Option<(f64, Span)>,
     pub own_integrator: Option<(crate::ir::Integrator, Span)>,
+    /// Inside a user function's body: its name (the body sees only its arguments, the file's
+    /// constants, functions and built-ins).
+    pub function: Option<&'a str>,
 }
 
 impl<'a> Frame<'a> {
@@ -107,6 +116,7 @@ impl<'a> Frame<'a> {
             phase_count: 0,
             own_dt: None,
             own_integrator: None,
+            function: None,
         }
     }
 
@@ -151,7 +161,12 @@ impl<'a> Frame<'a> {
     pub fn all_names(&self) -> Vec<String> {
         let mut v: Vec<String> = self.syms.keys().map(|k| k.to_string()).collect();
         v.extend(self.loops.iter().map(|(n, _)| n.to_string()));
-        v.extend(["t", "dt", "pi"].map(String::from));
+        let builtins: &[&str] = if self.function.is_some() {
+            &["dt", "pi"]
+        } else {
+            &["t", "dt", "pi"]
+        };
+        v.extend(builtins.iter().map(|s| s.to_string()));
         v
     }
 }

@@ -16,6 +16,7 @@ mod define;
 mod events;
 mod expr;
 mod frame;
+mod functions;
 mod load;
 mod ports;
 mod rates;
@@ -97,6 +98,7 @@ pub fn lower_with(
         too_big: false,
         rate_ctx: Vec::new(),
         valid_units: rustc_hash::FxHashSet::default(),
+        calls: Vec::new(),
     };
     // Parameter 0 is always `dt`, defaulting to 1 ms unless the root circuit says otherwise.
     let dt_default = l.push(ExprKind::Const(0.001), Ty::Num, root.span);
@@ -158,6 +160,8 @@ pub(crate) struct Lowerer<'a> {
     valid_units: rustc_hash::FxHashSet<String>,
     /// Copy the instances of a node array from the first one (`replicate`) when they match.
     replicate: bool,
+    /// User functions being inlined, outermost first (for recursion errors).
+    calls: Vec<&'a str>,
 }
 
 /// A lowered expression with its type; `None` type marks a poisoned (already reported) result.
@@ -317,7 +321,10 @@ impl<'a> Lowerer<'a> {
             wired: rustc_hash::FxHashMap::default(),
         });
 
-        // Pass 1: declare every name.
+        // Pass 1: declare every name, the file's own constants first.
+        for stmt in &self.files[file].ast.consts {
+            self.declare(&mut fr, stmt, info);
+        }
         let mut nodes = Vec::new();
         for stmt in &circuit.body {
             match &stmt.kind {

@@ -343,6 +343,9 @@ impl<'a> Lowerer<'a> {
                 init: sh.expr(x.init),
                 span: x.span,
                 edge: x.edge,
+                // The call's first delay line moves with its instance.
+                call: x.call.map(|c| c + (ir.delays.len() - d) as u32),
+                in_outputs: x.in_outputs,
             };
             ir.delays.push(copy);
         }

@@ -720,6 +720,21 @@ pub fn format(src: &str) -> Result<String, Diagnostic> {
             doc: text(format!("import \"{}\"", i.path)),
         });
     }
+    for s in &file.consts {
+        let start = p.code_start(s.span.start as usize);
+        let end = p.code_end(start, s.span.end as usize);
+        let doc = p.stmt(s, end);
+        items.push(Item { start, end, doc });
+    }
+    for f in &file.functions {
+        let start = p.code_start(f.span.start as usize);
+        let end = p.code_end(start, f.span.end as usize);
+        let params: Vec<&str> = f.params.iter().map(|x| x.name.as_str()).collect();
+        let head = text(format!("fn {}({})", f.name.name, params.join(", ")));
+        let body = p.expr(&f.body, 0);
+        let doc = p.assigned(head, body);
+        items.push(Item { start, end, doc });
+    }
     for c in &file.circuits {
         let start = p.code_start(c.span.start as usize);
         let end = c.span.end as usize;

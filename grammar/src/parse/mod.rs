@@ -214,6 +214,8 @@ impl Builder {
     fn file(&mut self, p: Pair<'_, Rule>) -> R<File> {
         let mut file = File {
             imports: Vec::new(),
+            consts: Vec::new(),
+            functions: Vec::new(),
             circuits: Vec::new(),
             tests: Vec::new(),
         };
@@ -234,6 +236,8 @@ impl Builder {
                 }
                 Rule::circuit => file.circuits.push(self.circuit(item)?),
                 Rule::test_block => file.tests.push(self.test_block(item)?),
+                Rule::file_const => file.consts.push(self.stmt(item)?),
+                Rule::fn_decl => file.functions.push(self.function(item)?),
                 _ => {}
             }
         }
@@ -276,6 +280,39 @@ impl Builder {
             docs,
             name,
             body,
+            span,
+        })
+    }
+
+    fn function(&mut self, p: Pair<'_, Rule>) -> R<Function> {
+        let span = self.span(&p);
+        let (docs, rest) = self.docs(p);
+        let mut it = rest.into_iter().filter(|c| {
+            !matches!(
+                c.as_rule(),
+                Rule::kw_fn
+                    | Rule::lparen
+                    | Rule::rparen
+                    | Rule::comma
+                    | Rule::assign
+                    | Rule::semicolon
+            )
+        });
+        let name = self.ident(it.next().ok_or_else(|| internal(span))?);
+        let mut params = Vec::new();
+        let mut body = None;
+        for c in it {
+            match c.as_rule() {
+                Rule::ident => params.push(self.ident(c)),
+                Rule::expr => body = Some(self.expr(c)?),
+                _ => {}
+            }
+        }
+        Ok(Function {
+            docs,
+            name,
+            params,
+            body: body.ok_or_else(|| internal(span))?,
             span,
         })
     }

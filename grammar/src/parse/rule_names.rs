@@ -111,6 +111,7 @@ fn keyword_text(r: Rule) -> Option<&'static str> {
         Rule::kw_enum => "enum",
         Rule::kw_test => "test",
         Rule::kw_expect => "expect",
+        Rule::kw_fn => "fn",
         Rule::kw_steps => "steps",
         Rule::kw_snapshot => "snapshot",
         Rule::kw_every => "every",
@@ -134,7 +135,9 @@ fn words(r: Rule) -> String {
         Rule::signal => "an output name (`o1`, `torque[2]`)",
         Rule::number => "a number",
         Rule::string | Rule::string_inner => "a file path in double quotes",
-        Rule::import | Rule::circuit | Rule::test_block => "`circuit`, `test` or `import`",
+        Rule::import | Rule::circuit | Rule::test_block | Rule::file_const | Rule::fn_decl => {
+            "`circuit`, `test`, `import`, `const` or `fn`"
+        }
         Rule::test_setting
         | Rule::steps_setting
         | Rule::expect_stmt
@@ -252,6 +255,7 @@ pub const RESERVED: &[&str] = &[
     "enum",
     "test",
     "expect",
+    "fn",
 ];
 
 pub(super) fn hint_for(rules: &[Rule], text: &str, at: usize) -> Option<String> {
