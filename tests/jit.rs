@@ -520,10 +520,21 @@ impl Gen {
                 1 => format!("  (0.5 + abs(p0)) * d(x{s})/dt = tanh({e}) - x{s}\n"),
                 _ => format!("  x{s}(t+1) = tanh({e})\n"),
             };
+            // Some states also get an `on` reset (read, like the equation, at the phase's start).
+            let reset = if self.below(3) == 0 {
+                self.events = first_phase;
+                let v = self.expr(&atoms, 2);
+                self.events = false;
+                format!("  on x{s} > {} {{ x{s} = tanh({v}) }}\n", self.num())
+            } else {
+                String::new()
+            };
             if first_phase {
                 src.push_str(&line);
+                src.push_str(&reset);
             } else {
                 later.push(line);
+                later.push(reset);
             }
         }
         if !later.is_empty() {

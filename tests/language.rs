@@ -85,3 +85,99 @@ circuit U {
     assert!(err.contains("E0330"), "{err}");
     assert_eq!(err.matches("error[").count(), 1, "only the bad call: {err}");
 }
+
+/// Integrate-and-fire (language-trial-2 F5): the reset keeps the node's integrator. The
+/// condition is read at the start of a step, as every right-hand side, so the crossing shows
+/// in one tick of the outputs and the next step sets the state.
+#[test]
+fn a_reset_keeps_the_integrator_and_answers_the_next_step() {
+    let src = "circuit Lif {
+        dt = 0.001
+        integrator = rk4
+        param tau = 0.01 { unit \"s\" }
+        input drive = 1.5
+        state v = 0
+        tau * d(v)/dt = -v + drive
+        on v > 1 { v = 0 }
+        // A state with no equation holds its value; this one counts the resets.
+        state spikes = 0
+        on v > 1 { spikes = spikes + 1 }
+        // Two blocks on one state: the first that holds wins.
+        state mode = 0
+        mode(t+1) = mode
+        on spikes >= 2 { mode = 2 }
+        on spikes >= 1 { mode = 1 }
+        output vo = v
+        output n = spikes
+        output m = mode
+    }";
+    let r = driven(src, 40, |_| vec![1.5]);
+    // v = 1.5 (1 - exp(-t / tau)) crosses 1 at t = tau ln 3 = 10.99 ms: above after 11 steps,
+    // set to 0 by the 12th. RK4's global error after 11 steps at h / tau = 0.1 is about
+    // 11 * (h / tau)^5 / 120 * 0.5 = 4.6e-7 (Euler would be 2.9e-2 off: 1.5 (1 - 0.9^11)).
+    let exact = 1.5 * (1.0 - (-1.1f64).exp());
+    assert!((r[10][0] - exact).abs() < 1e-6, "{} vs {exact}", r[10][0]);
+    assert!(r[10][0] > 1.0 && r[9][0] < 1.0);
+    assert_eq!(r[11][0], 0.0);
+    assert_eq!(r[23][0], 0.0, "the same period again");
+    let n: Vec<f64> = r.iter().map(|x| x[1]).collect();
+    assert_eq!(n[10], 0.0);
+    assert_eq!(n[11], 1.0);
+    assert_eq!(n[23], 2.0);
+    // mode follows spikes one step later; `spikes >= 2` is written first, so it wins.
+    assert_eq!(r[12][2], 1.0);
+    assert_eq!(r[24][2], 2.0);
+}
+
+/// Resets inside a node array (compiled unrolled, not as a loop) and in a sub-stepped node.
+#[test]
+fn resets_work_in_node_arrays_and_sub_stepped_nodes() {
+    let src = "circuit If {
+        param tau = 0.01 { unit \"s\" }
+        input drive = 1.5
+        state v = 0
+        tau * d(v)/dt = -v + drive
+        on v > 1 { v = 0 }
+        output y = v
+    }
+    circuit Pool {
+        dt = 0.001
+        node n[i in 0..12] = If(tau = 0.01 + 0.001 * i)
+        for i in 0..12 { n[i].drive = 1.5 }
+        node fine = If() { dt = 0.00025 }
+        fine.drive = 1.5
+        output y[i in 0..12] = n[i].y
+        output f = fine.y
+    }";
+    let r = driven(src, 200, |_| vec![]);
+    // Instance i (Euler, the root's integrator) is above 1 after the first k steps with
+    // 1.5 (1 - (1 - dt / tau)^k) > 1; the next step sets it to 0.
+    for i in 0..12 {
+        let tau = 0.01 + 0.001 * i as f64;
+        let cross = (1..).find(|&k| 1.5 * (1.0 - (1.0 - 0.001 / tau).powi(k)) > 1.0).unwrap() as usize;
+        let first_zero = r.iter().position(|row| row[i] == 0.0).unwrap();
+        assert_eq!(first_zero, cross, "instance {i}");
+    }
+    assert!(r.iter().any(|row| row[12] == 0.0), "the sub-stepped node resets too");
+}
+
+#[test]
+fn reset_mistakes_are_diagnostics() {
+    for (src, code, words) in [
+        ("circuit A { state v = 0  d(v)/dt = 1  on v { v = 0 } }", "E0301", "condition of `on`"),
+        ("circuit A { state v = 0  d(v)/dt = 1  on v > 1 { v = 0  v = 1 } }", "E0307", "set twice"),
+        ("circuit A { param k = 1  state v = 0  d(v)/dt = 1  on v > 1 { k = 0 } }", "E0308", "only states"),
+        ("circuit A { state v = 0  d(v)/dt = 1  on v > 1 { let z = 0 } }", "E0308", "only assignments"),
+        (
+            "circuit A { state v = 0 { unit \"V\" }  param r = 0 { unit \"A\" }  param k = 1 { unit \"V/s\" }  d(v)/dt = k  on v > 1 { v = r }  output o = v }",
+            "E0330",
+            "its reset sets",
+        ),
+    ] {
+        let err = compile_src(src).unwrap_err();
+        assert!(err.contains(code) && err.contains(words), "{src}\n{err}");
+    }
+    // `on` is a keyword only where a reset can start: it is still a name.
+    let ok = compile_src("circuit A { state on = 0  on(t+1) = on + 1  output o = on }");
+    assert!(ok.is_ok(), "{:?}", ok.err());
+}

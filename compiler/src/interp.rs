@@ -54,6 +54,8 @@ struct Ode {
     slot: u32,
     rhs: u32,
     coef: Option<u32>,
+    /// `on` reset: registers of the condition and the value (read at the start of the phase).
+    reset: Option<(u32, u32)>,
 }
 
 #[derive(Debug, Default)]
@@ -295,10 +297,14 @@ impl<'a> Builder<'a> {
                     if let Some(c) = coef {
                         other_roots.push(c);
                     }
+                    if let Some(r) = u.reset {
+                        other_roots.extend([r.cond, r.value]);
+                    }
                     phase.odes.push(Ode {
                         slot,
                         rhs: self.reg(u.rhs),
                         coef: coef.map(|c| self.reg(c)),
+                        reset: u.reset.map(|r| (self.reg(r.cond), self.reg(r.value))),
                     });
                 }
             }
@@ -394,7 +400,8 @@ pub struct Interp {
     regs: Vec<f64>,
     pending: Vec<(u32, f64)>,
     /// Runge–Kutta scratch: x0, k1..k4 per ODE of the current phase.
-    rk: Vec<[f64; 5]>,
+    /// x0, k1..k4, and the reset's (condition, value) as read before the stages.
+    rk: Vec<[f64; 7]>,
     samples: Vec<f64>,
     /// Held inputs of the sub-stepped blocks, refreshed in phase 0 of every step.
     held: Vec<f64>,
@@ -428,7 +435,7 @@ impl Interp {
             state: vec![0.0; prog.layout.n_state],
             regs,
             pending: Vec::with_capacity(max_updates),
-            rk: vec![[0.0; 5]; max_odes],
+            rk: vec![[0.0; 7]; max_odes],
             samples: vec![0.0; n_samples],
             held: vec![0.0; prog.held_src.len()],
             inputs: prog.layout.inputs.iter().map(|i| i.default).collect(),
@@ -525,6 +532,10 @@ impl Interp {
                             Some(c) => x + (dt / self.regs[c as usize]) * r,
                             None => x + dt * r,
                         };
+                        let new = match o.reset {
+                            Some((c, v)) => ops::select(self.regs[c as usize], self.regs[v as usize], new),
+                            None => new,
+                        };
                         self.pending.push((o.slot, new));
                     }
                 }
@@ -534,6 +545,10 @@ impl Interp {
                     for (i, o) in phase.odes.iter().enumerate() {
                         self.rk[i][0] = self.state[o.slot as usize];
                         self.rk[i][1] = deriv(self, o);
+                        if let Some((c, v)) = o.reset {
+                            self.rk[i][5] = self.regs[c as usize];
+                            self.rk[i][6] = self.regs[v as usize];
+                        }
                     }
                     for stage in 2..=4 {
                         let (h, c) = if stage == 4 { (dt, 1.0) } else { (half, 0.5) };
@@ -549,10 +564,14 @@ impl Interp {
                     self.time = t0;
                     let sixth = dt / 6.0;
                     for (i, o) in phase.odes.iter().enumerate() {
-                        let [x0, k1, k2, k3, k4] = self.rk[i];
+                        let [x0, k1, k2, k3, k4, cond, value] = self.rk[i];
                         self.state[o.slot as usize] = x0;
-                        self.pending
-                            .push((o.slot, x0 + sixth * (((k1 + 2.0 * k2) + 2.0 * k3) + k4)));
+                        let new = x0 + sixth * (((k1 + 2.0 * k2) + 2.0 * k3) + k4);
+                        let new = match o.reset {
+                            Some(_) => ops::select(cond, value, new),
+                            None => new,
+                        };
+                        self.pending.push((o.slot, new));
                     }
                 }
             }

@@ -171,6 +171,10 @@ pub enum StmtKind {
     },
     /// A later phase of the step: it sees the values committed by earlier phases.
     Then(Vec<Stmt>),
+    /// `on cond { x = value ... }`: while `cond` holds at the start of a step, each named state
+    /// is set to its value instead of following its equation. The body holds only assignments
+    /// (`Wire` statements; lowering says so otherwise).
+    On { cond: Expr, body: Vec<Stmt> },
     /// `coef * d(target)/dt = rhs`
     Ode {
         coef: Option<Expr>,

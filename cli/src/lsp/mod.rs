@@ -127,7 +127,9 @@ fn first_line(sources: &SourceMap, span: Span) -> String {
 fn collect_stmts<'a>(body: &'a [ast::Stmt], out: &mut Vec<&'a ast::Stmt>) {
     for s in body {
         match &s.kind {
-            StmtKind::For { body, .. } | StmtKind::Then(body) => collect_stmts(body, out),
+            StmtKind::For { body, .. } | StmtKind::Then(body) | StmtKind::On { body, .. } => {
+                collect_stmts(body, out)
+            }
             _ => out.push(s),
         }
     }

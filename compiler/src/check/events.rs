@@ -86,7 +86,11 @@ pub(super) fn check(
         if up.phase == 0 {
             continue;
         }
-        for d in edge_reads(ir, &[up.rhs]) {
+        let mut roots = vec![up.rhs];
+        if let Some(r) = up.reset {
+            roots.extend([r.cond, r.value]);
+        }
+        for d in edge_reads(ir, &roots) {
             let dl = &ir.delays[d];
             if reads(ir, dl.source, |k| matches!(k, ExprKind::State(_))) {
                 let f = dl.edge.unwrap_or("rising");

@@ -169,8 +169,11 @@ pub(super) fn apply(ir: &mut FlatCircuit, plan: &Plan) {
     };
     for &d in &plan.twins {
         let x = &ir.delays[d];
+        // Two cells: outputs read cell 1 (one tick back); the AOT `outputs` entry, called
+        // after a step's shift, reads cell 2, which is what that step read.
         let twin = Delay {
             path: format!("{}@output", x.path),
+            len: 2,
             in_outputs: true,
             ..x.clone()
         };

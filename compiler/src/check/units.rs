@@ -389,6 +389,15 @@ impl Units<'_> {
                     c.mul(&x).div(&Unit::seconds())
                 }
             };
+            if let Some(r) = up.reset
+                && let Some((got, scale_known)) = self.get(r.value).unit()
+                && !compatible((&x, true), (got, scale_known))
+            {
+                let got = got.clone();
+                let span = ir.exprs[r.value].span;
+                let what = format!("`{}` is in `{x}`; its reset sets", st.path);
+                self.mismatch(span, &what, &[(span, &got)]);
+            }
             let rhs = self.get(up.rhs);
             if let Some((got, scale_known)) = rhs.unit()
                 && !compatible((&want, true), (got, scale_known))
@@ -442,6 +451,10 @@ pub(super) fn check(ir: &FlatCircuit, value_order: &[ValueId], diags: &mut Vec<D
                 u.expr(up.rhs);
                 if let UpdateKind::Ode { coef: Some(c) } = up.kind {
                     u.expr(c);
+                }
+                if let Some(r) = up.reset {
+                    u.expr(r.cond);
+                    u.expr(r.value);
                 }
             }
         }

@@ -64,6 +64,9 @@ pub(super) struct Emitter<'a, 'b> {
     /// hoists the constants out of the loop; without it they are rebuilt every iteration,
     /// which measured slower than the strided loads (ring1000: 3.07 against 2.45 µs).
     pub fold_in_loops: bool,
+    /// In the AOT `outputs` entry (after a step's shift): output twins are read one cell
+    /// further back, where the step read them (`check::output_events`: twins keep 2 cells).
+    pub twins_one_back: bool,
 }
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
@@ -671,6 +674,11 @@ impl Emitter<'_, '_> {
         let head_slot = self.layout.delay_head[delay];
         let k = self.get(index);
         let one = self.f(1.0);
+        let k = if self.twins_one_back && ir.delays[delay].in_outputs {
+            self.b.ins().fadd(k, one)
+        } else {
+            k
+        };
         let lenf = self.f(len as f64);
         let ge1 = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, k, one);
         let gelen = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, k, lenf);

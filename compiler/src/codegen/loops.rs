@@ -58,6 +58,8 @@ pub(super) struct OdeRef {
     pub(super) slot: u32,
     pub(super) rhs: ExprId,
     pub(super) coef: Option<ExprId>,
+    /// An `on` reset: the state is set to `value` instead of integrated when `cond` holds.
+    pub(super) reset: Option<crate::ir::Reset>,
 }
 
 /// Absolute parameter-buffer slots of a group's strided parameter copies, as `(j, slot)`.

@@ -467,6 +467,7 @@ pub(crate) fn define<M: Module>(
                 held_ids: Vec::new(),
                 spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
                 fold_in_loops: opts.opt_level != OptLevel::None,
+                twins_one_back: which == "outputs",
             };
             match which {
                 "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),

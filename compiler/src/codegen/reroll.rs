@@ -178,7 +178,10 @@ pub fn plan(ir: &FlatCircuit, layout: &Layout) -> Vec<LoopGroup> {
         let mut ok = true;
         for j in 0..a.states_per {
             if let Some(u) = &state(0, j).update {
-                if matches!(u.kind, UpdateKind::Ode { .. }) && ir.integrator == Integrator::Rk4 {
+                // Runge–Kutta stages and `on` resets stay in the unrolled form.
+                if (matches!(u.kind, UpdateKind::Ode { .. }) && ir.integrator == Integrator::Rk4)
+                    || u.reset.is_some()
+                {
                     ok = false;
                 }
                 if *phase.get_or_insert(u.phase) != u.phase {

@@ -286,10 +286,14 @@ fn collect_updates(
                 {
                     u.other_roots.push(c);
                 }
+                if let Some(r) = up.reset {
+                    u.other_roots.extend([r.cond, r.value]);
+                }
                 u.odes.push(OdeRef {
                     slot,
                     rhs: up.rhs,
                     coef,
+                    reset: up.reset,
                 });
             }
         }
@@ -344,6 +348,14 @@ fn emit_updates(
             };
             let inc = em.fmul(k, r);
             let new = em.fadd(x, inc);
+            let new = match o.reset {
+                Some(rs) => {
+                    let (c, v) = (em.value(rs.cond), em.value(rs.value));
+                    let t = em.truth(c);
+                    em.pick(t, v, new)
+                }
+                None => new,
+            };
             em.names
                 .push((new, format!("{} (euler)", slot_name(layout, o.slot))));
             em.store(state, o.slot, new);
@@ -375,6 +387,11 @@ fn emit_updates(
     };
     let x0: Vec<Value> = odes.iter().map(|o| em.load(state, o.slot, false)).collect();
     let coefs: Vec<Option<Value>> = odes.iter().map(|o| o.coef.map(|c| em.value(c))).collect();
+    // Resets read the phase's starting values: taken before the stages change the cache.
+    let resets: Vec<Option<(Value, Value)>> = odes
+        .iter()
+        .map(|o| o.reset.map(|r| (em.value(r.cond), em.value(r.value))))
+        .collect();
     let deriv = |em: &mut Emitter<'_, '_>, i: usize, o: &OdeRef| {
         let r = em.value(o.rhs);
         match coefs[i] {
@@ -420,6 +437,13 @@ fn emit_updates(
         let s3 = em.b.ins().fadd(s2, k4);
         let inc = em.fmul(sixth, s3);
         let new = em.b.ins().fadd(x0[i], inc);
+        let new = match resets[i] {
+            Some((c, v)) => {
+                let t = em.truth(c);
+                em.pick(t, v, new)
+            }
+            None => new,
+        };
         em.names
             .push((new, format!("{} (rk4)", slot_name(layout, o.slot))));
         pending.push((o.slot, new));

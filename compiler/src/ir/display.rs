@@ -103,6 +103,14 @@ pub fn dump(checked: &Checked) -> String {
                         .map(|c| format!("{} * ", expr(ir, c)))
                         .unwrap_or_default();
                     let _ = writeln!(o, "  {s} {c}d({})/dt = {}", st.path, expr(ir, u.rhs));
+                    if let Some(r) = u.reset {
+                        let _ = writeln!(
+                            o,
+                            "    on {} set {}",
+                            expr(ir, r.cond),
+                            expr(ir, r.value)
+                        );
+                    }
                 }
             }
         }

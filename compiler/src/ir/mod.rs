@@ -201,6 +201,17 @@ pub struct Update {
     pub kind: UpdateKind,
     pub rhs: ExprId,
     pub span: Span,
+    /// A reset of a differential equation's state (`on cond { x = value }`): when `cond`
+    /// (read at the start of the step, as `rhs`) holds, the step sets the state to `value`
+    /// instead of integrating. `None` for discrete updates: lowering folds their resets into
+    /// `rhs`.
+    pub reset: Option<Reset>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reset {
+    pub cond: ExprId,
+    pub value: ExprId,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -102,6 +102,10 @@ fn references(ir: &FlatCircuit, r: &mut Report) {
             if let UpdateKind::Ode { coef: Some(c) } = u.kind {
                 roots.push((format!("coefficient of `{}`", s.path), c));
             }
+            if let Some(r) = u.reset {
+                roots.push((format!("reset condition of `{}`", s.path), r.cond));
+                roots.push((format!("reset value of `{}`", s.path), r.value));
+            }
         }
     }
     for (_, v) in ir.values.iter() {

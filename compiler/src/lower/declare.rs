@@ -367,6 +367,7 @@ impl<'a> Lowerer<'a> {
             K::Node { .. }
             | K::For { .. }
             | K::Then(_)
+            | K::On { .. }
             | K::Ode { .. }
             | K::Next { .. }
             | K::Wire { .. } => {}

@@ -25,7 +25,12 @@ impl<'a> Lowerer<'a> {
         let in_block = phase > 0 || fr.in_loop > 0;
         let is_decl = !matches!(
             stmt.kind,
-            K::For { .. } | K::Then(_) | K::Ode { .. } | K::Next { .. } | K::Wire { .. }
+            K::For { .. }
+                | K::Then(_)
+                | K::On { .. }
+                | K::Ode { .. }
+                | K::Next { .. }
+                | K::Wire { .. }
         );
         if in_block && is_decl {
             if fr.in_loop > 0 || phase > 0 {
@@ -268,6 +273,7 @@ impl<'a> Lowerer<'a> {
                 self.define_update(fr, stmt, target, rhs, None, false, phase)
             }
             K::Wire { target, value } => self.define_wire(fr, target, value),
+            K::On { cond, body } => self.define_reset(fr, cond, body, phase),
         }
     }
 
@@ -385,7 +391,123 @@ impl<'a> Lowerer<'a> {
             kind,
             rhs: r.id,
             span: stmt.span,
+            reset: None,
         });
+    }
+
+    /// `on cond { x = value ... }`: records one pending reset per assignment; they are attached
+    /// to the states' equations once the instance's equations are all defined
+    /// ([`Self::apply_resets`]).
+    fn define_reset(
+        &mut self,
+        fr: &mut Frame<'a>,
+        cond: &'a ast::Expr,
+        body: &'a [ast::Stmt],
+        phase: u32,
+    ) {
+        let c = self.expr(fr, cond);
+        self.expect_ty(c, Ty::Bool, cond.span, "the condition of `on`");
+        let mut seen: Vec<(ir::StateId, Span)> = Vec::new();
+        for s in body {
+            let ast::StmtKind::Wire { target, value } = &s.kind else {
+                self.error(
+                    Diagnostic::error(
+                        Code::NotAState,
+                        "an `on` block holds only assignments of states, `x = value`",
+                        s.span,
+                    )
+                    .with_label_text("not an assignment")
+                    .with_hint("e.g. `on v > theta { v = v_reset }`; declare and update states in the circuit body"),
+                );
+                continue;
+            };
+            let Some(sid) = self.resolve_state_target(fr, target) else {
+                continue;
+            };
+            if let Some(&(_, first)) = seen.iter().find(|(x, _)| *x == sid) {
+                self.error(
+                    Diagnostic::error(
+                        Code::UpdatedTwice,
+                        format!(
+                            "state `{}` is set twice in one `on` block",
+                            self.ir.states[sid].path
+                        ),
+                        s.span,
+                    )
+                    .with_label_text("set again")
+                    .with_secondary(first, "first set here"),
+                );
+                continue;
+            }
+            seen.push((sid, s.span));
+            let sty = self.ir.states[sid].ty;
+            let v = self.expr(fr, value);
+            self.expect_ty(v, sty, value.span, "the value a reset sets");
+            if c.ty == Some(Ty::Bool) && v.ty == Some(sty) {
+                self.resets.push(super::PendingReset {
+                    state: sid,
+                    cond: c.id,
+                    value: v.id,
+                    span: s.span,
+                    phase,
+                });
+            }
+        }
+    }
+
+    /// Attaches the pending resets (in source order, the first that holds wins): a discrete
+    /// update becomes `if cond then value else rhs`; a differential equation keeps its
+    /// integrator and gets `Update::reset`; a state without an equation holds its value
+    /// unless reset.
+    pub(super) fn apply_resets(&mut self) {
+        let pending = std::mem::take(&mut self.resets);
+        for r in pending.into_iter().rev() {
+            let ty = self.ir.states[r.state].ty;
+            let span = r.span;
+            match self.ir.states[r.state].update {
+                None => {
+                    let held = self.push(ExprKind::State(r.state), ty, span);
+                    let rhs = self.select(r.cond, r.value, held, ty, span);
+                    self.ir.states[r.state].update = Some(ir::Update {
+                        phase: r.phase,
+                        kind: ir::UpdateKind::Next,
+                        rhs,
+                        span,
+                        reset: None,
+                    });
+                }
+                Some(ir::Update {
+                    kind: ir::UpdateKind::Next,
+                    rhs,
+                    ..
+                }) => {
+                    let rhs = self.select(r.cond, r.value, rhs, ty, span);
+                    if let Some(u) = &mut self.ir.states[r.state].update {
+                        u.rhs = rhs;
+                    }
+                }
+                Some(ir::Update {
+                    kind: ir::UpdateKind::Ode { .. },
+                    reset,
+                    ..
+                }) => {
+                    let reset = match reset {
+                        None => ir::Reset {
+                            cond: r.cond,
+                            value: r.value,
+                        },
+                        Some(later) => {
+                            let cond = self.op(ir::BinaryOp::Or, r.cond, later.cond, Ty::Bool, span).id;
+                            let value = self.select(r.cond, r.value, later.value, ty, span);
+                            ir::Reset { cond, value }
+                        }
+                    };
+                    if let Some(u) = &mut self.ir.states[r.state].update {
+                        u.reset = Some(reset);
+                    }
+                }
+            }
+        }
     }
 
     pub(super) fn resolve_state_target(

@@ -99,6 +99,7 @@ pub fn lower_with(
         rate_ctx: Vec::new(),
         valid_units: rustc_hash::FxHashSet::default(),
         calls: Vec::new(),
+        resets: Vec::new(),
     };
     // Parameter 0 is always `dt`, defaulting to 1 ms unless the root circuit says otherwise.
     let dt_default = l.push(ExprKind::Const(0.001), Ty::Num, root.span);
@@ -162,6 +163,17 @@ pub(crate) struct Lowerer<'a> {
     replicate: bool,
     /// User functions being inlined, outermost first (for recursion errors).
     calls: Vec<&'a str>,
+    /// Resets of the instance being defined (`on` blocks), attached after its pass 2.
+    resets: Vec<PendingReset>,
+}
+
+/// One assignment of an `on` block, waiting for the state's equation to be known.
+pub(crate) struct PendingReset {
+    pub state: ir::StateId,
+    pub cond: ExprId,
+    pub value: ExprId,
+    pub span: Span,
+    pub phase: u32,
 }
 
 /// A lowered expression with its type; `None` type marks a poisoned (already reported) result.
@@ -357,6 +369,7 @@ impl<'a> Lowerer<'a> {
         for stmt in &circuit.body {
             self.define(&mut fr, stmt, &overrides, info, 0);
         }
+        self.apply_resets();
         // Constants nobody referenced are still checked.
         for i in 0..fr.consts.len() {
             self.const_value(&mut fr, i);

@@ -303,6 +303,10 @@ impl<'a> Lowerer<'a> {
                     },
                     k => k,
                 },
+                reset: u.reset.map(|r| ir::Reset {
+                    cond: sh.expr(r.cond),
+                    value: sh.expr(r.value),
+                }),
                 ..*u
             });
             let copy = ir::State {

@@ -418,6 +418,12 @@ impl Printer<'_> {
                 let lo = self.code_start(s.span.start as usize);
                 self.block(text("then"), items, lo, end)
             }
+            StmtKind::On { cond, body } => {
+                let items = self.stmts(body);
+                let lo = self.code_start(s.span.start as usize);
+                let head = cat(vec![text("on "), self.expr(cond, 0)]);
+                self.block(head, items, lo, end)
+            }
             StmtKind::Ode { coef, target, rhs } => {
                 let mut head = Vec::new();
                 if let Some(c) = coef {

@@ -633,6 +633,19 @@ impl Builder {
                 StmtKind::For { var, range, body }
             }
             Rule::then_block => StmtKind::Then(self.stmts(k.by_ref())?),
+            Rule::on_block => {
+                let first = next()?;
+                let first = if first.as_rule() == Rule::kw_on {
+                    next()?
+                } else {
+                    first
+                };
+                let cond = self.expr(first)?;
+                StmtKind::On {
+                    cond,
+                    body: self.stmts(k.by_ref())?,
+                }
+            }
             Rule::ode_eq => {
                 let first = next()?;
                 let (coef, target) = if first.as_rule() == Rule::ode_coef {

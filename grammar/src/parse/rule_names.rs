@@ -112,6 +112,7 @@ fn keyword_text(r: Rule) -> Option<&'static str> {
         Rule::kw_test => "test",
         Rule::kw_expect => "expect",
         Rule::kw_fn => "fn",
+        Rule::kw_on => "on",
         Rule::kw_steps => "steps",
         Rule::kw_snapshot => "snapshot",
         Rule::kw_every => "every",
