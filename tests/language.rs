@@ -181,3 +181,71 @@ fn reset_mistakes_are_diagnostics() {
     let ok = compile_src("circuit A { state on = 0  on(t+1) = on + 1  output o = on }");
     assert!(ok.is_ok(), "{:?}", ok.err());
 }
+
+/// Test measures in the units people use (language-trial-2 F8): periods in s and ms,
+/// frequencies in Hz, a lag on the circle in (−0.5, 0.5], comparisons between measures.
+#[test]
+fn measures_take_seconds_hertz_circular_lags_and_comparisons() {
+    let dir = scratch_dir("measures");
+    let f = dir.join("pair.circuit");
+    std::fs::write(
+        &f,
+        "circuit Pair {
+    dt = 0.001
+    output a = sin(2 * pi * t)
+    output b = sin(2 * pi * (t + 0.01))
+    output c = sin(2 * pi * 2 * t)
+}
+
+test units_and_comparisons {
+    node p = Pair()
+    output a = p.a
+    output b = p.b
+    output c = p.c
+    steps = 5000
+    expect period(a) in 0.99s..1.01s
+    expect period(a) in 990ms..1010ms
+    expect frequency(a) in 0.99Hz..1.01Hz
+    expect period(a) in 999..1001
+    expect period(a) == period(b) within 1%
+    expect frequency(c) == 2Hz within 0.5%
+    expect lag(a, b) in -0.05..0.05
+    expect lag(a, b) == 0 within 0.02
+    expect lag(a, b) ≈ -0.01 within 0.002
+    snapshot none
+}
+
+test a_comparison_that_fails {
+    node p = Pair()
+    output a = p.a
+    output c = p.c
+    steps = 5000
+    expect period(c) == period(a) within 1%
+    snapshot none
+}
+",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["test", f.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(out.contains("1 passed, 1 failed"), "{out}");
+    // b is 0.01 cycle ahead of a: its lag reads -0.00996, not 0.99.
+    assert!(out.contains("lag(a, b) in -0.05..0.05 = -0.0099"), "{out}");
+    assert!(
+        out.contains("expect period(c) == period(a) within 1.0%: measured 500 against 999.99"),
+        "{out}"
+    );
+    // A unit a measure cannot take is a diagnostic.
+    let g = dir.join("bad.circuit");
+    std::fs::write(
+        &g,
+        "circuit P { output a = sin(t) }\ntest t1 {\n    node p = P()\n    output a = p.a\n    expect mean(a) in 1s..2s\n}\n",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["test", g.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("E0330") && err.contains("`mean` cannot be measured in `s`"), "{out}{err}");
+    // Tiny numbers read with an exponent.
+    assert_eq!(spinal_compiler::expectation::show(3.757e-43), "3.757e-43");
+    assert_eq!(spinal_compiler::expectation::show(0.25), "0.25");
+}

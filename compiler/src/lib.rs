@@ -15,6 +15,7 @@
 pub mod check;
 pub mod codegen;
 pub mod differential;
+pub mod expectation;
 pub mod export;
 pub mod fold;
 pub mod fuzzing;

@@ -12,6 +12,7 @@ use spinal_grammar::ast::{self, TestSetting};
 use spinal_grammar::{Code, Diagnostic, Span};
 use spinal_runtime::Circuit;
 
+use crate::expectation::{self, Check, MeasureUnit};
 use crate::instance::{Backend, instantiate};
 use crate::measure;
 use crate::pipeline::CompiledTest;
@@ -33,6 +34,8 @@ pub struct Plan {
     pub tolerance: Tolerance,
     pub expects: Vec<Expect>,
     pub inputs_csv: Option<PathBuf>,
+    /// The harness's time step (its `dt` default): what `s`, `ms` and `Hz` convert with.
+    pub dt: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -45,8 +48,9 @@ pub struct Expect {
     /// run for `first`); with only `to`, from step 1; with only `from`, to the end.
     pub from: Option<u64>,
     pub to: Option<u64>,
-    pub lo: f64,
-    pub hi: f64,
+    pub check: Check,
+    /// The unit the measure is compared in (a period in s or ms, a frequency in Hz).
+    pub unit: Option<MeasureUnit>,
     pub text: String,
 }
 
@@ -143,12 +147,20 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
         .values()
         .map(|o| o.name.clone())
         .collect();
+    let dt = {
+        let ir = t.compiled.checked.ir();
+        let mut params = vec![0.0; ir.params.len()];
+        let mut scratch = vec![0.0; ir.exprs.len()];
+        crate::params::compute(&t.compiled.checked, &[], &mut params, &mut scratch);
+        params[0]
+    };
     let mut plan = Plan {
         steps: 1000,
         every: None,
         tolerance: Tolerance::Exact,
         expects: Vec::new(),
         inputs_csv: None,
+        dt,
     };
     let num = |e: &ast::Expr, what: &str, diags: &mut Vec<Diagnostic>| -> Option<f64> {
         match constant(e, what) {
@@ -220,6 +232,8 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
                 to,
                 at,
                 range,
+                range_units,
+                equals,
                 span,
             } => {
                 let Some(&(_, arity)) = MEASURES.iter().find(|(m, _)| *m == measure.name) else {
@@ -244,7 +258,12 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
                     ));
                     continue;
                 }
-                for sig in signals {
+                let other_signals = equals
+                    .as_ref()
+                    .and_then(|q| q.other.as_ref())
+                    .map(|(_, sigs)| &sigs[..])
+                    .unwrap_or(&[]);
+                for sig in signals.iter().chain(other_signals) {
                     if !outputs.contains(&sig.name) {
                         let elements = outputs
                             .iter()
@@ -299,8 +318,11 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
                     diags.push(Diagnostic::error(Code::Arity, msg, *span));
                     continue;
                 }
-                let lo = num(&range.start, "a bound", &mut diags).unwrap_or(0.0);
-                let hi = num(&range.end, "a bound", &mut diags).unwrap_or(0.0);
+                let Some((check, unit, rhs_text)) =
+                    expect_check(&measure.name, range, range_units, equals, arity, &mut diags, &num)
+                else {
+                    continue;
+                };
                 let mut from = from.as_ref().and_then(|e| count(e, "`from`", &mut diags));
                 let mut to = to.as_ref().and_then(|e| count(e, "`to`", &mut diags));
                 if let Some(s) = at.as_ref().and_then(|e| count(e, "`at`", &mut diags)) {
@@ -340,15 +362,15 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
                         t.map(|t| format!(" to {t}")).unwrap_or_default()
                     ),
                 };
-                let text = format!("{}({args}){window} in {lo:?}..{hi:?}", measure.name);
+                let text = format!("{}({args}){window} {rhs_text}", measure.name);
                 plan.expects.push(Expect {
                     measure: measure.name.clone(),
                     event: edge,
                     signals: sigs,
                     from,
                     to,
-                    lo,
-                    hi,
+                    check,
+                    unit,
                     text,
                 });
             }
@@ -359,6 +381,96 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
     } else {
         Err(diags)
     }
+}
+
+/// The check of one `expect` line, its unit, and how it reads (`in 0.9s..1.1s`,
+/// `== period(b) within 1%`); `None` after a diagnostic.
+fn expect_check(
+    measure: &str,
+    range: &Option<ast::Range>,
+    units: &[Option<ast::Ident>; 2],
+    equals: &Option<ast::ExpectEquals>,
+    arity: usize,
+    diags: &mut Vec<Diagnostic>,
+    num: &dyn Fn(&ast::Expr, &str, &mut Vec<Diagnostic>) -> Option<f64>,
+) -> Option<(Check, Option<MeasureUnit>, String)> {
+    let unit_of = |u: &Option<ast::Ident>, diags: &mut Vec<Diagnostic>| match u {
+        None => Some(None),
+        Some(u) => match MeasureUnit::parse(measure, u) {
+            Ok(m) => Some(Some(m)),
+            Err(d) => {
+                diags.push(d);
+                None
+            }
+        },
+    };
+    let u_name = |u: Option<MeasureUnit>| u.map_or("", MeasureUnit::name);
+    if let Some(r) = range {
+        let lo = num(&r.start, "a bound", diags).unwrap_or(0.0);
+        let hi = num(&r.end, "a bound", diags).unwrap_or(0.0);
+        let (a, b) = (unit_of(&units[0], diags)?, unit_of(&units[1], diags)?);
+        if let (Some(x), Some(y)) = (a, b)
+            && x != y
+        {
+            diags.push(
+                Diagnostic::error(
+                    Code::UnitMismatch,
+                    format!("the bounds are in `{}` and `{}`", x.name(), y.name()),
+                    r.span,
+                )
+                .with_label_text("two units")
+                .with_hint("write both bounds in one unit"),
+            );
+            return None;
+        }
+        let unit = a.or(b);
+        let text = format!("in {lo:?}{0}..{hi:?}{0}", u_name(unit));
+        return Some((Check::Range { lo, hi }, unit, text));
+    }
+    let q = equals.as_ref()?;
+    let tol = num(&q.within, "a tolerance", diags)?;
+    if tol < 0.0 {
+        diags.push(
+            Diagnostic::error(Code::NotConstant, "a tolerance is never negative", q.within.span)
+                .with_label_text(format!("is {tol}")),
+        );
+        return None;
+    }
+    let pct = if q.percent { "%" } else { "" };
+    if let Some((m, sigs)) = &q.other {
+        if m.name != measure || sigs.len() != arity {
+            diags.push(
+                Diagnostic::error(
+                    Code::Arity,
+                    format!("`{measure}` can be compared with another `{measure}`, not with `{}`", m.name),
+                    m.span,
+                )
+                .with_label_text("another measure")
+                .with_hint(format!("e.g. `expect {measure}(a) == {measure}(b) within 1%`")),
+            );
+            return None;
+        }
+        let names: Vec<String> = sigs.iter().map(|s| s.name.clone()).collect();
+        let text = format!("== {}({}) within {tol:?}{pct}", m.name, names.join(", "));
+        let check = Check::Equals {
+            other: Some(names),
+            value: 0.0,
+            tol,
+            percent: q.percent,
+        };
+        return Some((check, None, text));
+    }
+    let (e, u) = q.value.as_ref()?;
+    let value = num(e, "a value", diags)?;
+    let unit = unit_of(u, diags)?;
+    let text = format!("== {value:?}{} within {tol:?}{pct}", u_name(unit));
+    let check = Check::Equals {
+        other: None,
+        value,
+        tol,
+        percent: q.percent,
+    };
+    Some((check, unit, text))
 }
 
 /// The result of one test.
@@ -441,7 +553,9 @@ fn measure_value(e: &Expect, names: &[String], rows: &[Vec<f64>]) -> Result<f64,
             let b = col(&e.signals[1]);
             let b = &b[start..end];
             if e.measure == "lag" {
-                named(measure::phase_lag(a, b))?
+                // On the circle, read in (−0.5, 0.5]: a lag of −0.01 is not 0.99.
+                let l = named(measure::phase_lag(a, b))?;
+                if l > 0.5 { l - 1.0 } else { l }
             } else {
                 named(measure::correlation(a, b))?
             }
@@ -584,14 +698,35 @@ pub fn run(
     let names: Vec<String> = table.header.iter().skip(2).cloned().collect();
     let rows: Vec<Vec<f64>> = table.rows.iter().map(|r| r[2..].to_vec()).collect();
     for e in &plan.expects {
-        match measure_value(e, &names, &rows) {
-            Ok(v) if v >= e.lo && v <= e.hi => out.notes.push(format!("{} = {v}", e.text)),
-            Ok(v) => out
-                .failures
-                .push(format!("expect {}: measured {v}", e.text)),
-            Err(why) => out
+        let in_unit = |v: f64| e.unit.map_or(v, |u| u.from_steps(v, plan.dt));
+        let measured = measure_value(e, &names, &rows).map(in_unit);
+        let other = match &e.check {
+            Check::Equals {
+                other: Some(sigs), ..
+            } => {
+                let o = Expect {
+                    signals: sigs.clone(),
+                    ..e.clone()
+                };
+                Some(measure_value(&o, &names, &rows).map(in_unit))
+            }
+            _ => None,
+        };
+        let show = expectation::show;
+        match (measured, other) {
+            (Err(why), _) | (_, Some(Err(why))) => out
                 .failures
                 .push(format!("expect {}: cannot be measured: {why}", e.text)),
+            (Ok(v), rhs) => {
+                let rhs = rhs.and_then(Result::ok);
+                let against = rhs.map(|r| format!(" against {}", show(r))).unwrap_or_default();
+                if expectation::passes(&e.check, &e.measure, v, rhs) {
+                    out.notes.push(format!("{} = {}{against}", e.text, show(v)));
+                } else {
+                    out.failures
+                        .push(format!("expect {}: measured {}{against}", e.text, show(v)));
+                }
+            }
         }
     }
     let every = plan.every.unwrap_or_else(|| (plan.steps / 100).max(1));

@@ -49,7 +49,12 @@ pub enum TestSetting {
         from: Option<Expr>,
         to: Option<Expr>,
         at: Option<Expr>,
-        range: Range,
+        /// `in lo..hi`, each bound with an optional unit (`s`, `ms`, `Hz`); `None` with
+        /// `equals`.
+        range: Option<Range>,
+        range_units: [Option<Ident>; 2],
+        /// `== other within tolerance`
+        equals: Option<ExpectEquals>,
         span: Span,
     },
     /// `snapshot every k` (`None`: `snapshot none`)
@@ -62,6 +67,18 @@ pub enum TestSetting {
         path: String,
         span: Span,
     },
+}
+
+/// `== period(b) within 1%` or `≈ 0.25 within 0.02`: a measure compared with another measure
+/// of the same kind (`other`) or with a value (`value`, with an optional unit).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExpectEquals {
+    pub other: Option<(Ident, Vec<Ident>)>,
+    pub value: Option<(Expr, Option<Ident>)>,
+    pub within: Expr,
+    /// `within 1%`: relative to the right-hand side
+    pub percent: bool,
+    pub span: Span,
 }
 
 /// `import "relative/path.circuit"`: brings every circuit of that file into scope.

@@ -633,6 +633,8 @@ impl Printer<'_> {
                 to,
                 at,
                 range,
+                range_units,
+                equals,
                 span,
             } => {
                 let sig = signals
@@ -654,7 +656,31 @@ impl Printer<'_> {
                 if let Some(t) = to {
                     v.extend([text(" to "), self.expr(t, 0)]);
                 }
-                v.extend([text(" in "), self.range(range)]);
+                let unit = |u: &Option<ast::Ident>| text(u.as_ref().map_or("", |u| u.name.as_str()));
+                if let Some(r) = range {
+                    v.extend([
+                        text(" in "),
+                        self.expr(&r.start, 6),
+                        unit(&range_units[0]),
+                        text(".."),
+                        self.expr(&r.end, 6),
+                        unit(&range_units[1]),
+                    ]);
+                }
+                if let Some(eq) = equals {
+                    v.push(text(" == "));
+                    if let Some((m, sigs)) = &eq.other {
+                        let sigs: Vec<&str> = sigs.iter().map(|s| s.name.as_str()).collect();
+                        v.push(text(format!("{}({})", m.name, sigs.join(", "))));
+                    }
+                    if let Some((e, u)) = &eq.value {
+                        v.extend([self.expr(e, 6), unit(u)]);
+                    }
+                    v.extend([text(" within "), self.expr(&eq.within, 6)]);
+                    if eq.percent {
+                        v.push(text("%"));
+                    }
+                }
                 (span.start as usize, span.end as usize, cat(v))
             }
             TestSetting::Snapshot(every, span) => {

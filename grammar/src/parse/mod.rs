@@ -358,6 +358,8 @@ impl Builder {
                 let mut signals = Vec::new();
                 let (mut event, mut from, mut to, mut at, mut range) =
                     (None, None, None, None, None);
+                let mut range_units = [None, None];
+                let mut equals = None;
                 let mut seen_measure = false;
                 for c in raw.iter() {
                     match c.as_rule() {
@@ -376,7 +378,7 @@ impl Builder {
                             let mut last_kw = None;
                             for w in c.clone().into_inner() {
                                 match w.as_rule() {
-                                    Rule::expr => {
+                                    Rule::expr | Rule::sum => {
                                         let e = Some(self.expr(w)?);
                                         match last_kw {
                                             Some(Rule::kw_from) => from = e,
@@ -388,11 +390,36 @@ impl Builder {
                                 }
                             }
                         }
-                        Rule::range => range = Some(self.range(c.clone())?),
+                        Rule::expect_range => {
+                            let rs = self.span(c);
+                            let mut bounds = Vec::new();
+                            for b in c.clone().into_inner() {
+                                match b.as_rule() {
+                                    Rule::sum | Rule::expr => bounds.push(self.expr(b)?),
+                                    Rule::measure_unit => {
+                                        let i = bounds.len().saturating_sub(1).min(1);
+                                        range_units[i] = Some(self.ident(b));
+                                    }
+                                    _ => {}
+                                }
+                            }
+                            let mut it = bounds.into_iter();
+                            let (Some(start), Some(end)) = (it.next(), it.next()) else {
+                                return Err(internal(rs));
+                            };
+                            range = Some(Range {
+                                start,
+                                end,
+                                span: rs,
+                            });
+                        }
+                        Rule::expect_equals => equals = Some(self.expect_equals(c.clone())?),
                         _ => {}
                     }
                 }
-                let range = range.ok_or_else(|| internal(span))?;
+                if range.is_none() && equals.is_none() {
+                    return Err(internal(span));
+                }
                 TestSetting::Expect {
                     measure,
                     event,
@@ -401,6 +428,8 @@ impl Builder {
                     to,
                     at,
                     range,
+                    range_units,
+                    equals,
                     span,
                 }
             }
@@ -709,6 +738,45 @@ impl Builder {
             let e = ks.into_iter().next().ok_or_else(|| internal(span))?;
             Ok(Some(IndexDim::Size(self.expr(e)?)))
         }
+    }
+
+    fn expect_equals(&mut self, p: Pair<'_, Rule>) -> R<ExpectEquals> {
+        let span = self.span(&p);
+        let (mut other, mut value, mut within, mut percent) = (None, None, None, false);
+        let mut seen_within = false;
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::expect_other => {
+                    let mut it = c.into_inner().filter(|x| {
+                        matches!(x.as_rule(), Rule::ident | Rule::signal)
+                    });
+                    let m = self.ident(it.next().ok_or_else(|| internal(span))?);
+                    let sigs = it.map(|x| self.ident(x)).collect();
+                    other = Some((m, sigs));
+                }
+                Rule::kw_within => seen_within = true,
+                Rule::sum | Rule::expr if !seen_within => value = Some((self.expr(c)?, None)),
+                Rule::measure_unit => {
+                    if let Some((_, u)) = &mut value {
+                        *u = Some(self.ident(c));
+                    }
+                }
+                Rule::sum | Rule::expr => within = Some(self.expr(c)?),
+                Rule::percent => {
+                    let n = c.into_inner().next().ok_or_else(|| internal(span))?;
+                    within = Some(self.expr(n)?);
+                    percent = true;
+                }
+                _ => {}
+            }
+        }
+        Ok(ExpectEquals {
+            other,
+            value,
+            within: within.ok_or_else(|| internal(span))?,
+            percent,
+            span,
+        })
     }
 
     fn range(&mut self, p: Pair<'_, Rule>) -> R<Range> {
