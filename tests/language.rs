@@ -249,3 +249,40 @@ test a_comparison_that_fails {
     assert_eq!(spinal_compiler::expectation::show(3.757e-43), "3.757e-43");
     assert_eq!(spinal_compiler::expectation::show(0.25), "0.25");
 }
+
+/// Units that catch mistakes (language-trial-2 F6): a unitless term no longer hides the
+/// others, `since` is in seconds, `deriv(x)` in x's unit per second, a pulse length in seconds.
+#[test]
+fn units_catch_what_a_unitless_term_used_to_hide() {
+    let head = "circuit U {
+    input a = 0 { unit \"N\" }
+    input b = 0 { unit \"rad\" }
+    input u = 0
+    input th = 0 { unit \"rad\" }
+    input c: bool = false
+    param t_n = 0.1 { unit \"N\" }
+";
+    for (body, words) in [
+        ("output o = a + u - b { unit \"rad\" }", ["`N`", "`rad`"]),
+        ("let s = since(c) { unit \"N\" }\n    output o = s", ["`N`", "`s`"]),
+        ("let w = deriv(th) { unit \"rad\" }\n    output o = w", ["`rad`", "`rad/s`"]),
+        ("output o = pulse(c, t_n)", ["`s`", "`N`"]),
+    ] {
+        let src = format!("{head}    {body}\n}}\n");
+        let err = compile_src(&src).expect_err(&src);
+        assert!(err.contains("E0330"), "{src}\n{err}");
+        for w in words {
+            assert!(err.contains(w), "{src}\n{err}");
+        }
+    }
+    for body in [
+        "output o = a + u { unit \"N\" }",
+        "let s = since(c) { unit \"s\" }\n    output o = s",
+        "let w = deriv(th) { unit \"rad/s\" }\n    output o = w",
+        "output o = pulse(c, 0.2)",
+        "output o = u + 2",
+    ] {
+        let src = format!("{head}    {body}\n}}\n");
+        assert!(compile_src(&src).is_ok(), "{src}\n{:?}", compile_src(&src).err());
+    }
+}

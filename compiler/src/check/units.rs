@@ -7,7 +7,10 @@
 //! Rules: `+ - %`, comparisons, `min max clamp` and the branches of `if` need equal units (same
 //! dimensions and scale: `deg + rad` is an error); `*` and `/` combine them; a number literal is
 //! a pure number in `*` and `/` and takes the other side's unit in `+`; an operand of unknown
-//! unit makes a result unknown (gradual checking: only what is declared is checked); `tanh exp
+//! unit makes a product unknown (gradual checking: only what is declared is checked), but a sum
+//! with one known term is in that unit, so a unitless term cannot hide a mismatch of the others;
+//! a division by `dt` is per second (`deriv(x)`); `since(c)` is in seconds and the length of
+//! `pulse(c, T)` must be (both are declared so by lowering); `tanh exp
 //! log sigmoid sin cos` take pure numbers (radians count as pure numbers) and give a pure number
 //! that, like a literal, a declaration may give a unit; `sqrt` halves exponents;
 //! `x ^ n` with a constant integer `n` raises them. `x(t+1) = f` needs `f` in the unit of `x`,
@@ -136,11 +139,15 @@ impl Units<'_> {
                     let e = val.expr.map_or(val.span, |e| self.ir.exprs[e].span);
                     let (d, i) = (d.clone(), i.clone());
                     let _ = scale_known;
-                    self.mismatch(
-                        e,
-                        &format!("`{}` is declared in `{d}` but computes", val.path),
-                        &[(e, &i)],
-                    );
+                    // A hidden value of lowering (`pulse length@…`, `since@…`) says what it is.
+                    let what = match val.path.split_once('@') {
+                        Some((head, _)) => {
+                            let name = head.rsplit('.').next().unwrap_or(head);
+                            format!("a {name} is in `{d}`; this computes")
+                        }
+                        None => format!("`{}` is declared in `{d}` but computes", val.path),
+                    };
+                    self.mismatch(e, &what, &[(e, &i)]);
                 }
                 decl.clone()
             }
@@ -219,9 +226,13 @@ impl Units<'_> {
             self.mismatch(span, what, &parts);
             return U::Unknown;
         }
-        // Gradual: an operand of unknown unit makes the result unknown (it never causes an
-        // error); literals take the unit of the others.
-        if units.iter().any(|u| matches!(u, U::Unknown)) {
+        // Gradual, but one unitless term does not hide the others: a sum with a known term is
+        // in that unit (its unknown terms must be too, or the sum is wrong), so `a_N + u -
+        // b_rad` is an error. Only when nothing is known is the result unknown; literals take
+        // the unit of the others.
+        if units.iter().all(|u| matches!(u, U::Unknown | U::Literal))
+            && units.iter().any(|u| matches!(u, U::Unknown))
+        {
             return U::Unknown;
         }
         let first_known = units.iter().find(|u| matches!(u, U::Known(_)));
@@ -305,6 +316,19 @@ impl Units<'_> {
                 BinaryOp::Sub => self.same(e, "cannot subtract", &[lhs, rhs]),
                 BinaryOp::Rem => self.same(e, "`%` needs one unit, not", &[lhs, rhs]),
                 BinaryOp::Mul => self.product(lhs, rhs, false),
+                // Dividing by `dt` is a rate: seconds (`deriv(x)` is `(x - x_before) / dt`, in
+                // the unit of x per second).
+                BinaryOp::Div
+                    if matches!(ir.exprs[rhs].kind, ExprKind::Param(p)
+                        if p == ir.dt_param() || ir.rates.iter().any(|r| r.dt == p)) =>
+                {
+                    match self.get(lhs) {
+                        U::Known(u) => U::Known(Rc::new(u.div(&Unit::seconds()))),
+                        U::Scaled(u) => U::Scaled(Rc::new(u.div(&Unit::seconds()))),
+                        U::Literal => U::Known(Rc::new(Unit::one().div(&Unit::seconds()))),
+                        U::Unknown => U::Unknown,
+                    }
+                }
                 BinaryOp::Div => self.product(lhs, rhs, true),
                 BinaryOp::Eq
                 | BinaryOp::Ne

@@ -133,8 +133,10 @@ impl<'a> Lowerer<'a> {
                 let zero = self.constant(0.0, Ty::Num, span);
                 let now = self.select(c, zero, later, Ty::Num, span);
                 self.ir.delays[d].source = now;
+                // Seconds, for the unit check (`check::units`).
+                let id = self.in_seconds(fr, "since", now, span);
                 Typed {
-                    id: now,
+                    id,
                     ty: Some(Ty::Num),
                 }
             }
@@ -152,7 +154,8 @@ impl<'a> Lowerer<'a> {
                     );
                     return Some(self.poison(span));
                 }
-                // N = max(1, round(T / dt)) steps.
+                // N = max(1, round(T / dt)) steps; T is a duration (checked in seconds).
+                let len = self.in_seconds(fr, "pulse length", len, args[1].span);
                 let dt = self.dt(span);
                 let ratio = self.op(BinaryOp::Div, len, dt, Ty::Num, span).id;
                 let rounded = self.call1(Func::Round, ratio, span);
@@ -260,6 +263,21 @@ impl<'a> Lowerer<'a> {
 
     fn constant(&mut self, v: f64, ty: Ty, span: Span) -> ExprId {
         self.push(ExprKind::Const(v), ty, span)
+    }
+
+    /// `e` through a hidden value declared in seconds: the unit check sees a duration there
+    /// (a `since` result is in s; a pulse length must be).
+    fn in_seconds(&mut self, fr: &Frame<'a>, what: &str, e: ExprId, span: Span) -> ExprId {
+        let n = self.ir.values.len();
+        let v = self.ir.values.push(ir::Value {
+            path: format!("{}{what}@{}#{n}", fr.prefix, span.start),
+            ty: Ty::Num,
+            kind: ir::ValueKind::Let,
+            expr: Some(e),
+            span,
+            unit: Some("s".into()),
+        });
+        self.push(ExprKind::Value(v), Ty::Num, span)
     }
 
     fn dt(&mut self, span: Span) -> ExprId {
