@@ -391,7 +391,8 @@ impl Gen {
                 let e = self.expr(atoms, d);
                 match self.below(4) {
                     0 => format!("(if rising({e} > 0) then 1 else 0)"),
-                    1 => format!("since({e} > 0.2)"),
+                    // `since` is in seconds: divided by `dt`, a pure number for any function.
+                    1 => format!("(since({e} > 0.2) / dt)"),
                     2 => format!("(if pulse({e} > 0.1, 0.02) then 1 else -1)"),
                     _ => format!("(if latch({e} > 0.5, {e} < -0.5) then 1 else 0)"),
                 }

@@ -154,20 +154,41 @@ fn resets_work_in_node_arrays_and_sub_stepped_nodes() {
     // 1.5 (1 - (1 - dt / tau)^k) > 1; the next step sets it to 0.
     for i in 0..12 {
         let tau = 0.01 + 0.001 * i as f64;
-        let cross = (1..).find(|&k| 1.5 * (1.0 - (1.0 - 0.001 / tau).powi(k)) > 1.0).unwrap() as usize;
+        let cross = (1..)
+            .find(|&k| 1.5 * (1.0 - (1.0 - 0.001 / tau).powi(k)) > 1.0)
+            .unwrap() as usize;
         let first_zero = r.iter().position(|row| row[i] == 0.0).unwrap();
         assert_eq!(first_zero, cross, "instance {i}");
     }
-    assert!(r.iter().any(|row| row[12] == 0.0), "the sub-stepped node resets too");
+    assert!(
+        r.iter().any(|row| row[12] == 0.0),
+        "the sub-stepped node resets too"
+    );
 }
 
 #[test]
 fn reset_mistakes_are_diagnostics() {
     for (src, code, words) in [
-        ("circuit A { state v = 0  d(v)/dt = 1  on v { v = 0 } }", "E0301", "condition of `on`"),
-        ("circuit A { state v = 0  d(v)/dt = 1  on v > 1 { v = 0  v = 1 } }", "E0307", "set twice"),
-        ("circuit A { param k = 1  state v = 0  d(v)/dt = 1  on v > 1 { k = 0 } }", "E0308", "only states"),
-        ("circuit A { state v = 0  d(v)/dt = 1  on v > 1 { let z = 0 } }", "E0308", "only assignments"),
+        (
+            "circuit A { state v = 0  d(v)/dt = 1  on v { v = 0 } }",
+            "E0301",
+            "condition of `on`",
+        ),
+        (
+            "circuit A { state v = 0  d(v)/dt = 1  on v > 1 { v = 0  v = 1 } }",
+            "E0307",
+            "set twice",
+        ),
+        (
+            "circuit A { param k = 1  state v = 0  d(v)/dt = 1  on v > 1 { k = 0 } }",
+            "E0308",
+            "only states",
+        ),
+        (
+            "circuit A { state v = 0  d(v)/dt = 1  on v > 1 { let z = 0 } }",
+            "E0308",
+            "only assignments",
+        ),
         (
             "circuit A { state v = 0 { unit \"V\" }  param r = 0 { unit \"A\" }  param k = 1 { unit \"V/s\" }  d(v)/dt = k  on v > 1 { v = r }  output o = v }",
             "E0330",
@@ -244,7 +265,10 @@ test a_comparison_that_fails {
     .unwrap();
     let (code, out, err) = cli(&["test", g.to_str().unwrap()]);
     assert_eq!(code, 1);
-    assert!(err.contains("E0330") && err.contains("`mean` cannot be measured in `s`"), "{out}{err}");
+    assert!(
+        err.contains("E0330") && err.contains("`mean` cannot be measured in `s`"),
+        "{out}{err}"
+    );
     // Tiny numbers read with an exponent.
     assert_eq!(spinal_compiler::expectation::show(3.757e-43), "3.757e-43");
     assert_eq!(spinal_compiler::expectation::show(0.25), "0.25");
@@ -264,8 +288,14 @@ fn units_catch_what_a_unitless_term_used_to_hide() {
 ";
     for (body, words) in [
         ("output o = a + u - b { unit \"rad\" }", ["`N`", "`rad`"]),
-        ("let s = since(c) { unit \"N\" }\n    output o = s", ["`N`", "`s`"]),
-        ("let w = deriv(th) { unit \"rad\" }\n    output o = w", ["`rad`", "`rad/s`"]),
+        (
+            "let s = since(c) { unit \"N\" }\n    output o = s",
+            ["`N`", "`s`"],
+        ),
+        (
+            "let w = deriv(th) { unit \"rad\" }\n    output o = w",
+            ["`rad`", "`rad/s`"],
+        ),
         ("output o = pulse(c, t_n)", ["`s`", "`N`"]),
     ] {
         let src = format!("{head}    {body}\n}}\n");
@@ -283,6 +313,39 @@ fn units_catch_what_a_unitless_term_used_to_hide() {
         "output o = u + 2",
     ] {
         let src = format!("{head}    {body}\n}}\n");
-        assert!(compile_src(&src).is_ok(), "{src}\n{:?}", compile_src(&src).err());
+        assert!(
+            compile_src(&src).is_ok(),
+            "{src}\n{:?}",
+            compile_src(&src).err()
+        );
     }
+}
+
+/// Two-dimensional `let` tables (language-trial-2 F3): a coupling matrix computed once.
+#[test]
+fn a_two_dimensional_let_is_a_table_read_by_two_indices() {
+    let r = driven(
+        "circuit H {
+    param ph[3] = [0, 0.25, 0.5]
+    let dphi[i in 0..3][j in 0..3] = 2 * pi * (ph[j] - ph[i])
+    let ones[2][3] = 1
+    output a = dphi[0][2]
+    output b = dphi[2][1]
+    output c = sum(i in 0..2: sum(j in 0..3: ones[i][j]))
+}",
+        1,
+        |_| vec![],
+    );
+    assert_eq!(r[0][0], 2.0 * std::f64::consts::PI * 0.5);
+    assert_eq!(r[0][1], 2.0 * std::f64::consts::PI * (0.25 - 0.5));
+    assert_eq!(r[0][2], 6.0);
+    let err = compile_src("circuit H { let c[i in 0..3][j in 0..3] = i * j  output a = c[1] }")
+        .unwrap_err();
+    assert!(
+        err.contains("E0306") && err.contains("table of 3 x 3"),
+        "{err}"
+    );
+    let err = compile_src("circuit H { let c[i in 0..3][j in 0..3] = i * j  output a = c[0][3] }")
+        .unwrap_err();
+    assert!(err.contains("E0305"), "{err}");
 }

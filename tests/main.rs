@@ -21,6 +21,7 @@ mod language;
 mod limits;
 mod loops;
 mod lsp;
+mod noise;
 mod parse;
 mod rates;
 mod runtime;

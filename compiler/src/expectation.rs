@@ -101,7 +101,10 @@ pub fn passes(check: &Check, measure: &str, measured: f64, rhs: Option<f64>) -> 
             }
         }
         Check::Equals {
-            value, tol, percent, ..
+            value,
+            tol,
+            percent,
+            ..
         } => {
             let target = rhs.unwrap_or(*value);
             let diff = if circular {

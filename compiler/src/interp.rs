@@ -533,7 +533,9 @@ impl Interp {
                             None => x + dt * r,
                         };
                         let new = match o.reset {
-                            Some((c, v)) => ops::select(self.regs[c as usize], self.regs[v as usize], new),
+                            Some((c, v)) => {
+                                ops::select(self.regs[c as usize], self.regs[v as usize], new)
+                            }
                             None => new,
                         };
                         self.pending.push((o.slot, new));

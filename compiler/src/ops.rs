@@ -52,7 +52,7 @@ pub fn call1(f: Func, x: f64) -> f64 {
         Func::Cosh => math::cosh(x),
         Func::Sign => math::sign(x),
         // Two-argument functions never reach here (the lowering checks arity).
-        Func::Min | Func::Max | Func::Pow | Func::Atan2 => f64::NAN,
+        Func::Min | Func::Max | Func::Pow | Func::Atan2 | Func::Gauss => f64::NAN,
     }
 }
 
@@ -63,6 +63,7 @@ pub fn call2(f: Func, a: f64, b: f64) -> f64 {
         Func::Max => math::max(a, b),
         Func::Pow => math::pow(a, b),
         Func::Atan2 => math::atan2(a, b),
+        Func::Gauss => math::gauss(a, b),
         _ => f64::NAN,
     }
 }

@@ -318,9 +318,15 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
                     diags.push(Diagnostic::error(Code::Arity, msg, *span));
                     continue;
                 }
-                let Some((check, unit, rhs_text)) =
-                    expect_check(&measure.name, range, range_units, equals, arity, &mut diags, &num)
-                else {
+                let Some((check, unit, rhs_text)) = expect_check(
+                    &measure.name,
+                    range,
+                    range_units,
+                    equals,
+                    arity,
+                    &mut diags,
+                    &num,
+                ) else {
                     continue;
                 };
                 let mut from = from.as_ref().and_then(|e| count(e, "`from`", &mut diags));
@@ -431,8 +437,12 @@ fn expect_check(
     let tol = num(&q.within, "a tolerance", diags)?;
     if tol < 0.0 {
         diags.push(
-            Diagnostic::error(Code::NotConstant, "a tolerance is never negative", q.within.span)
-                .with_label_text(format!("is {tol}")),
+            Diagnostic::error(
+                Code::NotConstant,
+                "a tolerance is never negative",
+                q.within.span,
+            )
+            .with_label_text(format!("is {tol}")),
         );
         return None;
     }
@@ -442,11 +452,16 @@ fn expect_check(
             diags.push(
                 Diagnostic::error(
                     Code::Arity,
-                    format!("`{measure}` can be compared with another `{measure}`, not with `{}`", m.name),
+                    format!(
+                        "`{measure}` can be compared with another `{measure}`, not with `{}`",
+                        m.name
+                    ),
                     m.span,
                 )
                 .with_label_text("another measure")
-                .with_hint(format!("e.g. `expect {measure}(a) == {measure}(b) within 1%`")),
+                .with_hint(format!(
+                    "e.g. `expect {measure}(a) == {measure}(b) within 1%`"
+                )),
             );
             return None;
         }
@@ -719,7 +734,9 @@ pub fn run(
                 .push(format!("expect {}: cannot be measured: {why}", e.text)),
             (Ok(v), rhs) => {
                 let rhs = rhs.and_then(Result::ok);
-                let against = rhs.map(|r| format!(" against {}", show(r))).unwrap_or_default();
+                let against = rhs
+                    .map(|r| format!(" against {}", show(r)))
+                    .unwrap_or_default();
                 if expectation::passes(&e.check, &e.measure, v, rhs) {
                     out.notes.push(format!("{} = {}{against}", e.text, show(v)));
                 } else {

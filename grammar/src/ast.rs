@@ -156,6 +156,8 @@ pub enum StmtKind {
     Let {
         name: Ident,
         index: Option<IndexDim>,
+        /// The second dimension of a 2-D `let` (`let c[i in 0..6][j in 0..6] = ...`).
+        cols: Option<IndexDim>,
         ty: Option<Ty>,
         value: Expr,
         meta: Vec<MetaItem>,
@@ -191,7 +193,10 @@ pub enum StmtKind {
     /// `on cond { x = value ... }`: while `cond` holds at the start of a step, each named state
     /// is set to its value instead of following its equation. The body holds only assignments
     /// (`Wire` statements; lowering says so otherwise).
-    On { cond: Expr, body: Vec<Stmt> },
+    On {
+        cond: Expr,
+        body: Vec<Stmt>,
+    },
     /// `coef * d(target)/dt = rhs`
     Ode {
         coef: Option<Expr>,

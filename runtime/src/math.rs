@@ -55,6 +55,28 @@ pub extern "C" fn cosh(x: f64) -> f64 {
 pub extern "C" fn atan2(y: f64, x: f64) -> f64 {
     libm::atan2(y, x)
 }
+/// SplitMix64's finaliser: a bijection of 64-bit words that mixes every input bit into every
+/// output bit (Steele, Lea and Flood, 2014).
+pub fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A standard normal sample, a pure function of `stream` (the noise source: the run's seed
+/// and the call's number) and `key` (its step counter): counter-based, so every backend and
+/// every artefact draws the same sequence and nothing is stored but the counter. The bits of
+/// both arguments are hashed with [`splitmix64`]; two 53-bit uniforms `u1` in (0, 1] and `u2`
+/// in [0, 1) give `sqrt(-2 ln u1) * cos(2 pi u2)` (Box–Muller), with the pinned `log` and `cos`.
+pub extern "C" fn gauss(stream: f64, key: f64) -> f64 {
+    let h1 = splitmix64(stream.to_bits() ^ splitmix64(key.to_bits()));
+    let h2 = splitmix64(h1 ^ 0xD1B5_4A32_D192_ED03);
+    let scale = 1.0 / 9_007_199_254_740_992.0; // 2^-53
+    let u1 = ((h1 >> 11) as f64 + 1.0) * scale;
+    let u2 = (h2 >> 11) as f64 * scale;
+    sqrt(-2.0 * log(u1)) * cos(std::f64::consts::TAU * u2)
+}
 /// `1` for a positive number, `-1` for a negative one; a zero (of either sign) and NaN are
 /// returned as they are.
 pub extern "C" fn sign(x: f64) -> f64 {

@@ -28,7 +28,9 @@ const HIP: &str = "circuit Hip {
     input theta = 0 { unit \"rad\", range -3..3, stale 0.005 }
     state x = 0.5
     x(t+1) = 0.9 * x + 0.1 * theta
-    output torque = 2 * x - theta { unit \"N*m\", limit -4..4, mode effort, safe limp, slew 1000 }
+    /// the filtered angle's torque gain (the angles are in rad, the torque in N*m)
+    param k = 1 { unit \"N*m/rad\" }
+    output torque = k * (2 * x - theta) { unit \"N*m\", limit -4..4, mode effort, safe limp, slew 1000 }
 }";
 
 fn entries() -> Vec<BindEntry> {

@@ -384,7 +384,7 @@ impl Server {
         for f in [
             "tanh", "exp", "log", "sin", "cos", "sigmoid", "abs", "sqrt", "floor", "ceil", "round",
             "sinh", "cosh", "sign", "atan2", "min", "max", "pow", "clamp", "sum", "rising",
-            "falling", "latch", "since", "pulse", "deriv", "load",
+            "falling", "latch", "since", "pulse", "deriv", "noise", "ou", "load",
         ] {
             items.push(item(f.into(), 3, "built-in"));
         }

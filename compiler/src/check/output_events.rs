@@ -79,9 +79,11 @@ pub(super) fn plan(ir: &FlatCircuit) -> Plan {
         let mut mine: FxHashSet<DelayId> = reached
             .iter()
             .copied()
-            .filter(|&d| {
-                ir.delays[d].edge.is_some()
-                    && source_reads(ir, d, |k| matches!(k, ExprKind::Input(_)))
+            .filter(|&d| match ir.delays[d].edge {
+                // A noise source is exogenous, like an input: the outputs see the step's sample.
+                Some("noise") => true,
+                Some(_) => source_reads(ir, d, |k| matches!(k, ExprKind::Input(_))),
+                None => false,
             })
             .collect();
         if mine.is_empty() {

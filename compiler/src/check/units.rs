@@ -325,8 +325,8 @@ impl Units<'_> {
                     match self.get(lhs) {
                         U::Known(u) => U::Known(Rc::new(u.div(&Unit::seconds()))),
                         U::Scaled(u) => U::Scaled(Rc::new(u.div(&Unit::seconds()))),
-                        U::Literal => U::Known(Rc::new(Unit::one().div(&Unit::seconds()))),
-                        U::Unknown => U::Unknown,
+                        // `2 / dt` in a circuit without units stays unknown (gradual).
+                        U::Literal | U::Unknown => U::Unknown,
                     }
                 }
                 BinaryOp::Div => self.product(lhs, rhs, true),
@@ -365,6 +365,8 @@ impl Units<'_> {
             },
             ExprKind::Call2 { func, a, b } => match func {
                 // An angle (a pure number, or radians by declaration) of two lengths of one unit.
+                // A standard normal sample: a pure number.
+                Func::Gauss => U::Literal,
                 Func::Atan2 => {
                     self.same(e, "`atan2` needs one unit for y and x, not", &[a, b]);
                     U::Literal

@@ -557,7 +557,7 @@ impl Emitter<'_, '_> {
                     Func::Sinh => self.call("spinal_sinh", &[a]),
                     Func::Cosh => self.call("spinal_cosh", &[a]),
                     Func::Sign => self.call("spinal_sign", &[a]),
-                    Func::Min | Func::Max | Func::Pow | Func::Atan2 => {
+                    Func::Min | Func::Max | Func::Pow | Func::Atan2 | Func::Gauss => {
                         unreachable!("{func:?} takes two arguments (the checker guarantees it)")
                     }
                 }
@@ -569,6 +569,7 @@ impl Emitter<'_, '_> {
                     Func::Min => self.min(x, y),
                     Func::Pow => self.call("spinal_pow", &[x, y]),
                     Func::Atan2 => self.call("spinal_atan2", &[x, y]),
+                    Func::Gauss => self.call("spinal_gauss", &[x, y]),
                     other => {
                         unreachable!("{other:?} takes one argument (the checker guarantees it)")
                     }

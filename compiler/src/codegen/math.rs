@@ -26,6 +26,7 @@ pub(super) const MATH_IMPORTS: &[(&str, usize)] = &[
     ("spinal_pow", 2),
     ("spinal_atan2", 2),
     ("spinal_fmod", 2),
+    ("spinal_gauss", 2),
 ];
 
 pub(super) fn math_address(name: &str) -> *const u8 {
@@ -44,6 +45,7 @@ pub(super) fn math_address(name: &str) -> *const u8 {
         "spinal_atan2" => m::atan2 as *const u8,
         "spinal_pow" => m::pow as *const u8,
         "spinal_fmod" => m::fmod as *const u8,
+        "spinal_gauss" => m::gauss as *const u8,
         other => unreachable!("`{other}` is not in MATH_IMPORTS"),
     }
 }
@@ -69,6 +71,9 @@ pub(super) fn used_math(ir: &FlatCircuit) -> Vec<&'static str> {
             ExprKind::Call2 {
                 func: Func::Atan2, ..
             } => "spinal_atan2",
+            ExprKind::Call2 {
+                func: Func::Gauss, ..
+            } => "spinal_gauss",
             ExprKind::Call2 {
                 func: Func::Pow, ..
             }

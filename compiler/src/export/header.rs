@@ -279,6 +279,8 @@ pub fn math_source(imports: &[&str]) -> String {
  * those of spinal_runtime::math. Compile without -ffast-math. Every function is here (weak
  * symbols), whichever artefact this copy came with. */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #define SPINAL_MATH __attribute__((weak))
 
@@ -310,6 +312,10 @@ pub fn math_source(imports: &[&str]) -> String {
         "double spinal_sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x); }",
         // fmod is exact in IEEE arithmetic: no library can differ.
         "double spinal_fmod(double a, double b) { return fmod(a, b); }",
+        // The noise generator (spinal_runtime::math::gauss): the hash is integer arithmetic,
+        // identical everywhere; only log and cos come from the C library.
+        "uint64_t spinal_splitmix64(uint64_t z) { z += 0x9E3779B97F4A7C15ULL; z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL; z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL; return z ^ (z >> 31); }",
+        "double spinal_gauss(double stream, double key) { uint64_t a, b; memcpy(&a, &stream, 8); memcpy(&b, &key, 8); uint64_t h1 = spinal_splitmix64(a ^ spinal_splitmix64(b)); uint64_t h2 = spinal_splitmix64(h1 ^ 0xD1B54A32D192ED03ULL); double s = 1.0 / 9007199254740992.0; double u1 = ((double)(h1 >> 11) + 1.0) * s; double u2 = (double)(h2 >> 11) * s; return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2); }",
     ] {
         let _ = writeln!(s, "SPINAL_MATH {body}");
     }

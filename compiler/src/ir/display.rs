@@ -104,12 +104,8 @@ pub fn dump(checked: &Checked) -> String {
                         .unwrap_or_default();
                     let _ = writeln!(o, "  {s} {c}d({})/dt = {}", st.path, expr(ir, u.rhs));
                     if let Some(r) = u.reset {
-                        let _ = writeln!(
-                            o,
-                            "    on {} set {}",
-                            expr(ir, r.cond),
-                            expr(ir, r.value)
-                        );
+                        let _ =
+                            writeln!(o, "    on {} set {}", expr(ir, r.cond), expr(ir, r.value));
                     }
                 }
             }

@@ -428,6 +428,9 @@ pub enum Func {
     Max,
     Pow,
     Atan2,
+    /// A standard normal sample `gauss(stream, counter)` (`spinal_runtime::math::gauss`):
+    /// made by lowering for `noise` and `ou`, never written by a user (not in [`Func::ALL`]).
+    Gauss,
 }
 
 impl Func {
@@ -471,11 +474,12 @@ impl Func {
             Func::Cosh => "cosh",
             Func::Sign => "sign",
             Func::Atan2 => "atan2",
+            Func::Gauss => "gauss",
         }
     }
     pub fn arity(self) -> usize {
         match self {
-            Func::Min | Func::Max | Func::Pow | Func::Atan2 => 2,
+            Func::Min | Func::Max | Func::Pow | Func::Atan2 | Func::Gauss => 2,
             _ => 1,
         }
     }

@@ -250,9 +250,51 @@ impl<'a> Lowerer<'a> {
             K::Let {
                 name,
                 index,
+                cols: Some(cols),
                 ty,
                 value,
                 meta,
+            } => {
+                let unit = self.unit_attr(meta, "a `let`");
+                let ty = ty.map_or_else(|| infer_ty(fr, value), |t| ty_of(Some(t)));
+                let (Some(Some(rows)), Some(Some(n_cols))) = (
+                    self.index_len(fr, index.as_ref()),
+                    self.index_len(fr, Some(cols)),
+                ) else {
+                    return;
+                };
+                let mut ids = Vec::with_capacity(rows * n_cols);
+                for i in 0..rows {
+                    for j in 0..n_cols {
+                        let path = format!("{}{}[{i}][{j}]", fr.prefix, name.name);
+                        ids.push(self.ir.values.push(ir::Value {
+                            path,
+                            ty,
+                            kind: ValueKind::Let,
+                            expr: None,
+                            span: name.span,
+                            unit: unit.clone(),
+                        }));
+                    }
+                }
+                self.declare_name(
+                    fr,
+                    name,
+                    Sym::Grid {
+                        rows,
+                        cols: n_cols,
+                        ids: ids.into(),
+                        ty,
+                    },
+                );
+            }
+            K::Let {
+                name,
+                index,
+                ty,
+                value,
+                meta,
+                ..
             } => {
                 let unit = self.unit_attr(meta, "a `let`");
                 let ty = ty.map_or_else(|| infer_ty(fr, value), |t| ty_of(Some(t)));

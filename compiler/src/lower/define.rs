@@ -166,6 +166,7 @@ impl<'a> Lowerer<'a> {
                 name,
                 index,
                 value: init,
+                cols: None,
                 ..
             } => {
                 let is_state = matches!(stmt.kind, K::State { .. });
@@ -205,6 +206,41 @@ impl<'a> Lowerer<'a> {
                         }
                         Sym::Value { ids, .. } => self.ir.values[ids[i]].expr = Some(t.id),
                         _ => {}
+                    }
+                }
+            }
+            K::Let {
+                name,
+                index,
+                cols: Some(cols),
+                value,
+                ..
+            } => {
+                let Some((
+                    Sym::Grid {
+                        rows,
+                        cols: n_cols,
+                        ids,
+                        ty,
+                    },
+                    _,
+                )) = fr.syms.get(name.name.as_str()).cloned()
+                else {
+                    return;
+                };
+                let (var_i, var_j) = (index_var(index.as_ref()), index_var(Some(cols)));
+                for i in 0..rows {
+                    for j in 0..n_cols {
+                        let pushed: Vec<(&str, f64)> = [(var_i, i), (var_j, j)]
+                            .into_iter()
+                            .filter_map(|(v, k)| v.map(|v| (v, k as f64)))
+                            .collect();
+                        let n = pushed.len();
+                        fr.loops.extend(pushed);
+                        let t = self.expr(fr, value);
+                        fr.loops.truncate(fr.loops.len() - n);
+                        self.expect_ty(t, ty, value.span, "the definition");
+                        self.ir.values[ids[i * n_cols + j]].expr = Some(t.id);
                     }
                 }
             }
@@ -497,7 +533,9 @@ impl<'a> Lowerer<'a> {
                             value: r.value,
                         },
                         Some(later) => {
-                            let cond = self.op(ir::BinaryOp::Or, r.cond, later.cond, Ty::Bool, span).id;
+                            let cond = self
+                                .op(ir::BinaryOp::Or, r.cond, later.cond, Ty::Bool, span)
+                                .id;
                             let value = self.select(r.cond, r.value, later.value, ty, span);
                             ir::Reset { cond, value }
                         }

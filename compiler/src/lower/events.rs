@@ -296,14 +296,28 @@ impl<'a> Lowerer<'a> {
         )
     }
 
-    pub(super) fn op(&mut self, op: BinaryOp, lhs: ExprId, rhs: ExprId, ty: Ty, span: Span) -> Typed {
+    pub(super) fn op(
+        &mut self,
+        op: BinaryOp,
+        lhs: ExprId,
+        rhs: ExprId,
+        ty: Ty,
+        span: Span,
+    ) -> Typed {
         Typed {
             id: self.push(ExprKind::Binary { op, lhs, rhs }, ty, span),
             ty: Some(ty),
         }
     }
 
-    pub(super) fn select(&mut self, cond: ExprId, then: ExprId, else_: ExprId, ty: Ty, span: Span) -> ExprId {
+    pub(super) fn select(
+        &mut self,
+        cond: ExprId,
+        then: ExprId,
+        else_: ExprId,
+        ty: Ty,
+        span: Span,
+    ) -> ExprId {
         self.push(ExprKind::Select { cond, then, else_ }, ty, span)
     }
 

@@ -213,8 +213,12 @@ impl<'a> Lowerer<'a> {
             }
             return self.user_call(fr, file, f, args, span);
         }
-        if event && fr.function.is_some() {
+        let noisy = super::noise::NOISE_FUNCTIONS.contains(&name);
+        if (event || noisy) && fr.function.is_some() {
             return self.impure(fr, &format!("calls `{name}`, which keeps a memory"), span);
+        }
+        if let Some(t) = self.noise_call(fr, func, args, span) {
+            return t;
         }
         if let Some(t) = self.event_call(fr, func, args, span) {
             return t;
@@ -235,6 +239,7 @@ impl<'a> Lowerer<'a> {
                     )
                     .with_label_text("not a built-in function");
                     names.extend(self.visible_functions(fr.file));
+                    names.extend(super::noise::NOISE_FUNCTIONS.iter().map(|s| s.to_string()));
                     if self.find_circuit(fr.file, name).is_some() {
                         d = d.with_hint(format!("`{name}` is a circuit; instantiate it with `node n = {name}()` and read `n.output`"));
                     } else if let Some(h) = crate::suggest::hint(name, "functions", &names) {
@@ -360,6 +365,35 @@ impl<'a> Lowerer<'a> {
             return self.poison(span);
         };
         match sym {
+            Sym::Grid {
+                rows,
+                cols,
+                ids,
+                ty,
+            } => {
+                if !no_more(self, "a `let` table") {
+                    return self.poison(span);
+                }
+                if seg.indices.len() != 2 {
+                    self.error(
+                        Diagnostic::error(
+                            Code::NotIndexable,
+                            format!("`{name}` is a table of {rows} x {cols}; read one element, `{name}[i][j]`"),
+                            span,
+                        )
+                        .with_label_text("two indices needed"),
+                    );
+                    return self.poison(span);
+                }
+                let i =
+                    self.element_of(fr, name, seg.name.span, &seg.indices[..1], Some(rows), None);
+                let j =
+                    self.element_of(fr, name, seg.name.span, &seg.indices[1..], Some(cols), None);
+                match (i, j) {
+                    (Some(i), Some(j)) => self.typed(ExprKind::Value(ids[i * cols + j]), ty, span),
+                    _ => self.poison(span),
+                }
+            }
             Sym::Arg { id, ty } => {
                 if !seg.indices.is_empty() || !no_more(self, "a function argument") {
                     return self.poison(span);

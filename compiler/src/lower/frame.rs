@@ -50,6 +50,13 @@ pub(crate) enum Sym {
         id: crate::ir::ExprId,
         ty: Ty,
     },
+    /// A 2-D `let`: `rows * cols` values, row-major (`c[i][j]` is `ids[i * cols + j]`).
+    Grid {
+        rows: usize,
+        cols: usize,
+        ids: Rc<[ValueId]>,
+        ty: Ty,
+    },
 }
 
 impl Sym {
@@ -65,6 +72,7 @@ impl Sym {
             Sym::Delay(_) => "a delay line",
             Sym::Enum(_) => "an enum",
             Sym::Arg { .. } => "a function argument",
+            Sym::Grid { .. } => "a `let` table",
         }
     }
 }

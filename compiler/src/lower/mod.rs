@@ -18,6 +18,7 @@ mod expr;
 mod frame;
 mod functions;
 mod load;
+mod noise;
 mod ports;
 mod rates;
 mod replicate;
@@ -100,6 +101,8 @@ pub fn lower_with(
         valid_units: rustc_hash::FxHashSet::default(),
         calls: Vec::new(),
         resets: Vec::new(),
+        noise_streams: 0,
+        noise_seed: None,
     };
     // Parameter 0 is always `dt`, defaulting to 1 ms unless the root circuit says otherwise.
     let dt_default = l.push(ExprKind::Const(0.001), Ty::Num, root.span);
@@ -165,6 +168,9 @@ pub(crate) struct Lowerer<'a> {
     calls: Vec<&'a str>,
     /// Resets of the instance being defined (`on` blocks), attached after its pass 2.
     resets: Vec<PendingReset>,
+    /// Noise calls lowered so far (each call's stream number) and the root's `noise_seed`.
+    noise_streams: usize,
+    noise_seed: Option<ir::ParamId>,
 }
 
 /// One assignment of an `on` block, waiting for the state's equation to be known.

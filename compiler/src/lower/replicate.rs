@@ -29,6 +29,9 @@ pub(super) struct Mark {
     arrays: usize,
     rates: usize,
     diags: usize,
+    /// Noise calls lowered so far: an instance with one gets its own streams, so it is never
+    /// copied from another.
+    noise: usize,
 }
 
 impl Mark {
@@ -149,6 +152,7 @@ impl<'a> Lowerer<'a> {
             arrays: self.ir.arrays.len(),
             rates: self.ir.rates.len(),
             diags: self.diags.len(),
+            noise: self.noise_streams,
         }
     }
 
@@ -166,6 +170,7 @@ impl<'a> Lowerer<'a> {
         if !self.replicate
             || end.diags != start.diags
             || end.rates != start.rates
+            || end.noise != start.noise
             || !start.only_exprs_until(&body)
         {
             return None;

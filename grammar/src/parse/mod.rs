@@ -563,9 +563,11 @@ impl Builder {
                 let mut ty = None;
                 let mut value = None;
                 let mut meta = Vec::new();
+                let mut cols = None;
                 for c in k.by_ref() {
                     match c.as_rule() {
                         Rule::ty_annot => ty = Some(ty_of(c)),
+                        Rule::let_cols => cols = self.index_dims(c)?,
                         Rule::port_meta => meta = self.port_meta(c)?,
                         _ => value = Some(self.expr(c)?),
                     }
@@ -583,6 +585,7 @@ impl Builder {
                     StmtKind::Let {
                         name,
                         index,
+                        cols,
                         ty,
                         value,
                         meta,
@@ -747,9 +750,9 @@ impl Builder {
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::expect_other => {
-                    let mut it = c.into_inner().filter(|x| {
-                        matches!(x.as_rule(), Rule::ident | Rule::signal)
-                    });
+                    let mut it = c
+                        .into_inner()
+                        .filter(|x| matches!(x.as_rule(), Rule::ident | Rule::signal));
                     let m = self.ident(it.next().ok_or_else(|| internal(span))?);
                     let sigs = it.map(|x| self.ident(x)).collect();
                     other = Some((m, sigs));
