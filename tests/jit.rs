@@ -386,7 +386,8 @@ impl Gen {
         let d = depth - 1;
         let kinds = if self.events { 14 } else { 12 };
         match self.below(kinds) {
-            12 => format!("deriv({})", self.expr(atoms, d)),
+            // `deriv` is per second: times `dt`, a change per step (any function takes it).
+            12 => format!("(deriv({}) * dt)", self.expr(atoms, d)),
             13 => {
                 let e = self.expr(atoms, d);
                 match self.below(4) {

@@ -349,3 +349,50 @@ fn a_two_dimensional_let_is_a_table_read_by_two_indices() {
         .unwrap_err();
     assert!(err.contains("E0305"), "{err}");
 }
+
+/// `if` blocks over compile-time conditions (language-trial-2 F1): an open chain's ends
+/// written as what they are.
+#[test]
+fn an_if_block_chooses_equations_at_compile_time() {
+    let r = driven(
+        "circuit Chain {
+    state x[i in 0..4] = i
+    for i in 0..4 {
+        if i > 0 {
+            x[i](t+1) = x[i - 1]
+        } else {
+            x[i](t+1) = 10
+        }
+    }
+    output o[i in 0..4] = x[i]
+}",
+        2,
+        |_| vec![],
+    );
+    assert_eq!(r[0], [10.0, 0.0, 1.0, 2.0]);
+    assert_eq!(r[1], [10.0, 10.0, 0.0, 1.0]);
+    // A neighbour set: a sum whose compile-time condition keeps the two neighbours.
+    let r = driven(
+        "circuit Ring {
+    state x[i in 0..5] = i
+    let near[i in 0..5] = sum(j in 0..5: if abs(i - j) == 1 then x[j] else 0)
+    output o[i in 0..5] = near[i]
+}",
+        1,
+        |_| vec![],
+    );
+    assert_eq!(r[0], [1.0, 2.0, 4.0, 6.0, 3.0]);
+    for (src, code) in [
+        (
+            "circuit A { input u = 0  state x = 0  if u > 0 { x(t+1) = 1 } }",
+            "E0303",
+        ),
+        (
+            "circuit A { state x[i in 0..2] = 0  for i in 0..2 { if i > 0 { let y = 1 } } }",
+            "E0214",
+        ),
+    ] {
+        let err = compile_src(src).unwrap_err();
+        assert!(err.contains(code), "{src}\n{err}");
+    }
+}

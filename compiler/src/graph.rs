@@ -333,6 +333,12 @@ fn connect(
                 connect(body, g, by_name, delays, sources);
                 continue;
             }
+            StmtKind::If { then, else_, .. } => {
+                // Either block may be the one compiled: both are drawn.
+                connect(then, g, by_name, delays, sources);
+                connect(else_, g, by_name, delays, sources);
+                continue;
+            }
             _ => continue,
         };
         let Some(&to) = by_name.get(&to) else {

@@ -389,6 +389,9 @@ pub fn plan(t: &CompiledTest, file: &Path) -> Result<Plan, Vec<Diagnostic>> {
     }
 }
 
+/// Evaluates a setting's number, or pushes the diagnostic that says why it cannot.
+type NumberOf = dyn Fn(&ast::Expr, &str, &mut Vec<Diagnostic>) -> Option<f64>;
+
 /// The check of one `expect` line, its unit, and how it reads (`in 0.9s..1.1s`,
 /// `== period(b) within 1%`); `None` after a diagnostic.
 fn expect_check(
@@ -398,7 +401,7 @@ fn expect_check(
     equals: &Option<ast::ExpectEquals>,
     arity: usize,
     diags: &mut Vec<Diagnostic>,
-    num: &dyn Fn(&ast::Expr, &str, &mut Vec<Diagnostic>) -> Option<f64>,
+    num: &NumberOf,
 ) -> Option<(Check, Option<MeasureUnit>, String)> {
     let unit_of = |u: &Option<ast::Ident>, diags: &mut Vec<Diagnostic>| match u {
         None => Some(None),

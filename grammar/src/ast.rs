@@ -157,7 +157,7 @@ pub enum StmtKind {
         name: Ident,
         index: Option<IndexDim>,
         /// The second dimension of a 2-D `let` (`let c[i in 0..6][j in 0..6] = ...`).
-        cols: Option<IndexDim>,
+        cols: Option<Box<IndexDim>>,
         ty: Option<Ty>,
         value: Expr,
         meta: Vec<MetaItem>,
@@ -190,6 +190,13 @@ pub enum StmtKind {
     },
     /// A later phase of the step: it sees the values committed by earlier phases.
     Then(Vec<Stmt>),
+    /// `if cond { ... } else { ... }` with `cond` known at compile time: only the chosen
+    /// block's equations and wirings exist.
+    If {
+        cond: Expr,
+        then: Vec<Stmt>,
+        else_: Vec<Stmt>,
+    },
     /// `on cond { x = value ... }`: while `cond` holds at the start of a step, each named state
     /// is set to its value instead of following its equation. The body holds only assignments
     /// (`Wire` statements; lowering says so otherwise).

@@ -109,7 +109,7 @@ codes! {
     UnknownParam = "E0211": "node has no such parameter",
     NoCircuit = "E0212": "no circuit to run",
     ReservedName = "E0213": "reserved name",
-    DeclInLoop = "E0214": "declaration inside a for loop",
+    DeclInLoop = "E0214": "declaration inside a `for`, `if` or `then` block",
     RecursiveFunction = "E0215": "function calls itself",
     ImpureFunction = "E0216": "function body keeps a memory or reads the time",
     // E03xx: checks

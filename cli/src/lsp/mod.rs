@@ -130,6 +130,10 @@ fn collect_stmts<'a>(body: &'a [ast::Stmt], out: &mut Vec<&'a ast::Stmt>) {
             StmtKind::For { body, .. } | StmtKind::Then(body) | StmtKind::On { body, .. } => {
                 collect_stmts(body, out)
             }
+            StmtKind::If { then, else_, .. } => {
+                collect_stmts(then, out);
+                collect_stmts(else_, out);
+            }
             _ => out.push(s),
         }
     }

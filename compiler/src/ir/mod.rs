@@ -14,6 +14,8 @@
 //!   phase every right-hand side reads the values as they were when the phase began; phase `k+1`
 //!   sees what phase `k` committed. Delay lines are sampled at the start of the step and shifted
 //!   at its end.
+//! * **Output twins.** A delay line with `in_outputs` is sampled in the output context after the
+//!   outputs and shifted after them; no phase, held input or other delay source reads it.
 //! * **Parameter 0 is `dt`.** Parameters are constant during a run and live in a buffer, so a
 //!   sweep changes them without recompiling.
 

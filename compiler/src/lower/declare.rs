@@ -259,7 +259,7 @@ impl<'a> Lowerer<'a> {
                 let ty = ty.map_or_else(|| infer_ty(fr, value), |t| ty_of(Some(t)));
                 let (Some(Some(rows)), Some(Some(n_cols))) = (
                     self.index_len(fr, index.as_ref()),
-                    self.index_len(fr, Some(cols)),
+                    self.index_len(fr, Some(&**cols)),
                 ) else {
                     return;
                 };
@@ -410,6 +410,7 @@ impl<'a> Lowerer<'a> {
             | K::For { .. }
             | K::Then(_)
             | K::On { .. }
+            | K::If { .. }
             | K::Ode { .. }
             | K::Next { .. }
             | K::Wire { .. } => {}

@@ -27,6 +27,7 @@ impl<'a> Lowerer<'a> {
             stmt.kind,
             K::For { .. }
                 | K::Then(_)
+                | K::If { .. }
                 | K::On { .. }
                 | K::Ode { .. }
                 | K::Next { .. }
@@ -35,7 +36,7 @@ impl<'a> Lowerer<'a> {
         if in_block && is_decl {
             if fr.in_loop > 0 || phase > 0 {
                 self.error(
-                    Diagnostic::error(Code::DeclInLoop, "declarations are not allowed inside `for` or `then` blocks", stmt.span)
+                    Diagnostic::error(Code::DeclInLoop, "declarations are not allowed inside `for`, `if` or `then` blocks", stmt.span)
                         .with_label_text("move this declaration to the circuit body")
                         .with_hint("declare arrays with `[i in 0..N]`, e.g. `let h[i in 0..8] = ...`; blocks hold equations and wirings"),
                 );
@@ -228,7 +229,7 @@ impl<'a> Lowerer<'a> {
                 else {
                     return;
                 };
-                let (var_i, var_j) = (index_var(index.as_ref()), index_var(Some(cols)));
+                let (var_i, var_j) = (index_var(index.as_ref()), index_var(Some(&**cols)));
                 for i in 0..rows {
                     for j in 0..n_cols {
                         let pushed: Vec<(&str, f64)> = [(var_i, i), (var_j, j)]
@@ -277,6 +278,38 @@ impl<'a> Lowerer<'a> {
                     if self.too_big {
                         break;
                     }
+                }
+                fr.in_loop -= 1;
+            }
+            K::If { cond, then, else_ } => {
+                let c = self.expr(fr, cond);
+                if c.ty.is_none() {
+                    return;
+                }
+                let known = match self.ir.exprs[c.id].kind {
+                    ExprKind::Const(v) if c.ty == Some(Ty::Bool) => Some(v != 0.0),
+                    _ => None,
+                };
+                let Some(v) = known else {
+                    self.error(
+                        Diagnostic::error(
+                            Code::NotConstant,
+                            "an `if` block needs a condition known at compile time",
+                            cond.span,
+                        )
+                        .with_label_text(if c.ty == Some(Ty::Bool) {
+                            "changes during the run"
+                        } else {
+                            "not a condition"
+                        })
+                        .with_hint("it chooses equations by loop variables and constants (`if i > 0 { ... }`); for a run-time choice write it in the equation: `x(t+1) = if c then a else b`"),
+                    );
+                    return;
+                };
+                // Declarations stay out of it (as in `for`): counted as inside a loop.
+                fr.in_loop += 1;
+                for s in if v { then } else { else_ } {
+                    self.define(fr, s, overrides, info, phase);
                 }
                 fr.in_loop -= 1;
             }

@@ -268,9 +268,9 @@ impl<'a> Lowerer<'a> {
     /// `e` through a hidden value declared in seconds: the unit check sees a duration there
     /// (a `since` result is in s; a pulse length must be).
     fn in_seconds(&mut self, fr: &Frame<'a>, what: &str, e: ExprId, span: Span) -> ExprId {
-        let n = self.ir.values.len();
+        // Named after the call site only: a node array's copied instances rename it by prefix.
         let v = self.ir.values.push(ir::Value {
-            path: format!("{}{what}@{}#{n}", fr.prefix, span.start),
+            path: format!("{}{what}@{}", fr.prefix, span.start),
             ty: Ty::Num,
             kind: ir::ValueKind::Let,
             expr: Some(e),

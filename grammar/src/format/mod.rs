@@ -353,7 +353,7 @@ impl Printer<'_> {
                 let head = cat(vec![
                     text(format!("let {}", name.name)),
                     self.index(index),
-                    self.index(&Some(cols.clone())),
+                    self.index(&Some((**cols).clone())),
                     text(Self::ty(ty)),
                 ]);
                 cat(vec![
@@ -438,6 +438,22 @@ impl Printer<'_> {
                 let items = self.stmts(body);
                 let lo = self.code_start(s.span.start as usize);
                 self.block(text("then"), items, lo, end)
+            }
+            StmtKind::If { cond, then, else_ } => {
+                let lo = self.code_start(s.span.start as usize);
+                let head = cat(vec![text("if "), self.expr(cond, 0)]);
+                let items = self.stmts(then);
+                // The `then` block ends where the `else` block's statements begin.
+                let mid = else_
+                    .first()
+                    .map_or(end, |x| self.code_start(x.span.start as usize));
+                let first = self.block(head, items, lo, mid);
+                if else_.is_empty() {
+                    return first;
+                }
+                let items = self.stmts(else_);
+                let second = self.block(text(" else"), items, mid, end);
+                cat(vec![first, second])
             }
             StmtKind::On { cond, body } => {
                 let items = self.stmts(body);

@@ -567,7 +567,7 @@ impl Builder {
                 for c in k.by_ref() {
                     match c.as_rule() {
                         Rule::ty_annot => ty = Some(ty_of(c)),
-                        Rule::let_cols => cols = self.index_dims(c)?,
+                        Rule::let_cols => cols = self.index_dims(c)?.map(Box::new),
                         Rule::port_meta => meta = self.port_meta(c)?,
                         _ => value = Some(self.expr(c)?),
                     }
@@ -665,6 +665,18 @@ impl Builder {
                 StmtKind::For { var, range, body }
             }
             Rule::then_block => StmtKind::Then(self.stmts(k.by_ref())?),
+            Rule::if_block => {
+                let cond = self.expr(next()?)?;
+                let (mut then, mut else_) = (Vec::new(), Vec::new());
+                for c in k.by_ref() {
+                    match c.as_rule() {
+                        Rule::if_then => then = self.stmts(c.into_inner())?,
+                        Rule::if_else => else_ = self.stmts(c.into_inner())?,
+                        _ => {}
+                    }
+                }
+                StmtKind::If { cond, then, else_ }
+            }
             Rule::on_block => {
                 let first = next()?;
                 let first = if first.as_rule() == Rule::kw_on {
