@@ -396,3 +396,55 @@ fn an_if_block_chooses_equations_at_compile_time() {
         assert!(err.contains(code), "{src}\n{err}");
     }
 }
+
+/// Review findings, each pinned: a reset that reads a rerolled node array's state sees the
+/// step's start on both backends; a huge table is a diagnostic; a reset in another phase than
+/// its equation is refused; a unit is only ever glued to a number.
+#[test]
+fn resets_tables_and_units_at_their_edges() {
+    let r = driven(
+        "circuit Cell { param g = 0.9  input u = 0  state v = 0.5  v(t+1) = tanh(g * v + u)  output y = v }
+         circuit Ring {
+             node c[i in 0..10] = Cell()
+             for i in 0..10 { c[i].u = 0.3 * c[(i + 1) % 10].y }
+             state y = 0
+             d(y)/dt = 1
+             on c[0].y > 0.6 { y = c[3].y }
+             output o = y
+         }",
+        50,
+        |_| vec![],
+    );
+    assert!(r.iter().any(|row| row[0] != 0.0));
+    let err =
+        compile_src("circuit T { let c[i in 0..100000][j in 0..100000] = i  output o = c[0][0] }")
+            .unwrap_err();
+    assert!(err.contains("limit is 1000000"), "{err}");
+    let err = compile_src(
+        "circuit P { state x = 0  then { d(x)/dt = 1 }  on x > 1 { x = 0 }  output o = x }",
+    )
+    .unwrap_err();
+    assert!(err.contains("another phase"), "{err}");
+    // `in 999..1001` followed by a statement that starts with `s`: no unit there.
+    let dir = scratch_dir("unit-glue");
+    let f = dir.join("s.circuit");
+    std::fs::write(
+        &f,
+        "circuit P { dt = 0.001  output a = sin(2 * pi * t) }
+test t1 {
+    node p = P()
+    node s = S()
+    output a = p.a
+    steps = 5000
+    expect period(a) in 999..1001
+    s.x = 1
+    snapshot none
+}
+circuit S { input x = 0  output y = x }
+",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["test", f.to_str().unwrap()]);
+    assert!(!err.contains("E0101"), "{out}{err}");
+    assert!(out.contains("1 passed"), "{code} {out}{err}");
+}

@@ -57,12 +57,19 @@ pub(super) fn check(
             continue;
         };
         let f = dl.edge.unwrap_or("rising");
-        let what = format!(
-            "output `{}` reads `{f}(...)` of {} in the sub-stepped node `{}`",
-            ir.outputs[o].name,
-            super::output_events::input_path(ir, dl.source),
-            ir.rates[r].path
-        );
+        let what = if f == "noise" {
+            format!(
+                "output `{}` reads a noise source in the sub-stepped node `{}`",
+                ir.outputs[o].name, ir.rates[r].path
+            )
+        } else {
+            format!(
+                "output `{}` reads `{f}(...)` of {} in the sub-stepped node `{}`",
+                ir.outputs[o].name,
+                super::output_events::input_path(ir, dl.source),
+                ir.rates[r].path
+            )
+        };
         match sites.iter_mut().find(|(s, _)| *s == dl.span) {
             Some((_, list)) => list.push(what),
             None => sites.push((dl.span, vec![what])),
@@ -76,7 +83,7 @@ pub(super) fn check(
         diags.push(
             Diagnostic::error(Code::EventContext, format!("{}{more}", list[0]), span)
                 .with_label_text("its memory counts the node's own steps, not the outputs' ticks")
-                .with_hint("read the event in the node's parent, or record it through a state of the node and output the state"),
+                .with_hint("read the event (or draw the noise) in the node's parent and wire it in, or record it through a state of the node and output the state"),
         );
     }
     // `then` phases: one diagnostic per call site, naming the first state and the count.

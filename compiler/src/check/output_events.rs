@@ -209,6 +209,9 @@ pub(super) fn apply(ir: &mut FlatCircuit, plan: &Plan) {
                 expr: Some(new_root),
                 ..ir.values[v].clone()
             };
+            // The port's name goes with the copy (a `--probe` of it shows what the port
+            // shows); the original, read by updates, is renamed.
+            ir.values[v].path.push_str("@step");
             ir.outputs[o].value = ir.values.push(copy);
         }
     }

@@ -348,6 +348,9 @@ fn reads_array_outside(ir: &FlatCircuit, a: &NodeArray, phase: u32) -> bool {
             if let UpdateKind::Ode { coef: Some(c) } = u.kind {
                 roots.push(c);
             }
+            if let Some(r) = u.reset {
+                roots.extend([r.cond, r.value]);
+            }
         }
     }
     let mut seen = vec![false; ir.exprs.len()];

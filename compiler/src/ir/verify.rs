@@ -380,6 +380,10 @@ fn twins(ir: &FlatCircuit, r: &mut Report) {
     for (_, st) in ir.states.iter() {
         if let Some(u) = &st.update {
             roots.push((format!("the update of `{}`", st.path), u.rhs));
+            if let Some(r) = u.reset {
+                roots.push((format!("the reset of `{}`", st.path), r.cond));
+                roots.push((format!("the reset of `{}`", st.path), r.value));
+            }
         }
     }
     for (_, dl) in ir.delays.iter().filter(|(_, d)| !d.in_outputs) {
@@ -464,6 +468,9 @@ fn rates(ir: &FlatCircuit, r: &mut Report) {
                 roots.push(u.rhs);
                 if let UpdateKind::Ode { coef: Some(c) } = u.kind {
                     roots.push(c);
+                }
+                if let Some(rs) = u.reset {
+                    roots.extend([rs.cond, rs.value]);
                 }
             }
         }

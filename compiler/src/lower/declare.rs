@@ -263,7 +263,22 @@ impl<'a> Lowerer<'a> {
                 ) else {
                     return;
                 };
-                let mut ids = Vec::with_capacity(rows * n_cols);
+                let cells = rows.checked_mul(n_cols).unwrap_or(usize::MAX);
+                if cells > super::MAX_TABLE_CELLS {
+                    self.error(
+                        Diagnostic::error(
+                            Code::BadIndex,
+                            format!(
+                                "a table of {rows} x {n_cols} has {cells} cells; the limit is {}",
+                                super::MAX_TABLE_CELLS
+                            ),
+                            name.span,
+                        )
+                        .with_label_text("too large"),
+                    );
+                    return;
+                }
+                let mut ids = Vec::with_capacity(cells);
                 for i in 0..rows {
                     for j in 0..n_cols {
                         let path = format!("{}{}[{i}][{j}]", fr.prefix, name.name);

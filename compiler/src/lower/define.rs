@@ -533,6 +533,25 @@ impl<'a> Lowerer<'a> {
         for r in pending.into_iter().rev() {
             let ty = self.ir.states[r.state].ty;
             let span = r.span;
+            if let Some(u) = &self.ir.states[r.state].update
+                && u.phase != r.phase
+            {
+                let at = u.span;
+                self.error(
+                    Diagnostic::error(
+                        Code::UpdatedTwice,
+                        format!(
+                            "the reset of `{}` is in another phase than its equation",
+                            self.ir.states[r.state].path
+                        ),
+                        span,
+                    )
+                    .with_label_text("reset here")
+                    .with_secondary(at, "its equation")
+                    .with_hint("a reset is read where its equation is: write the `on` block in the same `then` block as the equation (or both outside)"),
+                );
+                continue;
+            }
             match self.ir.states[r.state].update {
                 None => {
                     let held = self.push(ExprKind::State(r.state), ty, span);

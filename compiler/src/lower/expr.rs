@@ -198,8 +198,9 @@ impl<'a> Lowerer<'a> {
         let name = func.name.as_str();
         let builtin = name == "clamp" || Func::from_name(name).is_some();
         let event = super::events::EVENT_FUNCTIONS.contains(&name);
+        let noisy = super::noise::NOISE_FUNCTIONS.contains(&name);
         if let Some((file, f)) = self.find_function(fr.file, name) {
-            if builtin || event {
+            if builtin || event || noisy {
                 self.error(
                     Diagnostic::error(
                         Code::DuplicateName,
@@ -213,7 +214,6 @@ impl<'a> Lowerer<'a> {
             }
             return self.user_call(fr, file, f, args, span);
         }
-        let noisy = super::noise::NOISE_FUNCTIONS.contains(&name);
         if (event || noisy) && fr.function.is_some() {
             return self.impure(fr, &format!("calls `{name}`, which keeps a memory"), span);
         }

@@ -45,6 +45,8 @@ pub fn substeps_of(parent: f64, node: f64) -> Result<u32, f64> {
 pub const MAX_ENTITIES: usize = 4_000_000;
 /// Largest array, node array, delay line or loop range.
 pub const MAX_ARRAY_LEN: i64 = 1_000_000;
+/// Most cells of a 2-D `let` table (the product of its dimensions).
+pub const MAX_TABLE_CELLS: usize = 1_000_000;
 
 /// One parsed file and the files it imports.
 pub struct ParsedFile {

@@ -394,13 +394,10 @@ impl Builder {
                             let rs = self.span(c);
                             let mut bounds = Vec::new();
                             for b in c.clone().into_inner() {
-                                match b.as_rule() {
-                                    Rule::sum | Rule::expr => bounds.push(self.expr(b)?),
-                                    Rule::measure_unit => {
-                                        let i = bounds.len().saturating_sub(1).min(1);
-                                        range_units[i] = Some(self.ident(b));
-                                    }
-                                    _ => {}
+                                if b.as_rule() == Rule::expect_bound {
+                                    let (e, u) = self.expect_bound(b)?;
+                                    range_units[bounds.len().min(1)] = u;
+                                    bounds.push(e);
                                 }
                             }
                             let mut it = bounds.into_iter();
@@ -755,6 +752,19 @@ impl Builder {
         }
     }
 
+    /// A bound of an expectation: `0.9s` (a number with its unit) or an expression.
+    fn expect_bound(&mut self, p: Pair<'_, Rule>) -> R<(Expr, Option<Ident>)> {
+        let span = self.span(&p);
+        let inner = p.into_inner().next().ok_or_else(|| internal(span))?;
+        if inner.as_rule() != Rule::unit_number {
+            return Ok((self.expr(inner)?, None));
+        }
+        let mut it = inner.into_inner();
+        let n = it.next().ok_or_else(|| internal(span))?;
+        let u = it.next().ok_or_else(|| internal(span))?;
+        Ok((self.expr(n)?, Some(self.ident(u))))
+    }
+
     fn expect_equals(&mut self, p: Pair<'_, Rule>) -> R<ExpectEquals> {
         let span = self.span(&p);
         let (mut other, mut value, mut within, mut percent) = (None, None, None, false);
@@ -770,13 +780,8 @@ impl Builder {
                     other = Some((m, sigs));
                 }
                 Rule::kw_within => seen_within = true,
-                Rule::sum | Rule::expr if !seen_within => value = Some((self.expr(c)?, None)),
-                Rule::measure_unit => {
-                    if let Some((_, u)) = &mut value {
-                        *u = Some(self.ident(c));
-                    }
-                }
-                Rule::sum | Rule::expr => within = Some(self.expr(c)?),
+                Rule::expect_bound => value = Some(self.expect_bound(c)?),
+                Rule::sum | Rule::expr if seen_within => within = Some(self.expr(c)?),
                 Rule::percent => {
                     let n = c.into_inner().next().ok_or_else(|| internal(span))?;
                     within = Some(self.expr(n)?);
