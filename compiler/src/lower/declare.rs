@@ -263,7 +263,7 @@ impl<'a> Lowerer<'a> {
                 ) else {
                     return;
                 };
-                let cells = rows.checked_mul(n_cols).unwrap_or(usize::MAX);
+                let cells = rows.saturating_mul(n_cols);
                 if cells > super::MAX_TABLE_CELLS {
                     self.error(
                         Diagnostic::error(
