@@ -364,34 +364,15 @@ fn events_in_updates_count_edges() {
 }
 
 /// Steps `src` with constant `inputs` on the interpreter and on the JIT, asserts that every
-/// output of every step is bit-identical, and returns the interpreter's rows.
+/// output (and state slot) of every step is bit-identical, and returns the interpreter's rows.
 fn both_backends(src: &str, inputs: &[f64], steps: usize) -> Vec<Vec<f64>> {
-    use spinal_compiler::instance::{Backend, instantiate};
     let c = compile_src(src).unwrap_or_else(|e| panic!("{e}"));
-    let mut jit = instantiate(
-        &c.sources,
-        &c.checked,
-        &[],
-        Backend::Jit(Default::default()),
-    )
-    .expect("jit");
-    let mut int = interp(c, &[]);
-    assert_eq!(int.inputs().len(), inputs.len(), "one value per input port");
-    let n = int.outputs().len();
-    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-    let mut rows = Vec::new();
-    for step in 1..=steps {
-        int.step(inputs, &mut a);
-        jit.step(inputs, &mut b);
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(
-            bits(&a),
-            bits(&b),
-            "step {step}: interpreter {a:?}, JIT {b:?}"
-        );
-        rows.push(a.clone());
-    }
-    rows
+    assert_eq!(
+        interp(c, &[]).inputs().len(),
+        inputs.len(),
+        "one value per input port"
+    );
+    crate::events::driven(src, steps, |_| inputs.to_vec())
 }
 
 #[test]

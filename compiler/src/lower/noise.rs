@@ -72,26 +72,8 @@ impl<'a> Lowerer<'a> {
         }
         let first_memory = self.ir.delays.len();
         // The call's step counter.
-        let zero = self.push(ExprKind::Const(0.0), Ty::Num, span);
-        let counter = self.ir.delays.push(ir::Delay {
-            path: format!("{}{name}@{}#{first_memory}", fr.prefix, span.start),
-            len: 1,
-            source: zero,
-            init: zero,
-            span,
-            edge: Some("noise"),
-            call: None,
-            in_outputs: false,
-        });
+        let (counter, n) = self.noise_memory(fr, name, span);
         let one = self.push(ExprKind::Const(1.0), Ty::Num, span);
-        let n = self.push(
-            ExprKind::DelayRead {
-                delay: counter,
-                index: one,
-            },
-            Ty::Num,
-            span,
-        );
         let next = self.op(BinaryOp::Add, n, one, Ty::Num, span).id;
         self.ir.delays[counter].source = next;
         // Its stream: the seed and the call's number.
@@ -146,31 +128,7 @@ impl<'a> Lowerer<'a> {
                 span,
             );
             let b = self.op(BinaryOp::Mul, sigma, root, Ty::Num, span).id;
-            let zero = self.push(ExprKind::Const(0.0), Ty::Num, span);
-            let state = self.ir.delays.push(ir::Delay {
-                path: format!(
-                    "{}ou state@{}#{}",
-                    fr.prefix,
-                    span.start,
-                    self.ir.delays.len()
-                ),
-                len: 1,
-                source: zero,
-                init: zero,
-                span,
-                edge: Some("noise"),
-                call: None,
-                in_outputs: false,
-            });
-            let one = self.push(ExprKind::Const(1.0), Ty::Num, span);
-            let before = self.push(
-                ExprKind::DelayRead {
-                    delay: state,
-                    index: one,
-                },
-                Ty::Num,
-                span,
-            );
+            let (state, before) = self.noise_memory(fr, "ou state", span);
             let kept = self.op(BinaryOp::Mul, a, before, Ty::Num, span).id;
             let kick = self.op(BinaryOp::Mul, b, xi, Ty::Num, span).id;
             let x = self.op(BinaryOp::Add, kept, kick, Ty::Num, span).id;
@@ -184,6 +142,38 @@ impl<'a> Lowerer<'a> {
             id: value,
             ty: Some(Ty::Num),
         })
+    }
+
+    /// A hidden one-step memory of a noise call (initial value 0, its source set by the
+    /// caller), and its read one step back.
+    fn noise_memory(
+        &mut self,
+        fr: &Frame<'a>,
+        what: &str,
+        span: Span,
+    ) -> (ir::DelayId, ir::ExprId) {
+        let zero = self.push(ExprKind::Const(0.0), Ty::Num, span);
+        let n = self.ir.delays.len();
+        let d = self.ir.delays.push(ir::Delay {
+            path: format!("{}{what}@{}#{n}", fr.prefix, span.start),
+            len: 1,
+            source: zero,
+            init: zero,
+            span,
+            edge: Some("noise"),
+            call: None,
+            in_outputs: false,
+        });
+        let one = self.push(ExprKind::Const(1.0), Ty::Num, span);
+        let read = self.push(
+            ExprKind::DelayRead {
+                delay: d,
+                index: one,
+            },
+            Ty::Num,
+            span,
+        );
+        (d, read)
     }
 
     /// The root's `noise_seed` parameter (made on the first noise call, default 0).

@@ -92,38 +92,15 @@ impl Shifts {
 
     fn kind(&self, k: ExprKind) -> ExprKind {
         use ExprKind as K;
-        let e = |x| self.exprs.apply(x);
-        match k {
-            K::Const(_) | K::Input(_) | K::Time => k,
+        match k.map_operands(|x| self.exprs.apply(x)) {
             K::Param(p) => K::Param(self.params.apply::<ParamId>(p)),
             K::State(s) => K::State(self.states.apply::<StateId>(s)),
             K::Value(v) => K::Value(self.values.apply::<ValueId>(v)),
             K::DelayRead { delay, index } => K::DelayRead {
                 delay: self.delays.apply::<DelayId>(delay),
-                index: e(index),
+                index,
             },
-            K::Unary { op, arg } => K::Unary { op, arg: e(arg) },
-            K::Binary { op, lhs, rhs } => K::Binary {
-                op,
-                lhs: e(lhs),
-                rhs: e(rhs),
-            },
-            K::Call1 { func, arg } => K::Call1 { func, arg: e(arg) },
-            K::Call2 { func, a, b } => K::Call2 {
-                func,
-                a: e(a),
-                b: e(b),
-            },
-            K::Clamp { x, lo, hi } => K::Clamp {
-                x: e(x),
-                lo: e(lo),
-                hi: e(hi),
-            },
-            K::Select { cond, then, else_ } => K::Select {
-                cond: e(cond),
-                then: e(then),
-                else_: e(else_),
-            },
+            other => other,
         }
     }
 }
