@@ -448,3 +448,55 @@ circuit S { input x = 0  output y = x }
     assert!(!err.contains("E0101"), "{out}{err}");
     assert!(out.contains("1 passed"), "{code} {out}{err}");
 }
+
+/// Run-time node parameters (E0304 since the first trial): a parameter set from an input or a
+/// parent's state at the node's declaration becomes a value of the instance, where its math
+/// allows it.
+#[test]
+fn a_node_parameter_may_follow_a_run_time_value() {
+    let osc = "circuit Osc {
+    param omega = 6.28 { unit \"rad/s\" }
+    state x = 1
+    state y = 0
+    d(x)/dt = -omega * y
+    d(y)/dt = omega * x
+    output o = x
+}
+";
+    let src = format!(
+        "{osc}circuit Top {{
+    dt = 0.001
+    integrator = rk4
+    input f_in[2] = 1 {{ unit \"Hz\" }}
+    state gain = 1
+    gain(t+1) = gain
+    node osc[i in 0..2] = Osc(omega = 2 * pi * f_in[i] * gain)
+    output o[i in 0..2] = osc[i].o
+}}"
+    );
+    let r = driven(&src, 4000, |_| vec![2.0, 0.5]);
+    // Upward crossings of x every 1 / f seconds: 500 and 2000 steps.
+    let ups = |k: usize| -> Vec<usize> {
+        (1..r.len())
+            .filter(|&s| r[s - 1][k] < 0.0 && r[s][k] >= 0.0)
+            .collect()
+    };
+    let (a, b) = (ups(0), ups(1));
+    assert!(a.windows(2).all(|w| w[1] - w[0] == 500), "{a:?}");
+    assert!(b.windows(2).all(|w| w[1] - w[0] == 2000), "{b:?}");
+    // Where the node's math needs a constant, the error says where the value came from.
+    let err = compile_src(
+        "circuit C { param omega = 1  state z = omega  d(z)/dt = -z  output o = z }\ncircuit T { input f = 1  node c = C(omega = f)  output o = c.o }",
+    )
+    .unwrap_err();
+    assert!(
+        err.contains("E0304") && err.contains("`omega` of `C` is set from a run-time value"),
+        "{err}"
+    );
+    // A node with its own step reads its parent through inputs.
+    let err = compile_src(&format!(
+        "{osc}circuit T {{ dt = 0.001  input f = 1  node c = Osc(omega = f) {{ dt = 0.0005 }}  output o = c.o }}"
+    ))
+    .unwrap_err();
+    assert!(err.contains("E0304") && err.contains("own `dt`"), "{err}");
+}

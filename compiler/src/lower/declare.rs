@@ -50,6 +50,30 @@ impl<'a> Lowerer<'a> {
         match &stmt.kind {
             K::Param {
                 name, dims, meta, ..
+            } if dims.is_empty() && fr.runtime_params.contains(&name.name.as_str()) => {
+                let unit = self.unit_attr(meta, "a parameter");
+                let path = fr.path(&name.name, None);
+                let id = self.ir.values.push(ir::Value {
+                    path,
+                    ty: Ty::Num,
+                    kind: ValueKind::Let,
+                    expr: None,
+                    span: name.span,
+                    unit,
+                });
+                self.declare_name(
+                    fr,
+                    name,
+                    Sym::Value {
+                        len: None,
+                        ids: vec![id].into(),
+                        ty: Ty::Num,
+                        is_let: true,
+                    },
+                );
+            }
+            K::Param {
+                name, dims, meta, ..
             } => {
                 let unit = self.unit_attr(meta, "a parameter");
                 let mut shape = Vec::new();
@@ -525,10 +549,9 @@ impl<'a> Lowerer<'a> {
             }
             let mut ov: Overrides<'a> = Overrides::new();
             for a in args {
+                // A run-time value is fine (the parameter becomes a value of the instance,
+                // `inline_instance`); a static use of it inside the node says so.
                 let t = self.expr(fr, &a.value);
-                if t.ty.is_some() && !self.ir.exprs[t.id].is_static {
-                    self.error(not_static(a.value.span, "a parameter override"));
-                }
                 if t.ty == Some(Ty::Bool) {
                     self.error(type_error(a.value.span, Ty::Num, Ty::Bool, "a parameter"));
                 }

@@ -353,7 +353,15 @@ impl<'a> Lowerer<'a> {
         init: &'a ast::ParamInit,
         overrides: &Overrides<'a>,
     ) {
-        let Some((Sym::Param { shape, ids }, _)) = fr.syms.get(name.name.as_str()).cloned() else {
+        let sym = fr.syms.get(name.name.as_str()).cloned();
+        if let (Some((Sym::Value { ids, .. }, _)), Some((t, _))) =
+            (&sym, overrides.get(name.name.as_str()))
+        {
+            // Set from a run-time value at the node's declaration.
+            self.ir.values[ids[0]].expr = Some(t.id);
+            return;
+        }
+        let Some((Sym::Param { shape, ids }, _)) = sym else {
             return;
         };
         if let Some((t, span)) = overrides.get(name.name.as_str()) {

@@ -109,6 +109,9 @@ pub(crate) struct Frame<'a> {
     /// Inside a user function's body: its name (the body sees only its arguments, the file's
     /// constants, functions and built-ins).
     pub function: Option<&'a str>,
+    /// Parameters this instance's declaration sets from run-time values (`node osc =
+    /// Hopf(omega = 2 * pi * f_in)`): declared as values, not parameters.
+    pub runtime_params: Vec<&'a str>,
 }
 
 impl<'a> Frame<'a> {
@@ -125,6 +128,7 @@ impl<'a> Frame<'a> {
             own_dt: None,
             own_integrator: None,
             function: None,
+            runtime_params: Vec::new(),
         }
     }
 

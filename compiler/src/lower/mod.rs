@@ -329,6 +329,11 @@ impl<'a> Lowerer<'a> {
         let is_root = decl_span.is_none();
         let start = (self.ir.states.len() as u32, self.ir.delays.len() as u32);
         let mut fr = Frame::new(file, prefix, is_root);
+        fr.runtime_params = overrides
+            .iter()
+            .filter(|(_, (t, _))| t.ty.is_some() && !self.ir.exprs[t.id].is_static)
+            .map(|(n, _)| *n)
+            .collect();
         self.stack.push((
             circuit.name.name.clone(),
             decl_span.unwrap_or(circuit.name.span),
@@ -341,6 +346,7 @@ impl<'a> Lowerer<'a> {
             wired: rustc_hash::FxHashMap::default(),
         });
 
+        let diags_before = self.diags.len();
         // Pass 1: declare every name, the file's own constants first.
         for stmt in &self.files[file].ast.consts {
             self.declare(&mut fr, stmt, info);
@@ -354,8 +360,27 @@ impl<'a> Lowerer<'a> {
         }
         self.enter_rate(&fr, settings, decl_span.unwrap_or(circuit.name.span), start);
         // Overrides for parameters the child does not declare.
-        for (name, (_, span)) in &overrides {
-            if !matches!(fr.syms.get(*name), Some((Sym::Param { .. }, _))) {
+        let in_block = self.rate_ctx.last().is_some_and(|c| c.rate.is_some());
+        for (name, (t, span)) in &overrides {
+            let runtime = fr.runtime_params.contains(name);
+            if runtime && in_block {
+                self.error(
+                    Diagnostic::error(
+                        Code::NotStatic,
+                        format!("parameter `{name}` of a node with its own `dt` or integrator is set from a run-time value"),
+                        self.ir.exprs[t.id].span,
+                    )
+                    .with_label_text("changes during the run")
+                    .with_hint("a sub-stepped node reads its parent through its inputs: make it an `input` of the node and wire it"),
+                );
+                continue;
+            }
+            let declared = match fr.syms.get(*name) {
+                Some((Sym::Param { .. }, _)) => true,
+                Some((Sym::Value { .. }, _)) => runtime,
+                _ => false,
+            };
+            if !declared {
                 let params = fr.names_where(|s| matches!(s, Sym::Param { .. }));
                 let mut d = Diagnostic::error(
                     Code::UnknownParam,
@@ -378,6 +403,21 @@ impl<'a> Lowerer<'a> {
             self.define(&mut fr, stmt, &overrides, info, 0);
         }
         self.apply_resets();
+        // A run-time parameter used where only constants may go: say where it comes from.
+        if !fr.runtime_params.is_empty() {
+            let names: Vec<String> = fr.runtime_params.iter().map(|n| format!("`{n}`")).collect();
+            let hint = format!(
+                "{} of `{}` {} set from a run-time value where the node is declared; a parameter used in an initial value, an ODE coefficient or a length must stay a constant there",
+                names.join(", "),
+                circuit.name.name,
+                if names.len() == 1 { "is" } else { "are" }
+            );
+            for d in &mut self.diags[diags_before..] {
+                if d.code == Code::NotStatic && !d.hints.contains(&hint) {
+                    d.hints.push(hint.clone());
+                }
+            }
+        }
         // Constants nobody referenced are still checked.
         for i in 0..fr.consts.len() {
             self.const_value(&mut fr, i);

@@ -148,6 +148,9 @@ impl<'a> Lowerer<'a> {
             || end.diags != start.diags
             || end.rates != start.rates
             || end.noise != start.noise
+            || overrides
+                .values()
+                .any(|(t, _)| t.ty.is_some() && !self.ir.exprs[t.id].is_static)
             || !start.only_exprs_until(&body)
         {
             return None;
