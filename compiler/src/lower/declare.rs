@@ -53,14 +53,7 @@ impl<'a> Lowerer<'a> {
             } if dims.is_empty() && fr.runtime_params.contains(&name.name.as_str()) => {
                 let unit = self.unit_attr(meta, "a parameter");
                 let path = fr.path(&name.name, None);
-                let id = self.ir.values.push(ir::Value {
-                    path,
-                    ty: Ty::Num,
-                    kind: ValueKind::Let,
-                    expr: None,
-                    span: name.span,
-                    unit,
-                });
+                let id = self.push_value(path, Ty::Num, ValueKind::Let, name.span, unit);
                 self.declare_name(
                     fr,
                     name,
@@ -306,14 +299,13 @@ impl<'a> Lowerer<'a> {
                 for i in 0..rows {
                     for j in 0..n_cols {
                         let path = format!("{}{}[{i}][{j}]", fr.prefix, name.name);
-                        ids.push(self.ir.values.push(ir::Value {
+                        ids.push(self.push_value(
                             path,
                             ty,
-                            kind: ValueKind::Let,
-                            expr: None,
-                            span: name.span,
-                            unit: unit.clone(),
-                        }));
+                            ValueKind::Let,
+                            name.span,
+                            unit.clone(),
+                        ));
                     }
                 }
                 self.declare_name(
@@ -343,14 +335,7 @@ impl<'a> Lowerer<'a> {
                 let mut ids = Vec::new();
                 for i in 0..len.unwrap_or(1) {
                     let path = fr.path(&name.name, len.map(|_| i));
-                    ids.push(self.ir.values.push(ir::Value {
-                        path,
-                        ty,
-                        kind: ValueKind::Let,
-                        expr: None,
-                        span: name.span,
-                        unit: unit.clone(),
-                    }));
+                    ids.push(self.push_value(path, ty, ValueKind::Let, name.span, unit.clone()));
                 }
                 self.declare_name(
                     fr,
@@ -465,13 +450,25 @@ impl<'a> Lowerer<'a> {
         kind: ValueKind,
         span: Span,
     ) -> ValueId {
+        self.push_value(fr.path(local, index), ty, kind, span, None)
+    }
+
+    /// A value named `path` whose definition comes in pass 2.
+    pub(super) fn push_value(
+        &mut self,
+        path: String,
+        ty: Ty,
+        kind: ValueKind,
+        span: Span,
+        unit: Option<String>,
+    ) -> ValueId {
         self.ir.values.push(ir::Value {
-            path: fr.path(local, index),
+            path,
             ty,
             kind,
             expr: None,
             span,
-            unit: None,
+            unit,
         })
     }
 
