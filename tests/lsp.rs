@@ -339,3 +339,110 @@ fn the_server_survives_malformed_frames_and_hostile_documents() {
         "{last}"
     );
 }
+
+/// While the document is being typed (it does not parse): completion after `m.` and
+/// `legs[1].` still lists the node's ports. Hover on a built-in shows its signature; file-level
+/// constants and functions have hover, definition and symbols; go to definition into the
+/// standard library answers a real file on disk.
+#[test]
+fn editing_a_file_that_does_not_parse_yet() {
+    let dir = crate::support::scratch_dir("lsp-typing");
+    let uri = format!("file://{}", dir.join("c.circuit").display());
+    let good = "import \"std/neurons/matsuoka\"\n/// the gain\nconst K = 2.0\nfn sq(x) = x * x\ncircuit C {\n    node m = Matsuoka()\n    node legs[2] = Matsuoka()\n    output y = tanh(sq(K) * m.y_e)\n}\n";
+    let typing = good.replace(
+        "    output y = tanh",
+        "    output z = m.\n    output w = legs[1].\n    output y = tanh",
+    );
+    let msgs = [
+        json!({"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": good}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didChange", "params": {"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": typing}]}}),
+        json!({"jsonrpc": "2.0", "id": 2, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 17}}}),
+        json!({"jsonrpc": "2.0", "id": 3, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 8, "character": 23}}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didChange", "params": {"textDocument": {"uri": uri, "version": 3}, "contentChanges": [{"text": good}]}}),
+        json!({"jsonrpc": "2.0", "id": 4, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 17}}}),
+        json!({"jsonrpc": "2.0", "id": 5, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 21}}}),
+        json!({"jsonrpc": "2.0", "id": 6, "method": "textDocument/definition", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 23}}}),
+        json!({"jsonrpc": "2.0", "id": 7, "method": "textDocument/definition", "params": {"textDocument": {"uri": uri}, "position": {"line": 5, "character": 15}}}),
+        json!({"jsonrpc": "2.0", "id": 8, "method": "textDocument/documentSymbol", "params": {"textDocument": {"uri": uri}}}),
+        json!({"jsonrpc": "2.0", "id": 9, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 23}}}),
+        json!({"jsonrpc": "2.0", "method": "exit"}),
+    ];
+    let input: String = msgs.iter().map(frame).collect();
+    let mut out = Vec::new();
+    spinal_cli::lsp::serve(
+        &mut std::io::Cursor::new(input.into_bytes()),
+        &mut out,
+        None,
+    )
+    .unwrap();
+    let replies = unframe(&out);
+    let by_id = |id: i64| {
+        replies
+            .iter()
+            .find(|m| m["id"] == id)
+            .unwrap_or_else(|| panic!("no reply {id}: {replies:?}"))
+    };
+    let labels = |id: i64| -> Vec<String> {
+        by_id(id)["result"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{:?}", by_id(id)))
+            .iter()
+            .map(|c| c["label"].as_str().unwrap().to_string())
+            .collect()
+    };
+    for id in [2, 3] {
+        let ports = labels(id);
+        for p in ["feed_e", "y_e", "torque"] {
+            assert!(
+                ports.iter().any(|l| l == p),
+                "{id}: {p} missing from {ports:?}"
+            );
+        }
+    }
+    let hover = |id: i64| {
+        by_id(id)["result"]["contents"]["value"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    assert!(
+        hover(4).contains("tanh(x)") && hover(4).contains("built-in"),
+        "{}",
+        hover(4)
+    );
+    assert!(hover(5).contains("fn sq(x) = x * x"), "{}", hover(5));
+    assert!(
+        hover(9).contains("const K = 2.0") && hover(9).contains("the gain"),
+        "{}",
+        hover(9)
+    );
+    assert_eq!(
+        by_id(6)["result"]["range"]["start"]["line"],
+        2,
+        "{:?}",
+        by_id(6)
+    );
+    let std_uri = by_id(7)["result"]["uri"].as_str().unwrap();
+    let std_path = std_uri.strip_prefix("file://").unwrap();
+    assert!(std_path.starts_with('/'), "{std_uri}");
+    let text = std::fs::read_to_string(std_path).unwrap();
+    assert!(text.contains("circuit Matsuoka"), "{std_path}");
+    let line = by_id(7)["result"]["range"]["start"]["line"]
+        .as_u64()
+        .unwrap() as usize;
+    assert!(
+        text.lines().nth(line).unwrap().contains("Matsuoka"),
+        "{std_path}:{line}"
+    );
+    let names: Vec<&str> = by_id(8)["result"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    for n in ["C", "K", "sq"] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,9 +1,11 @@
 //! `spinal lsp`: a language server over JSON-RPC (lsp-server's framing, lsp-types' names). It
 //! compiles each open document with the compiler's own front end as it changes and publishes
 //! every diagnostic with its code and related spans; it answers hover (a declaration's doc
-//! comment, its kind and declaration), go to definition (names in the circuit, circuits across
-//! imports), find references, completion (names in scope, a node's ports after `.`, library
-//! circuits in `import "`), document symbols and formatting (`spinal fmt`'s layout). [`serve`] runs over any reader and writer: stdio for editors,
+//! comment, its kind and declaration; a built-in's signature), go to definition (names in the
+//! circuit, file constants and functions, circuits across imports; the standard library as a
+//! cached copy on disk), find references, completion (names in scope, a node's ports after `.`
+//! also while the file does not parse, library circuits in `import "`), document symbols and
+//! formatting (`spinal fmt`'s layout). [`serve`] runs over any reader and writer: stdio for editors,
 //! in-memory buffers for the tests.
 
 use std::collections::HashMap;
@@ -21,7 +23,10 @@ use spinal_grammar::ast::{self, StmtKind};
 
 use crate::FsLoader;
 
+mod builtins;
+mod complete;
 mod frame;
+mod std_files;
 mod text;
 use text::{offset_of, path_to_uri, range, uri_to_path, word_at, word_occurrences};
 
@@ -161,6 +166,30 @@ fn find_decl(
             });
         }
     }
+    for c in &root.ast.consts {
+        if let Some((id, kind)) = stmt_name(c)
+            && id.name == name
+        {
+            return Some(Decl {
+                source: root.id,
+                span: id.span,
+                kind,
+                docs: c.docs.clone(),
+                summary: first_line(sources, c.span),
+            });
+        }
+    }
+    for f in files {
+        if let Some(g) = f.ast.functions.iter().find(|g| g.name.name == name) {
+            return Some(Decl {
+                source: f.id,
+                span: g.name.span,
+                kind: "fn",
+                docs: g.docs.clone(),
+                summary: first_line(sources, g.span),
+            });
+        }
+    }
     for f in files {
         for c in &f.ast.circuits {
             if c.name.name == name {
@@ -180,6 +209,9 @@ fn find_decl(
 struct Server {
     docs: HashMap<PathBuf, String>,
     std_root: Option<PathBuf>,
+    /// The last text of each open document that parsed (completion reads names from it while
+    /// the document does not parse).
+    good: HashMap<PathBuf, String>,
 }
 
 impl Server {
@@ -240,6 +272,14 @@ impl Server {
         out
     }
 
+    /// Opens or replaces document `path`.
+    fn open(&mut self, path: &Path, text: &str) {
+        if spinal_grammar::parse(0, text).is_ok() {
+            self.good.insert(path.to_path_buf(), text.to_string());
+        }
+        self.docs.insert(path.to_path_buf(), text.to_string());
+    }
+
     fn publish(&self, path: &Path, out: &mut dyn Write) -> std::io::Result<()> {
         let n = Notification::new(
             lsp_types::notification::PublishDiagnostics::METHOD.to_string(),
@@ -269,7 +309,10 @@ impl Server {
         };
         let (sources, files) = self.parsed(&path);
         let Some(d) = find_decl(&sources, &files, off, &word) else {
-            return Value::Null;
+            return match builtins::hover(&word) {
+                Some(md) => json!({ "contents": { "kind": "markdown", "value": md } }),
+                None => Value::Null,
+            };
         };
         let mut md = format!("```spinal\n{}\n```\n({})", d.summary, d.kind);
         // A state: its update equations. A parameter: its resolved value.
@@ -323,143 +366,7 @@ impl Server {
         let Some(src) = sources.get(d.source) else {
             return Value::Null;
         };
-        json!({ "uri": path_to_uri(&src.path), "range": range(&src.text, d.span) })
-    }
-
-    /// Completion: after `import "`, the standard library's circuits; after `node.`, that node's
-    /// ports; otherwise the names declared in the circuit around the cursor, the circuits in
-    /// scope, the built-in functions and the keywords.
-    fn completion(&self, params: &Value) -> Value {
-        let Some(path) = params["textDocument"]["uri"].as_str().and_then(uri_to_path) else {
-            return Value::Null;
-        };
-        let Some(text) = self.docs.get(&path) else {
-            return Value::Null;
-        };
-        let p = &params["position"];
-        let (Some(line), Some(ch)) = (p["line"].as_u64(), p["character"].as_u64()) else {
-            return Value::Null;
-        };
-        let off = offset_of(text, line, ch);
-        let line_start = text[..off].rfind('\n').map(|i| i + 1).unwrap_or(0);
-        let before = &text[line_start..off];
-        let item = |label: String, kind: u32, detail: &str| json!({ "label": label, "kind": kind, "detail": detail });
-        // LSP CompletionItemKind: Module 9, Field 5, Variable 6, Class 7, Function 3, Keyword 14.
-        if before.trim_start().starts_with("import") && before.matches('"').count() == 1 {
-            let items: Vec<Value> = crate::std_lib::circuits()
-                .map(|c| {
-                    item(
-                        c.trim_end_matches(".circuit").to_string(),
-                        9,
-                        "standard library",
-                    )
-                })
-                .collect();
-            return Value::Array(items);
-        }
-        let (sources, files) = self.parsed(&path);
-        let _ = &sources;
-        if let Some(stem) = before.strip_suffix('.') {
-            let node = stem
-                .rsplit(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '[' || c == ']'))
-                .next()
-                .unwrap_or("");
-            let node = node.split('[').next().unwrap_or("");
-            return Value::Array(
-                self.ports_of(&files, off, node)
-                    .into_iter()
-                    .map(|(n, k)| item(n, 5, k))
-                    .collect(),
-            );
-        }
-        let mut items: Vec<Value> = stmts_around(&files, off)
-            .into_iter()
-            .filter_map(stmt_name)
-            .map(|(id, k)| item(id.name.clone(), 6, k))
-            .collect();
-        for f in &files {
-            items.extend(
-                f.ast
-                    .circuits
-                    .iter()
-                    .map(|c| item(c.name.name.clone(), 7, "circuit")),
-            );
-        }
-        for f in [
-            "tanh", "exp", "log", "sin", "cos", "sigmoid", "abs", "sqrt", "floor", "ceil", "round",
-            "sinh", "cosh", "sign", "atan2", "min", "max", "pow", "clamp", "sum", "rising",
-            "falling", "latch", "since", "pulse", "deriv", "noise", "ou", "load",
-        ] {
-            items.push(item(f.into(), 3, "built-in"));
-        }
-        for k in [
-            "param",
-            "const",
-            "input",
-            "output",
-            "state",
-            "let",
-            "node",
-            "delay",
-            "enum",
-            "for",
-            "in",
-            "then",
-            "if",
-            "else",
-            "and",
-            "or",
-            "not",
-            "true",
-            "false",
-            "dt",
-            "integrator",
-            "import",
-            "circuit",
-            "test",
-            "expect",
-        ] {
-            items.push(item(k.into(), 14, "keyword"));
-        }
-        Value::Array(items)
-    }
-
-    /// The inputs and outputs of the circuit that node `node` (declared around `off`) instantiates.
-    fn ports_of(
-        &self,
-        files: &[spinal_compiler::lower::ParsedFile],
-        off: usize,
-        node: &str,
-    ) -> Vec<(String, &'static str)> {
-        let circuit = stmts_around(files, off)
-            .into_iter()
-            .rev()
-            .find_map(|s| match &s.kind {
-                StmtKind::Node { name, circuit, .. } if name.name == node => {
-                    Some(circuit.name.clone())
-                }
-                _ => None,
-            });
-        let Some(circuit) = circuit else {
-            return Vec::new();
-        };
-        let Some(c) = files
-            .iter()
-            .flat_map(|f| &f.ast.circuits)
-            .find(|c| c.name.name == circuit)
-        else {
-            return Vec::new();
-        };
-        let mut stmts = Vec::new();
-        collect_stmts(&c.body, &mut stmts);
-        stmts
-            .into_iter()
-            .filter_map(|s| match &s.kind {
-                StmtKind::Input { name, .. } => Some((name.name.clone(), "input")),
-                StmtKind::Output { name, .. } => Some((name.name.clone(), "output")),
-                _ => None,
-            })
-            .collect()
+        json!({ "uri": path_to_uri(&std_files::on_disk(&src.path)), "range": range(&src.text, d.span) })
     }
 
     /// Every whole-word occurrence of the name under the cursor in the open documents and the
@@ -505,7 +412,8 @@ impl Server {
             return json!([]);
         };
         let _ = sources;
-        // LSP SymbolKind numbers: Class 5, Field 8, Constant 14, Variable 13, Object 19, Method 6.
+        // LSP SymbolKind numbers: Class 5, Method 6, Field 8, Function 12, Variable 13, Constant 14,
+        // Object 19.
         let kind_no = |k: &str| match k {
             "param" | "const" => 14,
             "input" | "output" => 8,
@@ -533,6 +441,15 @@ impl Server {
                         "selectionRange": range(text, c.name.span), "children": children(&c.body) })
             })
             .collect();
+        out.extend(root.ast.consts.iter().filter_map(|c| {
+            let (id, _) = stmt_name(c)?;
+            Some(json!({ "name": id.name, "detail": "const", "kind": 14, "range": range(text, c.span),
+                         "selectionRange": range(text, id.span) }))
+        }));
+        out.extend(root.ast.functions.iter().map(|g| {
+            json!({ "name": g.name.name, "detail": "fn", "kind": 12, "range": range(text, g.span),
+                    "selectionRange": range(text, g.name.span) })
+        }));
         out.extend(root.ast.tests.iter().map(|t| {
             json!({ "name": t.name.name, "detail": "test", "kind": 6, "range": range(text, t.span),
                     "selectionRange": range(text, t.name.span), "children": children(&t.body) })
@@ -585,6 +502,7 @@ pub fn serve(
     let mut s = Server {
         docs: HashMap::new(),
         std_root,
+        good: HashMap::new(),
     };
     let io = |e: std::io::Error| e.to_string();
     while let Some(frame) = frame::read(input).map_err(io)? {
@@ -671,7 +589,7 @@ pub fn serve(
                         doc["uri"].as_str().and_then(uri_to_path),
                         doc["text"].as_str(),
                     ) {
-                        s.docs.insert(p.clone(), t.to_string());
+                        s.open(&p, t);
                         s.publish(&p, output).map_err(io)?;
                     }
                 }
@@ -684,7 +602,7 @@ pub fn serve(
                         .and_then(|c| c.last())
                         .and_then(|c| c["text"].as_str());
                     if let (Some(p), Some(t)) = (p, t) {
-                        s.docs.insert(p.clone(), t.to_string());
+                        s.open(&p, t);
                         s.publish(&p, output).map_err(io)?;
                     }
                 }
@@ -694,6 +612,7 @@ pub fn serve(
                         .and_then(uri_to_path)
                     {
                         s.docs.remove(&p);
+                        s.good.remove(&p);
                     }
                 }
                 _ => {}
