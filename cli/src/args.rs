@@ -261,7 +261,11 @@ pub struct SweepArgs {
 #[derive(clap::Args, Debug)]
 pub struct RobotRunArgs {
     /// The .circuit file (the controller)
-    pub circuit: PathBuf,
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// Which circuit of the file (default: the last one)
+    #[arg(long, value_name = "NAME")]
+    pub circuit: Option<String>,
     /// The robot file (TOML): MJCF model, rates, feet, terrains and the binding
     #[arg(long)]
     pub robot: PathBuf,
@@ -390,6 +394,12 @@ pub struct TuneArgs {
 pub struct SimArgs {
     #[command(flatten)]
     pub run: RobotRunArgs,
+    /// Hold an input at a value for the whole run, as `spinal run --input` does: an input the
+    /// robot file binds reads it instead of its sensor, an unbound one (a command such as a
+    /// speed or a gait) reads it from the start: `--input speed=0.3`, `--input hip[2]=0.1`,
+    /// `--input hip=0.1,0.2,0.3,0.4`
+    #[arg(long = "input", value_name = "NAME=VALUE")]
+    pub input_values: Vec<String>,
     /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
     #[arg(long)]
     pub record: Option<PathBuf>,

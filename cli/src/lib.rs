@@ -310,7 +310,11 @@ pub(crate) fn load_robot_run(
         }
     };
     let terrain = run.terrain.clone().unwrap_or_else(|| robot.terrain.clone());
-    let compiled = compile_or_report(&run.circuit, loader, &Options::default(), stderr)?;
+    let opts = Options {
+        circuit: run.circuit.clone(),
+        ..Options::default()
+    };
+    let compiled = compile_or_report(&run.file, loader, &opts, stderr)?;
     Some((robot, terrain, compiled))
 }
 

@@ -84,18 +84,79 @@ impl Circuit for Reloadable {
 }
 
 /// Same ports: names, kinds and every attribute (units, limits, modes, safe values).
-fn same_ports(a: &[PortInfo], b: &[PortInfo]) -> bool {
-    a.len() == b.len()
-        && a.iter().zip(b).all(|(x, y)| {
-            x.name == y.name
-                && x.kind == y.kind
-                && format!("{:?}", x.meta) == format!("{:?}", y.meta)
-        })
+/// The attributes that differ between two ports' metadata: `limit -5..5 -> -4..4, unit rad -> deg`.
+fn meta_changes(
+    o: &spinal_runtime::port::PortMeta,
+    n: &spinal_runtime::port::PortMeta,
+) -> Option<String> {
+    fn span(r: Option<(f64, f64)>) -> String {
+        r.map_or("none".into(), |(a, b)| format!("{a}..{b}"))
+    }
+    fn text(v: &Option<String>) -> String {
+        v.clone().unwrap_or_else(|| "none".into())
+    }
+    fn num(v: Option<f64>) -> String {
+        v.map_or("none".into(), |x| x.to_string())
+    }
+    let pairs = [
+        ("quantity", text(&o.quantity), text(&n.quantity)),
+        ("unit", text(&o.unit), text(&n.unit)),
+        ("range", span(o.range), span(n.range)),
+        ("limit", span(o.limit), span(n.limit)),
+        ("mode", format!("{:?}", o.mode), format!("{:?}", n.mode)),
+        ("safe", format!("{:?}", o.safe), format!("{:?}", n.safe)),
+        ("stale", num(o.stale_s), num(n.stale_s)),
+        ("slew", num(o.slew_per_s), num(n.slew_per_s)),
+        (
+            "default_on_invalid",
+            o.default_on_invalid.to_string(),
+            n.default_on_invalid.to_string(),
+        ),
+    ];
+    let d: Vec<String> = pairs
+        .into_iter()
+        .filter(|(_, a, b)| a != b)
+        .map(|(k, a, b)| format!("{k} {a} -> {b}"))
+        .collect();
+    (!d.is_empty()).then(|| d.join(", "))
+}
+
+/// What differs between two port tables (`kind` names them: "input", "output"), one phrase
+/// per port: removed, added, moved, or a changed attribute, naming the port. Empty when the
+/// tables are the same.
+fn port_changes(kind: &str, old: &[PortInfo], new: &[PortInfo]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, o) in old.iter().enumerate() {
+        match new.iter().position(|n| n.name == o.name) {
+            None => out.push(format!("{kind} `{}` removed", o.name)),
+            Some(j) => {
+                let n = &new[j];
+                if n.kind != o.kind {
+                    out.push(format!(
+                        "{kind} `{}` changed from {:?} to {:?}",
+                        o.name, o.kind, n.kind
+                    ));
+                } else if let Some(d) = meta_changes(&o.meta, &n.meta) {
+                    out.push(format!("{kind} `{}` {d}", o.name));
+                } else if i != j {
+                    out.push(format!("{kind} `{}` moved from #{i} to #{j}", o.name));
+                }
+            }
+        }
+    }
+    for n in new {
+        if !old.iter().any(|o| o.name == n.name) {
+            out.push(format!("{kind} `{}` added", n.name));
+        }
+    }
+    out
 }
 
 /// Watches a circuit file and prepares replacements for a [`Reloadable`].
 pub struct Watcher {
     path: PathBuf,
+    /// The circuit of the file to compile (`--circuit`; default: its last).
+    circuit: Option<String>,
     backend: Backend,
     sets: Vec<(String, f64)>,
     modified: Option<SystemTime>,
@@ -140,6 +201,7 @@ impl Watcher {
             inputs: circuit.inputs().to_vec(),
             outputs: circuit.outputs().to_vec(),
             path,
+            circuit: None,
             backend,
             sets,
             shared: Rc::clone(&shared),
@@ -151,6 +213,11 @@ impl Watcher {
             },
             w,
         )
+    }
+
+    /// Recompiles circuit `name` of the file (not its last).
+    pub fn set_circuit(&mut self, name: Option<String>) {
+        self.circuit = name;
     }
 
     /// Swaps done so far.
@@ -181,7 +248,11 @@ impl Watcher {
     /// what changed or why nothing did.
     pub fn reload(&mut self, tick: u64, loader: &mut dyn Loader) -> String {
         let shown = self.path.display();
-        let c = match pipeline::compile(&self.path, loader, &Options::default()) {
+        let opts = Options {
+            circuit: self.circuit.clone(),
+            ..Options::default()
+        };
+        let c = match pipeline::compile(&self.path, loader, &opts) {
             Ok(c) => c,
             Err(f) => {
                 return format!(
@@ -194,9 +265,12 @@ impl Watcher {
             Ok(n) => n,
             Err(e) => return format!("tick {tick}: {shown}: {e}; the running circuit stays"),
         };
-        if !same_ports(new.inputs(), &self.inputs) || !same_ports(new.outputs(), &self.outputs) {
+        let mut changes = port_changes("input", &self.inputs, new.inputs());
+        changes.extend(port_changes("output", &self.outputs, new.outputs()));
+        if !changes.is_empty() {
             return format!(
-                "tick {tick}: {shown} changed its ports (names, kinds or attributes); a hot reload keeps the port table, so the running circuit stays (restart to take the new ports)"
+                "tick {tick}: {shown} changed its ports: {}; a hot reload keeps the port table, so the running circuit stays (restart to take the new ports)",
+                changes.join(", ")
             );
         }
         for (name, v) in &self.sets {

@@ -217,6 +217,10 @@ pub struct SimRun<'a> {
     pub terrain: String,
     pub duration_s: f64,
     pub holds: Vec<spinal_runtime::run::SensorHold>,
+    /// Inputs held at a value for the whole run (`--input PORT=V`), by input index: one the
+    /// robot file binds reads the value instead of its sensor (a hold from t = 0, not counted
+    /// as a sensor fault); one it does not bind reads it from a constant resource.
+    pub inputs: Vec<(usize, f64)>,
     /// `--fixed RESOURCE=V`, applied after (over) the robot file's `[fixed]`.
     pub fixed: Vec<(String, f64)>,
     /// Changes to the robot's model and sensors for this run (`--model`, `[model]`).
@@ -312,6 +316,23 @@ pub fn simulate(
             monitors.push(p.name.clone());
         }
     }
+    // `--input`: a bound input is held from the start, an unbound one gets a constant sensor.
+    let mut holds = run.holds.clone();
+    for &(i, v) in &run.inputs {
+        let p = &circuit.inputs()[i];
+        let base = spinal_runtime::port::array_of(&p.name);
+        let named = |e: &bind::BindEntry| e.port == p.name || Some(e.port.as_str()) == base;
+        if entries.iter().any(named) {
+            holds.push(spinal_runtime::run::SensorHold {
+                port: p.name.clone(),
+                value: v,
+                from_s: 0.0,
+            });
+        } else {
+            let res = hw.add_constant(&p.name, v);
+            entries.push(bind::BindEntry::new(&p.name, &res));
+        }
+    }
     let binding = bind::bind(
         circuit.inputs(),
         circuit.outputs(),
@@ -345,7 +366,7 @@ pub fn simulate(
         max_ticks: Some((run.duration_s * r.control_hz).round().max(1.0) as u64),
         lockstep: true,
         soft_start_s: r.soft_start,
-        holds: run.holds,
+        holds,
         sensors: r
             .sensors
             .iter()
@@ -518,9 +539,18 @@ fn hw_describe(hw: &MujocoRobot) -> &[spinal_runtime::hal::Resource] {
 fn binding_error(errors: Vec<String>) -> String {
     let mut s =
         String::from("the robot file's binding does not fit the circuit; nothing was started:");
+    let unbound_input = errors
+        .iter()
+        .any(|e| e.contains("is not bound to any resource"));
     for e in errors {
         s.push_str("\n  - ");
         s.push_str(&e);
+    }
+    if unbound_input {
+        s.push_str(
+            "\n  help: bind an input in the robot file's `[bind]`, or hold it at a value for the \
+             run with `--input NAME=VALUE`",
+        );
     }
     s
 }

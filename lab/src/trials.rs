@@ -51,6 +51,8 @@ pub fn vary(s: &str) -> Result<Vary, String> {
 pub struct Campaign<'a> {
     pub compiled: &'a Compiled,
     pub circuit_path: String,
+    /// The circuit of that file (`--circuit`; `None`: its last).
+    pub circuit_name: Option<String>,
     pub robot: &'a RobotFile,
     pub robot_path: String,
     pub terrain: String,
@@ -339,6 +341,10 @@ fn sim_args(c: &Campaign<'_>, sets: &[(String, f64)], model: &[String]) -> Vec<S
         "--duration".into(),
         format!("{:?}", c.duration_s),
     ];
+    if let Some(name) = &c.circuit_name {
+        w.push("--circuit".into());
+        w.push(name.clone());
+    }
     for (n, v) in sets {
         w.push("--set".into());
         w.push(format!("{n}={v:?}"));
@@ -420,6 +426,7 @@ pub fn simulate_named(
             terrain,
             duration_s,
             holds,
+            inputs: Vec::new(),
             fixed,
             model,
             on_tick: None,

@@ -86,6 +86,7 @@ pub fn trials<'py>(
     let campaign = Campaign {
         compiled: &compiled,
         circuit_path: circuit.to_string(),
+        circuit_name: None,
         robot: &robot_file,
         robot_path: robot.to_string(),
         terrain: terrain.unwrap_or_else(|| robot_file.terrain.clone()),
@@ -188,6 +189,7 @@ pub fn param_values(
     let campaign = Campaign {
         compiled: &compiled,
         circuit_path: circuit.to_string(),
+        circuit_name: None,
         robot: &robot_file,
         robot_path: robot.to_string(),
         terrain: robot_file.terrain.clone(),

@@ -51,6 +51,8 @@ pub(crate) enum Source {
     Ctrl(usize),
     /// An output that is recorded but drives nothing ([`MujocoRobot::add_monitor`]).
     Monitor,
+    /// An input held at a value for the whole run ([`MujocoRobot::add_constant`]).
+    Constant(f64),
 }
 
 /// A simulated robot. Until [`Hardware::activate`] its physics is here (names are resolved,
@@ -210,6 +212,20 @@ impl MujocoRobot {
             limit: None,
         });
         self.sources.push(Source::Monitor);
+        name
+    }
+
+    /// A sensor that reads `value` on every tick, for input `port` the robot file does not
+    /// bind (`spinal sim --input PORT=VALUE`); returns its resource name.
+    pub fn add_constant(&mut self, port: &str, value: f64) -> String {
+        let name = format!("constant/{port}");
+        self.resources.push(Resource {
+            name: name.clone(),
+            kind: ResourceKind::Sensor,
+            unit: None,
+            limit: None,
+        });
+        self.sources.push(Source::Constant(value));
         name
     }
 

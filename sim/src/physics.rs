@@ -69,6 +69,7 @@ impl Physics {
             }
             Source::Ctrl(i) => d.ctrl()[i],
             Source::Monitor => f64::NAN,
+            Source::Constant(v) => v,
         }
     }
 

@@ -5,6 +5,7 @@ mod amos;
 mod amos_family;
 mod backend;
 mod campaign;
+mod cli_inputs;
 mod crab;
 mod crab_family;
 mod dacbot;

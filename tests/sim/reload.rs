@@ -97,7 +97,8 @@ fn hot_swaps_keep_state_and_take_effect_at_the_tick() {
         &format!("{broken}@900"),
     ]);
     assert!(
-        out.contains("tick 500:") && out.contains("changed its ports"),
+        out.contains("tick 500:")
+            && out.contains("changed its ports: output `torque[0]` limit -5..5 -> -4..4"),
         "{out}"
     );
     assert!(

@@ -173,7 +173,7 @@ pub fn run_cmd(
 
 /// `--input NAME=V` (a port, or one element `hip[2]=V`) or `--input hip=V0,V1,...` (every
 /// element of an array port, in index order; the count must match): `(input index, value)`s.
-fn input_assignment(s: &str, inputs: &[PortInfo]) -> Result<Vec<(usize, f64)>, String> {
+pub(crate) fn input_assignment(s: &str, inputs: &[PortInfo]) -> Result<Vec<(usize, f64)>, String> {
     let Some((name, values)) = s.split_once('=') else {
         return Err(format!(
             "`--input {s}`: expected NAME=VALUE or NAME=V0,V1,..."

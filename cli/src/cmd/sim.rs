@@ -125,11 +125,19 @@ pub(crate) fn sim_cmd_with(
         return usage(stderr, &e);
     }
     circuit.reset();
+    let mut inputs = Vec::new();
+    for s in &a.input_values {
+        match crate::cmd::run::input_assignment(s, circuit.inputs()) {
+            Ok(set) => inputs.extend(set),
+            Err(e) => return usage(stderr, &e),
+        }
+    }
     // Hot reload: the runner drives a `Reloadable`, the session swaps in new instances.
     let reloading = a.reload.watch || !swaps.is_empty();
     let (mut reloadable, mut session, mut plain) = if reloading {
-        let (r, w) =
-            crate::reload::Watcher::new(a.run.circuit.clone(), circuit, backend, named_sets);
+        let (r, mut w) =
+            crate::reload::Watcher::new(a.run.file.clone(), circuit, backend, named_sets);
+        w.set_circuit(a.run.circuit.clone());
         (
             Some(r),
             Some(crate::reload::Session::new(w, swaps, a.reload.watch)),
@@ -171,6 +179,7 @@ pub(crate) fn sim_cmd_with(
         terrain,
         duration_s: a.run.duration,
         holds,
+        inputs,
         fixed,
         model,
         on_tick: if reloading || view.is_some() {

@@ -90,7 +90,8 @@ pub(crate) fn campaign<'a>(
         .clamp(1, 256);
     let campaign = Campaign {
         compiled,
-        circuit_path: a.run.circuit.display().to_string(),
+        circuit_path: a.run.file.display().to_string(),
+        circuit_name: a.run.circuit.clone(),
         robot,
         robot_path: a.run.robot.display().to_string(),
         terrain,

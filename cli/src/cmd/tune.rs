@@ -131,7 +131,7 @@ pub fn tune_cmd(
         stdout,
         "tune         {} on {} (`{}`): {} trials of {:.1} s per candidate, training seed {}; \
          objective `{}`",
-        c.run.circuit.display(),
+        c.run.file.display(),
         c.run.robot.display(),
         t.campaign.terrain,
         t.campaign.trials,
@@ -233,13 +233,16 @@ pub fn tune_cmd(
         .collect();
     // The same campaign on the next seed set, with the best parameters.
     let mut check = vec![
-        format!("spinal trials {}", c.run.circuit.display()),
+        format!("spinal trials {}", c.run.file.display()),
         format!("--robot {}", c.run.robot.display()),
         format!("--terrain {}", t.campaign.terrain),
         format!("--duration {}", c.run.duration),
         format!("--trials {}", t.campaign.trials),
-        format!("--seed {}", c.seed.wrapping_add(1)),
     ];
+    if let Some(name) = &c.run.circuit {
+        check.push(format!("--circuit {name}"));
+    }
+    check.push(format!("--seed {}", c.seed.wrapping_add(1)));
     check.extend(c.vary.iter().map(|v| format!("--vary {v}")));
     check.extend(c.run.model.iter().map(|m| format!("--model {m}")));
     check.extend(
