@@ -12,6 +12,7 @@ pub mod hal;
 pub mod joint_resources;
 pub mod math;
 pub mod mock;
+pub mod monitored;
 pub mod port;
 pub mod replay;
 pub mod report;

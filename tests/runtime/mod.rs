@@ -329,6 +329,41 @@ fn spinal_drive_runs_a_library_oscillator_on_the_mock() {
     let lines = std::fs::read_to_string(&rec).unwrap();
     assert_eq!(lines.lines().count(), 201);
     assert!(lines.starts_with("tick,t,feed_e,feed_f,y_e,y_f,torque\n"));
+    // Outputs the binding leaves out are monitored (recorded, sent nowhere), as in `spinal sim`.
+    std::fs::write(
+        &binding,
+        "backend = \"mock\"\n[mock]\njoints = 3\n[[bind]]\nport = \"feed_e\"\nresource = \"j0/position\"\n[[bind]]\nport = \"feed_f\"\nresource = \"j1/position\"\n[[bind]]\nport = \"torque\"\nresource = \"j2/effort\"\n",
+    )
+    .unwrap();
+    let (code, out, err) = drive(&binding, &rec);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(
+        err.contains("warning: not bound, so recorded only (sent to no actuator): y_e, y_f"),
+        "{err}"
+    );
+    assert!(
+        out.contains("monitored    y_e, y_f (not bound: recorded only)")
+            && out.contains("fault        none"),
+        "{out}"
+    );
+    let monitored = std::fs::read_to_string(&rec).unwrap();
+    let header: Vec<&str> = monitored.lines().next().unwrap().split(',').collect();
+    let y_e = header.iter().position(|&h| h == "y_e").unwrap();
+    let values: Vec<f64> = monitored
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(y_e).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(values.len(), 200);
+    assert!(values.iter().all(|v| v.is_finite()) && values.iter().any(|&v| v != 0.0));
+    // Sent nowhere: the joints only a monitored output would drive stay where they started
+    // (`feed_e` reads j0's position).
+    let feed_e: Vec<f64> = monitored
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert!(feed_e.iter().all(|&x| x == feed_e[0]), "{:?}", &feed_e[..5]);
     // A manifest with a typo: reported before anything runs.
     std::fs::write(
         &binding,

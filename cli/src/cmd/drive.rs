@@ -91,9 +91,20 @@ pub fn drive_cmd(
         }
     };
     let on_tick: Option<&mut dyn FnMut(u64)> = if reloading { Some(&mut hook) } else { None };
+    // Outputs the binding leaves out are recorded, never sent (as `spinal sim` does).
+    let monitors = spinal_runtime::monitored::unbound_outputs(running.outputs(), &entries);
+    let (mut monitored, extra) = spinal_runtime::monitored::Monitored::new(hw.as_mut(), &monitors);
+    let entries: Vec<_> = entries.into_iter().chain(extra).collect();
+    if !monitors.is_empty() {
+        let _ = writeln!(
+            stderr,
+            "warning: not bound, so recorded only (sent to no actuator): {}",
+            monitors.join(", ")
+        );
+    }
     let result = crate::drive::drive_with(
         running,
-        hw.as_mut(),
+        &mut monitored,
         &entries,
         cfg,
         record.as_mut(),
@@ -107,6 +118,13 @@ pub fn drive_cmd(
     match result {
         Ok(report) => {
             let _ = write!(stdout, "{report}");
+            if !monitors.is_empty() {
+                let _ = writeln!(
+                    stdout,
+                    "monitored    {} (not bound: recorded only)",
+                    monitors.join(", ")
+                );
+            }
             let code = match (&report.fault, report.stopped) {
                 (Some(_), _) => 1,
                 // Like a shell: 128 + SIGINT.
