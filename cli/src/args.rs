@@ -602,6 +602,10 @@ pub struct RunArgs {
     /// parameter set; a parameter change recompiles, in milliseconds)
     #[arg(long)]
     pub specialize: bool,
+    /// Run again each time the file or a file it imports is saved (the trace rewritten, or the
+    /// diagnostics printed), until Ctrl-C
+    #[arg(long)]
+    pub watch: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -1,6 +1,6 @@
 //! The `spinal` command line. [`run`] takes the arguments and two writers and returns the exit
 //! code, so tests drive it in-process. Exit codes: 0 ok, 1 user error (a diagnostic, a circuit
-//! that produced NaN, unreadable data, a drive that faulted), 2 usage error, 130 a drive stopped
+//! that produced NaN, unreadable data, a drive that faulted), 2 usage error, 130 a drive or a `run --watch` stopped
 //! by Ctrl-C.
 
 pub mod args;

@@ -163,6 +163,67 @@ fn drive_on_a_terminal_stops_at_ctrl_c_with_its_report() {
     assert!(text.contains("stopped by signal"), "{text}");
 }
 
+/// `spinal run --watch` on a terminal: it runs, runs again when the file is saved (the trace
+/// rewritten), prints the diagnostics of a broken save and keeps the last trace, and stops at
+/// Ctrl-C.
+#[test]
+fn run_watch_reruns_on_save_and_stops_at_ctrl_c() {
+    let dir = std::env::temp_dir().join(format!("spinal-watch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("count.circuit");
+    let out = dir.join("trace.csv");
+    let body = |step: &str| {
+        format!("circuit Count {{\n    state x = 0\n    x(t+1) = {step}\n    output o = x\n}}\n")
+    };
+    std::fs::write(&file, body("x + 1")).unwrap();
+    let editor = {
+        let (file, out) = (file.clone(), out.clone());
+        std::thread::spawn(move || {
+            // Each save once the previous run has written its trace.
+            let wait_for = |want: &str| {
+                let t0 = std::time::Instant::now();
+                while !std::fs::read_to_string(&out).is_ok_and(|t| t.contains(want)) {
+                    assert!(t0.elapsed().as_secs() < 30, "no trace with {want}");
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                }
+            };
+            wait_for("\n2,");
+            std::fs::write(&file, body("x + 10")).unwrap();
+            wait_for(",20.0\n");
+            std::fs::write(&file, body("x + nope")).unwrap();
+        })
+    };
+    let (text, code) = on_terminal(
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--steps",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+            "--watch",
+        ],
+        60.0,
+        6.0,
+    );
+    editor.join().unwrap();
+    assert_eq!(code, Some(130), "{text}");
+    for want in [
+        "watch: run 1 done",
+        "count.circuit changed; running again",
+        "watch: run 2 done",
+        "nope",
+        "watch: run 3 failed",
+        "watch: stopped after 3 runs",
+    ] {
+        assert!(text.contains(want), "{want} missing from:\n{text}");
+    }
+    // The broken save left the last good trace (run 2: o = 10, 20, 30).
+    let trace = std::fs::read_to_string(&out).unwrap();
+    assert!(trace.contains(",20.0\n"), "{trace}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `spinal fake-dynamixel` and `spinal drive` on its emulated bus, each on a terminal: the
 /// drive stops at Ctrl-C with its report and leaves the servos limp; the fake bus stops at
 /// Ctrl-C with its summary (every servo's torque off) and removes its link.

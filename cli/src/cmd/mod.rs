@@ -20,3 +20,4 @@ pub mod trials;
 pub mod tune;
 #[cfg(feature = "viewer")]
 pub mod view;
+pub mod watch;

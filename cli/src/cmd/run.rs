@@ -20,6 +20,20 @@ pub fn run_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
+    if a.watch {
+        return crate::cmd::watch::watch(&a.file, loader, stderr, |loader, stderr| {
+            run_once(&a, loader, stdout, stderr)
+        });
+    }
+    run_once(&a, loader, stdout, stderr)
+}
+
+fn run_once(
+    a: &RunArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
     let opts = Options {
         circuit: a.circuit.clone(),
         ..Options::default()
