@@ -164,3 +164,22 @@ fn delicate_spellings_survive() {
     assert!(once.contains("(k ^ 2) * d(x)/dt"), "{once}");
     assert_eq!(spinal_grammar::format::format(&once).unwrap(), once);
 }
+
+/// Trailing comments set apart in a column stay a column (padded after the run's longest
+/// code); a lone one gets one space. A comment at the top of an `else` block stays there.
+#[test]
+fn aligned_trailing_comments_and_else_comments_stay_put() {
+    let src = "circuit C {\n    param a = 1.0     // the first\n    param bb = 2.0    // the second\n    param c = 3 // alone\n\n    param d = 4       // lone but apart\n    for i in 0..2 {\n        if i > 0 {\n            // then\n            let p = 1\n            // then's last\n        } else {\n            // else\n            let q = 2\n        }\n    }\n    output o = a\n}\n";
+    let out = spinal_grammar::format::format(src).unwrap();
+    let want = "circuit C {\n    param a = 1.0  // the first\n    param bb = 2.0 // the second\n    param c = 3    // alone\n\n    param d = 4 // lone but apart\n    for i in 0..2 {\n        if i > 0 {\n            // then\n            let p = 1\n            // then's last\n        } else {\n            // else\n            let q = 2\n        }\n    }\n    output o = a\n}\n";
+    assert_eq!(out, want, "\n{out}");
+    assert_eq!(
+        spinal_grammar::format::format(&out).unwrap(),
+        out,
+        "idempotent"
+    );
+    // Comments one space after their code, on consecutive lines: left as they are.
+    let plain =
+        "circuit D {\n    param a = 1.0 // one\n    param bb = 2.0 // two\n    output o = a\n}\n";
+    assert_eq!(spinal_grammar::format::format(plain).unwrap(), plain);
+}

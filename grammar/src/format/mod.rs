@@ -149,7 +149,11 @@ impl Printer<'_> {
                     let gap = &self.src[pe.min(s)..s.max(pe)];
                     let same_line = is_comment && !gap.contains('\n') && prev_line_end == Some(pe);
                     if same_line {
-                        out.push(text(" "));
+                        // The space before a trailing comment, marked with whether the source
+                        // set it apart (two spaces or more: a column of comments to keep
+                        // aligned); `align_trailing_comments` turns the mark into spaces.
+                        let apart = gap.chars().filter(|c| *c == ' ' || *c == '\t').count() >= 2;
+                        out.push(text(if apart { ALIGNED } else { SINGLE }));
                         out.push(d);
                         prev_end = Some(e);
                         continue;
@@ -443,10 +447,17 @@ impl Printer<'_> {
                 let lo = self.code_start(s.span.start as usize);
                 let head = cat(vec![text("if "), self.expr(cond, 0)]);
                 let items = self.stmts(then);
-                // The `then` block ends where the `else` block's statements begin.
-                let mid = else_
-                    .first()
-                    .map_or(end, |x| self.code_start(x.span.start as usize));
+                // The `then` block ends at its `}`: a comment after it (before or inside
+                // `else {`) belongs to the `else` block.
+                let mut after_then = items.last().map_or(cond.span.end as usize, |it| it.end);
+                if items.is_empty() {
+                    after_then = self.code_start(after_then) + 1; // past the `{`
+                }
+                let mid = if else_.is_empty() {
+                    end
+                } else {
+                    self.code_start(after_then)
+                };
                 let first = self.block(head, items, lo, mid);
                 if else_.is_empty() {
                     return first;
@@ -752,12 +763,51 @@ pub fn format(src: &str) -> Result<String, Diagnostic> {
     items.sort_by_key(|it| it.start);
     // Top-level items keep the blank lines the source had between them (at most one).
     let seq = p.sequence(items, 0, src.len());
-    let mut out = render(&cat(seq), 0);
-    out = out
-        .lines()
-        .map(str::trim_end)
-        .collect::<Vec<_>>()
-        .join("\n");
+    let out = render(&cat(seq), 0);
+    let lines: Vec<&str> = out.lines().map(str::trim_end).collect();
+    let mut out = align_trailing_comments(&lines).join("\n");
     out.push('\n');
     Ok(out)
+}
+
+/// Marks the space before a trailing comment (one column wide, as the space it becomes).
+const ALIGNED: &str = "\u{1}";
+const SINGLE: &str = "\u{2}";
+const MARKS: [char; 2] = ['\u{1}', '\u{2}'];
+
+/// Trailing comments on consecutive lines form a column when any of them was set apart in the
+/// source: each is padded to one space after the longest code of the run. Otherwise a trailing
+/// comment follows its code after one space.
+fn align_trailing_comments(lines: &[&str]) -> Vec<String> {
+    let mark = |l: &str| l.find(MARKS);
+    let mut out: Vec<String> = Vec::with_capacity(lines.len());
+    let mut k = 0;
+    while k < lines.len() {
+        let mut run = k;
+        while run < lines.len() && mark(lines[run]).is_some() {
+            run += 1;
+        }
+        if run == k {
+            out.push(lines[k].to_string());
+            k += 1;
+            continue;
+        }
+        let group = &lines[k..run];
+        let aligned = group.iter().any(|l| l.contains(ALIGNED));
+        let width = |l: &str| l[..mark(l).unwrap_or(l.len())].trim_end().chars().count();
+        let column = group.iter().map(|l| width(l)).max().unwrap_or(0) + 1;
+        for l in group {
+            let at = mark(l).unwrap_or(l.len());
+            let code = l[..at].trim_end();
+            let comment = &l[at + 1..];
+            let pad = if aligned {
+                column - code.chars().count()
+            } else {
+                1
+            };
+            out.push(format!("{code}{}{comment}", " ".repeat(pad)));
+        }
+        k = run;
+    }
+    out
 }
