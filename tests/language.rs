@@ -500,3 +500,55 @@ fn a_node_parameter_may_follow_a_run_time_value() {
     .unwrap_err();
     assert!(err.contains("E0304") && err.contains("own `dt`"), "{err}");
 }
+
+/// Delay lengths in time (trial F7's `delay h[20 ms]`): whole steps of the instance's `dt`,
+/// the same line as its length in steps; a duration that is not whole steps is an error with
+/// the two nearest that are.
+#[test]
+fn delay_lengths_may_be_durations() {
+    let src = "const T = 5\ncircuit Inner {\n    dt = 0.0005\n    input x = 0\n    delay h[1 ms] = x\n    output y = h[2]\n}\ncircuit D {\n    dt = 0.001\n    input x = 0\n    delay h[20 ms] = x\n    delay g[20] = x\n    delay k[T ms] = x\n    delay s[0.003 s] = x\n    delay g5[5] = x\n    delay g3[3] = x\n    node n = Inner()\n    n.x = x\n    output a = h[20]\n    output b = g[20]\n    output c = k[5]\n    output d = s[3]\n    output e = n.y\n    output c_steps = g5[5]\n    output d_steps = g3[3]\n}\n";
+    let rows = driven(src, 60, |step| vec![((step * 7919) % 13) as f64]);
+    for (step, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], r[1], "step {step}: 20 ms and 20 steps differ");
+        assert_eq!(r[2], r[5], "step {step}: `T ms` and 5 steps differ");
+        assert_eq!(r[3], r[6], "step {step}: 0.003 s and 3 steps differ");
+    }
+    assert!(rows.iter().any(|r| r[0] != 0.0));
+    // Inside the sub-stepped node, 1 ms is two of its 0.5 ms steps: `h[2]` is in range.
+    for (src, code, words) in [
+        (
+            "circuit A { dt = 0.001  input x = 0  delay h[20.5 ms] = x  output o = h[20] }",
+            "E0309",
+            "write `20 ms` (20 steps) or `21 ms` (21 steps)",
+        ),
+        (
+            "circuit A { dt = 0.001  input x = 0  delay h[0 ms] = x  output o = h[1] }",
+            "E0309",
+            "duration above zero",
+        ),
+        (
+            "circuit A { dt = 0.001  param p = 3  input x = 0  delay h[p ms] = x  output o = h[1] }",
+            "E0303",
+            "compile time",
+        ),
+        (
+            "circuit A { dt = 0.001  input x = 0  delay h[2 ms] = x  output o = h[3] }",
+            "E0309",
+            "outside 0..=2",
+        ),
+    ] {
+        let err = compile_src(src).unwrap_err();
+        assert!(err.contains(code) && err.contains(words), "{src}\n{err}");
+        assert_eq!(
+            err.matches("error[").count(),
+            1,
+            "one error, not a cascade:\n{err}"
+        );
+    }
+    // The formatter keeps the unit.
+    let f = spinal_grammar::format::format(
+        "circuit A {\n    input x = 0\n    delay h[20  ms] = x\n    output o = h[1]\n}\n",
+    )
+    .unwrap();
+    assert!(f.contains("delay h[20 ms] = x"), "{f}");
+}

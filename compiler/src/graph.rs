@@ -114,7 +114,11 @@ fn delay_lines(body: &[ast::Stmt], sources: &SourceMap, out: &mut BTreeMap<Strin
     for s in body {
         match &s.kind {
             StmtKind::Delay {
-                name, len, source, ..
+                name,
+                len,
+                len_unit,
+                source,
+                ..
             } => {
                 let mut names = Vec::new();
                 reads(source, &mut names);
@@ -122,7 +126,10 @@ fn delay_lines(body: &[ast::Stmt], sources: &SourceMap, out: &mut BTreeMap<Strin
                     name.name.clone(),
                     DelayLine {
                         reads: names,
-                        len: snippet(sources, len.span),
+                        len: match len_unit {
+                            Some(u) => format!("{} {}", snippet(sources, len.span), u.name()),
+                            None => snippet(sources, len.span),
+                        },
                     },
                 );
             }

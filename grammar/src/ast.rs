@@ -173,6 +173,8 @@ pub enum StmtKind {
     Delay {
         name: Ident,
         len: Expr,
+        /// `delay h[20 ms]`: the length is a duration in this unit, not a number of steps.
+        len_unit: Option<TimeUnit>,
         source: Expr,
         init: Option<Expr>,
     },
@@ -392,5 +394,30 @@ impl Path {
             }
         }
         s
+    }
+}
+
+/// The unit of a delay length given in time (`delay h[20 ms] = x`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeUnit {
+    S,
+    Ms,
+}
+
+impl TimeUnit {
+    /// Seconds per unit.
+    pub fn seconds(self) -> f64 {
+        match self {
+            TimeUnit::S => 1.0,
+            TimeUnit::Ms => 1e-3,
+        }
+    }
+
+    /// As written: `s`, `ms`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TimeUnit::S => "s",
+            TimeUnit::Ms => "ms",
+        }
     }
 }

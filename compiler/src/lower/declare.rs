@@ -348,6 +348,31 @@ impl<'a> Lowerer<'a> {
                     },
                 );
             }
+            K::Delay {
+                name,
+                len,
+                len_unit: Some(unit),
+                ..
+            } => {
+                // A duration: the line is made with length 1 and sized in steps once the
+                // instance's `dt` is known (`resolve_timed_delays`).
+                let seconds = self.const_seconds(fr, len, *unit);
+                let dummy = self.push(ExprKind::Const(0.0), Ty::Num, name.span);
+                let id = self.ir.delays.push(ir::Delay {
+                    path: format!("{}{}", fr.prefix, name.name),
+                    len: 1,
+                    source: dummy,
+                    init: dummy,
+                    span: name.span,
+                    edge: None,
+                    call: None,
+                    in_outputs: false,
+                });
+                if let Some(s) = seconds {
+                    fr.timed_delays.push((id, s, len.span));
+                }
+                self.declare_name(fr, name, Sym::Delay(id));
+            }
             K::Delay { name, len, .. } => {
                 // On a bad length the name is still declared (length 1) so that its uses do not
                 // produce "unknown name" errors of their own; the circuit is rejected anyway.

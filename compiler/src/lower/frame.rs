@@ -112,6 +112,9 @@ pub(crate) struct Frame<'a> {
     /// Parameters this instance's declaration sets from run-time values (`node osc =
     /// Hopf(omega = 2 * pi * f_in)`): declared as values, not parameters.
     pub runtime_params: Vec<&'a str>,
+    /// Delay lines whose length is a duration (`delay h[20 ms]`): (line, seconds, length's
+    /// span), converted to steps once the instance's `dt` is known.
+    pub timed_delays: Vec<(crate::ir::DelayId, f64, Span)>,
 }
 
 impl<'a> Frame<'a> {
@@ -129,6 +132,7 @@ impl<'a> Frame<'a> {
             own_integrator: None,
             function: None,
             runtime_params: Vec::new(),
+            timed_delays: Vec::new(),
         }
     }
 

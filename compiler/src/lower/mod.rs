@@ -22,6 +22,7 @@ mod noise;
 mod ports;
 mod rates;
 mod replicate;
+mod timed_delays;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -359,6 +360,7 @@ impl<'a> Lowerer<'a> {
             }
         }
         self.enter_rate(&fr, settings, decl_span.unwrap_or(circuit.name.span), start);
+        self.resolve_timed_delays(&mut fr);
         // Overrides for parameters the child does not declare.
         let in_block = self.rate_ctx.last().is_some_and(|c| c.rate.is_some());
         for (name, (t, span)) in &overrides {

@@ -409,13 +409,15 @@ impl Printer<'_> {
             StmtKind::Delay {
                 name,
                 len,
+                len_unit,
                 source,
                 init,
             } => {
+                let unit = len_unit.map_or(String::new(), |u| format!(" {}", u.name()));
                 let head = cat(vec![
                     text(format!("delay {}[", n(name))),
                     self.expr(len, 0),
-                    text("]"),
+                    text(format!("{unit}]")),
                 ]);
                 let mut v = vec![self.assigned(head, self.expr(source, 0))];
                 if let Some(i) = init {

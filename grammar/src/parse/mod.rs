@@ -635,7 +635,20 @@ impl Builder {
             }
             Rule::delay_decl => {
                 let name = self.ident(next()?);
-                let len = self.expr(next()?)?;
+                let len_pair = next()?;
+                let (len, len_unit) = if len_pair.as_rule() == Rule::delay_time {
+                    let mut parts = len_pair.into_inner();
+                    let e = parts.next().ok_or_else(|| internal(span))?;
+                    let u = parts.next().ok_or_else(|| internal(span))?;
+                    let unit = if u.as_str() == "ms" {
+                        crate::ast::TimeUnit::Ms
+                    } else {
+                        crate::ast::TimeUnit::S
+                    };
+                    (self.expr(e)?, Some(unit))
+                } else {
+                    (self.expr(len_pair)?, None)
+                };
                 let source = self.expr(next()?)?;
                 let init = match k.next() {
                     Some(e) => Some(self.expr(e)?),
@@ -644,6 +657,7 @@ impl Builder {
                 StmtKind::Delay {
                     name,
                     len,
+                    len_unit,
                     source,
                     init,
                 }

@@ -172,6 +172,7 @@ fn words(r: Rule) -> String {
         Rule::range => "a range `start..end`",
         Rule::array_lit => "an array `[...]`",
         Rule::load_call => "`load(\"file.csv\")`",
+        Rule::time_unit | Rule::delay_time => "a time unit (`s` or `ms`)",
         r if starts_expression(r) => "an expression",
         r if starts_statement(r) => "a declaration or an equation",
         _ => "something else",
