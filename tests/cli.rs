@@ -461,6 +461,37 @@ fn a_std_path_never_leaves_the_standard_library() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `spinal graph` draws a reset as an edge from what its condition and value read (labelled
+/// with the condition) and a 2-D table with both sizes.
+#[test]
+fn graph_draws_resets_and_tables() {
+    let dir = crate::support::scratch_dir("graph-resets");
+    let f = dir.join("r.circuit");
+    std::fs::write(
+        &f,
+        "circuit R {\n    input kick = 0\n    input level = 0\n    state v = 0\n    d(v)/dt = 1 - v\n    on kick > 0.5 {\n        v = level\n    }\n    let c[i in 0..3][j in 0..4] = i * j * v\n    output o = c[2][3]\n}\n",
+    )
+    .unwrap();
+    let (code, dot, err) = cli(&["graph", f.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let id = |label: &str| -> String {
+        let at = dot
+            .find(&format!("[label=\"{label}\""))
+            .unwrap_or_else(|| panic!("no node {label}:\n{dot}"));
+        let line_start = dot[..at].rfind('\n').unwrap() + 1;
+        dot[line_start..at].trim().to_string()
+    };
+    let (kick, level, v) = (id("kick"), id("level"), id("v"));
+    for from in [&kick, &level] {
+        assert!(
+            dot.contains(&format!("{from} -> {v} [label=\"on kick > 0.5\"")),
+            "{from} -> {v}:\n{dot}"
+        );
+    }
+    id("c[3][4]");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `spinal graph`: DOT on stdout with a node array collapsed to one box with its count, the
 /// wiring as edge labels and the imported circuit's file as a cluster; `-o x.svg` writes a
 /// self-contained SVG; a circuit with errors is reported, not drawn.

@@ -248,7 +248,20 @@ fn declare(
                 };
                 add(g, by_name, &name.name, label, Kind::Instance, cluster);
             }
-            StmtKind::Let { name, index, .. } | StmtKind::State { name, index, .. } => {
+            StmtKind::Let {
+                name, index, cols, ..
+            } => {
+                let mut label = match count_text(index, sources) {
+                    Some(n) => format!("{}[{n}]", name.name),
+                    None => name.name.clone(),
+                };
+                // A table: both of its sizes.
+                if let Some(m) = cols.as_ref().and_then(|c| count_text(&Some((**c).clone()), sources)) {
+                    label.push_str(&format!("[{m}]"));
+                }
+                add(g, by_name, &name.name, label, Kind::Value, None);
+            }
+            StmtKind::State { name, index, .. } => {
                 let label = match count_text(index, sources) {
                     Some(n) => format!("{}[{n}]", name.name),
                     None => name.name.clone(),
@@ -346,13 +359,50 @@ fn connect(
                 connect(else_, g, by_name, delays, sources);
                 continue;
             }
+            StmtKind::On { cond, body } => {
+                // A reset: the state it sets reads its condition and its value.
+                for w in body {
+                    if let StmtKind::Wire { target, value } = &w.kind {
+                        let state = target.segments[0].name.name.clone();
+                        let detail = format!("on {}: {state} = {}", text(cond), text(value));
+                        if let Some(&to) = by_name.get(&state) {
+                            let reset = format!("on {}", text(cond));
+                            let exprs = [cond, value];
+                            edges_into(g, by_name, delays, sources, to, &exprs, &reset, &detail);
+                        }
+                    }
+                }
+                continue;
+            }
             _ => continue,
         };
         let Some(&to) = by_name.get(&to) else {
             continue;
         };
+        edges_into(g, by_name, delays, sources, to, &[value], &port, &detail);
+    }
+}
+
+/// The edges into node `to` from every name `exprs` read (through delay lines to what they
+/// delay), labelled with `port` (the port fed, or a reset's condition), merged with an edge
+/// already there.
+#[allow(clippy::too_many_arguments)]
+fn edges_into(
+    g: &mut Graph,
+    by_name: &BTreeMap<String, usize>,
+    delays: &BTreeMap<String, DelayLine>,
+    sources: &SourceMap,
+    to: usize,
+    exprs: &[&ast::Expr],
+    port: &str,
+    detail: &str,
+) {
+    let value = exprs[exprs.len() - 1];
+    {
         let mut names = Vec::new();
-        reads(value, &mut names);
+        for e in exprs {
+            reads(e, &mut names);
+        }
         // A delay line is an edge from what it delays, labelled with its length.
         let mut read: Vec<(String, String)> = Vec::new();
         for n in names {
@@ -379,7 +429,7 @@ fn connect(
                 // (The ports it feeds are in the tooltip.)
                 format!("{n}[{}]", ix.join("], ["))
             } else {
-                [via.as_str(), port.as_str()]
+                [via.as_str(), port]
                     .iter()
                     .filter(|t| !t.is_empty())
                     .copied()
@@ -393,14 +443,14 @@ fn connect(
             };
             if let Some(e) = g.edges.iter_mut().find(|e| e.from == from && e.to == to) {
                 e.label = shorten(&join(&e.label, &label));
-                e.detail = join(&e.detail, &detail);
+                e.detail = join(&e.detail, detail);
                 continue;
             }
             g.edges.push(GEdge {
                 from,
                 to,
                 label: shorten(&label),
-                detail: detail.clone(),
+                detail: detail.to_string(),
             });
         }
     }
