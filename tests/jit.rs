@@ -718,15 +718,20 @@ fn events_and_timers_are_bit_identical() {
     }
 }
 
-/// The examples (array ports, units, events, the standard library) run bit-identically, and
+/// The examples (array ports, units, events, the standard library, and the language examples:
+/// open chains, functions, resets in a sub-stepped RK4 node) run bit-identically, and
 /// their scenarios pass.
 #[test]
 fn examples_are_bit_identical_and_their_scenarios_pass() {
-    for e in std::fs::read_dir(crate::support::root().join("examples"))
-        .unwrap()
-        .flatten()
-    {
-        let path = e.path();
+    let examples = crate::support::root().join("examples");
+    let mut paths: Vec<std::path::PathBuf> = Vec::new();
+    for dir in [examples.clone(), examples.join("language")] {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            paths.push(e.path());
+        }
+    }
+    assert!(paths.iter().any(|p| p.ends_with("language/half_centre.circuit")));
+    for path in paths {
         if path.extension().is_none_or(|x| x != "circuit") {
             continue;
         }
