@@ -730,7 +730,11 @@ fn examples_are_bit_identical_and_their_scenarios_pass() {
             paths.push(e.path());
         }
     }
-    assert!(paths.iter().any(|p| p.ends_with("language/half_centre.circuit")));
+    assert!(
+        paths
+            .iter()
+            .any(|p| p.ends_with("language/half_centre.circuit"))
+    );
     for path in paths {
         if path.extension().is_none_or(|x| x != "circuit") {
             continue;

@@ -256,7 +256,10 @@ fn declare(
                     None => name.name.clone(),
                 };
                 // A table: both of its sizes.
-                if let Some(m) = cols.as_ref().and_then(|c| count_text(&Some((**c).clone()), sources)) {
+                if let Some(m) = cols
+                    .as_ref()
+                    .and_then(|c| count_text(&Some((**c).clone()), sources))
+                {
                     label.push_str(&format!("[{m}]"));
                 }
                 add(g, by_name, &name.name, label, Kind::Value, None);
