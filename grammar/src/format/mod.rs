@@ -12,6 +12,7 @@ use crate::{Diagnostic, parse};
 
 mod doc;
 mod settings;
+mod trailing;
 
 use doc::{Doc, cat, group, nest, render, text};
 
@@ -153,7 +154,11 @@ impl Printer<'_> {
                         // set it apart (two spaces or more: a column of comments to keep
                         // aligned); `align_trailing_comments` turns the mark into spaces.
                         let apart = gap.chars().filter(|c| *c == ' ' || *c == '\t').count() >= 2;
-                        out.push(text(if apart { ALIGNED } else { SINGLE }));
+                        out.push(text(if apart {
+                            trailing::ALIGNED
+                        } else {
+                            trailing::SINGLE
+                        }));
                         out.push(d);
                         prev_end = Some(e);
                         continue;
@@ -767,49 +772,7 @@ pub fn format(src: &str) -> Result<String, Diagnostic> {
     let seq = p.sequence(items, 0, src.len());
     let out = render(&cat(seq), 0);
     let lines: Vec<&str> = out.lines().map(str::trim_end).collect();
-    let mut out = align_trailing_comments(&lines).join("\n");
+    let mut out = trailing::align_trailing_comments(&lines).join("\n");
     out.push('\n');
     Ok(out)
-}
-
-/// Marks the space before a trailing comment (one column wide, as the space it becomes).
-const ALIGNED: &str = "\u{1}";
-const SINGLE: &str = "\u{2}";
-const MARKS: [char; 2] = ['\u{1}', '\u{2}'];
-
-/// Trailing comments on consecutive lines form a column when any of them was set apart in the
-/// source: each is padded to one space after the longest code of the run. Otherwise a trailing
-/// comment follows its code after one space.
-fn align_trailing_comments(lines: &[&str]) -> Vec<String> {
-    let mark = |l: &str| l.find(MARKS);
-    let mut out: Vec<String> = Vec::with_capacity(lines.len());
-    let mut k = 0;
-    while k < lines.len() {
-        let mut run = k;
-        while run < lines.len() && mark(lines[run]).is_some() {
-            run += 1;
-        }
-        if run == k {
-            out.push(lines[k].to_string());
-            k += 1;
-            continue;
-        }
-        let group = &lines[k..run];
-        let aligned = group.iter().any(|l| l.contains(ALIGNED));
-        let width = |l: &str| l[..mark(l).unwrap_or(l.len())].trim_end().chars().count();
-        let column = group.iter().map(|l| width(l)).max().unwrap_or(0) + 1;
-        for l in group {
-            let at = mark(l).unwrap_or(l.len());
-            let code = l[..at].trim_end();
-            let comment = &l[at + 1..];
-            let pad = if aligned {
-                column - code.chars().count()
-            } else {
-                1
-            };
-            out.push(format!("{code}{}{comment}", " ".repeat(pad)));
-        }
-        k = run;
-    }
-    out
 }
