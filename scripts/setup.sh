@@ -41,7 +41,7 @@ if ((${#need[@]})); then
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
 
-if ! target/pyenv/bin/python -c "import fmpy, maturin, pytest, numpy, gymnasium, ray, matplotlib, dynamixel_sdk, zenoh, rosbags" 2>/dev/null; then
+if ! target/pyenv/bin/python -c "import fmpy, maturin, pytest, numpy, gymnasium, ray, matplotlib, dynamixel_sdk, zenoh, rosbags, cma" 2>/dev/null; then
     echo "setup: installing python/requirements-test.txt into target/pyenv"
     python3 -m venv target/pyenv
     target/pyenv/bin/python -m pip install -q --disable-pip-version-check -r python/requirements-test.txt

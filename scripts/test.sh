@@ -6,6 +6,9 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 cargo test --workspace "$@"
 cargo build -q --bin spinal
+# The module is abi3 (`_spinal.abi3.so`); a version-tagged one an older build left beside it
+# would be imported first.
+rm -f python/pysrc/spinal/_spinal.cpython-*.so
 VIRTUAL_ENV="$PWD/target/pyenv" PATH="$PWD/target/pyenv/bin:$PATH" \
     target/pyenv/bin/maturin develop -q -m python/Cargo.toml
 SPINAL_BIN="$PWD/target/debug/spinal" target/pyenv/bin/python -m pytest -q python/tests

@@ -53,6 +53,9 @@ pub(crate) fn compile_any(path_or_source: &str, circuit: Option<String>) -> PyRe
     let (root, memory) = if is_source {
         let p = PathBuf::from("<source>.circuit");
         (p.clone(), Some((p, path_or_source.to_string())))
+    } else if spinal_lab::std_lib::under_std(std::path::Path::new(path_or_source)).is_some() {
+        // The spelling `import` uses: `std/neurons/matsuoka`, the `.circuit` optional.
+        (spinal_lab::std_lib::import_path(path_or_source), None)
     } else {
         (PathBuf::from(path_or_source), None)
     };

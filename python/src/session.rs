@@ -208,10 +208,13 @@ const SIGNAL_EVERY_TICKS: u32 = 500;
 
 /// What Python asks of the simulation thread.
 enum Command {
-    /// Run the next control period with these parameter pins and input offsets.
+    /// Run the next control period with these parameter pins, input offsets and output
+    /// commands (added to the circuit's, or replacing them with `replace`).
     Step {
         params: Vec<(usize, f64)>,
         offsets: Vec<f64>,
+        commands: Vec<(usize, f64)>,
+        replace: bool,
     },
     Close,
 }
@@ -233,6 +236,8 @@ struct Observation {
     feet: Vec<[f64; 3]>,
     torso_contact: bool,
     qpos: Vec<f64>,
+    qvel: Vec<f64>,
+    vel: [f64; 3],
 }
 
 /// Between the runner and the circuit: applies Python's parameter pins before a step, adds
@@ -252,6 +257,10 @@ struct Steered {
 struct Steering {
     pins: Vec<(usize, f64)>,
     offsets: Vec<f64>,
+    /// Output commands for this period: added to the circuit's outputs, or (`replace`)
+    /// instead of them; the runner's guards see the result.
+    commands: Vec<(usize, f64)>,
+    replace: bool,
     last_inputs: Vec<f64>,
     last_outputs: Vec<f64>,
 }
@@ -288,6 +297,9 @@ impl Circuit for Steered {
             }
         }
         self.inner.step(&self.buf, outputs);
+        for &(k, v) in &s.commands {
+            outputs[k] = if s.replace { v } else { outputs[k] + v };
+        }
         s.last_inputs.clear();
         s.last_inputs.extend_from_slice(&self.buf);
         s.last_outputs.clear();
@@ -361,6 +373,8 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
                 feet: body.feet.clone(),
                 torso_contact: body.torso_contact,
                 qpos: body.qpos.clone(),
+                qvel: body.qvel.clone(),
+                vel: body.vel,
             }
         };
         if answers.send(Answer::Observation(obs)).is_err() {
@@ -368,10 +382,17 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
             return;
         }
         match commands.recv() {
-            Ok(Command::Step { params, offsets }) => {
+            Ok(Command::Step {
+                params,
+                offsets,
+                commands,
+                replace,
+            }) => {
                 let mut s = shared.borrow_mut();
                 s.pins = params;
                 s.offsets = offsets;
+                s.commands = commands;
+                s.replace = replace;
             }
             Ok(Command::Close) | Err(_) => stop.set(true),
         }
@@ -440,6 +461,8 @@ impl SimSession {
                 d.set_item("feet", feet)?;
                 d.set_item("torso_contact", o.torso_contact)?;
                 d.set_item("qpos", numpy::PyArray1::from_vec(py, o.qpos))?;
+                d.set_item("qvel", numpy::PyArray1::from_vec(py, o.qvel))?;
+                d.set_item("velocity", o.vel.to_vec())?;
                 let d = d.unbind();
                 self.last = Some(d.clone_ref(py));
                 Ok(Some(d))
@@ -551,25 +574,31 @@ impl SimSession {
 
     /// The observation after the latest control period: a dict with `t`, `inputs` (the
     /// circuit's inputs as the sensors gave them, before offsets), `outputs`, `position`,
-    /// `rpy`, `contact` (per foot), `feet` (per foot: its centre [x, y, z] in m, world frame) and
-    /// `torso_contact`. None once the run has ended.
+    /// `rpy`, `velocity` (the torso's, m/s, world frame, over the last tick), `contact` (per
+    /// foot), `feet` (per foot: its centre [x, y, z] in m, world frame), `torso_contact`,
+    /// `qpos` and `qvel` (MuJoCo's). None once the run has ended.
     fn observe(&self, py: Python<'_>) -> Option<Py<PyDict>> {
         self.last.as_ref().map(|d| d.clone_ref(py))
     }
 
-    /// advance(params=None, offsets=None) -> dict | None
+    /// advance(params=None, offsets=None, commands=None, replace=False) -> dict | None
     ///
     /// Runs the next control period: `params` pins parameters (`{name: value}`; derived ones
     /// follow), `offsets` are added to inputs (`{input: offset}`, replacing the previous
-    /// offsets; inputs not named get 0; an offset input is clamped to its port's range). Returns
+    /// offsets; inputs not named get 0; an offset input is clamped to its port's range),
+    /// `commands` are added to the circuit's outputs (`{output: value}` for this period;
+    /// `replace=True`: instead of them); the runner's guards (limit, slew, finiteness) act on
+    /// the result, as on any command. Returns
     /// the new observation (its inputs as the circuit saw them), or None when the run has ended
     /// (then `report()` has the run report).
-    #[pyo3(signature = (params = None, offsets = None))]
+    #[pyo3(signature = (params = None, offsets = None, commands = None, replace = false))]
     fn advance(
         &mut self,
         py: Python<'_>,
         params: Option<HashMap<String, f64>>,
         offsets: Option<HashMap<String, f64>>,
+        commands: Option<HashMap<String, f64>>,
+        replace: bool,
     ) -> PyResult<Option<Py<PyDict>>> {
         if self.thread.is_none() {
             self.last = None;
@@ -601,11 +630,26 @@ impl SimSession {
             }
             offs[i] = v;
         }
+        let mut cmds = Vec::new();
+        for (name, v) in commands.into_iter().flatten() {
+            let k = self
+                .outputs
+                .iter()
+                .position(|p| *p == name)
+                .ok_or_else(|| PyKeyError::new_err(format!("no output `{name}`")))?;
+            if !v.is_finite() {
+                return Err(PyValueError::new_err(format!("command of `{name}` = {v}")));
+            }
+            cmds.push((k, v));
+        }
+        cmds.sort_by_key(|c| c.0);
         if self
             .commands
             .send(Command::Step {
                 params: pins,
                 offsets: offs,
+                commands: cmds,
+                replace,
             })
             .is_err()
         {

@@ -26,6 +26,11 @@ pub struct BodySample {
     pub rhythm: Option<f64>,
     /// Every joint position of the model (MuJoCo's `qpos`): the pose a picture is drawn in.
     pub qpos: Vec<f64>,
+    /// Every joint velocity of the model (MuJoCo's `qvel`).
+    pub qvel: Vec<f64>,
+    /// The torso's velocity (m/s, world frame): its displacement over the last tick divided by
+    /// the tick's duration (0 in the initial state).
+    pub vel: [f64; 3],
 }
 
 /// A shared view of the latest [`BodySample`], readable while the runner owns the robot.

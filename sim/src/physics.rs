@@ -87,6 +87,8 @@ impl Physics {
         s.rhythm = self.rhythm.map(|a| d.qpos()[a]);
         s.qpos.clear();
         s.qpos.extend_from_slice(d.qpos());
+        s.qvel.clear();
+        s.qvel.extend_from_slice(d.qvel());
     }
 
     /// Hands the tick's results to `mail` and starts the next tick's contacts afresh.
@@ -140,6 +142,7 @@ impl Physics {
         if self.fault.is_some() {
             return;
         }
+        let (p0, t0) = (self.sample.pos, self.sample.t);
         for _ in 0..self.steps_per_tick {
             if let Some(push) = self.push {
                 let t = self.data.time();
@@ -156,6 +159,11 @@ impl Physics {
             self.touch();
         }
         self.observe();
+        let s = &mut self.sample;
+        let dt = s.t - t0;
+        if dt > 0.0 {
+            s.vel = std::array::from_fn(|k| (s.pos[k] - p0[k]) / dt);
+        }
     }
 
     /// Marks the feet (and the torso) touching the terrain right now. The terrain is anything

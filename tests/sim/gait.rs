@@ -37,6 +37,8 @@ fn walk(
             feet: Vec::new(),
             rhythm: None,
             qpos: Vec::new(),
+            qvel: Vec::new(),
+            vel: [0.0; 3],
         });
     }
     g
@@ -85,6 +87,8 @@ fn sample(t: f64, x: f64, z: f64, pitch: f64, feet_down: bool, torso: bool) -> B
         feet: Vec::new(),
         rhythm: None,
         qpos: Vec::new(),
+        qvel: Vec::new(),
+        vel: [0.0; 3],
     }
 }
 

@@ -20,11 +20,16 @@ functions.
   the robot file's model values, `model_values(robot)`) with a campaign per candidate (`Tuner`
   is its ask/tell search);
 * `SimSession`: the same run, handed back to Python every few ticks;
-* `spinal.gym.RobotEnv`: a Gymnasium environment over a simulated robot;
+* `spinal.gym.RobotEnv`: a Gymnasium environment over a simulated robot; with Gymnasium
+  installed, `import spinal` registers `gymnasium.make("spinal/KimuraQuadruped-v0")` and the
+  other three robots' ids;
+* `spinal.robots.path("quadruped")`: the robot files shipped in the package;
 * `spinal.ray.sweep_sim`, `spinal.ray.trials`, `spinal.ray.tune`: closed-loop runs split into
   Ray tasks.
 
-Errors in a circuit raise `CircuitError`, whose message is the rendered diagnostic.
+Errors in a circuit raise `CircuitError`, whose message is the rendered diagnostic. A path
+spelled as `import` spells it (`spinal.compile("std/neurons/matsuoka")`) names the standard
+library inside the package.
 """
 
 from ._spinal import (
@@ -40,7 +45,15 @@ from ._spinal import (
     sweep,
     trials,
 )
+from . import robots
 from .tuning import tune
+
+try:  # Gymnasium is optional: with it, the robots' environment ids are registered.
+    import gymnasium as _gymnasium  # noqa: F401
+except ImportError:  # pragma: no cover - depends on the environment
+    pass
+else:
+    from . import gym as _gym  # noqa: F401  (registers on import)
 
 __all__ = [
     "Circuit",
@@ -51,6 +64,7 @@ __all__ = [
     "__version__",
     "compile",
     "model_values",
+    "robots",
     "simulate",
     "sweep",
     "trials",
