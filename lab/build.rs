@@ -46,4 +46,8 @@ fn main() {
     code.push_str("];\n");
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it")).join("std_lib.rs");
     std::fs::write(out, code).expect("OUT_DIR is writable");
+    // The examples (`examples/embed/jit_loop.rs`) find MuJoCo where spinal-sim put it.
+    if let Ok(dir) = std::env::var("DEP_SPINAL_MUJOCO_LIB_DIR") {
+        println!("cargo::rustc-link-arg-examples=-Wl,-rpath,{dir}");
+    }
 }

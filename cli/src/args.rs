@@ -51,6 +51,9 @@ pub enum Command {
     /// Run a circuit on a simulated robot (MuJoCo, lockstep) and report how it walked: distance,
     /// speed, posture, falls, duty factors and the swing order (`--json`: one JSON line).
     Sim(SimArgs),
+    /// Draw a recorded run again (`spinal sim --record R.csv --record-state`): its poses, frame
+    /// by frame, into a video, with no physics run
+    Replay(ReplayArgs),
     /// `spinal sim` in real time in MuJoCo's interactive viewer (needs a display): the same
     /// flags; type Enter in the terminal to pause and resume, `s` to step a tick, `q` to end
     View(SimArgs),
@@ -284,7 +287,7 @@ pub struct RobotRunArgs {
     pub sets: Vec<String>,
     /// Perturb the robot, never its files: KEY=VALUE (repeatable; overrides the robot file's
     /// `[model]`). Keys: mass, friction, strength, damping (factors), pitch0, roll0 (rad),
-    /// height0 (m), push (N@T[:DURATION]), sensor_noise (factor; 0: ideal sensors), seed
+    /// height0 (m), push (`N@T[:DURATION]`), sensor_noise (factor; 0: ideal sensors), seed
     #[arg(long = "model", value_name = "KEY=V")]
     pub model: Vec<String>,
     /// Hold a command the circuit does not drive, e.g. a treadmill's belt speed:
@@ -403,6 +406,9 @@ pub struct SimArgs {
     /// Write every tick (torso pose, foot contacts, bound ports) to this CSV
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Also record MuJoCo's `qpos[k]` and `qvel[k]` every tick (what `spinal replay` draws)
+    #[arg(long, requires = "record")]
+    pub record_state: bool,
     /// Print the report as one JSON line on stdout and nothing else there (the human report
     /// goes to stderr; the wall-clock figures are its `timing` object)
     #[arg(long)]
@@ -414,6 +420,23 @@ pub struct SimArgs {
     /// Execution backend of the circuit
     #[arg(long, value_enum, default_value_t = BackendArg::Jit)]
     pub backend: BackendArg,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The record: a `spinal sim --record FILE --record-state` CSV
+    pub record: PathBuf,
+    /// The robot file the run used
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// The terrain the run used (default: the robot file's)
+    #[arg(long)]
+    pub terrain: Option<String>,
+    /// The seed a procedural terrain was drawn with (`--model seed=N`; default 0)
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub video: VideoArgs,
 }
 
 /// `spinal sim --video`: a clip of the run, rendered headless while it runs.

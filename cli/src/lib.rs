@@ -112,6 +112,7 @@ pub fn run_with(
         Command::FakeRobot(a) => cmd::fake_robot::fake_robot_cmd(a, loader, stdout, stderr),
         Command::FakeDynamixel(a) => cmd::fake_dynamixel::fake_dynamixel_cmd(a, stdout, stderr),
         Command::Sim(a) => cmd::sim::sim_cmd(a, loader, stdout, stderr),
+        Command::Replay(a) => cmd::replay::replay_cmd(a, stdout, stderr),
         Command::View(_) => {
             let _ = writeln!(
                 stderr,

@@ -1,5 +1,5 @@
 //! `spinal plot`: pictures of traces with plotters. A [`Table`] is read from the CSV of
-//! `spinal run`, `spinal sim --record` or a `spinal test` snapshot; [`draw`] renders time-series
+//! `spinal run`, `spinal sim --record` or a `spinal test` snapshot; `draw` renders time-series
 //! panels, a phase portrait (`--xy a,b`) or a gait diagram (contact bars per foot, from a sim
 //! record's `contact_<foot>` columns) as SVG or PNG. The text uses the DejaVu Sans font shipped
 //! in `cli/assets/`, so a PNG is the same on every machine (an SVG names the font).

@@ -4,7 +4,8 @@
 //! The record has one line per tick: `t` (after the tick's physics), the torso pose
 //! `torso_x, torso_y, torso_z, roll, pitch, yaw`, `contact_<foot>` (1/0, raw) for every foot of
 //! the robot file, then `<foot>_x, <foot>_y, <foot>_z` (the foot's centre, m, world frame) for
-//! every foot, then every input as received (port units) and every output as sent.
+//! every foot, then every input as received (port units) and every output as sent; with
+//! [`SimRun::record_state`] also MuJoCo's `qpos[k]` and `qvel[k]` (what `spinal replay` draws).
 
 use std::io::Write;
 use std::time::Instant;
@@ -237,6 +238,9 @@ pub struct SimRun<'a> {
     /// thread, which must be one [`spinal_sim::run_supervised`] started (a trial; one hand-off
     /// per run instead of one per tick).
     pub physics_thread: bool,
+    /// Also record every `qpos[k]` and `qvel[k]` (`--record-state`), so that `spinal replay`
+    /// can draw the run again.
+    pub record_state: bool,
     /// Film the run (`--video`): frames in lockstep, from a rendering copy of the scene, so the
     /// report and record are those of the run without it.
     pub video: Option<spinal_sim::video::VideoSpec>,
@@ -393,8 +397,18 @@ pub fn simulate(
             header.push(',');
             header.push_str(n);
         }
+        if run.record_state {
+            let first = probe.get();
+            for k in 0..first.qpos.len() {
+                header.push_str(&format!(",qpos[{k}]"));
+            }
+            for k in 0..first.qvel.len() {
+                header.push_str(&format!(",qvel[{k}]"));
+            }
+        }
         w.line(&header);
     }
+    let record_state = run.record_state;
     let mut gait = GaitRecorder::new(&r.feet, r.fall_height, r.contact_debounce_s)
         .planar(planar)
         .fall_tilt(r.fall_tilt_rad);
@@ -448,6 +462,11 @@ pub fn simulate(
                         let _ = write!(line, ",{v:?}");
                     }),
                     None => line.extend(std::iter::repeat_n(',', n_out)),
+                }
+                if record_state {
+                    for v in body.qpos.iter().chain(&body.qvel) {
+                        let _ = write!(line, ",{v:?}");
+                    }
                 }
                 w.line(&line);
             }

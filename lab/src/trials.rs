@@ -432,6 +432,7 @@ pub fn simulate_named(
             on_tick: None,
             stop: None,
             physics_thread: false,
+            record_state: false,
             video: None,
         };
         simulate(circuit.as_mut(), run, None, &mut std::io::sink())
@@ -620,7 +621,7 @@ const OPTIONAL_COLUMNS: &[&str] = &[
 
 /// The per-run fields the campaign's reports carry beyond the fixed columns, in their order:
 /// `onsets_NAME` and `first_onset_s_NAME` of the monitored flags, and the
-/// [`OPTIONAL_COLUMNS`] some run has.
+/// `OPTIONAL_COLUMNS` some run has.
 pub fn per_run_fields(trials: &[Trial]) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
     for t in trials {

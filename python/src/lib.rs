@@ -1,9 +1,9 @@
 //! `spinal._spinal`: the Rust core of the Python package (`python/pysrc/spinal` wraps it).
 //!
-//! * [`compile`] → [`Circuit`]: a compiled circuit on the JIT or the interpreter, with `run`
+//! * `compile` → `Circuit`: a compiled circuit on the JIT or the interpreter, with `run`
 //!   (a whole run in Rust, NumPy arrays out), `step`, parameters and ports;
-//! * [`sweep`]: many parameter sets of one circuit on every core (`spinal_lab::sweep`);
-//! * [`simulate`] and [`SimSession`]: closed-loop runs on a simulated robot (`spinal_lab::sim`),
+//! * `sweep`: many parameter sets of one circuit on every core (`spinal_lab::sweep`);
+//! * `simulate` and `SimSession`: closed-loop runs on a simulated robot (`spinal_lab::sim`),
 //!   whole or tick by tick (the Gymnasium environment).
 //!
 //! Diagnostics become `spinal.CircuitError` with the rendered diagnostic as the message.

@@ -171,6 +171,7 @@ pub fn simulate(
                 on_tick: None,
                 stop: Some(&stop),
                 physics_thread: true,
+                record_state: false,
                 video: video.clone(),
             };
             let r = sim_run(c.as_mut(), run, None, &mut std::io::sink())?;
@@ -410,6 +411,7 @@ fn run_episode(e: Episode, commands: Receiver<Command>, answers: Sender<Answer>)
         on_tick: Some(&mut hook),
         stop: Some(&stop_fn),
         physics_thread: true,
+        record_state: false,
         video: None,
     };
     let result = sim_run(&mut steered, run, None, &mut std::io::sink());

@@ -3,6 +3,11 @@
 //!
 //! Architecture invariant: depends on no workspace crate and nothing heavy, so the hardware layer
 //! can be built and tested against a hand-written [`Circuit`].
+//!
+//! A compiled circuit comes from `spinal_compiler::instance::instantiate` (its crate page shows
+//! source text compiled and stepped from Rust); this crate's [`run::Runner`] then binds it to a
+//! [`hal::Hardware`] (a simulated robot, a Dynamixel bus, a UDP or Zenoh robot) with the
+//! safety guards, and `examples/embed/jit_loop.rs` steps one in a 1 kHz loop of your own.
 
 pub mod bind;
 pub mod circuit;

@@ -4,9 +4,9 @@
 //! MuJoCo reports an error (`mju_error`: its per-step memory arena overflowing, say) by calling
 //! the process's error hook and assumes the hook does not return; unwinding a Rust panic
 //! through MuJoCo's C frames is not sound either. So every call into MuJoCo that can fail while
-//! a simulation runs happens on a [`Supervised`] thread that owns the physics state outright
+//! a simulation runs happens on a `Supervised` thread that owns the physics state outright
 //! (moved into it; nothing it holds is borrowed from the caller). When MuJoCo calls the hook on
-//! that thread, [`fail_if_supervised`] posts MuJoCo's message to the supervisor and parks the
+//! that thread, `fail_if_supervised` posts MuJoCo's message to the supervisor and parks the
 //! thread for good, inside MuJoCo's frames: the hook never returns, nothing unwinds, and the
 //! state MuJoCo left half-written is never touched again (the parked thread keeps it; it is
 //! leaked, about the size of one model and its data, once per such error). The caller meanwhile

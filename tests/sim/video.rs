@@ -205,3 +205,94 @@ fn bad_video_requests_are_clear_errors_before_the_run() {
         assert!(!out.contains("distance"), "{extra:?}: {out}");
     }
 }
+
+/// `spinal replay`: a run recorded with `--record-state` drawn again, frame for frame the clip
+/// `--video` made of the run itself (the same poses, camera and overlay); the extra columns do
+/// not change the rest of the record; mistakes are clear errors.
+#[test]
+fn a_replayed_record_draws_the_frames_of_the_run() {
+    let dir = scratch_dir("replay");
+    let (live, again) = (dir.join("live.gif"), dir.join("again.gif"));
+    let (rec, plain) = (dir.join("rec.csv"), dir.join("plain.csv"));
+    let robot = robot();
+    let sim = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            QUADRUPED,
+            "--robot",
+            robot.as_str(),
+            "--duration",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = cli(&args);
+        assert_eq!(code, 0, "{err}");
+    };
+    let live_s = live.display().to_string();
+    let rec_s = rec.display().to_string();
+    let plain_s = plain.display().to_string();
+    sim(&[
+        "--record",
+        &rec_s,
+        "--record-state",
+        "--video",
+        &live_s,
+        "--video-size",
+        "240x180",
+    ]);
+    sim(&["--record", &plain_s]);
+    let with = std::fs::read_to_string(&rec).unwrap();
+    let without = std::fs::read_to_string(&plain).unwrap();
+    let header: Vec<&str> = with.lines().next().unwrap().split(',').collect();
+    let nq = header.iter().filter(|h| h.starts_with("qpos[")).count();
+    let nv = header.iter().filter(|h| h.starts_with("qvel[")).count();
+    assert!(nq >= 7 && nv >= 6, "{nq} qpos, {nv} qvel columns");
+    // The columns before the state are the plain record's, byte for byte.
+    let keep = header.len() - nq - nv;
+    for (a, b) in with.lines().zip(without.lines()) {
+        let a: Vec<&str> = a.split(',').take(keep).collect();
+        assert_eq!(a.join(","), b);
+    }
+    let again_s = again.display().to_string();
+    let (code, out, err) = cli(&[
+        "replay",
+        &rec_s,
+        "--robot",
+        &robot,
+        "--video",
+        &again_s,
+        "--video-size",
+        "240x180",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("replayed") && out.contains("25 frames of 240x180"),
+        "{out}"
+    );
+    let (_, _, a) = gif_frames(&live);
+    let (_, _, b) = gif_frames(&again);
+    assert_eq!(a.len(), 25);
+    assert!(a == b, "the replay's frames differ from the run's");
+    // Mistakes.
+    for (args, says) in [
+        (
+            vec![
+                "replay",
+                plain_s.as_str(),
+                "--robot",
+                robot.as_str(),
+                "--video",
+                again_s.as_str(),
+            ],
+            "--record-state",
+        ),
+        (
+            vec!["replay", rec_s.as_str(), "--robot", robot.as_str()],
+            "--video",
+        ),
+    ] {
+        let (code, _, err) = cli(&args);
+        assert!(code != 0 && err.contains(says), "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -4,7 +4,7 @@
 //! rmw_zenoh, or any Zenoh program, can be the robot.
 //!
 //! The CDR codec and the topic map are always built (and tested); the transport itself,
-//! [`robot::ZenohRobot`], only with the `zenoh` feature, which pulls in the `zenoh` crate
+//! `robot::ZenohRobot`, only with the `zenoh` feature, which pulls in the `zenoh` crate
 //! (pinned, TCP transport only) and is kept out of the default build.
 
 pub mod cdr;

@@ -12,6 +12,7 @@ pub mod fmt;
 pub mod fmu;
 pub mod graph;
 pub mod plot;
+pub mod replay;
 pub mod run;
 pub mod sim;
 pub mod sweep;

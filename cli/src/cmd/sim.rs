@@ -189,6 +189,7 @@ pub(crate) fn sim_cmd_with(
         },
         stop: Some(&interrupted),
         physics_thread: true,
+        record_state: a.record_state,
         video,
     };
     let mut record = file.as_mut().map(|f| crate::record::Record::new(f));
@@ -245,7 +246,7 @@ pub(crate) fn sim_cmd_with(
 }
 
 /// The clip `--video` asks for, checked (its file's type, size, rate and times).
-fn video_spec(a: &VideoArgs) -> Result<Option<spinal_sim::video::VideoSpec>, String> {
+pub(crate) fn video_spec(a: &VideoArgs) -> Result<Option<spinal_sim::video::VideoSpec>, String> {
     let Some(path) = &a.video else {
         return Ok(None);
     };

@@ -1,4 +1,4 @@
-//! Ahead-of-time compilation: the same entry points as the JIT ([`super::define`]), emitted into
+//! Ahead-of-time compilation: the same entry points as the JIT (`super::define`), emitted into
 //! a relocatable ELF object for x86-64 or aarch64 Linux instead of executable memory.
 //!
 //! The object exports `{prefix}_prepare`, `{prefix}_step`, `{prefix}_init` and

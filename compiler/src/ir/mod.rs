@@ -1,6 +1,6 @@
 //! The flattened circuit IR: what `check` accepts and every backend consumes.
 //!
-//! A [`Circuit`] is one root circuit with every node instance inlined. Entities live in arenas
+//! A [`FlatCircuit`] is one root circuit with every node instance inlined. Entities live in arenas
 //! (`PrimaryMap`) with typed ids that print as `p3`, `s12`, `v7`, `e42`, `in0`, `out1`, `dl0`.
 //!
 //! # Invariants (established by `lower`, verified by [`verify`] after every `check` in debug builds)

@@ -1,5 +1,5 @@
 //! An emulated Dynamixel bus on a pseudo-terminal: a thread that reads instruction packets from
-//! the pty, answers them from an [`emulator::Bus`], runs its motor model in real time and
+//! the pty, answers them from an `emulator::Bus`, runs its motor model in real time and
 //! injects scheduled faults. A master (Spinal's backend, ROBOTIS's SDK) opens [`FakeBus::path`]
 //! as if it were a serial adapter. Used by `spinal fake-dynamixel` and by the tests.
 //!

@@ -585,7 +585,7 @@ impl Hardware for DynamixelBus {
     /// Pings every servo and checks its model and Hardware Error Status, reads its limits, sets
     /// the return delay if the manifest gives one, then for each commanded servo: torque off,
     /// its operating mode and a goal that does not move it. Torque goes on with the first
-    /// command ([`start`]).
+    /// command (`start`).
     fn activate(&mut self) -> Result<(), HwError> {
         self.start()
     }
