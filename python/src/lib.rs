@@ -9,6 +9,7 @@
 //! Diagnostics become `spinal.CircuitError` with the rendered diagnostic as the message.
 
 mod circuit;
+mod progress;
 mod render;
 mod session;
 mod sweep;

@@ -88,7 +88,7 @@ fn instance(
 /// films the run into an .mp4 or .gif as `spinal sim --video` does; the report then has a
 /// `video` entry (frames, bytes, render time).
 #[pyfunction]
-#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", model = None, video = None, camera = "track", video_size = (480, 360), fps = None))]
+#[pyo3(signature = (circuit, robot, terrain = None, duration = 10.0, set = None, backend = "jit", model = None, video = None, camera = "track", video_size = (480, 360), fps = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -103,6 +103,7 @@ pub fn simulate(
     camera: &str,
     video_size: (u32, u32),
     fps: Option<f64>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Py<PyAny>> {
     let video = match video {
         None => None,
@@ -139,7 +140,11 @@ pub fn simulate(
         .map_err(|e| PyValueError::new_err(format!("{robot}: {e}")))?;
     // Without the GIL; every few hundred ticks the GIL is taken back briefly to look for
     // Ctrl-C, which ends the run at the next tick (the robot's safe stop) with KeyboardInterrupt.
+    // `progress(simulated seconds, duration)` is called at the same moments.
+    let tick_s = 1.0 / robot_file.control_hz;
+    let mut progress = crate::progress::Progress::new(progress, duration);
     let (report, interrupted) = py.detach(|| {
+        let progress_cell = std::cell::RefCell::new(&mut progress);
         let interrupted: std::cell::RefCell<Option<PyErr>> = std::cell::RefCell::new(None);
         let ticks = Cell::new(0u32);
         let stop = || {
@@ -150,6 +155,9 @@ pub fn simulate(
             if !ticks.get().is_multiple_of(SIGNAL_EVERY_TICKS) {
                 return false;
             }
+            progress_cell
+                .borrow_mut()
+                .report((f64::from(ticks.get()) * tick_s).min(duration));
             match Python::attach(|py| py.check_signals()) {
                 Ok(()) => false,
                 Err(e) => {
@@ -200,6 +208,8 @@ pub fn simulate(
         return Err(e);
     }
     let text = report.map_err(|e| PyRuntimeError::new_err(format!("{robot}: {e}")))?;
+    progress.report(duration);
+    progress.finish()?;
     let json = py.import("json")?;
     Ok(json.call_method1("loads", (text,))?.unbind())
 }

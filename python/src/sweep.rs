@@ -44,7 +44,7 @@ impl spinal_compiler::sources::Loader for SourcesFirst {
 /// as the lanes of one compiled kernel (as `spinal sweep --lanes`; the same numbers as one
 /// instance per kernel, `lanes=1`).
 #[pyfunction]
-#[pyo3(signature = (circuit, params, steps, metrics, threads = None, lanes = 16))]
+#[pyo3(signature = (circuit, params, steps, metrics, threads = None, lanes = 16, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
@@ -54,6 +54,7 @@ pub fn sweep<'py>(
     metrics: Vec<String>,
     threads: Option<usize>,
     lanes: usize,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let metrics: Vec<Metric> = metrics
         .iter()
@@ -110,9 +111,11 @@ pub fn sweep<'py>(
         )?;
     }
     let total = plan.total;
+    let mut report = crate::progress::Progress::new(progress, total as f64);
     let rows = py
-        .detach(|| sweep_engine::run(&req, &plan, &mut |_| {}))
+        .detach(|| sweep_engine::run(&req, &plan, &mut |done| report.report(done as f64)))
         .map_err(refused)?;
+    report.finish()?;
     let out = PyDict::new(py);
     for (a, ax) in axes.iter().enumerate() {
         let col: Vec<f64> = (0..total).map(|k| cli_sweep::point(&axes, k)[a]).collect();

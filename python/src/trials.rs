@@ -34,7 +34,7 @@ use crate::{backend_of, compile_any};
 #[pyo3(signature = (circuit, robot, trials = 20, seed = 0, duration = 10.0, terrain = None,
     set = None, model = None, vary = None, success = "!fell", compare = None, threads = None,
     backend = "jit", indices = None, grid = None, fixed = None, sensor_faults = None,
-    columns = None))]
+    columns = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn trials<'py>(
     py: Python<'py>,
@@ -56,6 +56,7 @@ pub fn trials<'py>(
     fixed: Option<Vec<(String, f64)>>,
     sensor_faults: Option<Vec<String>>,
     columns: Option<Vec<String>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, Py<PyAny>)> {
     if !(duration.is_finite() && duration > 0.0 && duration <= 1e5) {
         return Err(PyValueError::new_err(
@@ -125,7 +126,12 @@ pub fn trials<'py>(
             "index {bad} is not a trial of a campaign of {trials}"
         )));
     }
-    let results = py.detach(|| engine::run_indices(&campaign, &indices, &mut |_| {}));
+    // Counted in trials (a paired trial is both its runs).
+    let mut report = crate::progress::Progress::new(progress, indices.len() as f64);
+    let results = py.detach(|| {
+        engine::run_indices(&campaign, &indices, &mut |done| report.report(done as f64))
+    });
+    report.finish()?;
     let rows = engine::table(&results, &campaign.columns);
     let t = PyDict::new(py);
     let ints = |f: &dyn Fn(&TableRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();

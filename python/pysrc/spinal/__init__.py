@@ -41,12 +41,18 @@ from ._spinal import (
     __version__,
     compile,
     model_values,
-    simulate,
-    sweep,
-    trials,
 )
-from . import robots
-from .tuning import tune
+from . import _spinal, robots
+from ._progress import wrap as _with_progress
+
+# `progress=`: a callable progress(done, total), True (a progress bar: tqdm's when installed) or
+# None; called from the engine while it runs (sweeps: parameter sets, trials: runs, simulate:
+# simulated seconds, tune: candidates).
+sweep = _with_progress(_spinal.sweep, "sweep")
+trials = _with_progress(_spinal.trials, "trials")
+simulate = _with_progress(_spinal.simulate, "simulate")
+
+from .tuning import tune  # noqa: E402  (after trials: tune runs campaigns through it)
 
 try:  # Gymnasium is optional: with it, the robots' environment ids are registered.
     import gymnasium as _gymnasium  # noqa: F401

@@ -1,6 +1,6 @@
 """Type stubs of the Rust core (`python/src`)."""
 
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -51,6 +51,7 @@ def sweep(
     metrics: Sequence[str],
     threads: int | None = None,
     lanes: int = 16,
+    progress: Callable[[float, float | None], None] | None = None,
 ) -> dict[str, Any]: ...
 def simulate(
     circuit: str,
@@ -64,6 +65,7 @@ def simulate(
     camera: str = "track",
     video_size: tuple[int, int] = (480, 360),
     fps: float | None = None,
+    progress: Callable[[float, float | None], None] | None = None,
 ) -> dict[str, Any]: ...
 
 class Renderer:
@@ -100,6 +102,7 @@ def trials(
     fixed: Sequence[tuple[str, float]] | None = None,
     sensor_faults: Sequence[str] | None = None,
     columns: Sequence[str] | None = None,
+    progress: Callable[[float, float | None], None] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any]]: ...
 
 def param_values(

@@ -119,15 +119,21 @@ def tune(
     set: Mapping[str, float] | None = None,
     on_generation: Callable[[int, dict[str, Any]], None] | None = None,
     step: float = 0.3,
+    progress: Any = None,
     **trials_kwargs: Any,
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """`spinal tune` in this process: every candidate's campaign is `spinal.trials(circuit,
     robot, set=..., **trials_kwargs)` on every core. Returns `(best, history)`: the best
-    `{"params", "score", "summary", ...}` and every candidate told, in order."""
+    `{"params", "score", "summary", ...}` and every candidate told, in order. `progress`
+    (a callable `progress(done, total)`, or True for a bar) hears of every candidate scored."""
+    from ._progress import resolve
+
     if "compare" in trials_kwargs:
         raise ValueError("`compare`: a candidate is scored on one arm")
 
     base_model = dict(trials_kwargs.pop("model", None) or {})
+    report, close = resolve(progress, "tune")
+    done = [0]
 
     def run_generation(sets: list[dict[str, Any]]) -> list[dict[str, Any]]:
         tables = []
@@ -135,7 +141,13 @@ def tune(
             params, values = split_model_values(robot, s)
             tables.append(_trials(circuit, robot, set=list(params.items()),
                                   model={**base_model, **values}, **trials_kwargs)[0])
+            done[0] += 1
+            if report is not None:
+                report(done[0], generations * len(sets))
         return tables
 
-    return search(circuit, robot, params, objective, run_generation, generations, population,
-                  tune_seed, set, on_generation, step)
+    try:
+        return search(circuit, robot, params, objective, run_generation, generations,
+                      population, tune_seed, set, on_generation, step)
+    finally:
+        close()
