@@ -72,7 +72,7 @@ pub fn replay_cmd(a: ReplayArgs, stdout: &mut dyn Write, stderr: &mut dyn Write)
         return usage(
             stderr,
             &format!(
-                "`--video-from {}`: the recorded run ends at {end_s} s",
+                "`--video-from {}`: the recorded run ends at {end_s:.3} s",
                 spec.from_s
             ),
         );

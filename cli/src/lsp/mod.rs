@@ -153,31 +153,20 @@ fn find_decl(
     name: &str,
 ) -> Option<Decl> {
     let root = files.first()?;
-    for s in stmts_around(files, offset) {
-        if let Some((id, kind)) = stmt_name(s)
-            && id.name == name
-        {
-            return Some(Decl {
-                source: root.id,
-                span: id.span,
-                kind,
-                docs: s.docs.clone(),
-                summary: first_line(sources, s.span),
-            });
-        }
-    }
-    for c in &root.ast.consts {
-        if let Some((id, kind)) = stmt_name(c)
-            && id.name == name
-        {
-            return Some(Decl {
-                source: root.id,
-                span: id.span,
-                kind,
-                docs: c.docs.clone(),
-                summary: first_line(sources, c.span),
-            });
-        }
+    // A statement of the circuit around the cursor, else a file-level constant.
+    let around = stmts_around(files, offset);
+    let declared = around.into_iter().chain(&root.ast.consts).find_map(|s| {
+        let (id, kind) = stmt_name(s)?;
+        (id.name == name).then(|| Decl {
+            source: root.id,
+            span: id.span,
+            kind,
+            docs: s.docs.clone(),
+            summary: first_line(sources, s.span),
+        })
+    });
+    if declared.is_some() {
+        return declared;
     }
     for f in files {
         if let Some(g) = f.ast.functions.iter().find(|g| g.name.name == name) {

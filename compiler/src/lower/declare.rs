@@ -357,21 +357,10 @@ impl<'a> Lowerer<'a> {
                 // A duration: the line is made with length 1 and sized in steps once the
                 // instance's `dt` is known (`resolve_timed_delays`).
                 let seconds = self.const_seconds(fr, len, *unit);
-                let dummy = self.push(ExprKind::Const(0.0), Ty::Num, name.span);
-                let id = self.ir.delays.push(ir::Delay {
-                    path: format!("{}{}", fr.prefix, name.name),
-                    len: 1,
-                    source: dummy,
-                    init: dummy,
-                    span: name.span,
-                    edge: None,
-                    call: None,
-                    in_outputs: false,
-                });
+                let id = self.declare_delay_line(fr, name, 1);
                 if let Some(s) = seconds {
                     fr.timed_delays.push((id, s, len.span));
                 }
-                self.declare_name(fr, name, Sym::Delay(id));
             }
             K::Delay { name, len, .. } => {
                 // On a bad length the name is still declared (length 1) so that its uses do not
@@ -395,18 +384,7 @@ impl<'a> Lowerer<'a> {
                     Some(n) => n,
                     None => 1,
                 };
-                let dummy = self.push(ExprKind::Const(0.0), Ty::Num, name.span);
-                let id = self.ir.delays.push(ir::Delay {
-                    path: format!("{}{}", fr.prefix, name.name),
-                    len: n as u32,
-                    source: dummy,
-                    init: dummy,
-                    span: name.span,
-                    edge: None,
-                    call: None,
-                    in_outputs: false,
-                });
-                self.declare_name(fr, name, Sym::Delay(id));
+                self.declare_delay_line(fr, name, n as u32);
             }
             K::Enum { name, variants } => {
                 let mut names: Vec<String> = Vec::new();
@@ -464,6 +442,28 @@ impl<'a> Lowerer<'a> {
             | K::Next { .. }
             | K::Wire { .. } => {}
         }
+    }
+
+    /// Declares delay line `name` of `len` steps (its source and initial value come in pass 2).
+    fn declare_delay_line(
+        &mut self,
+        fr: &mut Frame<'a>,
+        name: &'a ast::Ident,
+        len: u32,
+    ) -> crate::ir::DelayId {
+        let dummy = self.push(ExprKind::Const(0.0), Ty::Num, name.span);
+        let id = self.ir.delays.push(ir::Delay {
+            path: format!("{}{}", fr.prefix, name.name),
+            len,
+            source: dummy,
+            init: dummy,
+            span: name.span,
+            edge: None,
+            call: None,
+            in_outputs: false,
+        });
+        self.declare_name(fr, name, Sym::Delay(id));
+        id
     }
 
     pub(super) fn new_value(
