@@ -519,7 +519,7 @@ fn delay_lengths_may_be_durations() {
         (
             "circuit A { dt = 0.001  input x = 0  delay h[20.5 ms] = x  output o = h[20] }",
             "E0309",
-            "write `20 ms` (20 steps) or `21 ms` (21 steps)",
+            "write `20 ms` (20 steps) or `21 ms` (21 steps), or the steps themselves: `[20]`, `[21]`",
         ),
         (
             "circuit A { dt = 0.001  input x = 0  delay h[0 ms] = x  output o = h[1] }",

@@ -353,12 +353,21 @@ fn editing_a_file_that_does_not_parse_yet() {
         "    output y = tanh",
         "    output z = m.\n    output w = legs[1].\n    output y = tanh",
     );
+    let one_broken = good.replace(
+        "    output y = tanh",
+        "    output z = m.\n    output y = tanh",
+    );
+    let uri2 = format!("file://{}", dir.join("d.circuit").display());
     let msgs = [
         json!({"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}}),
         json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri, "languageId": "spinal", "version": 1, "text": good}}}),
         json!({"jsonrpc": "2.0", "method": "textDocument/didChange", "params": {"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": typing}]}}),
         json!({"jsonrpc": "2.0", "id": 2, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 17}}}),
         json!({"jsonrpc": "2.0", "id": 3, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri}, "position": {"line": 8, "character": 23}}}),
+        // One broken line, in a file opened as such (no earlier text that parsed: the
+        // cursor's line is blanked).
+        json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": uri2, "languageId": "spinal", "version": 1, "text": one_broken}}}),
+        json!({"jsonrpc": "2.0", "id": 10, "method": "textDocument/completion", "params": {"textDocument": {"uri": uri2}, "position": {"line": 7, "character": 17}}}),
         json!({"jsonrpc": "2.0", "method": "textDocument/didChange", "params": {"textDocument": {"uri": uri, "version": 3}, "contentChanges": [{"text": good}]}}),
         json!({"jsonrpc": "2.0", "id": 4, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 17}}}),
         json!({"jsonrpc": "2.0", "id": 5, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 21}}}),
@@ -391,7 +400,7 @@ fn editing_a_file_that_does_not_parse_yet() {
             .map(|c| c["label"].as_str().unwrap().to_string())
             .collect()
     };
-    for id in [2, 3] {
+    for id in [2, 3, 10] {
         let ports = labels(id);
         for p in ["feed_e", "y_e", "torque"] {
             assert!(

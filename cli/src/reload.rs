@@ -98,6 +98,18 @@ fn meta_changes(
     fn num(v: Option<f64>) -> String {
         v.map_or("none".into(), |x| x.to_string())
     }
+    // Every field, so that a new one is a compile error here rather than a change ignored.
+    let spinal_runtime::port::PortMeta {
+        quantity: _,
+        unit: _,
+        range: _,
+        limit: _,
+        mode: _,
+        safe: _,
+        stale_s: _,
+        slew_per_s: _,
+        default_on_invalid: _,
+    } = o;
     let pairs = [
         ("quantity", text(&o.quantity), text(&n.quantity)),
         ("unit", text(&o.unit), text(&n.unit)),

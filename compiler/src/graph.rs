@@ -370,8 +370,10 @@ fn connect(
                         let detail = format!("on {}: {state} = {}", text(cond), text(value));
                         if let Some(&to) = by_name.get(&state) {
                             let reset = format!("on {}", text(cond));
-                            let exprs = [cond, value];
-                            edges_into(g, by_name, delays, sources, to, &exprs, &reset, &detail);
+                            let reads = [cond];
+                            edges_into(
+                                g, by_name, delays, sources, to, value, &reads, &reset, &detail,
+                            );
                         }
                     }
                 }
@@ -382,13 +384,13 @@ fn connect(
         let Some(&to) = by_name.get(&to) else {
             continue;
         };
-        edges_into(g, by_name, delays, sources, to, &[value], &port, &detail);
+        edges_into(g, by_name, delays, sources, to, value, &[], &port, &detail);
     }
 }
 
-/// The edges into node `to` from every name `exprs` read (through delay lines to what they
-/// delay), labelled with `port` (the port fed, or a reset's condition), merged with an edge
-/// already there.
+/// The edges into node `to` from every name `value` and `also` read (through delay lines to
+/// what they delay), labelled with `port` (the port fed, or a reset's condition), merged with
+/// an edge already there.
 #[allow(clippy::too_many_arguments)]
 fn edges_into(
     g: &mut Graph,
@@ -396,14 +398,14 @@ fn edges_into(
     delays: &BTreeMap<String, DelayLine>,
     sources: &SourceMap,
     to: usize,
-    exprs: &[&ast::Expr],
+    value: &ast::Expr,
+    also: &[&ast::Expr],
     port: &str,
     detail: &str,
 ) {
-    let value = exprs[exprs.len() - 1];
     {
         let mut names = Vec::new();
-        for e in exprs {
+        for e in also.iter().copied().chain([value]) {
             reads(e, &mut names);
         }
         // A delay line is an edge from what it delays, labelled with its length.

@@ -31,6 +31,11 @@ impl Progress {
         }
     }
 
+    /// Whether the callback has raised (the run should stop).
+    pub(crate) fn failed(&self) -> bool {
+        self.failed.is_some()
+    }
+
     /// The callback's first exception, if it raised one.
     pub(crate) fn finish(self) -> PyResult<()> {
         match self.failed {

@@ -155,9 +155,12 @@ pub fn simulate(
             if !ticks.get().is_multiple_of(SIGNAL_EVERY_TICKS) {
                 return false;
             }
-            progress_cell
-                .borrow_mut()
-                .report((f64::from(ticks.get()) * tick_s).min(duration));
+            let mut progress = progress_cell.borrow_mut();
+            progress.report((f64::from(ticks.get()) * tick_s).min(duration));
+            if progress.failed() {
+                return true; // the callback raised: the run ends here, the call raises it
+            }
+            drop(progress);
             match Python::attach(|py| py.check_signals()) {
                 Ok(()) => false,
                 Err(e) => {
@@ -446,6 +449,8 @@ pub struct SimSession {
     thread: Option<JoinHandle<()>>,
     inputs: Vec<String>,
     outputs: Vec<String>,
+    /// Which outputs are booleans (no command may be added to one).
+    bool_outputs: Vec<bool>,
     params: Vec<String>,
     feet: Vec<String>,
     tick_s: f64,
@@ -541,6 +546,11 @@ impl SimSession {
             names(probe.outputs()),
             names(probe.params()),
         );
+        let bool_outputs: Vec<bool> = probe
+            .outputs()
+            .iter()
+            .map(|p| p.kind == spinal_runtime::PortKind::Bool)
+            .collect();
         drop(probe);
         let (ctx, crx) = channel();
         let (atx, arx) = channel();
@@ -570,6 +580,7 @@ impl SimSession {
             thread: Some(thread),
             inputs,
             outputs,
+            bool_outputs,
             params,
             feet,
             tick_s,
@@ -585,7 +596,9 @@ impl SimSession {
     }
 
     /// The observation after the latest control period: a dict with `t`, `inputs` (the
-    /// circuit's inputs as the sensors gave them, before offsets), `outputs`, `position`,
+    /// circuit's inputs as it saw them: the sensors' values plus offsets, clamped to their
+    /// ranges), `outputs` (the commands handed to the runner, residuals or replacements
+    /// included, before its guards: limit, slew, finiteness), `position`,
     /// `rpy`, `velocity` (the torso's, m/s, world frame, over the last tick), `contact` (per
     /// foot), `feet` (per foot: its centre [x, y, z] in m, world frame), `torso_contact`,
     /// `qpos` and `qvel` (MuJoCo's). None once the run has ended.
@@ -651,6 +664,11 @@ impl SimSession {
                 .ok_or_else(|| PyKeyError::new_err(format!("no output `{name}`")))?;
             if !v.is_finite() {
                 return Err(PyValueError::new_err(format!("command of `{name}` = {v}")));
+            }
+            if self.bool_outputs[k] {
+                return Err(PyValueError::new_err(format!(
+                    "`{name}` is a boolean output: it takes no joint command"
+                )));
             }
             cmds.push((k, v));
         }

@@ -165,7 +165,7 @@ def test_the_four_robots_are_registered_and_pass_the_checker():
     env.close()
 
 
-def test_a_zero_residual_is_the_controller_and_commands_pass_the_guards():
+def test_a_zero_residual_is_the_controller_and_direct_commands_replace_it():
     # The controller alone: a gyro offset of exactly 0 (the middle of a symmetric range).
     plain = RobotEnv(CIRCUIT, ROBOT, inputs={"gyro": (-0.05, 0.05)}, ticks_per_step=50, episode_s=2.0)
     joints = RobotEnv(CIRCUIT, ROBOT, action="joints", ticks_per_step=50, episode_s=2.0)
@@ -182,9 +182,12 @@ def test_a_zero_residual_is_the_controller_and_commands_pass_the_guards():
         c = direct.step(np.ones(direct.action_space.shape, dtype=np.float32))[4]
     # Residual 0 changes nothing: the same run as the controller alone.
     assert a["position"] == b["position"]
-    # Direct commands are the outputs, and stay inside the ports' limits.
-    torque = c["outputs"][:4]
-    assert np.all(torque <= 5.0 + 1e-12)
+    # Direct commands are what the runner is handed, in place of the circuit's: the action's
+    # physical value (the runner's guards then act on them as on any command).
+    for k, name in enumerate(direct.unwrapped._joints):
+        assert c["outputs"][direct.unwrapped._output_index[name]] == c["action"][k], name
+    with pytest.raises(ValueError, match="boolean"):
+        direct._session.advance(None, None, commands={"stumbling[0]": 1.0}, replace=True)
     for env in (plain, joints, direct):
         env.close()
 

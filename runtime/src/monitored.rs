@@ -19,8 +19,11 @@ pub struct Monitored<'a> {
 }
 
 /// The outputs no entry names, neither by themselves nor by their array (`torque` names
-/// `torque[2]`); an array some of whose elements are bound one by one is left to the binding's
-/// errors (a forgotten element is more likely than an intended monitor).
+/// `torque[2]`), that command no actuator mode. Left to the binding's errors ("not bound"),
+/// because on a real robot a forgotten motor is more likely than an intended monitor: an
+/// output with a `mode` (effort, position, ...), and an array some of whose elements are bound
+/// one by one. (`spinal sim` monitors every output its robot file leaves out: a simulated robot
+/// has no motor to forget.)
 pub fn unbound_outputs(outputs: &[PortInfo], entries: &[BindEntry]) -> Vec<String> {
     let named = |name: &str| entries.iter().any(|e| e.port == name);
     outputs
@@ -32,7 +35,8 @@ pub fn unbound_outputs(outputs: &[PortInfo], entries: &[BindEntry]) -> Vec<Strin
                     .iter()
                     .any(|q| array_of(&q.name) == Some(b) && named(&q.name))
             });
-            !named(&p.name) && !base.is_some_and(named) && !element_bound
+            let motor = p.meta.mode != CommandMode::None;
+            !named(&p.name) && !base.is_some_and(named) && !element_bound && !motor
         })
         .map(|p| p.name.clone())
         .collect()
@@ -165,5 +169,74 @@ mod tests {
         ];
         // `torque[1]` is a forgotten element (left to the binding's error), `phase` a monitor.
         assert_eq!(unbound_outputs(&outs, &entries), ["phase"]);
+        // An unbound output that commands a motor is a binding error, not a monitor.
+        let mut motor = out("hip_torque");
+        motor.meta.mode = CommandMode::Effort;
+        assert!(unbound_outputs(&[motor], &[]).is_empty());
+    }
+
+    /// A backend that keeps what it was configured with and sent.
+    #[derive(Default)]
+    struct Recording {
+        resources: Vec<Resource>,
+        configured: Vec<usize>,
+        written: Vec<Vec<f64>>,
+        stopped: Vec<Vec<f64>>,
+        policies: Vec<SafePolicy>,
+    }
+
+    impl Hardware for Recording {
+        fn describe(&self) -> &[Resource] {
+            &self.resources
+        }
+        fn configure(&mut self, _sensors: &[usize], commands: &[usize]) -> Result<(), HwError> {
+            self.configured = commands.to_vec();
+            Ok(())
+        }
+        fn safe_policies(&mut self, policies: &[SafePolicy]) {
+            self.policies = policies.to_vec();
+        }
+        fn read(&mut self, _t: f64, _v: &mut [f64], _f: &mut [bool]) -> Result<(), HwError> {
+            Ok(())
+        }
+        fn write(&mut self, _t: f64, commands: &[f64]) -> Result<(), HwError> {
+            self.written.push(commands.to_vec());
+            Ok(())
+        }
+        fn safe_stop(&mut self, commands: &[f64]) {
+            self.stopped.push(commands.to_vec());
+        }
+    }
+
+    #[test]
+    fn monitored_commands_never_reach_the_backend() {
+        let motor = |name: &str| Resource {
+            name: name.into(),
+            kind: ResourceKind::Command(CommandMode::Effort),
+            unit: None,
+            limit: None,
+        };
+        let mut inner = Recording {
+            resources: vec![motor("j0/effort"), motor("j1/effort")],
+            ..Default::default()
+        };
+        let (mut hw, entries) = Monitored::new(&mut inner, &["phase".to_string()]);
+        assert_eq!(entries[0].port, "phase");
+        assert_eq!(hw.describe().len(), 3);
+        assert_eq!(hw.describe()[2].name, "monitor/phase");
+        // Configured order: j1, the monitor, j0.
+        hw.configure(&[], &[1, 2, 0]).unwrap();
+        hw.safe_policies(&[SafePolicy::Limp, SafePolicy::Hold, SafePolicy::Limp]);
+        hw.write(0.0, &[1.5, 99.0, -2.0]).unwrap();
+        hw.safe_stop(&[0.0, 99.0, 0.25]);
+        assert!(
+            hw.configure(&[2], &[]).is_err(),
+            "a monitor is not a sensor"
+        );
+        drop(hw);
+        assert_eq!(inner.configured, [1, 0]);
+        assert_eq!(inner.policies, [SafePolicy::Limp, SafePolicy::Limp]);
+        assert_eq!(inner.written, [vec![1.5, -2.0]]);
+        assert_eq!(inner.stopped, [vec![0.0, 0.25]]);
     }
 }

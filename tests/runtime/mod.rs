@@ -356,14 +356,8 @@ fn spinal_drive_runs_a_library_oscillator_on_the_mock() {
         .collect();
     assert_eq!(values.len(), 200);
     assert!(values.iter().all(|v| v.is_finite()) && values.iter().any(|&v| v != 0.0));
-    // Sent nowhere: the joints only a monitored output would drive stay where they started
-    // (`feed_e` reads j0's position).
-    let feed_e: Vec<f64> = monitored
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
-        .collect();
-    assert!(feed_e.iter().all(|&x| x == feed_e[0]), "{:?}", &feed_e[..5]);
+    // That monitored commands reach no actuator is runtime::monitored's unit test (a backend
+    // that records what it is sent).
     // A manifest with a typo: reported before anything runs.
     std::fs::write(
         &binding,

@@ -86,6 +86,7 @@ fn sim_picks_a_circuit_and_holds_inputs() {
         ("nope=1", "nope"),
         ("gain=x", "not a number"),
         ("gain=1,2", "one value"),
+        ("gyro=100", "outside its range -50..50"),
     ] {
         let (code, _, err) =
             crate::support::cli(&["sim", &file, "--robot", &robot, "--input", arg]);

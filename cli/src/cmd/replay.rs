@@ -43,6 +43,13 @@ pub fn replay_cmd(a: ReplayArgs, stdout: &mut dyn Write, stderr: &mut dyn Write)
             return 1;
         }
     };
+    if table.rows.is_empty() {
+        let _ = writeln!(
+            stderr,
+            "error: {shown} has a header but no rows: the run recorded no tick"
+        );
+        return 1;
+    }
     let column = |name: &str| table.header.iter().position(|h| h == name);
     let Some(t_col) = column("t") else {
         let _ = writeln!(

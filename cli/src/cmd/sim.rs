@@ -125,10 +125,29 @@ pub(crate) fn sim_cmd_with(
         return usage(stderr, &e);
     }
     circuit.reset();
-    let mut inputs = Vec::new();
+    // `--input`: one value per input (a later flag wins), inside the port's plausible range
+    // (outside it the runner would fault on it, or swap in the default).
+    let mut inputs: Vec<(usize, f64)> = Vec::new();
     for s in &a.input_values {
         match crate::cmd::run::input_assignment(s, circuit.inputs()) {
-            Ok(set) => inputs.extend(set),
+            Ok(set) => {
+                for (i, v) in set {
+                    let p = &circuit.inputs()[i];
+                    if let Some((lo, hi)) = p.meta.range
+                        && !(lo..=hi).contains(&v)
+                    {
+                        return usage(
+                            stderr,
+                            &format!(
+                                "`--input {s}`: {} = {v} is outside its range {lo}..{hi}",
+                                p.name
+                            ),
+                        );
+                    }
+                    inputs.retain(|&(j, _)| j != i);
+                    inputs.push((i, v));
+                }
+            }
             Err(e) => return usage(stderr, &e),
         }
     }

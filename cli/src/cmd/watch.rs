@@ -41,7 +41,8 @@ fn stamps(files: &[PathBuf]) -> Vec<Option<(SystemTime, u64)>> {
 }
 
 /// Runs `once` now and after every change, until Ctrl-C (exit code 130, as a drive stopped
-/// that way).
+/// that way). A Ctrl-C during a run ends the watch when that run is done (a run is never cut
+/// short: its trace is complete).
 pub fn watch(
     root: &Path,
     loader: &mut dyn Loader,
@@ -67,7 +68,8 @@ pub fn watch(
         loop {
             std::thread::sleep(POLL);
             if signals.load(Ordering::SeqCst) != baseline {
-                let _ = writeln!(stderr, "watch: stopped after {runs} runs");
+                let plural = if runs == 1 { "" } else { "s" };
+                let _ = writeln!(stderr, "watch: stopped after {runs} run{plural}");
                 return 130;
             }
             let now = stamps(&files);

@@ -65,14 +65,24 @@ impl<'a> Lowerer<'a> {
             let whole = (steps - n).abs() <= 1e-9 * n.max(1.0);
             if !whole || n < 1.0 {
                 let ms = |k: f64| format!("{} ms", trim(k * dt * 1e3));
+                // Short, unless the short form would not be whole steps again.
+                let exact = |k: f64| {
+                    let short = trim(k * dt * 1e3);
+                    let back = short.parse::<f64>().unwrap_or(f64::NAN) * 1e-3 / dt;
+                    if (back - k).abs() <= 1e-9 * k.max(1.0) {
+                        format!("{short} ms")
+                    } else {
+                        format!("{} ms", k * dt * 1e3)
+                    }
+                };
                 let (lo, hi) = (steps.floor().max(1.0), steps.ceil().max(1.0));
                 let hint = if lo == hi {
-                    format!("write `{}` ({lo} step)", ms(lo))
+                    format!("write `{}` or `[{lo}]` ({lo} step)", exact(lo))
                 } else {
                     format!(
-                        "write `{}` ({lo} steps) or `{}` ({hi} steps)",
-                        ms(lo),
-                        ms(hi)
+                        "write `{}` ({lo} steps) or `{}` ({hi} steps), or the steps themselves: `[{lo}]`, `[{hi}]`",
+                        exact(lo),
+                        exact(hi)
                     )
                 };
                 if !self

@@ -31,7 +31,8 @@ the sensors give them, one per input port, bounded by each port's declared `rang
 `observation="full"` is the body's state as Gymnasium's MuJoCo environments give it: `qpos`,
 `qvel`, the torso's velocity (m/s, world frame, averaged over the last tick) and each foot's
 contact (0 or 1). `info` always carries the torso's `position`, `rpy`, `velocity`, the feet,
-their contacts, `qpos`, `qvel` and the circuit's `outputs`.
+their contacts, `qpos`, `qvel` and `outputs`: the commands handed to the runner (the circuit's,
+with joint actions added or in their place), before its guards clamp them to the limits.
 
 **Reward** per step: `reward="forward_speed"` (the default) is the torso's displacement along
 +x over the step divided by the step's duration (m/s); `"distance"` is that displacement
@@ -148,6 +149,7 @@ class RobotEnv(gymnasium.Env):
         compiled = spinal.compile(circuit, backend=backend)
         self._input_ports = compiled.inputs
         self._input_names = [p["name"] for p in compiled.inputs]
+        self._output_index = {p["name"]: k for k, p in enumerate(compiled.outputs)}
         low, high = self._action_bounds(compiled, params, inputs, joints, joint_mode, joint_scale)
         self._phys_low, self._phys_high = low, high
         if self._normalize:

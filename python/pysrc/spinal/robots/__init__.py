@@ -7,8 +7,8 @@ its MuJoCo model and terrains, as `spinal sim --robot` and `spinal.simulate` tak
     >>> report = spinal.simulate("std/robots/kimura_quadruped", spinal.robots.path("quadruped"))
 
 `path(name)` is the robot file; `path(name, "treadmill.toml")` another file of that robot (DACBOT's
-treadmill, AMOS's trap). Installed from a wheel these are package data; in a checkout they are the
-repository's `robots/` folder.
+treadmill, AMOS's trap). They are package data (this folder), in a wheel and in a checkout alike:
+the checkout's top-level `robots/<name>` are links to these folders.
 """
 
 from __future__ import annotations
