@@ -27,6 +27,19 @@ fn unframe(mut bytes: &[u8]) -> Vec<Value> {
     out
 }
 
+/// Serves `msgs` (framed as an editor frames them) and returns every answer.
+fn served(msgs: &[Value]) -> Vec<Value> {
+    let input: String = msgs.iter().map(frame).collect();
+    let mut out = Vec::new();
+    spinal_cli::lsp::serve(
+        &mut std::io::Cursor::new(input.into_bytes()),
+        &mut out,
+        None,
+    )
+    .unwrap();
+    unframe(&out)
+}
+
 #[test]
 fn diagnostics_as_you_type_hover_definition_and_symbols() {
     let dir = crate::support::scratch_dir("lsp");
@@ -51,11 +64,7 @@ fn diagnostics_as_you_type_hover_definition_and_symbols() {
         json!({"jsonrpc": "2.0", "id": 6, "method": "shutdown"}),
         json!({"jsonrpc": "2.0", "method": "exit"}),
     ];
-    let input: String = msgs.iter().map(frame).collect();
-    let mut reader = std::io::Cursor::new(input.into_bytes());
-    let mut out = Vec::new();
-    spinal_cli::lsp::serve(&mut reader, &mut out, None).unwrap();
-    let replies = unframe(&out);
+    let replies = served(&msgs);
     let by_id = |id: i64| {
         replies
             .iter()
@@ -177,15 +186,7 @@ fn hover_shows_a_states_equation() {
         json!({"jsonrpc": "2.0", "id": 4, "method": "textDocument/definition", "params": {"textDocument": {"uri": uri}, "position": {"line": 2, "character": 9999}}}),
         json!({"jsonrpc": "2.0", "method": "exit"}),
     ];
-    let input: String = msgs.iter().map(frame).collect();
-    let mut out = Vec::new();
-    spinal_cli::lsp::serve(
-        &mut std::io::Cursor::new(input.into_bytes()),
-        &mut out,
-        None,
-    )
-    .unwrap();
-    let replies = unframe(&out);
+    let replies = served(&msgs);
     let by_id = |id: i64| replies.iter().find(|m| m["id"] == id).unwrap();
     assert_eq!(by_id(0)["error"]["code"], -32002, "{:?}", by_id(0));
     assert_eq!(by_id(1)["result"], Value::Null);
@@ -377,15 +378,7 @@ fn editing_a_file_that_does_not_parse_yet() {
         json!({"jsonrpc": "2.0", "id": 9, "method": "textDocument/hover", "params": {"textDocument": {"uri": uri}, "position": {"line": 7, "character": 23}}}),
         json!({"jsonrpc": "2.0", "method": "exit"}),
     ];
-    let input: String = msgs.iter().map(frame).collect();
-    let mut out = Vec::new();
-    spinal_cli::lsp::serve(
-        &mut std::io::Cursor::new(input.into_bytes()),
-        &mut out,
-        None,
-    )
-    .unwrap();
-    let replies = unframe(&out);
+    let replies = served(&msgs);
     let by_id = |id: i64| {
         replies
             .iter()

@@ -312,9 +312,7 @@ pub fn simulate(
     // Outputs the robot file does not bind are monitored: recorded, never sent.
     let mut monitors = Vec::new();
     for p in circuit.outputs() {
-        let base = spinal_runtime::port::array_of(&p.name);
-        let named = |e: &bind::BindEntry| e.port == p.name || Some(e.port.as_str()) == base;
-        if !entries.iter().any(named) {
+        if !bind::names_port(&entries, &p.name) {
             let res = hw.add_monitor(&p.name);
             entries.push(bind::BindEntry::new(&p.name, &res));
             monitors.push(p.name.clone());
@@ -324,9 +322,7 @@ pub fn simulate(
     let mut holds = run.holds.clone();
     for &(i, v) in &run.inputs {
         let p = &circuit.inputs()[i];
-        let base = spinal_runtime::port::array_of(&p.name);
-        let named = |e: &bind::BindEntry| e.port == p.name || Some(e.port.as_str()) == base;
-        if entries.iter().any(named) {
+        if bind::names_port(&entries, &p.name) {
             holds.push(spinal_runtime::run::SensorHold {
                 port: p.name.clone(),
                 value: v,

@@ -100,6 +100,14 @@ fn nearest(name: &str, names: &[&str]) -> String {
 
 /// Resolves `entries` against the circuit's ports and the hardware's resources, then checks
 /// the result with [`check`]. Every problem is reported, not just the first.
+/// Whether some entry binds port `port`: by its name, or (an element `hip[2]`) by its array's.
+pub fn names_port(entries: &[BindEntry], port: &str) -> bool {
+    let base = crate::port::array_of(port);
+    entries
+        .iter()
+        .any(|e| e.port == port || Some(e.port.as_str()) == base)
+}
+
 pub fn bind(
     inputs: &[PortInfo],
     outputs: &[PortInfo],

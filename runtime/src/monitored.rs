@@ -36,7 +36,7 @@ pub fn unbound_outputs(outputs: &[PortInfo], entries: &[BindEntry]) -> Vec<Strin
                     .any(|q| array_of(&q.name) == Some(b) && named(&q.name))
             });
             let motor = p.meta.mode != CommandMode::None;
-            !named(&p.name) && !base.is_some_and(named) && !element_bound && !motor
+            !crate::bind::names_port(entries, &p.name) && !element_bound && !motor
         })
         .map(|p| p.name.clone())
         .collect()

@@ -15,35 +15,9 @@ use super::text::{offset_of, uri_to_path};
 use super::{Server, builtins, collect_stmts, stmt_name, stmts_around};
 use spinal_compiler::lower::ParsedFile;
 
-const KEYWORDS: &[&str] = &[
-    "param",
-    "const",
-    "input",
-    "output",
-    "state",
-    "let",
-    "node",
-    "delay",
-    "enum",
-    "fn",
-    "for",
-    "in",
-    "on",
-    "then",
-    "if",
-    "else",
-    "and",
-    "or",
-    "not",
-    "true",
-    "false",
-    "dt",
-    "integrator",
-    "import",
-    "circuit",
-    "test",
-    "expect",
-];
+/// Words that are keywords only where they start something (`dt = ...`, an `on` block), beside
+/// the grammar's reserved words.
+const CONTEXTUAL_KEYWORDS: &[&str] = &["dt", "on"];
 
 fn item(label: &str, kind: u32, detail: &str) -> Value {
     json!({ "label": label, "kind": kind, "detail": detail })
@@ -187,7 +161,14 @@ impl Server {
             );
         }
         items.extend(builtins::names().map(|f| item(f, 3, "built-in")));
-        items.extend(KEYWORDS.iter().map(|k| item(k, 14, "keyword")));
+        let builtin = |k: &&str| builtins::names().any(|b| b == *k);
+        items.extend(
+            spinal_grammar::RESERVED
+                .iter()
+                .filter(|k| !builtin(k))
+                .chain(CONTEXTUAL_KEYWORDS)
+                .map(|k| item(k, 14, "keyword")),
+        );
         Value::Array(items)
     }
 }
