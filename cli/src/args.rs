@@ -184,6 +184,9 @@ pub enum TargetArg {
     X86_64,
     #[value(name = "aarch64", alias = "arm64")]
     Aarch64,
+    /// Portable C (C99): `NAME.c` instead of an object, for any machine and compiler
+    #[value(name = "c")]
+    C,
 }
 
 #[derive(clap::Args, Debug)]
@@ -202,6 +205,17 @@ pub struct ExportFmuArgs {
     /// The C compiler that links the FMU's shared library (default: `$CC`, else `cc`)
     #[arg(long)]
     pub cc: Option<String>,
+    /// The FMI version: 3 (FMI 3.0) or 2 (FMI 2.0, which most installed tools load)
+    #[arg(long, value_enum, default_value = "3")]
+    pub fmi: FmiArg,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiArg {
+    #[value(name = "2", alias = "2.0")]
+    V2,
+    #[value(name = "3", alias = "3.0")]
+    V3,
 }
 
 #[derive(clap::Args, Debug)]

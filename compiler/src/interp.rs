@@ -20,7 +20,7 @@ use crate::layout::{Layout, Probe, TICK_SLOT};
 use crate::ops;
 
 #[derive(Clone, Copy, Debug)]
-enum Op {
+pub(crate) enum Op {
     State(u32),
     Input(u32),
     Param(u32),
@@ -43,41 +43,42 @@ enum Op {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct Instr {
-    dst: u32,
-    op: Op,
+pub(crate) struct Instr {
+    pub(crate) dst: u32,
+    pub(crate) op: Op,
 }
 
 /// One differential equation: state slot, right-hand-side register, coefficient register.
 #[derive(Clone, Copy, Debug)]
-struct Ode {
-    slot: u32,
-    rhs: u32,
-    coef: Option<u32>,
+pub(crate) struct Ode {
+    pub(crate) slot: u32,
+    pub(crate) rhs: u32,
+    pub(crate) coef: Option<u32>,
     /// `on` reset: registers of the condition and the value (read at the start of the phase).
-    reset: Option<(u32, u32)>,
+    pub(crate) reset: Option<(u32, u32)>,
 }
 
 #[derive(Debug, Default)]
-struct PhaseProgram {
-    eval: Vec<Instr>,
+pub(crate) struct PhaseProgram {
+    pub(crate) eval: Vec<Instr>,
     /// The part of `eval` that the ODE right-hand sides need (re-run at Runge–Kutta stages).
-    deriv: Vec<Instr>,
-    discrete: Vec<(u32, u32)>,
-    odes: Vec<Ode>,
+    pub(crate) deriv: Vec<Instr>,
+    /// (state slot, register) of each discrete update.
+    pub(crate) discrete: Vec<(u32, u32)>,
+    pub(crate) odes: Vec<Ode>,
 }
 
 /// The programs of one sub-stepped block (`ir::Rate`).
 #[derive(Debug)]
-struct RateProgram {
+pub(crate) struct RateProgram {
     /// Parameter index of the block's `dt`.
-    dt: u32,
-    substeps: u32,
-    integrator: Integrator,
-    phases: Vec<PhaseProgram>,
-    /// The block's delay lines, like `Program::delays`; samples at `samples..`.
-    delays: Vec<(u32, u32, u32)>,
-    samples: usize,
+    pub(crate) dt: u32,
+    pub(crate) substeps: u32,
+    pub(crate) integrator: Integrator,
+    pub(crate) phases: Vec<PhaseProgram>,
+    /// The block's delay lines, like `Code::delays`; samples at `samples..`.
+    pub(crate) delays: Vec<(u32, u32, u32)>,
+    pub(crate) samples: usize,
 }
 
 /// A compiled interpreter program, shareable between instances.
@@ -85,30 +86,56 @@ struct RateProgram {
 pub struct Program {
     checked: Arc<Checked>,
     layout: Layout,
-    phases: Vec<PhaseProgram>,
-    outputs: Vec<Instr>,
+    code: Code,
+}
+
+/// The register programs of one circuit: what the interpreter runs, and what the portable C
+/// artefact (`export::c_source`) spells out statement for statement. Registers are expression
+/// indices; a `Value` reference aliases the register of its definition.
+#[derive(Debug)]
+pub(crate) struct Code {
+    pub(crate) phases: Vec<PhaseProgram>,
+    pub(crate) outputs: Vec<Instr>,
     /// Register of each output port, in order.
-    output_regs: Vec<u32>,
+    pub(crate) output_regs: Vec<u32>,
     /// Delay lines of the root's phases: (head slot, len, source register).
-    delays: Vec<(u32, u32, u32)>,
+    pub(crate) delays: Vec<(u32, u32, u32)>,
     /// The outputs' event twins (`ir::Delay::in_outputs`): their sources are computed by the
     /// output program, and they shift after it (after the probes too).
-    out_delays: Vec<(u32, u32, u32)>,
+    pub(crate) out_delays: Vec<(u32, u32, u32)>,
     /// Sub-stepped blocks (`ir.rates`), run after the commit of phase 0.
-    rates: Vec<RateProgram>,
+    pub(crate) rates: Vec<RateProgram>,
     /// Registers (computed by phase 0) of every block's held inputs, in `Interp::held` order.
-    held_src: Vec<u32>,
+    pub(crate) held_src: Vec<u32>,
     /// Registers holding constants, filled once.
-    consts: Vec<(u32, f64)>,
-    n_regs: usize,
+    pub(crate) consts: Vec<(u32, f64)>,
+    pub(crate) n_regs: usize,
 }
 
 impl Program {
     pub fn new(checked: Arc<Checked>, layout: Layout) -> Program {
+        let code = Code::new(&checked, &layout);
+        Program {
+            checked,
+            layout,
+            code,
+        }
+    }
+
+    pub fn checked(&self) -> &Checked {
+        &self.checked
+    }
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+}
+
+impl Code {
+    pub(crate) fn new(checked: &Checked, layout: &Layout) -> Code {
         let ir = checked.ir();
         let mut b = Builder {
             ir,
-            layout: &layout,
+            layout,
             seen: vec![false; ir.exprs.len()],
             held: &[],
             held_base: 0,
@@ -214,9 +241,7 @@ impl Program {
             .collect();
         let n_regs = ir.exprs.len();
         drop(b);
-        Program {
-            checked,
-            layout,
+        Code {
             phases,
             outputs,
             output_regs,
@@ -227,13 +252,6 @@ impl Program {
             consts,
             n_regs,
         }
-    }
-
-    pub fn checked(&self) -> &Checked {
-        &self.checked
-    }
-    pub fn layout(&self) -> &Layout {
-        &self.layout
     }
 }
 
@@ -414,9 +432,9 @@ impl Interp {
     pub fn new(prog: Arc<Program>) -> Interp {
         let n_params = prog.checked.ir().params.len();
         let all_phases = || {
-            prog.phases
+            prog.code.phases
                 .iter()
-                .chain(prog.rates.iter().flat_map(|r| r.phases.iter()))
+                .chain(prog.code.rates.iter().flat_map(|r| r.phases.iter()))
         };
         let max_updates = all_phases()
             .map(|p| p.discrete.len() + p.odes.len())
@@ -424,9 +442,9 @@ impl Interp {
             .unwrap_or(0);
         let max_odes = all_phases().map(|p| p.odes.len()).max().unwrap_or(0);
         let n_samples =
-            prog.delays.len() + prog.rates.iter().map(|r| r.delays.len()).sum::<usize>();
-        let mut regs = vec![0.0; prog.n_regs];
-        for &(r, v) in &prog.consts {
+            prog.code.delays.len() + prog.code.rates.iter().map(|r| r.delays.len()).sum::<usize>();
+        let mut regs = vec![0.0; prog.code.n_regs];
+        for &(r, v) in &prog.code.consts {
             regs[r as usize] = v;
         }
         let mut it = Interp {
@@ -437,7 +455,7 @@ impl Interp {
             pending: Vec::with_capacity(max_updates),
             rk: vec![[0.0; 7]; max_odes],
             samples: vec![0.0; n_samples],
-            held: vec![0.0; prog.held_src.len()],
+            held: vec![0.0; prog.code.held_src.len()],
             inputs: prog.layout.inputs.iter().map(|i| i.default).collect(),
             time: 0.0,
             scratch: Vec::new(),
@@ -664,25 +682,25 @@ impl CircuitTrait for Interp {
         self.time = tick * dt;
         let prog = Arc::clone(&self.prog);
         let integrator = prog.checked.ir().integrator;
-        for (p, phase) in prog.phases.iter().enumerate() {
+        for (p, phase) in prog.code.phases.iter().enumerate() {
             let (dl, hold): (&[(u32, u32, u32)], &[u32]) = if p == 0 {
-                (&prog.delays, &prog.held_src)
+                (&prog.code.delays, &prog.code.held_src)
             } else {
                 (&[], &[])
             };
             self.run_phase(phase, integrator, dt, dl, 0, hold);
-            if p == 0 && !prog.rates.is_empty() {
-                for r in &prog.rates {
+            if p == 0 && !prog.code.rates.is_empty() {
+                for r in &prog.code.rates {
                     self.run_rate(r, tick);
                 }
                 self.time = tick * dt;
             }
         }
-        self.shift(&prog.delays, 0);
+        self.shift(&prog.code.delays, 0);
         self.state[TICK_SLOT] += 1.0;
         self.time = self.state[TICK_SLOT] * dt;
-        self.run(&prog.outputs);
-        for (o, &r) in outputs.iter_mut().zip(&prog.output_regs) {
+        self.run(&prog.code.outputs);
+        for (o, &r) in outputs.iter_mut().zip(&prog.code.output_regs) {
             *o = self.regs[r as usize];
         }
         let ir = prog.checked.ir();
@@ -697,7 +715,7 @@ impl CircuitTrait for Interp {
                 *o = v;
             }
         }
-        for &(head, len, src) in &prog.out_delays {
+        for &(head, len, src) in &prog.code.out_delays {
             let h = self.state[head as usize] as usize;
             self.state[head as usize + 1 + h] = self.regs[src as usize];
             self.state[head as usize] = ((h + 1) % len as usize) as f64;

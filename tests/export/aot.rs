@@ -92,11 +92,19 @@ fn compare(
     let math_c = std::fs::read_to_string(dir.join("spinal_math.c")).unwrap();
     let imports = !math_c.contains("calls no math function");
     let exe = dir.join("harness");
+    // Portable C is built the way a user's build would: optimised for this machine, in GNU C
+    // (where GCC fuses multiply-adds unless the file's pragma stops it).
+    let (flags, code_file): (&[&str], _) = if target == "c" {
+        (&["-O3", "-march=native", "-std=gnu11"], dir.join("circuit.c"))
+    } else {
+        (&["-O2", "-std=c11"], dir.join("circuit.o"))
+    };
     run(Command::new(cc)
-        .args(["-O2", "-std=c11", "-Wall", "-Werror", "-o"])
+        .args(flags)
+        .args(["-Wall", "-Werror", "-o"])
         .arg(&exe)
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("export/harness.c"))
-        .arg(dir.join("circuit.o"))
+        .arg(&code_file)
         .arg(dir.join("spinal_math.c"))
         .arg("-I")
         .arg(&dir)
@@ -194,7 +202,7 @@ fn compare(
         steps,
         max_diff,
         differing,
-        object_bytes: std::fs::metadata(dir.join("circuit.o")).unwrap().len(),
+        object_bytes: std::fs::metadata(&code_file).unwrap().len(),
     }
 }
 
@@ -232,6 +240,12 @@ fn check_all(target: &str, cc: &Path, runner: Option<&[&str]>) {
 fn x86_64_objects_reproduce_the_interpreter() {
     let cc = tool("cc", "gcc");
     check_all("x86_64", &cc, None);
+}
+
+#[test]
+fn portable_c_reproduces_the_interpreter() {
+    let cc = tool("cc", "gcc");
+    check_all("c", &cc, None);
 }
 
 #[test]

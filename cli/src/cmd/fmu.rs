@@ -1,18 +1,21 @@
-//! `spinal export-fmu FILE [-o FILE.fmu]`: an FMI 3.0 co-simulation unit. The artefact of
-//! `spinal build` (x86-64), the FMI interface code of `spinal_compiler::export::fmi`, linked by
-//! the system's C compiler into `binaries/x86_64-linux/NAME.so`, with `modelDescription.xml`
-//! and the circuit's source files in `resources/`.
+//! `spinal export-fmu FILE [-o FILE.fmu] [--fmi 2|3]`: an FMI 3.0 (or 2.0) co-simulation unit.
+//! The artefact of `spinal build` (x86-64) and the FMI interface code of
+//! `spinal_compiler::export::fmi`, linked by the system's C compiler into
+//! `binaries/x86_64-linux/NAME.so` (FMI 2.0: `binaries/linux64/`); the same circuit as portable
+//! C with the interface code in `sources/` (with FMI 3.0's `buildDescription.xml`), so an
+//! importer on another platform builds it; `modelDescription.xml`; the circuit's source files
+//! in `resources/`.
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use spinal_compiler::codegen::object::Target;
-use spinal_compiler::export::fmi;
+use spinal_compiler::export::fmi::{self, FmiVersion};
 use spinal_compiler::pipeline::Options;
 use spinal_compiler::sources::Loader;
 
-use super::build::{build_artefact, report};
-use crate::args::ExportFmuArgs;
+use super::build::{build_artefact, portable_artefact, report};
+use crate::args::{ExportFmuArgs, FmiArg};
 use crate::compile_or_report;
 
 pub fn export_fmu_cmd(
@@ -39,9 +42,19 @@ pub fn export_fmu_cmd(
         Ok(x) => x,
         Err(e) => return report(e, stderr),
     };
+    let portable = match portable_artefact(&compiled, &a.file, a.name.as_deref()) {
+        Ok(x) => x,
+        Err(e) => return report(e, stderr),
+    };
+    let version = match a.fmi {
+        FmiArg::V2 => FmiVersion::V2,
+        FmiArg::V3 => FmiVersion::V3,
+    };
     let id = artefact.prefix.clone();
     // The interface code's own files sit beside the artefact's while linking.
-    if ["fmu_config", "fmi3_wrapper", "spinal_math"].contains(&id.as_str()) {
+    if ["fmu_config", "fmu_core", "fmi2_wrapper", "fmi3_wrapper", "spinal_math"]
+        .contains(&id.as_str())
+    {
         return crate::usage(
             stderr,
             &format!("`--name {id}`: the FMU's build uses that file name itself; choose another"),
@@ -67,7 +80,7 @@ pub fn export_fmu_cmd(
             return 1;
         }
     };
-    let lib = match link(&work.0, &artefact, &cc) {
+    let lib = match link(&work.0, &artefact, version, &cc) {
         Ok(l) => l,
         Err(e) => {
             let _ = writeln!(stderr, "error: {e}");
@@ -79,11 +92,40 @@ pub fn export_fmu_cmd(
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_else(|| "circuit.circuit".into());
-    let description = fmi::model_description(&artefact, &compiled.checked.ir().name, &file_name);
+    // sources/: the circuit as portable C with the interface code, as an importer builds it.
+    let config = fmi::config_header(&artefact);
+    let sources: Vec<(String, Vec<u8>)> = vec![
+        (version.wrapper_file().into(), version.wrapper_c().into()),
+        (format!("{id}.c"), portable.c.into_bytes()),
+        ("spinal_math.c".into(), portable.math_c.into_bytes()),
+        ("fmu_core.h".into(), fmi::CORE_H.into()),
+        ("fmu_config.h".into(), config.into_bytes()),
+        (format!("{id}.h"), portable.header.into_bytes()),
+    ];
+    let source_names: Vec<String> = sources.iter().map(|(n, _)| n.clone()).collect();
+    let description = fmi::model_description(
+        &artefact,
+        version,
+        &compiled.checked.ir().name,
+        &file_name,
+        &source_names,
+    );
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), description.into_bytes()),
-        (format!("binaries/x86_64-linux/{id}.so"), lib),
+        (
+            format!("binaries/{}/{id}.so", version.linux_x86_64_dir()),
+            lib,
+        ),
     ];
+    for (name, bytes) in sources {
+        entries.push((format!("sources/{name}"), bytes));
+    }
+    if version == FmiVersion::V3 {
+        entries.push((
+            "sources/buildDescription.xml".into(),
+            fmi::build_description(&artefact, &source_names).into_bytes(),
+        ));
+    }
     for (name, text) in resource_names(&compiled.sources) {
         entries.push((format!("resources/{name}"), text.into_bytes()));
     }
@@ -101,9 +143,10 @@ pub fn export_fmu_cmd(
     let l = &artefact.layout;
     let _ = writeln!(
         stdout,
-        "wrote {} ({} bytes): FMI 3.0 co-simulation `{id}`, {} parameters, {} inputs, {} outputs, step {} s",
+        "wrote {} ({} bytes): FMI {} co-simulation `{id}`, {} parameters, {} inputs, {} outputs, step {} s; binary for x86-64 Linux, sources/ for other platforms",
         out.display(),
         bytes.len(),
+        version.name(),
         l.params.len(),
         l.inputs.len(),
         l.outputs.len(),
@@ -189,16 +232,18 @@ impl Drop for WorkDir {
 fn link(
     dir: &Path,
     x: &spinal_compiler::export::Artefact,
+    version: FmiVersion,
     cc: &[String],
 ) -> Result<Vec<u8>, String> {
     let p = &x.prefix;
     let config = fmi::config_header(x);
-    let files: [(String, &[u8]); 5] = [
+    let files: [(String, &[u8]); 6] = [
         (format!("{p}.o"), &x.object.bytes),
         (format!("{p}.h"), x.header.as_bytes()),
         ("spinal_math.c".into(), x.math_c.as_bytes()),
         ("fmu_config.h".into(), config.as_bytes()),
-        ("fmi3_wrapper.c".into(), fmi::WRAPPER_C.as_bytes()),
+        ("fmu_core.h".into(), fmi::CORE_H.as_bytes()),
+        (version.wrapper_file().into(), version.wrapper_c().as_bytes()),
     ];
     for (name, bytes) in files {
         std::fs::write(dir.join(&name), bytes)
@@ -221,7 +266,7 @@ fn link(
             "-o",
         ])
         .arg(&so)
-        .args(["fmi3_wrapper.c", "spinal_math.c"])
+        .args([version.wrapper_file(), "spinal_math.c"])
         .arg(format!("{p}.o"))
         .args(["-I", ".", "-lm"])
         .output();

@@ -51,7 +51,7 @@ pub(super) fn math_address(name: &str) -> *const u8 {
 }
 
 /// The math imports the circuit's expressions call.
-pub(super) fn used_math(ir: &FlatCircuit) -> Vec<&'static str> {
+pub(crate) fn used_math(ir: &FlatCircuit) -> Vec<&'static str> {
     let mut used = Vec::new();
     for x in ir.exprs.values() {
         let name = match x.kind {

@@ -12,7 +12,7 @@ mod emit;
 mod hoist;
 mod init;
 mod loops;
-mod math;
+pub(crate) mod math;
 pub mod object;
 mod reroll;
 mod step;

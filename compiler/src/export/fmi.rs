@@ -1,7 +1,9 @@
-//! The text of an FMI 3.0 co-simulation FMU: `modelDescription.xml`, the configuration header
-//! that names the artefact for the interface code, and the interface code itself
-//! (`fmi3_wrapper.c`, fixed). The CLI compiles them with the artefact into
-//! `binaries/x86_64-linux/NAME.so` and zips the unit.
+//! The text of FMI 2.0 and 3.0 co-simulation FMUs: `modelDescription.xml`, the configuration
+//! header that names the artefact for the interface code, the interface code itself (fixed:
+//! `fmu_core.h`, the unit both versions share, and `fmi2_wrapper.c` / `fmi3_wrapper.c`), and
+//! FMI 3.0's `buildDescription.xml`. The CLI compiles them with the artefact into
+//! `binaries/x86_64-linux/NAME.so` (FMI 2.0: `binaries/linux64/`), puts the portable C of the
+//! same circuit with the interface code into `sources/`, and zips the unit.
 //!
 //! Variables (value references as in `fmi3_wrapper.c`): `time` (0, independent), every
 //! parameter (tunable; `dt` fixed), every input port, every output port — all Float64, booleans
@@ -15,8 +17,12 @@ use spinal_runtime::{PortInfo, PortKind};
 use super::Artefact;
 use super::c_names::string;
 
-/// The interface code (compiled as is; `fmu_config.h` names the artefact).
+/// The FMI 3.0 interface code (compiled as is; `fmu_config.h` names the artefact).
 pub const WRAPPER_C: &str = include_str!("fmi3_wrapper.c");
+/// The FMI 2.0 interface code.
+pub const WRAPPER2_C: &str = include_str!("fmi2_wrapper.c");
+/// The unit both interfaces share (`#include`d by each).
+pub const CORE_H: &str = include_str!("fmu_core.h");
 
 /// The model's instantiation token: a hash of the artefact's header (which lists every port,
 /// parameter and size), so a changed circuit does not load another's description.
@@ -118,119 +124,262 @@ fn port_description(p: &PortInfo, output: bool) -> String {
     d.join("; ")
 }
 
-/// `modelDescription.xml`. `circuit_file` is the source's name inside `resources/`.
-pub fn model_description(a: &Artefact, model_name: &str, circuit_file: &str) -> String {
+/// The FMI version of a unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    V2,
+    V3,
+}
+
+impl FmiVersion {
+    pub fn name(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "2.0",
+            FmiVersion::V3 => "3.0",
+        }
+    }
+    /// The interface code's file name (`sources/` and the build).
+    pub fn wrapper_file(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "fmi2_wrapper.c",
+            FmiVersion::V3 => "fmi3_wrapper.c",
+        }
+    }
+    pub fn wrapper_c(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => WRAPPER2_C,
+            FmiVersion::V3 => WRAPPER_C,
+        }
+    }
+    /// The folder of an x86-64 Linux binary under `binaries/`.
+    pub fn linux_x86_64_dir(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "linux64",
+            FmiVersion::V3 => "x86_64-linux",
+        }
+    }
+}
+
+/// One model variable, in value-reference order.
+struct Var {
+    name: String,
+    causality: &'static str,
+    variability: &'static str,
+    start: Option<f64>,
+    initial: Option<&'static str>,
+    unit: Option<String>,
+    description: String,
+}
+
+fn variables(a: &Artefact) -> Vec<Var> {
     let l = &a.layout;
+    let mut v = vec![Var {
+        name: time_name(a),
+        causality: "independent",
+        variability: "continuous",
+        start: None,
+        initial: None,
+        unit: Some("s".into()),
+        description: "Simulation time".into(),
+    }];
+    for (k, p) in l.params.iter().enumerate() {
+        v.push(Var {
+            name: p.name.clone(),
+            causality: "parameter",
+            variability: if k == 0 { "fixed" } else { "tunable" },
+            start: Some(a.param_defaults[k]),
+            initial: None,
+            unit: if k == 0 {
+                Some("s".into())
+            } else {
+                p.meta.unit.clone()
+            },
+            description: if k == 0 {
+                "Step of the circuit (s); communication steps are multiples of it".into()
+            } else {
+                String::new()
+            },
+        });
+    }
+    for p in &l.inputs {
+        v.push(Var {
+            name: p.name.clone(),
+            causality: "input",
+            variability: "continuous",
+            start: Some(p.default),
+            initial: None,
+            unit: p.meta.unit.clone(),
+            description: port_description(p, false),
+        });
+    }
+    for p in &l.outputs {
+        v.push(Var {
+            name: p.name.clone(),
+            causality: "output",
+            variability: "continuous",
+            start: None,
+            initial: Some("calculated"),
+            unit: p.meta.unit.clone(),
+            description: port_description(p, true),
+        });
+    }
+    v
+}
+
+/// `modelDescription.xml` for `version`. `circuit_file` is the source's name inside
+/// `resources/`; `sources` the files of `sources/` an importer compiles (FMI 2.0 lists them here;
+/// FMI 3.0 in `sources/buildDescription.xml`).
+pub fn model_description(
+    a: &Artefact,
+    version: FmiVersion,
+    model_name: &str,
+    circuit_file: &str,
+    sources: &[String],
+) -> String {
     let dt = a.param_defaults[0];
-    let mut units: BTreeSet<String> = BTreeSet::new();
-    let params: Vec<(String, Option<String>)> = l
-        .params
-        .iter()
-        .map(|p| (p.name.clone(), p.meta.unit.clone()))
-        .collect();
-    units.extend(params.iter().filter_map(|(_, u)| u.clone()));
-    units.extend(
-        l.inputs
-            .iter()
-            .chain(&l.outputs)
-            .filter_map(|p| p.meta.unit.clone()),
-    );
-    units.insert("s".into());
+    let vars = variables(a);
+    let units: BTreeSet<String> = vars.iter().filter_map(|v| v.unit.clone()).collect();
     let mut s = String::new();
+    let token = xml(&instantiation_token(a));
     let _ = write!(
         s,
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
-  fmiVersion="3.0"
+  fmiVersion="{version}"
   modelName="{name}"
-  instantiationToken="{token}"
+  {token_attr}="{token}"
   description="Spinal circuit {name} ({file}), one step every {dt} s"
   generationTool="spinal {ver}"
-  variableNamingConvention="flat">
-  <CoSimulation
+  variableNamingConvention="flat"{events}>
+"#,
+        version = version.name(),
+        name = xml(model_name),
+        token_attr = match version {
+            FmiVersion::V2 => "guid",
+            FmiVersion::V3 => "instantiationToken",
+        },
+        file = xml(circuit_file),
+        dt = num(dt),
+        ver = env!("CARGO_PKG_VERSION"),
+        events = match version {
+            FmiVersion::V2 => "\n  numberOfEventIndicators=\"0\"",
+            FmiVersion::V3 => "",
+        },
+    );
+    match version {
+        FmiVersion::V3 => {
+            let _ = write!(
+                s,
+                r#"  <CoSimulation
     modelIdentifier="{id}"
     canHandleVariableCommunicationStepSize="true"
     fixedInternalStepSize="{dt}"
     canGetAndSetFMUState="true"
     canSerializeFMUState="true"
     hasEventMode="false"/>
-  <UnitDefinitions>
 "#,
-        name = xml(model_name),
-        token = xml(&instantiation_token(a)),
-        file = xml(circuit_file),
-        dt = num(dt),
-        ver = env!("CARGO_PKG_VERSION"),
-        id = a.prefix,
-    );
+                id = a.prefix,
+                dt = num(dt),
+            );
+        }
+        FmiVersion::V2 => {
+            let _ = write!(
+                s,
+                r#"  <CoSimulation
+    modelIdentifier="{id}"
+    canHandleVariableCommunicationStepSize="true"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true">
+    <SourceFiles>
+"#,
+                id = a.prefix,
+            );
+            for f in sources.iter().filter(|f| f.ends_with(".c")) {
+                let _ = writeln!(s, "      <File name=\"{}\"/>", xml(f));
+            }
+            s.push_str("    </SourceFiles>\n  </CoSimulation>\n");
+        }
+    }
+    s.push_str("  <UnitDefinitions>\n");
     for u in &units {
         let _ = writeln!(s, "    <Unit name=\"{}\"/>", xml(u));
     }
     let _ = write!(
         s,
-        r#"  </UnitDefinitions>
-  <DefaultExperiment startTime="0" stopTime="{stop}" stepSize="{dt}"/>
-  <ModelVariables>
-    <Float64 name="{time}" valueReference="0" causality="independent" variability="continuous" unit="s" description="Simulation time"/>
-"#,
+        "  </UnitDefinitions>\n  <DefaultExperiment startTime=\"0\" stopTime=\"{stop}\" stepSize=\"{dt}\"/>\n  <ModelVariables>\n",
         stop = num(dt * 1000.0),
         dt = num(dt),
-        time = xml(&time_name(a)),
     );
-    let mut vr = 1u32;
-    for (k, (name, unit)) in params.iter().enumerate() {
-        let unit = if k == 0 {
-            Some("s".to_string())
-        } else {
-            unit.clone()
+    for (vr, v) in vars.iter().enumerate() {
+        let unit = v
+            .unit
+            .as_ref()
+            .map(|u| format!(" unit=\"{}\"", xml(u)))
+            .unwrap_or_default();
+        let start = v
+            .start
+            .map(|x| format!(" start=\"{}\"", num(x)))
+            .unwrap_or_default();
+        let initial = v
+            .initial
+            .map(|i| format!(" initial=\"{i}\""))
+            .unwrap_or_default();
+        let desc = desc_attr(&v.description);
+        let head = format!(
+            "name=\"{}\" valueReference=\"{vr}\" causality=\"{}\" variability=\"{}\"{initial}{desc}",
+            xml(&v.name),
+            v.causality,
+            v.variability,
+        );
+        let _ = match version {
+            FmiVersion::V3 => writeln!(s, "    <Float64 {head}{start}{unit}/>"),
+            FmiVersion::V2 => writeln!(
+                s,
+                "    <ScalarVariable {head}>\n      <Real{start}{unit}/>\n    </ScalarVariable>"
+            ),
         };
-        let _ = writeln!(
-            s,
-            "    <Float64 name=\"{}\" valueReference=\"{vr}\" causality=\"parameter\" variability=\"{}\" start=\"{}\"{}{}/>",
-            xml(name),
-            if k == 0 { "fixed" } else { "tunable" },
-            num(a.param_defaults[k]),
-            unit.map(|u| format!(" unit=\"{}\"", xml(&u)))
-                .unwrap_or_default(),
-            if k == 0 {
-                " description=\"Step of the circuit (s); communication steps are multiples of it\""
-                    .to_string()
-            } else {
-                String::new()
-            },
-        );
-        vr += 1;
-    }
-    for p in &l.inputs {
-        let _ = writeln!(
-            s,
-            "    <Float64 name=\"{}\" valueReference=\"{vr}\" causality=\"input\" variability=\"continuous\" start=\"{}\"{}{}/>",
-            xml(&p.name),
-            num(p.default),
-            unit_attr(p),
-            desc_attr(&port_description(p, false)),
-        );
-        vr += 1;
-    }
-    let first_output = vr;
-    for p in &l.outputs {
-        let _ = writeln!(
-            s,
-            "    <Float64 name=\"{}\" valueReference=\"{vr}\" causality=\"output\" variability=\"continuous\" initial=\"calculated\"{}{}/>",
-            xml(&p.name),
-            unit_attr(p),
-            desc_attr(&port_description(p, true)),
-        );
-        vr += 1;
     }
     s.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    for r in first_output..vr {
-        let _ = writeln!(s, "    <Output valueReference=\"{r}\"/>");
-    }
-    for r in first_output..vr {
-        let _ = writeln!(s, "    <InitialUnknown valueReference=\"{r}\"/>");
+    let outputs: Vec<usize> = (0..vars.len())
+        .filter(|&k| vars[k].causality == "output")
+        .collect();
+    match version {
+        FmiVersion::V3 => {
+            for r in &outputs {
+                let _ = writeln!(s, "    <Output valueReference=\"{r}\"/>");
+            }
+            for r in &outputs {
+                let _ = writeln!(s, "    <InitialUnknown valueReference=\"{r}\"/>");
+            }
+        }
+        FmiVersion::V2 => {
+            // Indices count the variables from 1, in the order above.
+            for (section, items) in [("Outputs", &outputs), ("InitialUnknowns", &outputs)] {
+                let _ = writeln!(s, "    <{section}>");
+                for r in items {
+                    let _ = writeln!(s, "      <Unknown index=\"{}\"/>", r + 1);
+                }
+                let _ = writeln!(s, "    </{section}>");
+            }
+        }
     }
     s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    s
+}
+
+/// `sources/buildDescription.xml` (FMI 3.0): how an importer builds the unit from `sources/`.
+pub fn build_description(a: &Artefact, sources: &[String]) -> String {
+    let mut s = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiBuildDescription fmiVersion=\"3.0\">\n  <BuildConfiguration modelIdentifier=\"{id}\" description=\"The circuit as portable C (spinal build --target c) with the FMI 3.0 interface; any C99 compiler, without -ffast-math\">\n    <SourceFileSet language=\"C99\">\n",
+        id = a.prefix,
+    );
+    for f in sources.iter().filter(|f| f.ends_with(".c")) {
+        let _ = writeln!(s, "      <SourceFile name=\"{}\"/>", xml(f));
+    }
+    s.push_str(
+        "      <IncludeDirectory name=\".\"/>\n    </SourceFileSet>\n    <Library name=\"m\" external=\"true\" description=\"the C library's math functions (libm on Linux; part of the C runtime on Windows and macOS)\"/>\n  </BuildConfiguration>\n</fmiBuildDescription>\n",
+    );
     s
 }
 
@@ -249,14 +398,6 @@ pub fn time_name(a: &Artefact) -> String {
         name.push('_');
     }
     name
-}
-
-fn unit_attr(p: &PortInfo) -> String {
-    p.meta
-        .unit
-        .as_ref()
-        .map(|u| format!(" unit=\"{}\"", xml(u)))
-        .unwrap_or_default()
 }
 
 fn desc_attr(d: &str) -> String {

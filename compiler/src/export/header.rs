@@ -14,18 +14,30 @@ use std::fmt::Write as _;
 use spinal_runtime::{CommandMode, PortInfo, PortKind, SafePolicy};
 
 use crate::check::Checked;
-use crate::codegen::object::{ObjectCode, Target};
+use crate::codegen::object::Target;
 use crate::layout::Layout;
 
 use super::c_names::{comment, double, identifier, string};
 
+/// What the header describes: an object for one machine, or the portable C of `NAME.c`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    Object(Target),
+    PortableC,
+}
+
 pub struct HeaderInput<'a> {
     pub checked: &'a Checked,
     pub layout: &'a Layout,
-    pub object: &'a ObjectCode,
+    pub form: Form,
+    /// State slots (the layout's, then the object's loop scratch).
+    pub n_state: usize,
+    /// Values `prepare` computes after the parameters.
+    pub n_hoisted: usize,
+    /// The `spinal_*` math functions the code calls.
+    pub imports: &'a [&'static str],
     pub prefix: &'a str,
     pub source: &'a str,
-    pub target: Target,
     pub param_defaults: &'a [f64],
 }
 
@@ -34,19 +46,33 @@ pub fn header(h: &HeaderInput<'_>) -> String {
     let ir = h.checked.ir();
     let p = h.prefix;
     let up = p.to_uppercase();
-    let o = h.object;
     let mut s = String::new();
-    let imports = if o.imports.is_empty() {
+    let imports = if h.imports.is_empty() {
         "none (no math library needed)".to_string()
     } else {
-        o.imports.join(", ")
+        h.imports.join(", ")
+    };
+    let (what, target, build) = match h.form {
+        Form::Object(t) => (
+            format!("compiled ahead of time for {} Linux", t.name()),
+            t.name(),
+            format!("Link {p}.o with your program."),
+        ),
+        Form::PortableC => (
+            "as portable C (C99)".to_string(),
+            "c",
+            format!(
+                "Compile {p}.c with your program (any C99 compiler; the file turns floating-point\n \
+                 * contraction off and refuses -ffast-math)."
+            ),
+        ),
     };
     let _ = write!(
         s,
-        "/* {p}.h: circuit {name} of {source}, compiled ahead of time for {target} Linux by spinal {ver}.
+        "/* {p}.h: circuit {name} of {source}, {what} by spinal {ver}.
  * Generated; do not edit. Rebuild with `spinal build {source} --target {target}`.
  *
- * Link {p}.o with your program. It calls these math functions: {imports}.
+ * {build} It calls these math functions: {imports}.
  * spinal_math.c defines them over the C library's libm (link with -lm); results can then
  * differ from the interpreter's pinned math in the last bit (docs/deploy.md gives the measured
  * difference). Circuits without these functions match the interpreter bit for bit.
@@ -83,7 +109,6 @@ extern \"C\" {{
 ",
         name = comment(&ir.name),
         source = comment(h.source),
-        target = h.target.name(),
         ver = env!("CARGO_PKG_VERSION"),
     );
     s.push_str(TYPES);
@@ -135,9 +160,9 @@ static inline void {p}_set_param({p}_params *p, size_t index, double value) {{
 }}
 ",
         dt = double(dt),
-        ns = o.n_state,
-        np = o.n_params,
-        nh = o.n_hoisted,
+        ns = h.n_state,
+        np = ir.params.len(),
+        nh = h.n_hoisted,
         ni = h.layout.inputs.len(),
         nout = h.layout.outputs.len(),
     );
@@ -282,7 +307,13 @@ pub fn math_source(imports: &[&str]) -> String {
 #include <stdint.h>
 #include <string.h>
 
+/* Weak, so several artefacts (and copies of this file) link into one program; MSVC has no weak
+ * symbols: link one copy there. */
+#if defined(_MSC_VER)
+#define SPINAL_MATH
+#else
 #define SPINAL_MATH __attribute__((weak))
+#endif
 
 ",
     );

@@ -1,10 +1,13 @@
 //! Artefacts for running a circuit without Spinal: an ahead-of-time object with its C header
-//! (`spinal build`), and the text of an FMI 3.0 co-simulation unit (`spinal export-fmu`).
+//! (`spinal build`), the same functions as portable C (`spinal build --target c`, and the
+//! `sources/` of an FMU), and the text of FMI 2.0 and 3.0 co-simulation units
+//! (`spinal export-fmu`).
 //!
 //! Everything here is bytes and text; writing files, calling the C compiler and zipping live
 //! in the CLI. The object comes from [`crate::codegen::object`], the one lowering the JIT uses.
 
 pub mod c_names;
+pub mod c_source;
 pub mod fmi;
 pub mod header;
 
@@ -51,10 +54,12 @@ pub fn build(
     let header = header::header(&header::HeaderInput {
         checked,
         layout: &layout,
-        object: &object,
+        form: header::Form::Object(target),
+        n_state: object.n_state,
+        n_hoisted: object.n_hoisted,
+        imports: &object.imports,
         prefix,
         source,
-        target,
         param_defaults: &param_defaults,
     });
     let math_c = header::math_source(&object.imports);
@@ -81,6 +86,45 @@ pub fn build(
         math_c,
         layout,
         param_defaults,
+    })
+}
+
+/// The portable C form of an artefact: `NAME.c`, its header `NAME.h` (the object's ABI, no
+/// hoisted values) and `spinal_math.c`.
+pub struct PortableC {
+    pub prefix: String,
+    pub c: String,
+    pub header: String,
+    pub math_c: String,
+}
+
+/// Writes `checked` as portable C. `prefix` must be a C identifier; `source` names the
+/// circuit's file in the comments.
+pub fn portable_c(checked: &Checked, prefix: &str, source: &str) -> Result<PortableC, CodegenError> {
+    if !c_names::is_c_identifier(prefix) {
+        return Err(CodegenError(format!(
+            "`{prefix}` is not a C identifier (letters, digits and `_`, not starting with a digit)"
+        )));
+    }
+    let layout = Layout::new(checked, &[]);
+    let imports = crate::codegen::math::used_math(checked.ir());
+    let param_defaults = defaults(checked);
+    let header = header::header(&header::HeaderInput {
+        checked,
+        layout: &layout,
+        form: header::Form::PortableC,
+        n_state: layout.n_state,
+        n_hoisted: 0,
+        imports: &imports,
+        prefix,
+        source,
+        param_defaults: &param_defaults,
+    });
+    Ok(PortableC {
+        prefix: prefix.to_string(),
+        c: c_source::c_source(checked, &layout, prefix, source),
+        header,
+        math_c: header::math_source(&imports),
     })
 }
 
