@@ -7,7 +7,7 @@
 #   * Graphviz, which lays out `spinal graph` pictures (tests/cli.rs); with `--viewer`, Xvfb and
 #     the X libraries winit loads, for `spinal view`'s test (cli/tests/terminal.rs);
 #   * a virtual environment, target/pyenv, with python/requirements-test.txt (pinned, PyPI):
-#     fmpy for the FMU tests; ROBOTIS's dynamixel-sdk, the master that checks
+#     fmpy, fmu-manipulation-toolbox (fmutool -check) and CMake for the FMU tests; ROBOTIS's dynamixel-sdk, the master that checks
 #     `spinal fake-dynamixel` (tests/runtime/dynamixel_link.rs); eclipse-zenoh and rosbags,
 #     the Zenoh robot of cli/tests/zenoh.rs and its ROS 2 message codec; maturin, pytest, NumPy,
 #     Gymnasium, Ray and matplotlib for the Python package (python/).
@@ -41,7 +41,7 @@ if ((${#need[@]})); then
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
 
-if ! target/pyenv/bin/python -c "import fmpy, maturin, pytest, numpy, gymnasium, ray, matplotlib, dynamixel_sdk, zenoh, rosbags, cma" 2>/dev/null; then
+if ! target/pyenv/bin/python -c "import fmpy, fmu_manipulation_toolbox, maturin, pytest, numpy, gymnasium, ray, matplotlib, dynamixel_sdk, zenoh, rosbags, cma" 2>/dev/null || [ ! -x target/pyenv/bin/cmake ]; then
     echo "setup: installing python/requirements-test.txt into target/pyenv"
     python3 -m venv target/pyenv
     target/pyenv/bin/python -m pip install -q --disable-pip-version-check -r python/requirements-test.txt

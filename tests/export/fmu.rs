@@ -1,5 +1,7 @@
-//! `spinal export-fmu` units, validated and simulated by fmpy (PyPI), against `spinal run` on
-//! the interpreter with the same parameter and input values.
+//! `spinal export-fmu` units (FMI 2.0 and 3.0), validated and simulated by fmpy (PyPI), against
+//! `spinal run` on the interpreter with the same parameter and input values; checked by a second
+//! checker (fmu-manipulation-toolbox's `fmutool -check`); and rebuilt from their `sources/` by
+//! fmpy with CMake, as an importer on another platform builds them.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -34,27 +36,38 @@ fn python() -> PathBuf {
     py
 }
 
-/// Exports `file`, simulates it with fmpy for `steps` steps (`every` circuit steps per
-/// communication step; 0: fmpy's choice) and compares every output at every communication
-/// point with `spinal run --backend interp`. Returns the largest difference.
-fn compare(
-    file: &str,
-    steps: usize,
-    every: usize,
-    sets: &[(&str, f64)],
-    inputs: &[(&str, f64)],
-) -> f64 {
+/// Exports `file` as an FMI `version` ("2" or "3") unit into a scratch folder; returns its path.
+fn export(file: &str, version: &str) -> PathBuf {
     let stem = Path::new(file)
         .file_stem()
         .unwrap()
         .to_string_lossy()
         .into_owned();
-    let dir = scratch(&format!("fmu-{stem}"));
+    let dir = scratch(&format!("fmu{version}-{stem}"));
     let fmu = dir.join(format!("{stem}.fmu"));
     let fmu_s = fmu.to_string_lossy().into_owned();
-    let (code, out, err) = support::cli(&["export-fmu", file, "-o", &fmu_s]);
+    let (code, out, err) = support::cli(&["export-fmu", file, "--fmi", version, "-o", &fmu_s]);
     assert_eq!(code, 0, "export-fmu {file}: {out}{err}");
-    assert!(out.contains("FMI 3.0 co-simulation"), "{out}");
+    assert!(
+        out.contains(&format!("FMI {version}.0 co-simulation")),
+        "{out}"
+    );
+    fmu
+}
+
+/// Exports `file` as an FMI `version` unit, simulates it with fmpy for `steps` steps (`every`
+/// circuit steps per communication step; 0: fmpy's choice) and compares every output at every
+/// communication point with `spinal run --backend interp`. Returns the largest difference.
+fn compare(
+    file: &str,
+    version: &str,
+    steps: usize,
+    every: usize,
+    sets: &[(&str, f64)],
+    inputs: &[(&str, f64)],
+) -> f64 {
+    let fmu = export(file, version);
+    let dir = fmu.parent().unwrap().to_path_buf();
 
     let mut args: Vec<String> = vec![
         "run".into(),
@@ -161,26 +174,32 @@ fn compare(
 #[test]
 fn quad4_fmu_matches_spinal_run_bit_for_bit() {
     // No math function: the FMU and the interpreter agree exactly.
-    let d = compare(
-        "circuits/bench/quad4.circuit",
-        2000,
-        1,
-        &[("legs[0].tau", 0.3)],
-        &[],
-    );
-    assert_eq!(d, 0.0, "quad4 FMU vs spinal run");
+    for version in ["3", "2"] {
+        let d = compare(
+            "circuits/bench/quad4.circuit",
+            version,
+            2000,
+            1,
+            &[("legs[0].tau", 0.3)],
+            &[],
+        );
+        assert_eq!(d, 0.0, "quad4 FMI {version} FMU vs spinal run");
+    }
 }
 
 #[test]
 fn kimura_fmu_with_inputs_matches_spinal_run() {
-    let d = compare(
-        "circuits/robots/kimura_quadruped.circuit",
-        2000,
-        0,
-        &[],
-        &[("hip[0]", 0.1), ("fz[2]", 30.0), ("gyro", -0.05)],
-    );
-    assert_eq!(d, 0.0, "kimura_quadruped FMU vs spinal run");
+    for version in ["3", "2"] {
+        let d = compare(
+            "circuits/robots/kimura_quadruped.circuit",
+            version,
+            2000,
+            0,
+            &[],
+            &[("hip[0]", 0.1), ("fz[2]", 30.0), ("gyro", -0.05)],
+        );
+        assert_eq!(d, 0.0, "kimura_quadruped FMI {version} FMU vs spinal run");
+    }
     // The inputs reach the circuit: without them the trace is another.
     let file = "circuits/robots/kimura_quadruped.circuit";
     let (_, plain, _) = support::cli(&["run", file, "--steps", "300"]);
@@ -203,7 +222,7 @@ fn kimura_fmu_with_inputs_matches_spinal_run() {
 fn dacbot_fmu_matches_spinal_run_within_the_libm_bound() {
     // tanh and friends come from the C library in the FMU: within the bound of
     // export::aot::LIBM_BOUND.
-    let d = compare("circuits/robots/dacbot.circuit", 3000, 0, &[], &[]);
+    let d = compare("circuits/robots/dacbot.circuit", "3", 3000, 0, &[], &[]);
     eprintln!("dacbot FMU vs spinal run: max |diff| {d:e}");
     assert!(d <= 1e-9, "dacbot FMU vs spinal run: {d:e}");
 }
@@ -254,4 +273,43 @@ fn the_fmu_guards_time_limits_node_steps_and_states() {
         said.contains("do not give node c its 2 inner steps"),
         "{said}"
     );
+}
+
+/// Item 5 of issue 34: the unit an importer builds from `sources/` (fmpy's CMake build, every
+/// warning on) is the shipped one, output for output and bit for bit, in both FMI versions; both
+/// checkers (fmpy's validation, fmutool -check) pass on both. A circuit with inputs and a
+/// sub-stepped RK4 node (the half-centre), one with math functions and delay lines (DACBOT).
+#[test]
+fn fmus_rebuilt_from_their_sources_match_the_shipped_binary() {
+    let cases: [(&str, &str); 3] = [
+        ("circuits/robots/kimura_quadruped.circuit", r#"{"hip[0]": 0.1, "gyro": -0.05}"#),
+        ("circuits/robots/dacbot.circuit", "{}"),
+        ("examples/language/half_centre.circuit", "{}"),
+    ];
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("export/fmu_sources.py");
+    for (file, starts) in cases {
+        for version in ["3", "2"] {
+            let fmu = export(file, version);
+            let o = Command::new(python())
+                .arg(&script)
+                .arg(&fmu)
+                .arg("1.0")
+                .arg(starts)
+                .output()
+                .unwrap();
+            let said = format!(
+                "{}{}",
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            eprintln!("{file} FMI {version}:\n{said}");
+            assert!(o.status.success(), "{file} FMI {version}: {said}");
+            assert!(said.contains("fmutool -check: compliant"), "{said}");
+            assert!(
+                said.contains("built from sources/ with 0 compiler warnings"),
+                "{said}"
+            );
+            assert!(said.contains("identical bit for bit: True"), "{said}");
+        }
+    }
 }
