@@ -79,9 +79,11 @@ pub enum Command {
     /// Compile a circuit ahead of time for a robot computer: an object file (`NAME.o`), its C
     /// header (`NAME.h`: state and parameter structs, init/prepare/step, the port table, the
     /// schema hash, parameter defaults) and `spinal_math.c`; link them into a C or C++ program.
+    /// `--target c` writes the same functions as portable C (`NAME.c`) for any machine.
     Build(BuildArgs),
-    /// Package a circuit as an FMI 3.0 co-simulation unit (FMU) for Modelica, Simulink, Dymola or
-    /// fmpy: model description, an x86-64 Linux binary (linked with the system's `cc`) and the
+    /// Package a circuit as an FMI 3.0 (or, with `--fmi 2`, 2.0) co-simulation unit (FMU) for
+    /// Modelica, Simulink, Dymola or fmpy: model description, an x86-64 Linux binary (linked with
+    /// the system's `cc`), the portable C sources other platforms build it from, and the
     /// circuit's source. The communication step is a multiple of the circuit's `dt`.
     ExportFmu(ExportFmuArgs),
     /// Plot a trace: time series (one panel per output or output array), a phase portrait

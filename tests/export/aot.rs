@@ -93,9 +93,15 @@ fn compare(
     let imports = !math_c.contains("calls no math function");
     let exe = dir.join("harness");
     // Portable C is built the way a user's build would: optimised for this machine, in GNU C
-    // (where GCC fuses multiply-adds unless the file's pragma stops it).
-    let (flags, code_file): (&[&str], _) = if target == "c" {
-        (&["-O3", "-march=native", "-std=gnu11"], dir.join("circuit.c"))
+    // (where GCC fuses multiply-adds unless the file's pragma stops it). Straight-line C of
+    // more than a megabyte (ring1000: 2.5 MB) is built unoptimised: GCC takes minutes over one
+    // function that large at -O1 and above (measured 4.6 min at -O1, 12 s at -O0; docs/deploy.md).
+    let c_file = dir.join("circuit.c");
+    let big = std::fs::metadata(&c_file).is_ok_and(|m| m.len() > 1_000_000);
+    let (flags, code_file): (&[&str], _) = if target == "c" && big {
+        (&["-O0", "-std=gnu11"], c_file)
+    } else if target == "c" {
+        (&["-O3", "-march=native", "-std=gnu11"], c_file)
     } else {
         (&["-O2", "-std=c11"], dir.join("circuit.o"))
     };

@@ -517,6 +517,12 @@ impl Writer<'_> {
         self.twins_one_back = true;
         self.program(1, &code.outputs);
         self.twins_one_back = false;
+        // The twins' sources are computed for the step's shift, which this function leaves out.
+        for &(_, _, src) in &code.out_delays {
+            if self.assigned.get(src as usize).copied().unwrap_or(false) {
+                self.line(1, &format!("(void)r{src};"));
+            }
+        }
         for (k, &r) in code.output_regs.iter().enumerate() {
             let text = format!("out[{k}] = {};", self.reg(r));
             self.line(1, &text);
