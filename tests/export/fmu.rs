@@ -36,14 +36,15 @@ fn python() -> PathBuf {
     py
 }
 
-/// Exports `file` as an FMI `version` ("2" or "3") unit into a scratch folder; returns its path.
-fn export(file: &str, version: &str) -> PathBuf {
+/// Exports `file` as an FMI `version` ("2" or "3") unit into a scratch folder of its own for
+/// `test` (tests run in parallel); returns its path.
+fn export(test: &str, file: &str, version: &str) -> PathBuf {
     let stem = Path::new(file)
         .file_stem()
         .unwrap()
         .to_string_lossy()
         .into_owned();
-    let dir = scratch(&format!("fmu{version}-{stem}"));
+    let dir = scratch(&format!("{test}-fmu{version}-{stem}"));
     let fmu = dir.join(format!("{stem}.fmu"));
     let fmu_s = fmu.to_string_lossy().into_owned();
     let (code, out, err) = support::cli(&["export-fmu", file, "--fmi", version, "-o", &fmu_s]);
@@ -66,7 +67,7 @@ fn compare(
     sets: &[(&str, f64)],
     inputs: &[(&str, f64)],
 ) -> f64 {
-    let fmu = export(file, version);
+    let fmu = export("compare", file, version);
     let dir = fmu.parent().unwrap().to_path_buf();
 
     let mut args: Vec<String> = vec![
@@ -289,7 +290,7 @@ fn fmus_rebuilt_from_their_sources_match_the_shipped_binary() {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("export/fmu_sources.py");
     for (file, starts) in cases {
         for version in ["3", "2"] {
-            let fmu = export(file, version);
+            let fmu = export("rebuilt", file, version);
             let o = Command::new(python())
                 .arg(&script)
                 .arg(&fmu)
