@@ -278,3 +278,61 @@ fn dt_changes_that_change_a_nodes_step_count_are_refused() {
         "{err}"
     );
 }
+
+/// A delay line declared as a duration is sized in steps when the circuit compiles: a run-time
+/// `dt` that would change its length is refused wherever it is set (the CLI here, the FMU in
+/// `export::fmu`), naming the line, both lengths and the step that keeps it; a length in steps
+/// keeps its steps at any `dt`. Inside a sub-stepped node the node's `dt` counts.
+#[test]
+fn dt_changes_that_change_a_timed_delay_are_refused() {
+    let dir = crate::support::scratch_dir("rates-timed-delay");
+    let file = dir.join("timed.circuit");
+    std::fs::write(
+        &file,
+        "circuit Inner { dt = 0.0005  state x = 0  x(t+1) = x + 1  delay h[2 ms] = x  output o = h[4] }\n\
+         circuit Timed {\n    dt = 0.001\n    state x = 0\n    x(t+1) = x + 1\n    delay h[20 ms] = x\n    delay k[20] = x\n    \
+         node n = Inner() { dt = 0.0005 }\n    output y = h[20] + k[20] + n.o\n}\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut a = vec!["run", f, "--steps", "30"];
+        a.extend_from_slice(extra);
+        crate::support::cli(&a)
+    };
+    let (code, out, err) = run(&[]);
+    assert_eq!(code, 0, "{out}{err}");
+    let (code, out, err) = run(&["--dt", "0.002", "--set", "n.dt=0.001"]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        err.contains(
+            "`dt` = 0.002 s would make delay line `h` (0.02 s) 10 steps long, but it holds 20"
+        ) && err.contains("keep `dt` = 0.001 s, or write the length in steps"),
+        "{err}"
+    );
+    // A node's line counts the node's own step: k = 2 kept, but `n.h` would be 2 steps.
+    let nested = dir.join("nested.circuit");
+    std::fs::write(
+        &nested,
+        "circuit Inner { dt = 0.0005  state x = 0  x(t+1) = x + 1  delay h[2 ms] = x  output o = h[4] }\n\
+         circuit Nested { dt = 0.001  node n = Inner() { dt = 0.0005 }  output y = n.o }\n",
+    )
+    .unwrap();
+    let (code, out, err) = crate::support::cli(&[
+        "run",
+        nested.to_str().unwrap(),
+        "--steps",
+        "5",
+        "--dt",
+        "0.002",
+        "--set",
+        "n.dt=0.001",
+    ]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        err.contains(
+            "`n.dt` = 0.001 s would make delay line `n.h` (0.002 s) 2 steps long, but it holds 4"
+        ),
+        "{err}"
+    );
+}

@@ -432,7 +432,8 @@ impl Interp {
     pub fn new(prog: Arc<Program>) -> Interp {
         let n_params = prog.checked.ir().params.len();
         let all_phases = || {
-            prog.code.phases
+            prog.code
+                .phases
                 .iter()
                 .chain(prog.code.rates.iter().flat_map(|r| r.phases.iter()))
         };
@@ -441,8 +442,13 @@ impl Interp {
             .max()
             .unwrap_or(0);
         let max_odes = all_phases().map(|p| p.odes.len()).max().unwrap_or(0);
-        let n_samples =
-            prog.code.delays.len() + prog.code.rates.iter().map(|r| r.delays.len()).sum::<usize>();
+        let n_samples = prog.code.delays.len()
+            + prog
+                .code
+                .rates
+                .iter()
+                .map(|r| r.delays.len())
+                .sum::<usize>();
         let mut regs = vec![0.0; prog.code.n_regs];
         for &(r, v) in &prog.code.consts {
             regs[r as usize] = v;

@@ -63,7 +63,8 @@ pub fn compute(checked: &Checked, pinned: &[Option<f64>], out: &mut [f64], scrat
 }
 
 /// Whether parameter values `params` (every parameter, derived ones computed) keep each
-/// sub-stepped block's step count: a block with its own step runs `k = dt / node.dt` inner steps
+/// sub-stepped block's step count and each delay line declared as a duration (`delay h[20 ms]`)
+/// its length in steps: a block with its own step runs `k = dt / node.dt` inner steps
 /// per step, with `k` fixed when the circuit compiles (docs/language.md, "Per-node rates and
 /// integrators"), so a run-time `dt` or `node.dt` must keep that exact ratio. `Err` names the
 /// block, both steps and the rule; every place a user changes parameters of an instance checks
@@ -97,5 +98,32 @@ pub fn check_rates(ir: &FlatCircuit, params: &[f64]) -> Result<(), String> {
             ));
         }
     }
+    for (d, dl) in ir.delays.iter() {
+        let Some((param, seconds)) = timed_delay(ir, d) else {
+            continue;
+        };
+        let dt = params.get(param).copied().unwrap_or(f64::NAN);
+        let len = f64::from(dl.len);
+        if !((seconds / dt - len).abs() <= 1e-9 * len) {
+            let name = &ir.params[crate::ir::ParamId::new(param)].path;
+            return Err(format!(
+                "`{name}` = {dt} s would make delay line `{}` ({seconds} s) {} steps long, but it holds {} \
+                 (a delay written as a duration is sized in steps when the circuit compiles); keep `{name}` = {} s, \
+                 or write the length in steps",
+                dl.path,
+                seconds / dt,
+                dl.len,
+                seconds / len,
+            ));
+        }
+    }
     Ok(())
+}
+
+/// A delay line declared as a duration: the parameter index of the `dt` it is counted in (the
+/// root's, or its sub-stepped node's) and its seconds.
+pub fn timed_delay(ir: &FlatCircuit, d: crate::ir::DelayId) -> Option<(usize, f64)> {
+    let seconds = ir.delays[d].seconds?;
+    let param = ir.rate_of_delay(d).map_or(0, |r| ir.rates[r].dt.index());
+    Some((param, seconds))
 }

@@ -283,7 +283,10 @@ fn the_fmu_guards_time_limits_node_steps_and_states() {
 #[test]
 fn fmus_rebuilt_from_their_sources_match_the_shipped_binary() {
     let cases: [(&str, &str); 3] = [
-        ("circuits/robots/kimura_quadruped.circuit", r#"{"hip[0]": 0.1, "gyro": -0.05}"#),
+        (
+            "circuits/robots/kimura_quadruped.circuit",
+            r#"{"hip[0]": 0.1, "gyro": -0.05}"#,
+        ),
         ("circuits/robots/dacbot.circuit", "{}"),
         ("examples/language/half_centre.circuit", "{}"),
     ];

@@ -52,8 +52,14 @@ pub fn export_fmu_cmd(
     };
     let id = artefact.prefix.clone();
     // The interface code's own files sit beside the artefact's while linking.
-    if ["fmu_config", "fmu_core", "fmi2_wrapper", "fmi3_wrapper", "spinal_math"]
-        .contains(&id.as_str())
+    if [
+        "fmu_config",
+        "fmu_core",
+        "fmi2_wrapper",
+        "fmi3_wrapper",
+        "spinal_math",
+    ]
+    .contains(&id.as_str())
     {
         return crate::usage(
             stderr,
@@ -243,7 +249,10 @@ fn link(
         ("spinal_math.c".into(), x.math_c.as_bytes()),
         ("fmu_config.h".into(), config.as_bytes()),
         ("fmu_core.h".into(), fmi::CORE_H.as_bytes()),
-        (version.wrapper_file().into(), version.wrapper_c().as_bytes()),
+        (
+            version.wrapper_file().into(),
+            version.wrapper_c().as_bytes(),
+        ),
     ];
     for (name, bytes) in files {
         std::fs::write(dir.join(&name), bytes)

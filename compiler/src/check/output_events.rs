@@ -177,6 +177,7 @@ pub(super) fn apply(ir: &mut FlatCircuit, plan: &Plan) {
             path: format!("{}@output", x.path),
             len: 2,
             in_outputs: true,
+            seconds: None,
             ..x.clone()
         };
         let id = ir.delays.push(twin);

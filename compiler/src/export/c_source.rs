@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use cranelift_entity::EntityRef;
 
 use crate::check::Checked;
-use crate::interp::{Code, Instr, Op, Ode, PhaseProgram};
+use crate::interp::{Code, Instr, Ode, Op, PhaseProgram};
 use crate::ir::{BinaryOp, ExprId, ExprKind, FlatCircuit, Func, Integrator, UnaryOp};
 use crate::layout::{Layout, TICK_SLOT};
 
@@ -306,7 +306,8 @@ impl Writer<'_> {
             layout.probes.is_empty(),
             "an artefact's layout has no probes"
         );
-        let n_samples = code.delays.len() + code.rates.iter().map(|r| r.delays.len()).sum::<usize>();
+        let n_samples =
+            code.delays.len() + code.rates.iter().map(|r| r.delays.len()).sum::<usize>();
         let _ = write!(
             self.s,
             "\n/* One step of dt = p->value[0] seconds (interp::Interp::step). */\nvoid {p}_step({p}_state *s, const double *in, double *out, const {p}_params *p) {{\n    double *st = s->slot;\n    const double *pv = p->value;\n    const double dt = pv[0];\n    const double tick = st[{TICK_SLOT}];\n    double time = tick * dt;\n    double smp[{}];\n    double held[{}];\n",
@@ -332,14 +333,20 @@ impl Writer<'_> {
             self.phase(1, phase, root, "dt", dl, 0, hold);
             if q == 0 {
                 for (ri, r) in code.rates.iter().enumerate() {
-                    self.line(1, &format!("/* sub-stepped block {ri}: {} inner steps */", r.substeps));
+                    self.line(
+                        1,
+                        &format!("/* sub-stepped block {ri}: {} inner steps */", r.substeps),
+                    );
                     self.line(1, "{");
                     self.line(2, &format!("const double rdt = pv[{}];", r.dt));
                     self.line(2, "int j;");
                     self.line(2, &format!("for (j = 0; j < {}; j++) {{", r.substeps));
                     self.line(
                         3,
-                        &format!("time = (tick * {} + (double)j) * rdt;", double(f64::from(r.substeps))),
+                        &format!(
+                            "time = (tick * {} + (double)j) * rdt;",
+                            double(f64::from(r.substeps))
+                        ),
                     );
                     for (k, ph) in r.phases.iter().enumerate() {
                         let dl: &[(u32, u32, u32)] = if k == 0 { &r.delays } else { &[] };
@@ -421,7 +428,9 @@ impl Writer<'_> {
                         None => format!("{x} + {dt} * {r}"),
                     };
                     let new = match o.reset {
-                        Some((c, v)) => format!("({} != 0.0 ? {} : {new})", self.reg(c), self.reg(v)),
+                        Some((c, v)) => {
+                            format!("({} != 0.0 ? {} : {new})", self.reg(c), self.reg(v))
+                        }
                         None => new,
                     };
                     let n = format!("n{}", pending.len());
@@ -460,17 +469,15 @@ impl Writer<'_> {
                         ("half".to_string(), "0.5")
                     };
                     for (i, o) in phase.odes.iter().enumerate() {
-                        let text = format!(
-                            "st[{}] = x{i} + {h} * {}{i};",
-                            o.slot,
-                            names[stage - 2]
-                        );
+                        let text =
+                            format!("st[{}] = x{i} + {h} * {}{i};", o.slot, names[stage - 2]);
                         self.line(i2, &text);
                     }
                     self.line(i2, &format!("time = t0 + {c} * {dt};"));
                     self.program(i2, &phase.deriv);
                     for (i, o) in phase.odes.iter().enumerate() {
-                        let text = format!("const double {}{i} = {};", names[stage - 1], deriv(self, o));
+                        let text =
+                            format!("const double {}{i} = {};", names[stage - 1], deriv(self, o));
                         self.line(i2, &text);
                     }
                 }

@@ -75,6 +75,22 @@ pub fn config_header(a: &Artefact) -> String {
         let _ = writeln!(s, "    {{{head}u, {len}u}},");
     }
     s.push_str("    {0u, 0u}\n};\n");
+    s.push_str(
+        "/* Delay lines declared as durations: parameter index of the dt they count, seconds, length\n \
+         * in steps (fixed when the circuit compiled), path. */\n\
+         typedef struct { unsigned param; double seconds; double len; const char *path; } fmu_timed;\n",
+    );
+    let _ = writeln!(s, "#define FMU_N_TIMED {}", a.timed.len());
+    s.push_str("static const fmu_timed FMU_TIMED[] = {\n");
+    for (param, seconds, len, path) in &a.timed {
+        let _ = writeln!(
+            s,
+            "    {{{param}u, {}, {len}.0, {}}},",
+            super::c_names::double(*seconds),
+            string(path)
+        );
+    }
+    s.push_str("    {0u, 0.0, 0.0, NULL}\n};\n");
     s
 }
 

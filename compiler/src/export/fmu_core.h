@@ -87,7 +87,8 @@ static void fmu_say(const fmu *c, int status, const char *msg) {
     }
 }
 
-/* Whether parameter values `p` keep every sub-stepped node's step count; else says which. */
+/* Whether parameter values `p` keep every sub-stepped node's step count and every delay line
+ * declared as a duration its length; else says which. */
 static bool fmu_rates_hold(const fmu *c, const P(params) *p) {
     double root = p->value[0];
     int k;
@@ -102,6 +103,21 @@ static bool fmu_rates_hold(const fmu *c, const P(params) *p) {
                      "dt / %s.dt = %.0f",
                      root, FMU_RATES[k].path, node, FMU_RATES[k].path, want,
                      FMU_RATES[k].path, want);
+            fmu_say(c, FMU_ERROR, msg);
+            return false;
+        }
+    }
+    for (k = 0; k < FMU_N_TIMED; k++) {
+        double dt = p->value[FMU_TIMED[k].param];
+        double len = FMU_TIMED[k].len;
+        if (!(fabs(FMU_TIMED[k].seconds / dt - len) <= 1e-9 * len)) {
+            char msg[320];
+            snprintf(msg, sizeof msg,
+                     "a step of %.17g s would make delay line %s (%.17g s) %.17g steps long, but "
+                     "it holds %.0f (a delay written as a duration is sized in steps when the "
+                     "circuit compiles): keep the step at %.17g s",
+                     dt, FMU_TIMED[k].path, FMU_TIMED[k].seconds, FMU_TIMED[k].seconds / dt, len,
+                     FMU_TIMED[k].seconds / len);
             fmu_say(c, FMU_ERROR, msg);
             return false;
         }

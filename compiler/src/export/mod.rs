@@ -33,6 +33,9 @@ pub struct Artefact {
     pub rates: Vec<(u32, u32, String)>,
     /// Every delay line's (head slot, length): a deserialised FMU state is checked against them.
     pub delays: Vec<(u32, u32)>,
+    /// Delay lines declared as durations: (index of the `dt` parameter they count, seconds,
+    /// length in steps, path). The FMU refuses a `dt` that changes a length.
+    pub timed: Vec<(u32, f64, u32, String)>,
 }
 
 /// Compiles `checked` for `target`. `prefix` must be a C identifier ([`c_names::is_c_identifier`]);
@@ -76,9 +79,18 @@ pub fn build(
         .iter()
         .map(|(d, dl)| (layout.delay_head[d], dl.len))
         .collect();
+    let timed = ir
+        .delays
+        .iter()
+        .filter_map(|(d, dl)| {
+            let (param, seconds) = crate::params::timed_delay(ir, d)?;
+            Some((param as u32, seconds, dl.len, dl.path.clone()))
+        })
+        .collect();
     Ok(Artefact {
         rates,
         delays,
+        timed,
         prefix: prefix.to_string(),
         target,
         object,
@@ -100,7 +112,11 @@ pub struct PortableC {
 
 /// Writes `checked` as portable C. `prefix` must be a C identifier; `source` names the
 /// circuit's file in the comments.
-pub fn portable_c(checked: &Checked, prefix: &str, source: &str) -> Result<PortableC, CodegenError> {
+pub fn portable_c(
+    checked: &Checked,
+    prefix: &str,
+    source: &str,
+) -> Result<PortableC, CodegenError> {
     if !c_names::is_c_identifier(prefix) {
         return Err(CodegenError(format!(
             "`{prefix}` is not a C identifier (letters, digits and `_`, not starting with a digit)"

@@ -263,6 +263,10 @@ pub struct Delay {
     /// compares what it sees now with what it saw one tick earlier. Read only by outputs and
     /// probes; never by a phase or a sub-stepped block.
     pub in_outputs: bool,
+    /// The duration a line was declared with (`delay h[20 ms]`), in seconds: its `len` is that
+    /// many steps of the `dt` it compiled with, so a run-time `dt` must keep it whole
+    /// (`params::check_rates`). `None` for a length in steps.
+    pub seconds: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

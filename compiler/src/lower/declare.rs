@@ -461,6 +461,7 @@ impl<'a> Lowerer<'a> {
             edge: None,
             call: None,
             in_outputs: false,
+            seconds: None,
         });
         self.declare_name(fr, name, Sym::Delay(id));
         id

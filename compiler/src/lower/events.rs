@@ -232,6 +232,7 @@ impl<'a> Lowerer<'a> {
             edge: None,
             call: None,
             in_outputs: false,
+            seconds: None,
         })
     }
 

@@ -163,6 +163,7 @@ impl<'a> Lowerer<'a> {
             edge: Some("noise"),
             call: None,
             in_outputs: false,
+            seconds: None,
         });
         let one = self.push(ExprKind::Const(1.0), Ty::Num, span);
         let read = self.push(

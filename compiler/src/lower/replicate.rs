@@ -335,6 +335,7 @@ impl<'a> Lowerer<'a> {
                 // The call's first delay line moves with its instance.
                 call: x.call.map(|c| c + (ir.delays.len() - d) as u32),
                 in_outputs: x.in_outputs,
+                seconds: x.seconds,
             };
             ir.delays.push(copy);
         }

@@ -124,6 +124,7 @@ impl<'a> Lowerer<'a> {
                 continue;
             }
             self.ir.delays[id].len = n as u32;
+            self.ir.delays[id].seconds = Some(seconds);
         }
     }
 }
