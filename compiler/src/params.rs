@@ -19,16 +19,7 @@ pub fn eval_static(ir: &FlatCircuit, root: ExprId, params: &[f64], scratch: &mut
     if scratch.len() < ir.exprs.len() {
         scratch.resize(ir.exprs.len(), 0.0);
     }
-    // Collect the subtree, then evaluate it in id order (operands have smaller ids).
-    let mut nodes = Vec::new();
-    let mut stack = vec![root];
-    while let Some(e) = stack.pop() {
-        nodes.push(e);
-        stack.extend(ir.operands(e));
-    }
-    nodes.sort_unstable();
-    nodes.dedup();
-    for &e in &nodes {
+    for &e in &static_order(ir, root) {
         let r = |x: ExprId| scratch[x.index()];
         let v = match ir.exprs[e].kind {
             ExprKind::Const(v) => v,
@@ -49,6 +40,20 @@ pub fn eval_static(ir: &FlatCircuit, root: ExprId, params: &[f64], scratch: &mut
         scratch[e.index()] = v;
     }
     scratch[root.index()]
+}
+
+/// The expressions of `root`'s subtree in the order they are evaluated: by id, each once
+/// (operands have smaller ids than their users).
+pub(crate) fn static_order(ir: &FlatCircuit, root: ExprId) -> Vec<ExprId> {
+    let mut nodes = Vec::new();
+    let mut stack = vec![root];
+    while let Some(e) = stack.pop() {
+        nodes.push(e);
+        stack.extend(ir.operands(e));
+    }
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
 }
 
 /// Computes every parameter: pinned ones keep their value, the others follow their defaults.
@@ -104,7 +109,9 @@ pub fn check_rates(ir: &FlatCircuit, params: &[f64]) -> Result<(), String> {
         };
         let dt = params.get(param).copied().unwrap_or(f64::NAN);
         let len = f64::from(dl.len);
-        if !((seconds / dt - len).abs() <= 1e-9 * len) {
+        // Written so that a NaN `dt` is refused too.
+        let kept = (seconds / dt - len).abs() <= 1e-9 * len;
+        if !kept {
             let name = &ir.params[crate::ir::ParamId::new(param)].path;
             return Err(format!(
                 "`{name}` = {dt} s would make delay line `{}` ({seconds} s) {} steps long, but it holds {} \

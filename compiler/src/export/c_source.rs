@@ -208,14 +208,7 @@ impl Writer<'_> {
             ExprKind::Param(p) => return format!("pv[{}]", p.index()),
             _ => {}
         }
-        let mut nodes = Vec::new();
-        let mut stack = vec![root];
-        while let Some(e) = stack.pop() {
-            nodes.push(e);
-            stack.extend(ir.operands(e));
-        }
-        nodes.sort_unstable();
-        nodes.dedup();
+        let nodes = crate::params::static_order(ir, root);
         let t = |x: ExprId| match ir.exprs[x].kind {
             ExprKind::Const(v) => double(v),
             ExprKind::Param(p) => format!("pv[{}]", p.index()),

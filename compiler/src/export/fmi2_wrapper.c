@@ -195,33 +195,20 @@ FMU_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
 
 FMU_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
     (void)c;
-    if (state == NULL) {
-        return FMU_OK;
-    }
-    free(*state);
-    *state = NULL;
+    fmu_free_state(state);
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state,
-                                                 size_t *size) {
+FMU_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
     (void)c;
     (void)state;
-    if (size == NULL) {
-        return FMU_ERROR;
-    }
-    *size = sizeof(fmu_snapshot);
-    return FMU_OK;
+    return fmu_serialized_size(size);
 }
 
-FMU_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state,
-                                            fmi2Byte bytes[], size_t size) {
+FMU_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
+                                            size_t size) {
     (void)c;
-    if (state == NULL || bytes == NULL || size < sizeof(fmu_snapshot)) {
-        return FMU_ERROR;
-    }
-    memcpy(bytes, state, sizeof(fmu_snapshot));
-    return FMU_OK;
+    return fmu_serialize(state, bytes, size);
 }
 
 FMU_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[],

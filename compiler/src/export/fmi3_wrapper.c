@@ -156,33 +156,20 @@ FMU_EXPORT fmi3Status fmi3SetFMUState(fmi3Instance i, fmi3FMUState state) {
 
 FMU_EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance i, fmi3FMUState *state) {
     (void)i;
-    if (state == NULL) {
-        return FMU_OK;
-    }
-    free(*state);
-    *state = NULL;
+    fmu_free_state(state);
     return FMU_OK;
 }
 
-FMU_EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance i, fmi3FMUState state,
-                                                 size_t *size) {
+FMU_EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance i, fmi3FMUState state, size_t *size) {
     (void)i;
     (void)state;
-    if (size == NULL) {
-        return FMU_ERROR;
-    }
-    *size = sizeof(fmu_snapshot);
-    return FMU_OK;
+    return fmu_serialized_size(size);
 }
 
-FMU_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance i, fmi3FMUState state,
-                                            fmi3Byte bytes[], size_t size) {
+FMU_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance i, fmi3FMUState state, fmi3Byte bytes[],
+                                            size_t size) {
     (void)i;
-    if (state == NULL || bytes == NULL || size < sizeof(fmu_snapshot)) {
-        return FMU_ERROR;
-    }
-    memcpy(bytes, state, sizeof(fmu_snapshot));
-    return FMU_OK;
+    return fmu_serialize(state, bytes, size);
 }
 
 FMU_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte bytes[],

@@ -328,6 +328,29 @@ static int fmu_set_state(fmu *c, const void *state) {
     return FMU_OK;
 }
 
+static void fmu_free_state(void **state) {
+    if (state != NULL) {
+        free(*state);
+        *state = NULL;
+    }
+}
+
+static int fmu_serialized_size(size_t *size) {
+    if (size == NULL) {
+        return FMU_ERROR;
+    }
+    *size = sizeof(fmu_snapshot);
+    return FMU_OK;
+}
+
+static int fmu_serialize(const void *state, void *bytes, size_t size) {
+    if (state == NULL || bytes == NULL || size < sizeof(fmu_snapshot)) {
+        return FMU_ERROR;
+    }
+    memcpy(bytes, state, sizeof(fmu_snapshot));
+    return FMU_OK;
+}
+
 /* Why serialised state `x` cannot be this model's, or NULL. */
 static const char *fmu_snapshot_error(const fmu_snapshot *x) {
     int k;
