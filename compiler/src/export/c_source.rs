@@ -1,5 +1,5 @@
 //! The portable C artefact (`spinal build --target c`, and `sources/` of an FMU): the
-//! interpreter's register programs ([`crate::interp::Code`]) spelt out as C99, one statement per
+//! interpreter's register programs (`interp::Code`) spelt out as C99, one statement per
 //! instruction, in the interpreter's order, behind the same header and ABI as the object of
 //! `spinal build` (`export::header`; no hoisted values, no scratch slots).
 //!
