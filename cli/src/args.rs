@@ -587,6 +587,10 @@ pub struct BenchArgs {
     /// Timed runs per backend; the median is reported
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
+    /// Fresh processes to run the benchmark in, one after another; their median and worst are
+    /// reported (1: this process only, with every figure)
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub processes: u32,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,

@@ -69,6 +69,45 @@ fn sweep_on_a_terminal_shows_progress_and_ends() {
     assert!(text.contains("sweep 8/8 instances"), "{text}");
 }
 
+/// `spinal bench` runs in fresh processes (10 by default); on a terminal it says which one runs,
+/// then prints each figure's median and worst over them.
+#[test]
+fn bench_on_a_terminal_shows_its_processes_and_their_median_and_worst() {
+    let (text, code) = on_terminal(
+        &[
+            "bench",
+            "circuits/bench/so2.circuit",
+            "--processes",
+            "3",
+            "--steps",
+            "2000",
+            "--runs",
+            "1",
+        ],
+        120.0,
+        0.0,
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("bench: process 3/3"), "{text}");
+    assert!(
+        text.contains("3 processes, each the median of 1 runs of 2000 steps"),
+        "{text}"
+    );
+    let row = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("jit in place "))
+        .unwrap_or_else(|| panic!("no `jit in place` row: {text}"));
+    let numbers: Vec<f64> = row
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert_eq!(numbers.len(), 2, "{row}");
+    assert!(
+        numbers[0] > 0.0 && numbers[0] <= numbers[1],
+        "median <= worst: {row}"
+    );
+}
+
 #[test]
 fn trials_on_a_terminal_show_progress_and_end() {
     let (text, code) = on_terminal(

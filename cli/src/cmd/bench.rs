@@ -17,6 +17,9 @@ pub fn bench_cmd(
     stderr: &mut dyn Write,
 ) -> i32 {
     use crate::bench::{Baseline, median, time_circuit};
+    if a.processes > 1 {
+        return super::bench_processes::bench_processes(&a, stdout, stderr);
+    }
     let t0 = std::time::Instant::now();
     let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else {
         return 1;

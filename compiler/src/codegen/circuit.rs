@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError};
 
+use super::aligned::AlignedBuf;
 use super::{
     JitCode, LayoutFingerprint, LayoutMismatch, Specialization, check_layout, compile_for,
 };
@@ -16,12 +17,14 @@ pub struct JitCircuit {
     code: Arc<JitCode>,
     checked: Arc<Checked>,
     layout: Arc<Layout>,
-    /// Parameters, then the hoisted values `prepare` computes.
-    params: Vec<f64>,
+    /// Parameters, then the hoisted values `prepare` computes. The buffers the code runs over
+    /// start on cache lines ([`AlignedBuf`]), so the vector loops' loads are placed the same
+    /// way in every process.
+    params: AlignedBuf,
     pinned: Vec<Option<f64>>,
-    state: Vec<f64>,
-    inputs: Vec<f64>,
-    outputs: Vec<f64>,
+    state: AlignedBuf,
+    inputs: AlignedBuf,
+    outputs: AlignedBuf,
     scratch: Vec<f64>,
 }
 
@@ -56,11 +59,13 @@ impl JitCircuit {
         let n_params = checked.ir().params.len();
         let fp = code.fingerprint;
         let mut c = JitCircuit {
-            params: vec![0.0; fp.params],
+            params: AlignedBuf::zeroed(fp.params),
             pinned: vec![None; n_params],
-            state: vec![0.0; fp.state],
-            inputs: layout.inputs.iter().map(|i| i.default).collect(),
-            outputs: vec![0.0; fp.outputs],
+            state: AlignedBuf::zeroed(fp.state),
+            inputs: AlignedBuf::from_slice(
+                &layout.inputs.iter().map(|i| i.default).collect::<Vec<_>>(),
+            ),
+            outputs: AlignedBuf::zeroed(fp.outputs),
             scratch: Vec::new(),
             code,
             checked,

@@ -7,6 +7,7 @@
 //! [`compile_cached`] reuses code compiled earlier in the process for an identical checked
 //! circuit and layout (a bounded, least-recently-used cache).
 
+pub mod aligned;
 mod circuit;
 mod emit;
 mod hoist;
