@@ -7,8 +7,8 @@ use std::process::Command;
 
 use crate::args::{BenchArgs, OptArg};
 
-/// The figures reported: (label, JSON key, what the worst is: the largest value for a time or a
-/// ratio against a baseline).
+/// The figures reported: (label, JSON key). The worst is the largest value: every figure is a
+/// time or a ratio of a time to a baseline.
 const ROWS: &[(&str, &str)] = &[
     ("jit", "ns_per_step_jit"),
     ("jit in place", "ns_per_step_jit_in_place"),

@@ -74,6 +74,12 @@ fn build_c(
     stderr: &mut dyn Write,
 ) -> i32 {
     let c = match portable_artefact(compiled, &a.file, a.name.as_deref()) {
+        Ok(c) if c.prefix == "spinal_math" => {
+            return usage(
+                stderr,
+                "`--name spinal_math`: portable C writes `spinal_math.c` itself; choose another name",
+            );
+        }
         Ok(c) => c,
         Err(e) => return report(e, stderr),
     };
@@ -93,7 +99,7 @@ fn build_c(
     let _ = writeln!(
         stdout,
         "wrote {dir}/{p}.c ({} bytes, portable C), {dir}/{p}.h, {dir}/spinal_math.c
-compile: cc main.c {dir}/{p}.c {dir}/spinal_math.c -I {dir} -lm",
+compile: cc -ffp-contract=off main.c {dir}/{p}.c {dir}/spinal_math.c -I {dir} -lm",
         c.c.len()
     );
     0

@@ -68,8 +68,13 @@ pub fn double(x: f64) -> String {
         "(-INFINITY)".into()
     } else {
         let s = format!("{x:e}");
-        // `1e0` is an integer-free double literal already; keep a sign in parentheses.
-        if x < 0.0 { format!("({s})") } else { s }
+        // `1e0` is an integer-free double literal already; keep a sign (also of -0) in
+        // parentheses, so that `-` before it never makes `--`.
+        if x.is_sign_negative() {
+            format!("({s})")
+        } else {
+            s
+        }
     }
 }
 
@@ -81,6 +86,15 @@ pub fn comment(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn negative_literals_and_negative_zero_are_parenthesised() {
+        // `-` in front of a literal must never make `--` (a syntax error in C).
+        assert_eq!(double(-0.0), "(-0e0)");
+        assert_eq!(double(-1.5), "(-1.5e0)");
+        assert_eq!(double(0.0), "0e0");
+        assert_eq!(double(f64::NEG_INFINITY), "(-INFINITY)");
+    }
 
     #[test]
     fn identifiers() {

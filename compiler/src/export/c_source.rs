@@ -48,8 +48,8 @@ pub fn c_source(checked: &Checked, layout: &Layout, prefix: &str, source: &str) 
 
 #include \"{p}.h\"
 
-#if defined(__FAST_MATH__)
-#error \"compile {p}.c without -ffast-math: it changes the results\"
+#if defined(__FAST_MATH__) || defined(_M_FP_FAST)
+#error \"compile {p}.c without -ffast-math (MSVC: /fp:fast): it changes the results\"
 #endif
 #if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0 && FLT_EVAL_METHOD != -1
 #error \"{p}.c needs double arithmetic without excess precision (FLT_EVAL_METHOD 0: SSE2 on x86)\"

@@ -5,7 +5,7 @@
 //! `binaries/x86_64-linux/NAME.so` (FMI 2.0: `binaries/linux64/`), puts the portable C of the
 //! same circuit with the interface code into `sources/`, and zips the unit.
 //!
-//! Variables (value references as in `fmi3_wrapper.c`): `time` (0, independent), every
+//! Variables (value references as in `fmu_core.h`): `time` (0, independent), every
 //! parameter (tunable; `dt` fixed), every input port, every output port — all Float64, booleans
 //! as 0.0 / 1.0.
 
@@ -110,9 +110,16 @@ fn xml(s: &str) -> String {
     out
 }
 
-/// A double for an XML attribute (shortest round-trip digits).
+/// A double for an XML attribute (shortest round-trip digits; `xs:double`'s `INF`, `-INF`,
+/// `NaN`).
 fn num(x: f64) -> String {
-    format!("{x:?}")
+    if x.is_nan() {
+        "NaN".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "INF" } else { "-INF" }.into()
+    } else {
+        format!("{x:?}")
+    }
 }
 
 fn port_description(p: &PortInfo, output: bool) -> String {
@@ -371,7 +378,11 @@ pub fn model_description(
         }
         FmiVersion::V2 => {
             // Indices count the variables from 1, in the order above.
+            // The schema wants at least one `Unknown` in a section: none, no section.
             for (section, items) in [("Outputs", &outputs), ("InitialUnknowns", &outputs)] {
+                if items.is_empty() {
+                    continue;
+                }
                 let _ = writeln!(s, "    <{section}>");
                 for r in items {
                     let _ = writeln!(s, "      <Unknown index=\"{}\"/>", r + 1);

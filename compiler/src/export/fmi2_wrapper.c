@@ -7,7 +7,17 @@
  * of the common and co-simulation interfaces is exported; the ones this unit has no use for
  * (integer, boolean and string variables, derivatives, asynchronous steps) fail with
  * fmi2Error. The GUID is the FMI 3.0 instantiation token. */
+#include <limits.h>
+
 #include "fmu_core.h"
+
+/* An importer that links several source FMUs into one program defines FMI2_FUNCTION_PREFIX
+ * (for example `NAME_`) and gets prefixed names, as the standard's headers do. */
+#ifdef FMI2_FUNCTION_PREFIX
+#define FMI2_NAME(name) FMU_PASTE(FMI2_FUNCTION_PREFIX, name)
+#else
+#define FMI2_NAME(name) name
+#endif
 
 typedef void *fmi2Component;
 typedef void *fmi2ComponentEnvironment;
@@ -55,11 +65,11 @@ static void host_log(const fmu *c, int status, const char *msg) {
     }
 }
 
-FMU_EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+FMU_EXPORT const char *FMI2_NAME(fmi2GetTypesPlatform)(void) { return "default"; }
 
-FMU_EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+FMU_EXPORT const char *FMI2_NAME(fmi2GetVersion)(void) { return "2.0"; }
 
-FMU_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2SetDebugLogging)(fmi2Component c, fmi2Boolean on, size_t n,
                                           const fmi2String categories[]) {
     (void)n;
     (void)categories;
@@ -70,7 +80,7 @@ FMU_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
+FMU_EXPORT fmi2Component FMI2_NAME(fmi2Instantiate)(fmi2String name, fmi2Type type, fmi2String guid,
                                          fmi2String resources,
                                          const fmi2CallbackFunctions *callbacks,
                                          fmi2Boolean visible, fmi2Boolean logging) {
@@ -101,9 +111,9 @@ FMU_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2Str
     return c;
 }
 
-FMU_EXPORT void fmi2FreeInstance(fmi2Component c) { free(c); }
+FMU_EXPORT void FMI2_NAME(fmi2FreeInstance)(fmi2Component c) { free(c); }
 
-FMU_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2SetupExperiment)(fmi2Component c, fmi2Boolean toleranceDefined,
                                           fmi2Real tolerance, fmi2Real startTime,
                                           fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     instance *i = c;
@@ -111,6 +121,9 @@ FMU_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance
     (void)tolerance;
     (void)stopTimeDefined;
     (void)stopTime;
+    if (i == NULL) {
+        return FMU_ERROR;
+    }
     if (i->core.x.mode != INSTANTIATED) {
         fmu_say(c, FMU_ERROR, "fmi2SetupExperiment: not in the instantiated state");
         return FMU_ERROR;
@@ -123,65 +136,80 @@ FMU_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    return fmu_enter_initialization(c, ((instance *)c)->start_time);
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2EnterInitializationMode)(fmi2Component c) {
+    return c == NULL ? FMU_ERROR : fmu_enter_initialization(c, ((instance *)c)->start_time);
 }
 
-FMU_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2ExitInitializationMode)(fmi2Component c) {
     return fmu_exit_initialization(c);
 }
 
-FMU_EXPORT fmi2Status fmi2Terminate(fmi2Component c) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2Terminate)(fmi2Component c) {
+    if (c == NULL) {
+        return FMU_ERROR;
+    }
     ((fmu *)c)->x.mode = TERMINATED;
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2Reset)(fmi2Component c) {
+    if (c == NULL) {
+        return FMU_ERROR;
+    }
     fmu_start(&((fmu *)c)->x);
     ((instance *)c)->start_time = 0.0;
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+/* fmi2ValueReference is `unsigned int`, the core's `uint32_t`: the same 32 bits here. */
+#if UINT_MAX != 0xffffffffu
+#error "fmi2_wrapper.c needs a 32-bit unsigned int (fmi2ValueReference)"
+#endif
+
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2GetReal)(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                   fmi2Real values[]) {
-    return fmu_get(c, vr, nvr, values);
+    return fmu_get(c, (const uint32_t *)vr, nvr, values);
 }
 
-FMU_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2SetReal)(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                   const fmi2Real values[]) {
-    return fmu_set(c, vr, nvr, values);
+    return fmu_set(c, (const uint32_t *)vr, nvr, values);
 }
 
-FMU_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h,
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2DoStep)(fmi2Component c, fmi2Real t, fmi2Real h,
                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     return fmu_do_step(c, t, h);
 }
 
-FMU_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2CancelStep)(fmi2Component c) {
     fmu_say(c, FMU_ERROR, "fmi2CancelStep: steps are never asynchronous here");
     return FMU_ERROR;
 }
 
-FMU_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, fmi2StatusKind kind, fmi2Real *value) {
-    if (kind != fmi2LastSuccessfulTime || value == NULL) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2GetRealStatus)(fmi2Component c, fmi2StatusKind kind, fmi2Real *value) {
+    if (c == NULL || kind != fmi2LastSuccessfulTime || value == NULL) {
         return FMU_DISCARD;
     }
     *value = ((fmu *)c)->x.time;
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, fmi2StatusKind kind,
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2GetBooleanStatus)(fmi2Component c, fmi2StatusKind kind,
                                            fmi2Boolean *value) {
-    if (kind != fmi2Terminated || value == NULL) {
+    if (c == NULL || kind != fmi2Terminated || value == NULL) {
         return FMU_DISCARD;
     }
     *value = ((fmu *)c)->x.mode == TERMINATED;
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    fmu_snapshot *x = fmu_get_state(c, *state);
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2GetFMUstate)(fmi2Component c, fmi2FMUstate *state) {
+    fmu_snapshot *x;
+    if (state == NULL) {
+        return FMU_ERROR;
+    }
+    x = fmu_get_state(c, *state);
     if (x == NULL) {
         return FMU_ERROR;
     }
@@ -189,31 +217,35 @@ FMU_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2SetFMUstate)(fmi2Component c, fmi2FMUstate state) {
     return fmu_set_state(c, state);
 }
 
-FMU_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2FreeFMUstate)(fmi2Component c, fmi2FMUstate *state) {
     (void)c;
     fmu_free_state(state);
     return FMU_OK;
 }
 
-FMU_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2SerializedFMUstateSize)(fmi2Component c, fmi2FMUstate state, size_t *size) {
     (void)c;
     (void)state;
     return fmu_serialized_size(size);
 }
 
-FMU_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2SerializeFMUstate)(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
                                             size_t size) {
     (void)c;
     return fmu_serialize(state, bytes, size);
 }
 
-FMU_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[],
+FMU_EXPORT fmi2Status FMI2_NAME(fmi2DeSerializeFMUstate)(fmi2Component c, const fmi2Byte bytes[],
                                               size_t size, fmi2FMUstate *state) {
-    fmu_snapshot *x = fmu_deserialize(c, bytes, size);
+    fmu_snapshot *x;
+    if (state == NULL) {
+        return FMU_ERROR;
+    }
+    x = fmu_deserialize(c, bytes, size);
     if (x == NULL) {
         return FMU_ERROR;
     }
@@ -224,7 +256,7 @@ FMU_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte by
 /* Functions this FMU has no use for. Each fails with fmi2Error; extra arguments are ignored,
  * which the C calling conventions allow. */
 #define UNSUPPORTED(name)                                                                     \
-    FMU_EXPORT fmi2Status name(fmi2Component c) {                                             \
+    FMU_EXPORT fmi2Status FMI2_NAME(name)(fmi2Component c) {                                             \
         if (c) {                                                                              \
             fmu_say((const fmu *)c, FMU_ERROR,                                                \
                     #name ": not supported by a Spinal co-simulation FMU");                   \

@@ -6,6 +6,14 @@
  * spinal_math.c into the FMU's shared library. */
 #include "fmu_core.h"
 
+/* An importer that links several source FMUs into one program defines FMI3_FUNCTION_PREFIX
+ * (for example `NAME_`) and gets prefixed names, as the standard's headers do. */
+#ifdef FMI3_FUNCTION_PREFIX
+#define FMI3_NAME(name) FMU_PASTE(FMI3_FUNCTION_PREFIX, name)
+#else
+#define FMI3_NAME(name) name
+#endif
+
 typedef void *fmi3Instance;
 typedef void *fmi3InstanceEnvironment;
 typedef void *fmi3FMUState;
@@ -31,9 +39,9 @@ static void host_log(const fmu *c, int status, const char *msg) {
     }
 }
 
-FMU_EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
+FMU_EXPORT const char *FMI3_NAME(fmi3GetVersion)(void) { return "3.0"; }
 
-FMU_EXPORT fmi3Status fmi3SetDebugLogging(fmi3Instance i, fmi3Boolean on, size_t n,
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3SetDebugLogging)(fmi3Instance i, fmi3Boolean on, size_t n,
                                           const fmi3String categories[]) {
     (void)n;
     (void)categories;
@@ -44,7 +52,7 @@ FMU_EXPORT fmi3Status fmi3SetDebugLogging(fmi3Instance i, fmi3Boolean on, size_t
     return FMU_OK;
 }
 
-FMU_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
+FMU_EXPORT fmi3Instance FMI3_NAME(fmi3InstantiateCoSimulation)(
     fmi3String name, fmi3String token, fmi3String resources, fmi3Boolean visible,
     fmi3Boolean logging, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
     const fmi3ValueReference required[], size_t nRequired, fmi3InstanceEnvironment env,
@@ -78,9 +86,9 @@ FMU_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
     return c;
 }
 
-FMU_EXPORT void fmi3FreeInstance(fmi3Instance i) { free(i); }
+FMU_EXPORT void FMI3_NAME(fmi3FreeInstance)(fmi3Instance i) { free(i); }
 
-FMU_EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance i, fmi3Boolean toleranceDefined,
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3EnterInitializationMode)(fmi3Instance i, fmi3Boolean toleranceDefined,
                                                   fmi3Float64 tolerance, fmi3Float64 startTime,
                                                   fmi3Boolean stopTimeDefined,
                                                   fmi3Float64 stopTime) {
@@ -91,25 +99,31 @@ FMU_EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance i, fmi3Boolean to
     return fmu_enter_initialization(i, startTime);
 }
 
-FMU_EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance i) {
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3ExitInitializationMode)(fmi3Instance i) {
     return fmu_exit_initialization(i);
 }
 
-FMU_EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance i) {
-    return ((fmu *)i)->x.mode == STEP ? FMU_OK : FMU_ERROR;
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3EnterStepMode)(fmi3Instance i) {
+    return i != NULL && ((fmu *)i)->x.mode == STEP ? FMU_OK : FMU_ERROR;
 }
 
-FMU_EXPORT fmi3Status fmi3Terminate(fmi3Instance i) {
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3Terminate)(fmi3Instance i) {
+    if (i == NULL) {
+        return FMU_ERROR;
+    }
     ((fmu *)i)->x.mode = TERMINATED;
     return FMU_OK;
 }
 
-FMU_EXPORT fmi3Status fmi3Reset(fmi3Instance i) {
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3Reset)(fmi3Instance i) {
+    if (i == NULL) {
+        return FMU_ERROR;
+    }
     fmu_start(&((fmu *)i)->x);
     return FMU_OK;
 }
 
-FMU_EXPORT fmi3Status fmi3GetFloat64(fmi3Instance i, const fmi3ValueReference vr[], size_t nvr,
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3GetFloat64)(fmi3Instance i, const fmi3ValueReference vr[], size_t nvr,
                                      fmi3Float64 values[], size_t nValues) {
     if (nValues < nvr) {
         return FMU_ERROR;
@@ -117,7 +131,7 @@ FMU_EXPORT fmi3Status fmi3GetFloat64(fmi3Instance i, const fmi3ValueReference vr
     return fmu_get(i, vr, nvr, values);
 }
 
-FMU_EXPORT fmi3Status fmi3SetFloat64(fmi3Instance i, const fmi3ValueReference vr[], size_t nvr,
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3SetFloat64)(fmi3Instance i, const fmi3ValueReference vr[], size_t nvr,
                                      const fmi3Float64 values[], size_t nValues) {
     if (nValues < nvr) {
         return FMU_ERROR;
@@ -125,7 +139,7 @@ FMU_EXPORT fmi3Status fmi3SetFloat64(fmi3Instance i, const fmi3ValueReference vr
     return fmu_set(i, vr, nvr, values);
 }
 
-FMU_EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3DoStep)(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
                                  fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                  fmi3Boolean *eventHandlingNeeded,
                                  fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
@@ -137,12 +151,18 @@ FMU_EXPORT fmi3Status fmi3DoStep(fmi3Instance i, fmi3Float64 t, fmi3Float64 h,
     *terminateSimulation = false;
     *earlyReturn = false;
     status = fmu_do_step(c, t, h);
-    *lastSuccessfulTime = c->x.time;
+    if (c != NULL) {
+        *lastSuccessfulTime = c->x.time;
+    }
     return status;
 }
 
-FMU_EXPORT fmi3Status fmi3GetFMUState(fmi3Instance i, fmi3FMUState *state) {
-    fmu_snapshot *x = fmu_get_state(i, *state);
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3GetFMUState)(fmi3Instance i, fmi3FMUState *state) {
+    fmu_snapshot *x;
+    if (state == NULL) {
+        return FMU_ERROR;
+    }
+    x = fmu_get_state(i, *state);
     if (x == NULL) {
         return FMU_ERROR;
     }
@@ -150,31 +170,35 @@ FMU_EXPORT fmi3Status fmi3GetFMUState(fmi3Instance i, fmi3FMUState *state) {
     return FMU_OK;
 }
 
-FMU_EXPORT fmi3Status fmi3SetFMUState(fmi3Instance i, fmi3FMUState state) {
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3SetFMUState)(fmi3Instance i, fmi3FMUState state) {
     return fmu_set_state(i, state);
 }
 
-FMU_EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance i, fmi3FMUState *state) {
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3FreeFMUState)(fmi3Instance i, fmi3FMUState *state) {
     (void)i;
     fmu_free_state(state);
     return FMU_OK;
 }
 
-FMU_EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance i, fmi3FMUState state, size_t *size) {
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3SerializedFMUStateSize)(fmi3Instance i, fmi3FMUState state, size_t *size) {
     (void)i;
     (void)state;
     return fmu_serialized_size(size);
 }
 
-FMU_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance i, fmi3FMUState state, fmi3Byte bytes[],
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3SerializeFMUState)(fmi3Instance i, fmi3FMUState state, fmi3Byte bytes[],
                                             size_t size) {
     (void)i;
     return fmu_serialize(state, bytes, size);
 }
 
-FMU_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte bytes[],
+FMU_EXPORT fmi3Status FMI3_NAME(fmi3DeserializeFMUState)(fmi3Instance i, const fmi3Byte bytes[],
                                               size_t size, fmi3FMUState *state) {
-    fmu_snapshot *x = fmu_deserialize(i, bytes, size);
+    fmu_snapshot *x;
+    if (state == NULL) {
+        return FMU_ERROR;
+    }
+    x = fmu_deserialize(i, bytes, size);
     if (x == NULL) {
         return FMU_ERROR;
     }
@@ -185,7 +209,7 @@ FMU_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte byt
 /* Interfaces and variable types this FMU does not have. Each fails with fmi3Error (or returns
  * NULL); extra arguments are ignored, which the C calling conventions allow. */
 #define UNSUPPORTED(name)                                                                     \
-    FMU_EXPORT fmi3Status name(fmi3Instance i) {                                              \
+    FMU_EXPORT fmi3Status FMI3_NAME(name)(fmi3Instance i) {                                              \
         if (i) {                                                                              \
             fmu_say((const fmu *)i, FMU_ERROR,                                                \
                     #name ": not supported by a Spinal co-simulation FMU");                   \
@@ -193,8 +217,8 @@ FMU_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance i, const fmi3Byte byt
         return FMU_ERROR;                                                                     \
     }
 
-FMU_EXPORT fmi3Instance fmi3InstantiateModelExchange(void) { return NULL; }
-FMU_EXPORT fmi3Instance fmi3InstantiateScheduledExecution(void) { return NULL; }
+FMU_EXPORT fmi3Instance FMI3_NAME(fmi3InstantiateModelExchange)(void) { return NULL; }
+FMU_EXPORT fmi3Instance FMI3_NAME(fmi3InstantiateScheduledExecution)(void) { return NULL; }
 
 UNSUPPORTED(fmi3EnterEventMode)
 UNSUPPORTED(fmi3GetFloat32)

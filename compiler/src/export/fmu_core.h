@@ -42,6 +42,9 @@
 #define FMU_EXPORT __attribute__((visibility("default")))
 #endif
 
+#define FMU_PASTE2(a, b) a##b
+#define FMU_PASTE(a, b) FMU_PASTE2(a, b)
+
 /* The status codes, equal in FMI 2.0 and 3.0. */
 enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3, FMU_FATAL = 4 };
 
@@ -156,6 +159,9 @@ static fmu *fmu_new(size_t size, const char *name, bool logging, fmu_log_fn log)
 }
 
 static int fmu_enter_initialization(fmu *c, double start_time) {
+    if (c == NULL) {
+        return FMU_ERROR;
+    }
     if (c->x.mode != INSTANTIATED) {
         fmu_say(c, FMU_ERROR, "entering initialization mode: not in the instantiated state");
         return FMU_ERROR;
@@ -170,6 +176,9 @@ static int fmu_enter_initialization(fmu *c, double start_time) {
 }
 
 static int fmu_exit_initialization(fmu *c) {
+    if (c == NULL) {
+        return FMU_ERROR;
+    }
     if (c->x.mode != INITIALIZATION) {
         fmu_say(c, FMU_ERROR, "exiting initialization mode: not in initialization mode");
         return FMU_ERROR;
@@ -186,6 +195,10 @@ static int fmu_exit_initialization(fmu *c) {
 
 static int fmu_get(fmu *c, const uint32_t vr[], size_t nvr, double values[]) {
     size_t k;
+    bool fresh = false;
+    if (c == NULL || (nvr > 0 && (vr == NULL || values == NULL))) {
+        return FMU_ERROR;
+    }
     for (k = 0; k < nvr; k++) {
         uint32_t r = vr[k];
         if (r == 0) {
@@ -195,11 +208,13 @@ static int fmu_get(fmu *c, const uint32_t vr[], size_t nvr, double values[]) {
         } else if (r < VR_OUTPUTS) {
             values[k] = c->x.in[r - VR_INPUTS];
         } else if (r < VR_END) {
-            if (c->x.mode == INITIALIZATION) {
-                /* Outputs are calculated from the parameters and inputs set so far. */
+            if (c->x.mode == INITIALIZATION && !fresh) {
+                /* Outputs are calculated from the parameters and inputs set so far (once a
+                 * call). */
                 P(init)(&c->x.s, &c->x.p);
                 P(outputs)(&c->x.s, c->x.in, c->x.out, &c->x.p);
                 (void)fmu_guard(c);
+                fresh = true;
             }
             values[k] = c->x.out[r - VR_OUTPUTS];
         } else {
@@ -214,6 +229,9 @@ static int fmu_set(fmu *c, const uint32_t vr[], size_t nvr, const double values[
     /* Checked whole before any value is applied: a call applies all of its values or none. */
     bool params_changed = false;
     size_t k;
+    if (c == NULL || (nvr > 0 && (vr == NULL || values == NULL))) {
+        return FMU_ERROR;
+    }
     for (k = 0; k < nvr; k++) {
         uint32_t r = vr[k];
         double v = values[k];
@@ -266,6 +284,9 @@ static int fmu_set(fmu *c, const uint32_t vr[], size_t nvr, const double values[
 static int fmu_do_step(fmu *c, double t, double h) {
     double dt, n, tolerance;
     long long k;
+    if (c == NULL) {
+        return FMU_ERROR;
+    }
     if (c->x.mode != STEP) {
         fmu_say(c, FMU_ERROR, "doing a step: not in step mode");
         return FMU_ERROR;
@@ -312,7 +333,11 @@ static int fmu_do_step(fmu *c, double t, double h) {
 
 /* A copy of the instance's state (into `reuse` if not NULL), or NULL. */
 static fmu_snapshot *fmu_get_state(const fmu *c, void *reuse) {
-    fmu_snapshot *x = reuse ? (fmu_snapshot *)reuse : malloc(sizeof *x);
+    fmu_snapshot *x;
+    if (c == NULL) {
+        return NULL;
+    }
+    x = reuse ? (fmu_snapshot *)reuse : malloc(sizeof *x);
     if (x != NULL) {
         *x = c->x;
     }
@@ -320,6 +345,9 @@ static fmu_snapshot *fmu_get_state(const fmu *c, void *reuse) {
 }
 
 static int fmu_set_state(fmu *c, const void *state) {
+    if (c == NULL) {
+        return FMU_ERROR;
+    }
     if (state == NULL || ((const fmu_snapshot *)state)->magic != SNAPSHOT_MAGIC) {
         fmu_say(c, FMU_ERROR, "setting an FMU state: not a state of this model");
         return FMU_ERROR;
@@ -366,8 +394,11 @@ static const char *fmu_snapshot_error(const fmu_snapshot *x) {
         return "dt is not a positive number of seconds";
     }
     for (k = 0; k < N_PARAMS; k++) {
-        if (!isfinite(x->p.value[k]) || x->p.pinned[k] > 1) {
+        if (!isfinite(x->p.value[k])) {
             return "a parameter is not finite";
+        }
+        if (x->p.pinned[k] > 1) {
+            return "a parameter's pinned flag is neither 0 nor 1";
         }
     }
     if (!(isfinite(x->time) && x->time >= 0.0) || x->steps < 0) {
@@ -398,6 +429,9 @@ static const char *fmu_snapshot_error(const fmu_snapshot *x) {
 static fmu_snapshot *fmu_deserialize(const fmu *c, const void *bytes, size_t size) {
     fmu_snapshot *x;
     const char *why;
+    if (c == NULL) {
+        return NULL;
+    }
     if (size != sizeof(fmu_snapshot) || bytes == NULL) {
         fmu_say(c, FMU_ERROR, "deserializing an FMU state: not the size of this model's state");
         return NULL;
