@@ -205,16 +205,7 @@ FMU_EXPORT fmi2Status FMI2_NAME(fmi2GetBooleanStatus)(fmi2Component c, fmi2Statu
 }
 
 FMU_EXPORT fmi2Status FMI2_NAME(fmi2GetFMUstate)(fmi2Component c, fmi2FMUstate *state) {
-    fmu_snapshot *x;
-    if (state == NULL) {
-        return FMU_ERROR;
-    }
-    x = fmu_get_state(c, *state);
-    if (x == NULL) {
-        return FMU_ERROR;
-    }
-    *state = x;
-    return FMU_OK;
+    return fmu_get_state_into(c, state);
 }
 
 FMU_EXPORT fmi2Status FMI2_NAME(fmi2SetFMUstate)(fmi2Component c, fmi2FMUstate state) {
@@ -241,16 +232,7 @@ FMU_EXPORT fmi2Status FMI2_NAME(fmi2SerializeFMUstate)(fmi2Component c, fmi2FMUs
 
 FMU_EXPORT fmi2Status FMI2_NAME(fmi2DeSerializeFMUstate)(fmi2Component c, const fmi2Byte bytes[],
                                               size_t size, fmi2FMUstate *state) {
-    fmu_snapshot *x;
-    if (state == NULL) {
-        return FMU_ERROR;
-    }
-    x = fmu_deserialize(c, bytes, size);
-    if (x == NULL) {
-        return FMU_ERROR;
-    }
-    *state = x;
-    return FMU_OK;
+    return fmu_deserialize_into(c, bytes, size, state);
 }
 
 /* Functions this FMU has no use for. Each fails with fmi2Error; extra arguments are ignored,

@@ -158,16 +158,7 @@ FMU_EXPORT fmi3Status FMI3_NAME(fmi3DoStep)(fmi3Instance i, fmi3Float64 t, fmi3F
 }
 
 FMU_EXPORT fmi3Status FMI3_NAME(fmi3GetFMUState)(fmi3Instance i, fmi3FMUState *state) {
-    fmu_snapshot *x;
-    if (state == NULL) {
-        return FMU_ERROR;
-    }
-    x = fmu_get_state(i, *state);
-    if (x == NULL) {
-        return FMU_ERROR;
-    }
-    *state = x;
-    return FMU_OK;
+    return fmu_get_state_into(i, state);
 }
 
 FMU_EXPORT fmi3Status FMI3_NAME(fmi3SetFMUState)(fmi3Instance i, fmi3FMUState state) {
@@ -194,16 +185,7 @@ FMU_EXPORT fmi3Status FMI3_NAME(fmi3SerializeFMUState)(fmi3Instance i, fmi3FMUSt
 
 FMU_EXPORT fmi3Status FMI3_NAME(fmi3DeserializeFMUState)(fmi3Instance i, const fmi3Byte bytes[],
                                               size_t size, fmi3FMUState *state) {
-    fmu_snapshot *x;
-    if (state == NULL) {
-        return FMU_ERROR;
-    }
-    x = fmu_deserialize(i, bytes, size);
-    if (x == NULL) {
-        return FMU_ERROR;
-    }
-    *state = x;
-    return FMU_OK;
+    return fmu_deserialize_into(i, bytes, size, state);
 }
 
 /* Interfaces and variable types this FMU does not have. Each fails with fmi3Error (or returns

@@ -344,6 +344,20 @@ static fmu_snapshot *fmu_get_state(const fmu *c, void *reuse) {
     return x;
 }
 
+/* `*state` becomes a copy of the instance's state (reusing `*state` if it is one). */
+static int fmu_get_state_into(const fmu *c, void **state) {
+    fmu_snapshot *x;
+    if (state == NULL) {
+        return FMU_ERROR;
+    }
+    x = fmu_get_state(c, *state);
+    if (x == NULL) {
+        return FMU_ERROR;
+    }
+    *state = x;
+    return FMU_OK;
+}
+
 static int fmu_set_state(fmu *c, const void *state) {
     if (c == NULL) {
         return FMU_ERROR;
@@ -450,6 +464,20 @@ static fmu_snapshot *fmu_deserialize(const fmu *c, const void *bytes, size_t siz
         return NULL;
     }
     return x;
+}
+
+/* `*state` becomes the checked state of `size` serialised bytes. */
+static int fmu_deserialize_into(const fmu *c, const void *bytes, size_t size, void **state) {
+    fmu_snapshot *x;
+    if (state == NULL) {
+        return FMU_ERROR;
+    }
+    x = fmu_deserialize(c, bytes, size);
+    if (x == NULL) {
+        return FMU_ERROR;
+    }
+    *state = x;
+    return FMU_OK;
 }
 
 #endif /* SPINAL_FMU_CORE_H */
