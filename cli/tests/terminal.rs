@@ -618,14 +618,15 @@ fn spinal_view_runs_in_a_window_under_xvfb_and_closes_on_q() {
         let out = child.wait_with_output().unwrap();
         (out, t.elapsed().as_secs_f64())
     };
-    // To the run's end: 1 s in real time (about), the report, frames drawn.
-    let (o, _) = view("1", b"");
+    // To the run's end: 3 s in real time (about), the report, frames drawn. (A 1 s run drew a
+    // single frame once, with Mesa's software renderer on a 2-core machine busy with two builds.)
+    let (o, _) = view("3", b"");
     let (out, err) = (
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr),
     );
     assert_eq!(o.status.code(), Some(0), "{out}{err}");
-    assert!(out.contains("simulated    1.000 s"), "{out}");
+    assert!(out.contains("simulated    3.000 s"), "{out}");
     let frames: u64 = err
         .lines()
         .find_map(|l| l.strip_prefix("view: "))
