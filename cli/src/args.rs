@@ -584,7 +584,7 @@ pub struct BenchArgs {
     /// Steps per timed run (default: chosen per circuit)
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Timed runs per backend; the median is reported
+    /// Rounds, each timing every backend once, back to back (ratios are taken within a round); the median is reported
     #[arg(long, default_value_t = 5)]
     pub runs: usize,
     /// Fresh processes to run the benchmark in, one after another; their median and worst are

@@ -269,10 +269,3 @@ pub fn time_jit_in_place(c: &mut spinal_compiler::codegen::JitCircuit, steps: u6
     black_box(c.outputs_buf());
     t.elapsed().as_nanos() as f64 / steps as f64
 }
-
-/// The median of `runs` calls.
-pub fn median(runs: usize, mut f: impl FnMut() -> f64) -> f64 {
-    let mut v: Vec<f64> = (0..runs.max(1)).map(|_| f()).collect();
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}

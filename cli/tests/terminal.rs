@@ -90,7 +90,7 @@ fn bench_on_a_terminal_shows_its_processes_and_their_median_and_worst() {
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("bench: process 3/3"), "{text}");
     assert!(
-        text.contains("3 processes, each the median of 1 runs of 2000 steps"),
+        text.contains("3 processes, each the median of 1 rounds of 2000 steps per backend"),
         "{text}"
     );
     let row = text

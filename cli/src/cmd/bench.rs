@@ -16,7 +16,7 @@ pub fn bench_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    use crate::bench::{Baseline, median, time_circuit};
+    use crate::bench::{Baseline, time_circuit};
     if a.processes > 1 {
         return super::bench_processes::bench_processes(&a, stdout, stderr);
     }
@@ -75,27 +75,53 @@ pub fn bench_cmd(
     let mut interp = spinal_compiler::interp::Interp::new(std::sync::Arc::new(
         spinal_compiler::interp::Program::new(checked.clone(), layout),
     ));
-    // Warm up each backend once, then take medians.
+    // Warm up each backend once, then time them in rounds: each round times every backend
+    // once, back to back, and a ratio is taken within its round. On a shared machine the speed
+    // of the host changes over seconds (docs/performance.md, "Stable figures"): a figure timed
+    // minutes after its baseline compares two machine states, one timed beside it does not.
     time_circuit(&mut jit, steps.min(10_000));
-    let ns_jit = median(a.runs, || time_circuit(&mut jit, steps));
-    let ns_jit_raw = median(a.runs, || crate::bench::time_jit_in_place(&mut jit, steps));
     time_circuit(&mut spec, steps.min(10_000));
-    let ns_spec = median(a.runs, || time_circuit(&mut spec, steps));
-    let ns_spec_raw = median(a.runs, || crate::bench::time_jit_in_place(&mut spec, steps));
     time_circuit(&mut interp, interp_steps.min(1_000));
-    let ns_interp = median(a.runs, || time_circuit(&mut interp, interp_steps));
-    let ns_native = baseline.map(|b| {
+    if let Some(b) = baseline {
         b.time(steps.min(10_000));
-        median(a.runs, || b.time(steps))
-    });
-    let host = baseline.map(|b| {
-        let (_, isa) = crate::bench_host::time(b, steps.min(10_000));
-        (median(a.runs, || crate::bench_host::time(b, steps).0), isa)
-    });
-    let sse2 = baseline.map(|b| {
+        crate::bench_host::time(b, steps.min(10_000));
         crate::bench_host::time_sse2(b, steps.min(10_000));
-        median(a.runs, || crate::bench_host::time_sse2(b, steps))
-    });
+    }
+    let host_isa = baseline.map(|b| crate::bench_host::time(b, 1).1);
+    let rounds: Vec<Round> = (0..a.runs.max(1))
+        .map(|_| Round {
+            jit: time_circuit(&mut jit, steps),
+            jit_raw: crate::bench::time_jit_in_place(&mut jit, steps),
+            spec: time_circuit(&mut spec, steps),
+            spec_raw: crate::bench::time_jit_in_place(&mut spec, steps),
+            interp: time_circuit(&mut interp, interp_steps),
+            native: baseline.map(|b| b.time(steps)),
+            host: baseline.map(|b| crate::bench_host::time(b, steps).0),
+            sse2: baseline.map(|b| crate::bench_host::time_sse2(b, steps)),
+        })
+        .collect();
+    let med = |f: &dyn Fn(&Round) -> f64| median_of(rounds.iter().map(f).collect());
+    let ratio = |f: &dyn Fn(&Round) -> Option<f64>| -> Option<f64> {
+        let v: Option<Vec<f64>> = rounds.iter().map(f).collect();
+        v.map(median_of)
+    };
+    let (ns_jit, ns_jit_raw) = (med(&|r| r.jit), med(&|r| r.jit_raw));
+    let (ns_spec, ns_spec_raw) = (med(&|r| r.spec), med(&|r| r.spec_raw));
+    let ns_interp = med(&|r| r.interp);
+    let ns_native = baseline.map(|_| med(&|r| r.native.unwrap_or(f64::NAN)));
+    let host = host_isa.map(|isa| (med(&|r| r.host.unwrap_or(f64::NAN)), isa));
+    let sse2 = baseline.map(|_| med(&|r| r.sse2.unwrap_or(f64::NAN)));
+    // Ratios within rounds, then their median.
+    let r_native = ratio(&|r| r.native.map(|n| r.jit / n));
+    let r_raw_native = ratio(&|r| r.native.map(|n| r.jit_raw / n));
+    let r_host = ratio(&|r| r.host.map(|h| r.jit / h));
+    let r_raw_host = ratio(&|r| r.host.map(|h| r.jit_raw / h));
+    let r_spec_host = ratio(&|r| r.host.map(|h| r.spec / h));
+    let r_spec_raw_host = ratio(&|r| r.host.map(|h| r.spec_raw / h));
+    let r_sse2 = ratio(&|r| r.sse2.map(|h| r.jit / h));
+    let r_spec_sse2 = ratio(&|r| r.sse2.map(|h| r.spec / h));
+    let r_spec_raw_sse2 = ratio(&|r| r.sse2.map(|h| r.spec_raw / h));
+    let r_raw_sse2 = ratio(&|r| r.sse2.map(|h| r.jit_raw / h));
     let ms = |s: f64| s * 1e3;
     if a.json {
         let mut obj = serde_json::json!({
@@ -125,21 +151,23 @@ pub fn bench_cmd(
         });
         if let Some(n) = ns_native {
             obj["ns_per_step_native"] = serde_json::json!(n);
-            obj["ratio_jit_native"] = serde_json::json!(ns_jit / n);
-            obj["ratio_jit_in_place_native"] = serde_json::json!(ns_jit_raw / n);
+            obj["ratio_jit_native"] = serde_json::json!(r_native);
+            obj["ratio_jit_in_place_native"] = serde_json::json!(r_raw_native);
         }
         if let Some((n, isa)) = host {
             obj["ns_per_step_native_host"] = serde_json::json!(n);
             obj["native_host_isa"] = serde_json::json!(isa);
-            obj["ratio_jit_native_host"] = serde_json::json!(ns_jit / n);
-            obj["ratio_jit_in_place_native_host"] = serde_json::json!(ns_jit_raw / n);
-            obj["ratio_jit_specialized_native_host"] = serde_json::json!(ns_spec / n);
-            obj["ratio_jit_specialized_in_place_native_host"] = serde_json::json!(ns_spec_raw / n);
+            obj["ratio_jit_native_host"] = serde_json::json!(r_host);
+            obj["ratio_jit_in_place_native_host"] = serde_json::json!(r_raw_host);
+            obj["ratio_jit_specialized_native_host"] = serde_json::json!(r_spec_host);
+            obj["ratio_jit_specialized_in_place_native_host"] = serde_json::json!(r_spec_raw_host);
         }
         if let Some(n) = sse2 {
             obj["ns_per_step_native_host_sse2"] = serde_json::json!(n);
-            obj["ratio_jit_native_host_sse2"] = serde_json::json!(ns_jit / n);
-            obj["ratio_jit_specialized_native_host_sse2"] = serde_json::json!(ns_spec / n);
+            obj["ratio_jit_native_host_sse2"] = serde_json::json!(r_sse2);
+            obj["ratio_jit_in_place_native_host_sse2"] = serde_json::json!(r_raw_sse2);
+            obj["ratio_jit_specialized_native_host_sse2"] = serde_json::json!(r_spec_sse2);
+            obj["ratio_jit_specialized_in_place_native_host_sse2"] = serde_json::json!(r_spec_raw_sse2);
         }
         let _ = writeln!(stdout, "{obj}");
         return 0;
@@ -178,7 +206,7 @@ pub fn bench_cmd(
     );
     let _ = writeln!(
         stdout,
-        "stepping, median of {} runs ({steps} steps JIT/native, {interp_steps} interpreter):",
+        "stepping, median of {} rounds, each timing every backend once ({steps} steps JIT/native, {interp_steps} interpreter); ratios within a round:",
         a.runs
     );
     let _ = writeln!(
@@ -204,29 +232,30 @@ pub fn bench_cmd(
             let _ = writeln!(
                 stdout,
                 "  native Rust  {n:>12.2} ns/step   jit/native = {:.3}   (portable x86-64, the old baseline)",
-                ns_jit / n
+                r_native.unwrap_or(f64::NAN)
             );
             if let Some((h, isa)) = host {
                 let _ = writeln!(
                     stdout,
                     "  native host  {h:>12.2} ns/step   jit/native = {:.3}, in place {:.3}   (host CPU: {isa}, constants folded, ring edges peeled)",
-                    ns_jit / h,
-                    ns_jit_raw / h
+                    r_host.unwrap_or(f64::NAN),
+                    r_raw_host.unwrap_or(f64::NAN)
                 );
                 let _ = writeln!(
                     stdout,
                     "                                        jit spec./native = {:.3}, in place {:.3}",
-                    ns_spec / h,
-                    ns_spec_raw / h
+                    r_spec_host.unwrap_or(f64::NAN),
+                    r_spec_raw_host.unwrap_or(f64::NAN)
                 );
             }
             if let Some(h) = sse2 {
                 let _ = writeln!(
                     stdout,
-                    "  native sse2  {h:>12.2} ns/step   jit/native = {:.3}, jit spec./native = {:.3}, in place {:.3}   (the same hand-written code for 128-bit SSE2, Cranelift's vector width)",
-                    ns_jit / h,
-                    ns_spec / h,
-                    ns_spec_raw / h
+                    "  native sse2  {h:>12.2} ns/step   jit/native = {:.3}, in place {:.3}; jit spec./native = {:.3}, in place {:.3}   (the same hand-written code for 128-bit SSE2, Cranelift's vector width)",
+                    r_sse2.unwrap_or(f64::NAN),
+                    r_raw_sse2.unwrap_or(f64::NAN),
+                    r_spec_sse2.unwrap_or(f64::NAN),
+                    r_spec_raw_sse2.unwrap_or(f64::NAN)
                 );
             }
         }
@@ -235,4 +264,27 @@ pub fn bench_cmd(
         }
     }
     0
+}
+
+/// One round of the benchmark: every backend timed once, back to back (ns/step).
+struct Round {
+    jit: f64,
+    jit_raw: f64,
+    spec: f64,
+    spec_raw: f64,
+    interp: f64,
+    native: Option<f64>,
+    host: Option<f64>,
+    sse2: Option<f64>,
+}
+
+/// The median (the mean of the middle two for an even count).
+fn median_of(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
 }

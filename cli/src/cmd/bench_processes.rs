@@ -130,7 +130,7 @@ pub fn bench_processes(a: &BenchArgs, stdout: &mut dyn Write, stderr: &mut dyn W
     }
     let _ = writeln!(
         stdout,
-        "circuit {}: {} processes, each the median of {} runs of {} steps; median and worst over the processes",
+        "circuit {}: {} processes, each the median of {} rounds of {} steps per backend (a ratio is taken within its round); median and worst over the processes",
         first["circuit"].as_str().unwrap_or("?"),
         a.processes,
         a.runs,
