@@ -21,6 +21,7 @@ mod language;
 mod limits;
 mod loops;
 mod lsp;
+mod many_steps;
 mod noise;
 mod parse;
 mod rates;

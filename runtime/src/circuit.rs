@@ -57,4 +57,104 @@ pub trait Circuit {
     }
     /// Sets one state slot, between steps.
     fn set_state_value(&mut self, _slot: usize, _value: f64) {}
+    /// Advances `s.steps` steps in one call: step `t` reads its inputs at
+    /// `inputs[t * in_stride..]` (`in_stride` 0: the same inputs every step) and writes its
+    /// outputs to `trace[t * n_out..(t + 1) * n_out]`. Every step's states and outputs are
+    /// checked as a runner checks them after [`Circuit::step`]: the run stops after the first
+    /// step that holds a non-finite value and says which step ([`RunStop`]), its row written,
+    /// the circuit left after that step. The default steps one by one; compiled code runs a
+    /// block of steps per call.
+    fn run(&mut self, s: Steps<'_>) -> Result<(), RunStop> {
+        run_step_by_step(self, s)
+    }
+}
+
+/// The buffers of a [`Circuit::run`]: `steps` steps, inputs and a row-major trace.
+pub struct Steps<'a> {
+    pub steps: usize,
+    /// At least `(steps - 1) * in_stride + n_in` values.
+    pub inputs: &'a [f64],
+    /// 0 (the same inputs each step) or at least `n_in`.
+    pub in_stride: usize,
+    /// At least `steps * n_out` values; row `t` is step `t`'s outputs.
+    pub trace: &'a mut [f64],
+}
+
+/// Why a [`Circuit::run`] stopped early.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunStop {
+    /// Step `step` (0-based within the run) produced a non-finite state or output.
+    NonFinite { step: usize, error: StepError },
+    /// The buffers are shorter than [`Steps`] asks.
+    Buffers(String),
+}
+
+impl std::fmt::Display for RunStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunStop::NonFinite { step, error } => write!(
+                f,
+                "`{}` became {} at step {} of the run",
+                error.variable,
+                error.value,
+                step + 1
+            ),
+            RunStop::Buffers(why) => write!(f, "{why}"),
+        }
+    }
+}
+
+/// Checks the lengths of a [`Steps`] for a circuit with `n_in` inputs and `n_out` outputs.
+pub fn check_steps(s: &Steps<'_>, n_in: usize, n_out: usize) -> Result<(), RunStop> {
+    if s.steps == 0 {
+        return Ok(());
+    }
+    if s.in_stride != 0 && s.in_stride < n_in {
+        return Err(RunStop::Buffers(format!(
+            "an input stride of {} is shorter than the {n_in} inputs",
+            s.in_stride
+        )));
+    }
+    let need_in = (s.steps - 1)
+        .checked_mul(s.in_stride)
+        .and_then(|x| x.checked_add(n_in));
+    if need_in.is_none_or(|n| s.inputs.len() < n) {
+        return Err(RunStop::Buffers(format!(
+            "{} input values for {} steps of {n_in} inputs (stride {})",
+            s.inputs.len(),
+            s.steps,
+            s.in_stride
+        )));
+    }
+    if s.steps.checked_mul(n_out).is_none_or(|n| s.trace.len() < n) {
+        return Err(RunStop::Buffers(format!(
+            "a trace of {} values for {} steps of {n_out} outputs",
+            s.trace.len(),
+            s.steps
+        )));
+    }
+    Ok(())
+}
+
+/// [`Circuit::run`] one [`Circuit::step`] at a time, checking after each.
+pub fn run_step_by_step<C: Circuit + ?Sized>(c: &mut C, s: Steps<'_>) -> Result<(), RunStop> {
+    let (n_in, n_out) = (c.inputs().len(), c.outputs().len());
+    check_steps(&s, n_in, n_out)?;
+    let names = |c: &C, k: usize| c.outputs()[k].name.clone();
+    for t in 0..s.steps {
+        let inputs = &s.inputs[t * s.in_stride..t * s.in_stride + n_in];
+        let row = &mut s.trace[t * n_out..(t + 1) * n_out];
+        c.step(inputs, row);
+        if let Err(error) = c.check_finite() {
+            return Err(RunStop::NonFinite { step: t, error });
+        }
+        if let Some(k) = row.iter().position(|v| !v.is_finite()) {
+            let error = StepError {
+                variable: names(c, k),
+                value: row[k],
+            };
+            return Err(RunStop::NonFinite { step: t, error });
+        }
+    }
+    Ok(())
 }

@@ -29,6 +29,8 @@ pub mod slot_names;
 pub mod suggest;
 pub mod udp;
 
-pub use circuit::{Circuit, PortInfo, PortKind, StepError};
+pub use circuit::{
+    Circuit, PortInfo, PortKind, RunStop, StepError, Steps, check_steps, run_step_by_step,
+};
 pub use port::{CommandMode, PortMeta, SafePolicy, schema_hash};
 pub use slot_names::SlotNames;

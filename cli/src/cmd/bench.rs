@@ -167,7 +167,8 @@ pub fn bench_cmd(
             obj["ratio_jit_native_host_sse2"] = serde_json::json!(r_sse2);
             obj["ratio_jit_in_place_native_host_sse2"] = serde_json::json!(r_raw_sse2);
             obj["ratio_jit_specialized_native_host_sse2"] = serde_json::json!(r_spec_sse2);
-            obj["ratio_jit_specialized_in_place_native_host_sse2"] = serde_json::json!(r_spec_raw_sse2);
+            obj["ratio_jit_specialized_in_place_native_host_sse2"] =
+                serde_json::json!(r_spec_raw_sse2);
         }
         let _ = writeln!(stdout, "{obj}");
         return 0;

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use spinal_runtime::{Circuit as CircuitTrait, PortInfo, StepError};
+use spinal_runtime::{Circuit as CircuitTrait, PortInfo, RunStop, StepError, Steps};
 
 use super::aligned::AlignedBuf;
 use super::{
@@ -26,7 +26,13 @@ pub struct JitCircuit {
     inputs: AlignedBuf,
     outputs: AlignedBuf,
     scratch: Vec<f64>,
+    /// The state at the start of the block [`CircuitTrait::run`] is in: the way back to find
+    /// the exact step of a non-finite value.
+    snapshot: Vec<f64>,
 }
+
+/// Steps per call of the compiled `run`. Its snapshot costs one copy of the state per block.
+const RUN_BLOCK: usize = 1024;
 
 impl JitCircuit {
     /// An instance of `code` over `checked` and `layout`, which must be the ones the code was
@@ -67,6 +73,7 @@ impl JitCircuit {
             ),
             outputs: AlignedBuf::zeroed(fp.outputs),
             scratch: Vec::new(),
+            snapshot: vec![0.0; fp.state],
             code,
             checked,
             layout,
@@ -210,6 +217,57 @@ impl CircuitTrait for JitCircuit {
         self.step_in_place();
         let n_out = outputs.len().min(self.outputs.len());
         outputs[..n_out].copy_from_slice(&self.outputs[..n_out]);
+    }
+    fn run(&mut self, s: Steps<'_>) -> Result<(), RunStop> {
+        let (n_in, n_out) = (self.inputs.len(), self.outputs.len());
+        spinal_runtime::check_steps(&s, n_in, n_out)?;
+        let Steps {
+            steps,
+            inputs,
+            in_stride,
+            trace,
+        } = s;
+        let mut t = 0;
+        while t < steps {
+            let n = (steps - t).min(RUN_BLOCK);
+            let inputs = &inputs[t * in_stride..];
+            let trace = &mut trace[t * n_out..];
+            self.snapshot.copy_from_slice(&self.state);
+            // SAFETY: `state` and `params` are the instance's own, sized as compiled for;
+            // `check_steps` showed that `inputs` holds `(n - 1) * in_stride + n_in` values from
+            // here and `trace` `n * n_out` (the remaining steps are at least `n`), which is
+            // what `n` steps read and write; the code keeps no pointer.
+            let bad = unsafe {
+                (self.code.run)(
+                    self.state.as_mut_ptr(),
+                    inputs.as_ptr(),
+                    in_stride * std::mem::size_of::<f64>(),
+                    trace.as_mut_ptr(),
+                    self.params.as_ptr(),
+                    n,
+                )
+            };
+            if bad != 0 {
+                // Some step of the block held a non-finite value: again from the block's start,
+                // one step at a time, to name the step and the slot.
+                self.state.copy_from_slice(&self.snapshot);
+                let block = Steps {
+                    steps: n,
+                    inputs,
+                    in_stride,
+                    trace,
+                };
+                spinal_runtime::run_step_by_step(self, block).map_err(|e| match e {
+                    RunStop::NonFinite { step, error } => RunStop::NonFinite {
+                        step: t + step,
+                        error,
+                    },
+                    other => other,
+                })?;
+            }
+            t += n;
+        }
+        Ok(())
     }
     fn state_names(&self) -> &spinal_runtime::SlotNames {
         &self.layout.slot_names

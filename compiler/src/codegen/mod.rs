@@ -16,6 +16,7 @@ mod loops;
 pub(crate) mod math;
 pub mod object;
 mod reroll;
+mod run;
 mod step;
 
 use std::collections::HashMap;
@@ -92,6 +93,9 @@ pub struct CodegenTimes {
 pub struct JitCode {
     module: Option<JITModule>,
     step: StepFn,
+    /// Many steps per call: `(state, inputs, in_stride_bytes, trace, params, steps) -> 1` when
+    /// a step held a non-finite state or output (`run::emit_run`).
+    run: RunFn,
     prepare: PrepareFn,
     n_hoisted: usize,
     /// State slots after `layout.n_state` used as scratch by loops over node arrays.
@@ -116,6 +120,7 @@ pub struct JitCode {
 
 type StepFn = unsafe extern "C" fn(*mut f64, *const f64, *mut f64, *const f64);
 type PrepareFn = unsafe extern "C" fn(*mut f64);
+type RunFn = unsafe extern "C" fn(*mut f64, *const f64, usize, *mut f64, *const f64, usize) -> u32;
 
 // SAFETY: the code pointers refer to immutable, finalized machine code owned by `module`, which
 // is only touched again in `drop`; the functions themselves keep no global state.
@@ -281,17 +286,21 @@ pub(super) fn compile_for(
     times.cranelift_s += t2.elapsed().as_secs_f64();
     let prepare_ptr = module.get_finalized_function(d.prepare);
     let step_ptr = module.get_finalized_function(d.step);
-    // SAFETY: both pointers are finalized functions of `module` with exactly these signatures
-    // (`prepare_signature`, `step_signature`, the platform's default C calling convention).
-    let (prepare, step) = unsafe {
+    let run_ptr = module.get_finalized_function(d.run);
+    // SAFETY: the pointers are finalized functions of `module` with exactly these signatures
+    // (`prepare_signature`, `step_signature`, `run_signature`, the platform's default C
+    // calling convention).
+    let (prepare, step, run) = unsafe {
         (
             std::mem::transmute::<*const u8, PrepareFn>(prepare_ptr),
             std::mem::transmute::<*const u8, StepFn>(step_ptr),
+            std::mem::transmute::<*const u8, RunFn>(run_ptr),
         )
     };
     Ok(JitCode {
         module: Some(module),
         step,
+        run,
         prepare,
         n_hoisted: d.n_hoisted,
         n_scratch: d.n_scratch,
@@ -325,6 +334,8 @@ pub(crate) enum EntryPoints<'p> {
 pub(crate) struct Defined {
     pub prepare: FuncId,
     pub step: FuncId,
+    /// `{prefix}_run`: many steps per call (`run::emit_run`).
+    pub run: FuncId,
     pub n_hoisted: usize,
     pub n_scratch: usize,
     pub loops: Vec<(String, u32)>,
@@ -390,12 +401,12 @@ pub(crate) fn define<M: Module>(
     };
     let (prefix, linkage, which_all): (&str, Linkage, &[&str]) = match entries {
         EntryPoints::Jit | EntryPoints::JitSpecialized { .. } => {
-            ("spinal", Linkage::Local, &["prepare", "step"])
+            ("spinal", Linkage::Local, &["prepare", "step", "run"])
         }
         EntryPoints::Aot { prefix } => (
             prefix,
             Linkage::Export,
-            &["prepare", "step", "init", "outputs"],
+            &["prepare", "step", "init", "outputs", "run"],
         ),
     };
     let aot = matches!(entries, EntryPoints::Aot { .. });
@@ -413,6 +424,7 @@ pub(crate) fn define<M: Module>(
         let sig = match which {
             "step" | "outputs" => step::step_signature(ptr, cc),
             "init" => init::init_signature(ptr, cc),
+            "run" => run::run_signature(ptr, cc),
             _ => step::prepare_signature(ptr, cc),
         };
         let id = module
@@ -428,65 +440,73 @@ pub(crate) fn define<M: Module>(
             b.switch_to_block(block);
             b.seal_block(block);
             let params: Vec<ir::Value> = b.block_params(block).to_vec();
-            let mut refs = HashMap::new();
-            for (name, id) in &math_ids {
-                refs.insert(*name, module.declare_func_in_func(*id, b.func));
-            }
-            let math = MathRefs { refs };
-            let (mem, mut mem_ro) = step::mem_flags();
-            if aot && which == "prepare" {
-                // The AOT `prepare` writes parameters before it reads them again.
-                mem_ro = mem;
-            }
-            let (state, inputs, outputs, pbuf) = match which {
-                "step" | "outputs" => (params[0], params[1], params[2], params[3]),
-                "init" => (params[0], params[1], params[1], params[1]),
-                _ => (params[0], params[0], params[0], params[0]),
-            };
-            let zero = b.ins().f64const(0.0);
-            let mut em = Emitter {
-                b: &mut b,
-                ir,
-                layout,
-                hoisted: &hoisted,
-                math: &math,
-                state,
-                inputs,
-                outputs,
-                params: pbuf,
-                mem,
-                mem_ro,
-                time: zero,
-                overrides: HashMap::new(),
-                cache: HashMap::new(),
-                loads: HashMap::new(),
-                use_hoisted: which == "step",
-                names: &mut names,
-                value_names: &value_names,
-                lane: None,
-                held: HashMap::new(),
-                held_ids: Vec::new(),
-                spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
-                fold_in_loops: opts.opt_level != OptLevel::None,
-                twins_one_back: which == "outputs",
-            };
-            match which {
-                "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),
-                "init" => init::emit_init(&mut em, n_state_total as i64),
-                "outputs" => step::emit_outputs_only(&mut em),
-                _ => {
-                    if aot {
-                        init::emit_defaults(
-                            &mut em,
-                            &checked.param_order,
-                            crate::layout::byte_offset(n_params_total as u64),
-                        );
-                    }
-                    step::emit_prepare(&mut em, &groups);
+            if which == "run" {
+                // Calls the step defined just before it (`ids[1]`), then checks.
+                let step_ref = module.declare_func_in_func(ids[1], b.func);
+                let n_out = layout.outputs.len() as u32;
+                run::emit_run(&mut b, &params, step_ref, ptr, layout.n_state as u32, n_out);
+                b.finalize(module.target_config());
+            } else {
+                let mut refs = HashMap::new();
+                for (name, id) in &math_ids {
+                    refs.insert(*name, module.declare_func_in_func(*id, b.func));
                 }
+                let math = MathRefs { refs };
+                let (mem, mut mem_ro) = step::mem_flags();
+                if aot && which == "prepare" {
+                    // The AOT `prepare` writes parameters before it reads them again.
+                    mem_ro = mem;
+                }
+                let (state, inputs, outputs, pbuf) = match which {
+                    "step" | "outputs" => (params[0], params[1], params[2], params[3]),
+                    "init" => (params[0], params[1], params[1], params[1]),
+                    _ => (params[0], params[0], params[0], params[0]),
+                };
+                let zero = b.ins().f64const(0.0);
+                let mut em = Emitter {
+                    b: &mut b,
+                    ir,
+                    layout,
+                    hoisted: &hoisted,
+                    math: &math,
+                    state,
+                    inputs,
+                    outputs,
+                    params: pbuf,
+                    mem,
+                    mem_ro,
+                    time: zero,
+                    overrides: HashMap::new(),
+                    cache: HashMap::new(),
+                    loads: HashMap::new(),
+                    use_hoisted: which == "step",
+                    names: &mut names,
+                    value_names: &value_names,
+                    lane: None,
+                    held: HashMap::new(),
+                    held_ids: Vec::new(),
+                    spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
+                    fold_in_loops: opts.opt_level != OptLevel::None,
+                    twins_one_back: which == "outputs",
+                };
+                match which {
+                    "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),
+                    "init" => init::emit_init(&mut em, n_state_total as i64),
+                    "outputs" => step::emit_outputs_only(&mut em),
+                    _ => {
+                        if aot {
+                            init::emit_defaults(
+                                &mut em,
+                                &checked.param_order,
+                                crate::layout::byte_offset(n_params_total as u64),
+                            );
+                        }
+                        step::emit_prepare(&mut em, &groups);
+                    }
+                }
+                b.ins().return_(&[]);
+                b.finalize(module.target_config());
             }
-            b.ins().return_(&[]);
-            b.finalize(module.target_config());
         }
         times.build_ir_s += t0.elapsed().as_secs_f64();
         times.n_clif_insts += ctx.func.dfg.num_insts();
@@ -506,6 +526,7 @@ pub(crate) fn define<M: Module>(
     Ok(Defined {
         prepare: ids[0],
         step: ids[1],
+        run: ids[ids.len() - 1],
         n_hoisted: hoisted.n as usize,
         n_scratch,
         loops: groups
