@@ -229,3 +229,27 @@ fn run_refuses_buffers_shorter_than_it_asks() {
         assert!(k.state_values().iter().all(|&v| v == 0.0));
     }
 }
+
+#[test]
+fn finite_values_whose_sum_overflows_do_not_stop_a_run() {
+    // The JIT's check adds the slots up: 1e308 + 1e308 overflows, so each block is re-run step
+    // by step, finds nothing, and the run goes on with the same trace.
+    let src = "circuit Big {
+        state a = 1e308
+        a(t+1) = a
+        state b = 1e308
+        b(t+1) = b
+        state n = 0
+        n(t+1) = n + 1
+        output o = n
+    }";
+    let c = compile_str("big.circuit", src, &Options::default()).expect("compiles");
+    let mut one = instance(&c, jit(OptLevel::Speed));
+    let mut many = instance(&c, jit(OptLevel::Speed));
+    let (a, ea) = step_by_step(&mut *one, &[], 0, 2500);
+    let (b, eb) = run_all(&mut *many, &[], 0, 2500);
+    assert!(ea.is_none() && eb.is_none(), "{ea:?} {eb:?}");
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(b.last(), Some(&2500.0));
+    assert_eq!(bits(one.state_values()), bits(many.state_values()));
+}

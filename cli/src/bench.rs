@@ -269,3 +269,29 @@ pub fn time_jit_in_place(c: &mut spinal_compiler::codegen::JitCircuit, steps: u6
     black_box(c.outputs_buf());
     t.elapsed().as_nanos() as f64 / steps as f64
 }
+
+/// Times `steps` steps of `c` through [`Circuit::run`], a block of up to 4,096 steps per call
+/// into one reused trace buffer (every step's outputs recorded, every step checked).
+pub fn time_run(c: &mut dyn Circuit, steps: u64) -> f64 {
+    c.reset();
+    let inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
+    let block = 4096usize;
+    let mut trace = vec![0.0; block * c.outputs().len()];
+    let t = Instant::now();
+    let mut left = steps as usize;
+    while left > 0 {
+        let n = left.min(block);
+        let r = c.run(spinal_runtime::Steps {
+            steps: n,
+            inputs: black_box(&inputs),
+            in_stride: 0,
+            trace: &mut trace,
+        });
+        if r.is_err() {
+            break;
+        }
+        left -= n;
+    }
+    black_box(&trace);
+    t.elapsed().as_nanos() as f64 / steps as f64
+}

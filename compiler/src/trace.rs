@@ -2,7 +2,7 @@
 
 use std::io::Write;
 
-use spinal_runtime::{Circuit, PortKind};
+use spinal_runtime::{Circuit, PortKind, RunStop, Steps};
 
 /// Inputs for each step: constants, optionally overridden per step by CSV rows.
 #[derive(Clone, Debug, Default)]
@@ -147,30 +147,53 @@ pub fn run(
         .chain(names.iter().map(String::as_str));
     spinal_runtime::csv::push_line(&mut line, header);
     out.write_all(line.as_bytes()).map_err(TraceError::Io)?;
-    let mut inputs = vec![0.0; c.inputs().len()];
-    let mut outputs = vec![0.0; kinds.len()];
-    for step in 1..=steps {
-        plan.fill(step, &mut inputs);
-        c.step(&inputs, &mut outputs);
-        if let Err(e) = c.check_finite() {
+    // A block of steps per `Circuit::run` call (compiled code runs them in one call), then
+    // their rows.
+    const BLOCK: u64 = 1024;
+    let (n_in, n_out) = (c.inputs().len(), kinds.len());
+    let stride = if plan.rows.is_empty() { 0 } else { n_in };
+    let mut inputs = vec![0.0; BLOCK.min(steps.max(1)) as usize * n_in.max(1)];
+    let mut trace = vec![0.0; BLOCK.min(steps.max(1)) as usize * n_out];
+    let mut first = 1;
+    while first <= steps {
+        let n = (steps - first + 1).min(BLOCK) as usize;
+        if stride == 0 {
+            plan.fill(first, &mut inputs[..n_in]);
+        } else {
+            for (k, row) in inputs.chunks_exact_mut(n_in).take(n).enumerate() {
+                plan.fill(first + k as u64, row);
+            }
+        }
+        let r = c.run(Steps {
+            steps: n,
+            inputs: &inputs,
+            in_stride: stride,
+            trace: &mut trace,
+        });
+        let (good, stop) = match r {
+            Ok(()) => (n, None),
+            Err(RunStop::NonFinite { step, error }) => (step, Some((step, error))),
+            Err(RunStop::Buffers(why)) => unreachable!("the trace's own buffers: {why}"),
+        };
+        for k in 0..good {
+            let step = first + k as u64;
+            line.clear();
+            let time = [step.to_string(), format!("{:?}", step as f64 * dt)];
+            let values = trace[k * n_out..(k + 1) * n_out]
+                .iter()
+                .zip(&kinds)
+                .map(|(v, k)| fmt_value(*v, *k));
+            spinal_runtime::csv::push_line(&mut line, time.into_iter().chain(values));
+            out.write_all(line.as_bytes()).map_err(TraceError::Io)?;
+        }
+        if let Some((k, e)) = stop {
             return Err(TraceError::NonFinite {
-                step,
+                step: first + k as u64,
                 variable: e.variable,
                 value: e.value,
             });
         }
-        if let Some(k) = outputs.iter().position(|v| !v.is_finite()) {
-            return Err(TraceError::NonFinite {
-                step,
-                variable: names[k].clone(),
-                value: outputs[k],
-            });
-        }
-        line.clear();
-        let time = [step.to_string(), format!("{:?}", step as f64 * dt)];
-        let values = outputs.iter().zip(&kinds).map(|(v, k)| fmt_value(*v, *k));
-        spinal_runtime::csv::push_line(&mut line, time.into_iter().chain(values));
-        out.write_all(line.as_bytes()).map_err(TraceError::Io)?;
+        first += n as u64;
     }
     out.flush().map_err(TraceError::Io)
 }

@@ -92,6 +92,7 @@ pub fn bench_cmd(
         .map(|_| Round {
             jit: time_circuit(&mut jit, steps),
             jit_raw: crate::bench::time_jit_in_place(&mut jit, steps),
+            jit_run: crate::bench::time_run(&mut jit, steps),
             spec: time_circuit(&mut spec, steps),
             spec_raw: crate::bench::time_jit_in_place(&mut spec, steps),
             interp: time_circuit(&mut interp, interp_steps),
@@ -106,6 +107,9 @@ pub fn bench_cmd(
         v.map(median_of)
     };
     let (ns_jit, ns_jit_raw) = (med(&|r| r.jit), med(&|r| r.jit_raw));
+    let ns_jit_run = med(&|r| r.jit_run);
+    let r_run_raw = ratio(&|r| Some(r.jit_run / r.jit_raw));
+    let r_run_host = ratio(&|r| r.host.map(|h| r.jit_run / h));
     let (ns_spec, ns_spec_raw) = (med(&|r| r.spec), med(&|r| r.spec_raw));
     let ns_interp = med(&|r| r.interp);
     let ns_native = baseline.map(|_| med(&|r| r.native.unwrap_or(f64::NAN)));
@@ -131,6 +135,8 @@ pub fn bench_cmd(
             "opt_level": format!("{:?}", code.opts.opt_level).to_lowercase(),
             "ns_per_step_jit": ns_jit,
             "ns_per_step_jit_in_place": ns_jit_raw,
+            "ns_per_step_jit_run": ns_jit_run,
+            "ratio_jit_run_jit_in_place": r_run_raw,
             "ns_per_step_jit_specialized": ns_spec,
             "ns_per_step_jit_specialized_in_place": ns_spec_raw,
             "specialized_compile_ms": ms(spec_compile_s),
@@ -159,6 +165,7 @@ pub fn bench_cmd(
             obj["native_host_isa"] = serde_json::json!(isa);
             obj["ratio_jit_native_host"] = serde_json::json!(r_host);
             obj["ratio_jit_in_place_native_host"] = serde_json::json!(r_raw_host);
+            obj["ratio_jit_run_native_host"] = serde_json::json!(r_run_host);
             obj["ratio_jit_specialized_native_host"] = serde_json::json!(r_spec_host);
             obj["ratio_jit_specialized_in_place_native_host"] = serde_json::json!(r_spec_raw_host);
         }
@@ -220,6 +227,11 @@ pub fn bench_cmd(
     );
     let _ = writeln!(
         stdout,
+        "  jit run      {ns_jit_run:>12.2} ns/step   (Circuit::run: a block of steps per call, every output recorded, every step checked; {:.3}x in place)",
+        r_run_raw.unwrap_or(f64::NAN)
+    );
+    let _ = writeln!(
+        stdout,
         "  jit spec.    {ns_spec:>12.2} ns/step   (specialised: parameters folded in as constants; in place {ns_spec_raw:.2}; compiled in {:.2} ms)",
         ms(spec_compile_s)
     );
@@ -271,6 +283,7 @@ pub fn bench_cmd(
 struct Round {
     jit: f64,
     jit_raw: f64,
+    jit_run: f64,
     spec: f64,
     spec_raw: f64,
     interp: f64,

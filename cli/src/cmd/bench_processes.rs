@@ -12,6 +12,7 @@ use crate::args::{BenchArgs, OptArg};
 const ROWS: &[(&str, &str)] = &[
     ("jit", "ns_per_step_jit"),
     ("jit in place", "ns_per_step_jit_in_place"),
+    ("jit run (many steps per call)", "ns_per_step_jit_run"),
     ("jit spec.", "ns_per_step_jit_specialized"),
     ("jit spec. in place", "ns_per_step_jit_specialized_in_place"),
     ("interpreter", "ns_per_step_interp"),
@@ -27,6 +28,8 @@ const ROWS: &[(&str, &str)] = &[
         "ratio_jit_specialized_in_place_native_host",
     ),
     ("jit / native sse2", "ratio_jit_native_host_sse2"),
+    ("jit run / jit in place", "ratio_jit_run_jit_in_place"),
+    ("jit run / native host", "ratio_jit_run_native_host"),
 ];
 
 /// Runs the benchmark of `a` in `a.processes` child processes and prints their median and

@@ -2,17 +2,21 @@
 //! step over a row of the caller's input matrix and a row of its trace, and checks every step's
 //! states and outputs for a non-finite value as it goes, two slots per `f64x2` operation.
 //!
-//! The check is exact, not sampled: `x - x` is `+0` for every finite `x` and NaN for an
-//! infinity or a NaN, and a NaN added to an accumulator stays there. So the accumulators are
-//! NaN after a block exactly when some step of it held a non-finite state or output, even if a
-//! later step of the block made the value finite again; the host then re-runs the block one
-//! step at a time from its snapshot to name the step and the slot (`JitCircuit::run`).
+//! The check sees every step, not a sample: each checked slot is added to one of a few
+//! accumulators, one addition per two slots. A non-finite addend makes its accumulator
+//! non-finite for good (an infinity plus anything finite stays infinite, plus the opposite
+//! infinity or a NaN it is NaN, and a NaN stays NaN), so a block whose accumulators are all
+//! finite had no non-finite state or output at any step, even one that a later step of the
+//! block made finite again. The converse can fail only by overflow (finite values near the top
+//! of the range summing to an infinity): then the host re-runs a block that had nothing wrong,
+//! which costs time, never a result. On a non-finite block the host re-runs it one step at a
+//! time from its snapshot to name the step and the slot (`JitCircuit::run`).
 
 use cranelift_codegen::ir::{self, AbiParam, InstBuilder, MemFlagsData, Value, types};
 use cranelift_frontend::FunctionBuilder;
 
 /// `extern "C" fn(state, inputs, in_stride_bytes, trace, params, steps) -> u32`: 1 when a step
-/// held a non-finite state or output, else 0.
+/// may have held a non-finite state or output (see the module's doc), else 0.
 pub(super) fn run_signature(
     ptr: ir::Type,
     call_conv: cranelift_codegen::isa::CallConv,
@@ -25,8 +29,8 @@ pub(super) fn run_signature(
     sig
 }
 
-/// Independent accumulators: the additions of one step do not wait on each other.
-const ACCS: usize = 4;
+/// Independent accumulators, so that the additions of one step do not wait on each other.
+const ACCS: usize = 8;
 /// Up to this many slot pairs the check is written out; more go through a loop.
 const UNROLLED_PAIRS: u32 = 16;
 
@@ -108,12 +112,14 @@ pub(super) fn emit_run(
     let hi = b.ins().extractlane(v, 1);
     let s = b.ins().fadd(lo, hi);
     let s = b.ins().fadd(s, ends[ACCS]);
-    let bad = b.ins().fcmp(ir::condcodes::FloatCC::Unordered, s, s);
+    // `s - s` is NaN exactly when `s` is infinite or NaN.
+    let d = b.ins().fsub(s, s);
+    let bad = b.ins().fcmp(ir::condcodes::FloatCC::Unordered, d, d);
     let bad = b.ins().uextend(types::I32, bad);
     b.ins().return_(&[bad]);
 }
 
-/// The running sums of `x - x` over the checked slots.
+/// The running sums of the checked slots.
 struct Accumulators {
     v: Vec<Value>,
     s: Value,
@@ -122,9 +128,8 @@ struct Accumulators {
 
 impl Accumulators {
     fn add_vec(&mut self, b: &mut FunctionBuilder<'_>, x: Value) {
-        let d = b.ins().fsub(x, x);
         let i = self.next % ACCS;
-        self.v[i] = b.ins().fadd(self.v[i], d);
+        self.v[i] = b.ins().fadd(self.v[i], x);
         self.next += 1;
     }
 
@@ -164,8 +169,7 @@ impl Accumulators {
             next.push(ir::BlockArg::from(p1));
             for (j, &v) in vs.iter().enumerate() {
                 let x = b.ins().load(types::F64X2, flags, p, 16 * j as i32);
-                let d = b.ins().fsub(x, x);
-                let s = b.ins().fadd(v, d);
+                let s = b.ins().fadd(v, x);
                 next.push(s.into());
             }
             b.ins().jump(lhead, &next);
@@ -185,8 +189,7 @@ impl Accumulators {
             let x = b
                 .ins()
                 .load(types::F64, flags, base, 16 * (pairs - done) as i32);
-            let d = b.ins().fsub(x, x);
-            self.s = b.ins().fadd(self.s, d);
+            self.s = b.ins().fadd(self.s, x);
         }
     }
 }
