@@ -210,6 +210,15 @@ fn lanes_of_one_kernel_give_the_rows_of_single_instances() {
     )
     .unwrap();
     let file = f.display().to_string();
+    // Lanes that overflow at different steps, inside and at the ends of the 1,024-step blocks
+    // `Circuit::run` takes (g = 2: 2^1024 is the first infinity, at step 1024).
+    let g = dir.join("g.circuit");
+    std::fs::write(
+        &g,
+        "circuit G {\n param g = 1\n state x = 1\n x(t+1) = x * g\n output y = x\n}\n",
+    )
+    .unwrap();
+    let grow = g.display().to_string();
     let cases: Vec<Vec<&str>> = vec![
         vec![
             "sweep",
@@ -239,6 +248,16 @@ fn lanes_of_one_kernel_give_the_rows_of_single_instances() {
             "--metric",
             "amplitude(legs[1].u_e)",
         ],
+        vec![
+            "sweep",
+            &grow,
+            "--set",
+            "g=2,1,1.5,1.3,1.25,1,1.7,1.1,1.05,1.9,1.01,1.6,1.4,1.35,1.45,1.02,1.8",
+            "--steps",
+            "3000",
+            "--metric",
+            "max(y)",
+        ],
     ];
     for case in &cases {
         let run = |extra: &[&str]| {
@@ -258,6 +277,8 @@ fn lanes_of_one_kernel_give_the_rows_of_single_instances() {
         }
     }
     let (_, _, err) = cli(&cases[0]);
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(err.contains("`y` was NaN at step 1"), "{err}");
+    let (_, _, err) = cli(&cases[2]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(err.contains("`x` was inf at step 1024"), "{err}");
 }

@@ -10,7 +10,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::measure;
-use spinal_runtime::Circuit;
+use spinal_runtime::{Circuit, RunStop, Steps};
+
+/// Steps per `Circuit::run` call of a sweep's instance.
+pub(crate) const RUN_BLOCK: usize = 1024;
 
 /// One swept parameter and its values.
 #[derive(Clone, Debug, PartialEq)]
@@ -267,6 +270,32 @@ pub fn signals(
 /// One instance's row: its metrics (`Err`: why it could not be measured, or why the run stopped).
 pub type Row = Vec<Result<f64, String>>;
 
+/// After one step of a sweep's instance: the first non-finite state or measured output stops
+/// it (`false`, the reason in `stopped`); outputs no metric reads do not. Else the measured
+/// outputs are recorded.
+fn after_step(
+    c: &dyn Circuit,
+    step: u64,
+    outputs: &[f64],
+    used: &[usize],
+    rec: &mut [Vec<f64>],
+    stopped: &mut Option<String>,
+) -> bool {
+    if let Err(e) = c.check_finite() {
+        *stopped = Some(format!("`{}` was {} at step {step}", e.variable, e.value));
+        return false;
+    }
+    if let Some(u) = used.iter().copied().find(|&u| !outputs[u].is_finite()) {
+        let name = &c.outputs()[u].name;
+        *stopped = Some(format!("`{name}` was {} at step {step}", outputs[u]));
+        return false;
+    }
+    for &u in used {
+        rec[u].push(outputs[u]);
+    }
+    true
+}
+
 /// Runs every parameter set of `axes` on `threads` threads. `make` builds an instance (called
 /// once per thread); `params[k]` is the index of axis `k`'s parameter; `signals[j]` the output
 /// index metric `j` reads (per signal). `progress(done)` is called on the calling thread.
@@ -293,6 +322,8 @@ pub fn run(
             let Some(mut c) = make() else { return };
             let mut inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
             let mut outputs = vec![0.0; c.outputs().len()];
+            let n_out = outputs.len();
+            let mut block = vec![0.0; RUN_BLOCK * n_out];
             let used: Vec<usize> = {
                 let mut u: Vec<usize> = signals.iter().flatten().copied().collect();
                 u.sort_unstable();
@@ -322,20 +353,41 @@ pub fn run(
                     rec[u].clear();
                 }
                 let mut stopped = None;
-                for step in 1..=steps {
-                    c.step(&inputs, &mut outputs);
-                    if let Err(e) = c.check_finite() {
-                        stopped = Some(format!("`{}` was {} at step {step}", e.variable, e.value));
-                        break;
+                // Blocks of steps per `Circuit::run` call while every step is finite; from
+                // the first step that is not (which `run` names), one step at a time.
+                let mut step = 1;
+                while step <= steps {
+                    let n = (steps - step + 1).min(RUN_BLOCK as u64) as usize;
+                    let r = c.run(Steps {
+                        steps: n,
+                        inputs: &inputs,
+                        in_stride: 0,
+                        trace: &mut block[..n * n_out],
+                    });
+                    let good = match r {
+                        Ok(()) => n,
+                        Err(RunStop::NonFinite { step: s, .. }) => s,
+                        Err(RunStop::Buffers(why)) => unreachable!("the sweep's buffers: {why}"),
+                    };
+                    for row in block[..good * n_out].chunks_exact(n_out.max(1)).take(good) {
+                        for &u in &used {
+                            rec[u].push(row[u]);
+                        }
                     }
-                    if let Some(u) = used.iter().copied().find(|&u| !outputs[u].is_finite()) {
-                        let name = &c.outputs()[u].name;
-                        stopped = Some(format!("`{name}` was {} at step {step}", outputs[u]));
-                        break;
+                    step += good as u64;
+                    if good == n {
+                        continue;
                     }
-                    for &u in &used {
-                        rec[u].push(outputs[u]);
+                    // The step `run` stopped after: checked as single steps are.
+                    let row = block[good * n_out..(good + 1) * n_out].to_vec();
+                    let mut go_on = after_step(&*c, step, &row, &used, &mut rec, &mut stopped);
+                    step += 1;
+                    while go_on && step <= steps {
+                        c.step(&inputs, &mut outputs);
+                        go_on = after_step(&*c, step, &outputs, &used, &mut rec, &mut stopped);
+                        step += 1;
                     }
+                    break;
                 }
                 let row: Row = metrics
                     .iter()

@@ -15,7 +15,7 @@ use spinal_compiler::ir::{DelayId, EntityRef, StateId};
 use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::pipeline::{self, Compiled, Options};
 use spinal_compiler::sources::Loader;
-use spinal_runtime::Circuit;
+use spinal_runtime::{Circuit, RunStop, Steps};
 
 use crate::sweep::{Axis, Metric, Row, count, point};
 
@@ -268,6 +268,7 @@ pub fn run(
             let n_out = c.outputs().len();
             let first_probe = n_out - lanes * ns;
             let mut outputs = vec![0.0; n_out];
+            let mut block = vec![0.0; crate::sweep::RUN_BLOCK * n_out];
             // Every step's probes of every lane, as the kernel wrote them (lane-major).
             let mut rec: Vec<f64> = Vec::with_capacity(steps as usize * lanes * ns);
             let mut column: Vec<Vec<f64>> = vec![Vec::with_capacity(steps as usize); ns];
@@ -287,65 +288,58 @@ pub fn run(
                 }
                 c.reset();
                 rec.clear();
-                let mut stopped: Vec<Option<String>> = vec![None; lanes];
-                // Steps recorded for each lane (those before it stopped).
-                let mut recorded = vec![0usize; lanes];
-                let mut running = live;
-                for step in 1..=steps {
-                    c.step(&inputs, &mut outputs);
-                    // Fast path: the whole state finite (stopped and padding lanes are
-                    // scrubbed to finite values, so they never keep it on the slow path).
-                    if !all_finite(c.state_values()) {
-                        let state = c.state_values();
-                        for (k, stop) in stopped.iter_mut().enumerate().take(live) {
-                            if stop.is_some() {
-                                continue;
-                            }
-                            if let Some((slot, name)) = batch.slots[k]
-                                .iter()
-                                .find(|(slot, _)| !state[*slot].is_finite())
-                            {
-                                *stop =
-                                    Some(format!("`{name}` was {} at step {step}", state[*slot]));
-                                running -= 1;
-                            }
-                        }
-                        let bad: Vec<usize> = (0..lanes)
-                            .filter(|&k| k >= live || stopped[k].is_some())
-                            .flat_map(|k| batch.slots[k].iter().map(|x| x.0))
-                            .filter(|&slot| !c.state_values()[slot].is_finite())
-                            .collect();
-                        for slot in bad {
-                            c.set_state_value(slot, 0.0);
-                        }
+                let mut lanes_run = LaneRun {
+                    stopped: vec![None; lanes],
+                    recorded: vec![0; lanes],
+                    running: live,
+                    live,
+                };
+                // Blocks of steps per `Circuit::run` call while every step is finite; from the
+                // first step that is not (which `run` names), one step at a time, stopping
+                // lanes and scrubbing their states as they go.
+                let mut step = 1;
+                while step <= steps {
+                    let n = (steps - step + 1).min(crate::sweep::RUN_BLOCK as u64) as usize;
+                    let r = c.run(Steps {
+                        steps: n,
+                        inputs: &inputs,
+                        in_stride: 0,
+                        trace: &mut block[..n * n_out],
+                    });
+                    let good = match r {
+                        Ok(()) => n,
+                        Err(RunStop::NonFinite { step: s, .. }) => s,
+                        Err(RunStop::Buffers(why)) => unreachable!("the sweep's buffers: {why}"),
+                    };
+                    for row in block[..good * n_out].chunks_exact(n_out.max(1)).take(good) {
+                        rec.extend_from_slice(&row[first_probe..]);
                     }
-                    let probes_out = &outputs[first_probe..];
-                    if !all_finite(probes_out) {
-                        for k in 0..live {
-                            if stopped[k].is_some() {
-                                continue;
-                            }
-                            let out = &probes_out[k * ns..(k + 1) * ns];
-                            if let Some(j) = out.iter().position(|v| !v.is_finite()) {
-                                stopped[k] = Some(format!(
-                                    "`{}` was {} at step {step}",
-                                    signal_name(batch, j),
-                                    out[j]
-                                ));
-                                running -= 1;
-                            }
-                        }
+                    step += good as u64;
+                    lanes_run.recorded[..live].fill(step as usize - 1);
+                    if good == n {
+                        continue;
                     }
-                    for k in 0..live {
-                        if stopped[k].is_none() {
-                            recorded[k] = step as usize;
-                        }
+                    outputs.copy_from_slice(&block[good * n_out..(good + 1) * n_out]);
+                    let mut go_on =
+                        lanes_run.after_step(&mut *c, batch, step, &outputs, first_probe, &mut rec);
+                    step += 1;
+                    while go_on && step <= steps {
+                        c.step(&inputs, &mut outputs);
+                        go_on = lanes_run.after_step(
+                            &mut *c,
+                            batch,
+                            step,
+                            &outputs,
+                            first_probe,
+                            &mut rec,
+                        );
+                        step += 1;
                     }
-                    rec.extend_from_slice(probes_out);
-                    if running == 0 {
-                        break;
-                    }
+                    break;
                 }
+                let LaneRun {
+                    stopped, recorded, ..
+                } = lanes_run;
                 let mut guard = out_rows.lock().expect("no thread panics while holding it");
                 let stride = lanes * ns;
                 for k in 0..live {
@@ -383,6 +377,82 @@ pub fn run(
     rows.into_iter()
         .map(|r| r.unwrap_or_else(|| vec![Err("not run".into()); metrics.len()]))
         .collect()
+}
+
+/// The lanes of one kernel while it runs: which stopped (and why), the steps recorded for each.
+struct LaneRun {
+    stopped: Vec<Option<String>>,
+    /// Steps recorded for each lane (those before it stopped).
+    recorded: Vec<usize>,
+    running: usize,
+    /// Lanes holding a parameter set (the rest pad the kernel).
+    live: usize,
+}
+
+impl LaneRun {
+    /// After one step: stops the lanes whose state or probes became non-finite, scrubs the
+    /// states of stopped and padding lanes, records the probes. `false` when no lane runs.
+    fn after_step(
+        &mut self,
+        c: &mut dyn Circuit,
+        batch: &Batch,
+        step: u64,
+        outputs: &[f64],
+        first_probe: usize,
+        rec: &mut Vec<f64>,
+    ) -> bool {
+        let (lanes, live, ns) = (batch.lanes, self.live, batch.n_signals);
+        let stopped = &mut self.stopped;
+        // Fast path: the whole state finite (stopped and padding lanes are scrubbed to finite
+        // values, so they never keep it on the slow path).
+        if !all_finite(c.state_values()) {
+            let state = c.state_values();
+            for (k, stop) in stopped.iter_mut().enumerate().take(live) {
+                if stop.is_some() {
+                    continue;
+                }
+                if let Some((slot, name)) = batch.slots[k]
+                    .iter()
+                    .find(|(slot, _)| !state[*slot].is_finite())
+                {
+                    *stop = Some(format!("`{name}` was {} at step {step}", state[*slot]));
+                    self.running -= 1;
+                }
+            }
+            let bad: Vec<usize> = (0..lanes)
+                .filter(|&k| k >= live || stopped[k].is_some())
+                .flat_map(|k| batch.slots[k].iter().map(|x| x.0))
+                .filter(|&slot| !c.state_values()[slot].is_finite())
+                .collect();
+            for slot in bad {
+                c.set_state_value(slot, 0.0);
+            }
+        }
+        let probes_out = &outputs[first_probe..];
+        if !all_finite(probes_out) {
+            for k in 0..live {
+                if stopped[k].is_some() {
+                    continue;
+                }
+                let out = &probes_out[k * ns..(k + 1) * ns];
+                if let Some(j) = out.iter().position(|v| !v.is_finite()) {
+                    stopped[k] = Some(format!(
+                        "`{}` was {} at step {step}",
+                        signal_name(batch, j),
+                        out[j]
+                    ));
+                    self.running -= 1;
+                }
+            }
+        }
+        for k in 0..live {
+            if stopped[k].is_none() {
+                self.recorded[k] = step as usize;
+            }
+        }
+        rec.extend_from_slice(probes_out);
+        self.running > 0
+    }
 }
 
 /// Whether every value is finite, without an early exit (so it vectorises): `x - x` is `+0`

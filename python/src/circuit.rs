@@ -10,7 +10,7 @@ use pyo3::types::{PyDict, PyList};
 use spinal_compiler::instance::instantiate;
 use spinal_compiler::layout;
 use spinal_compiler::pipeline::Compiled;
-use spinal_runtime::{Circuit as CircuitTrait, PortInfo, PortKind};
+use spinal_runtime::{Circuit as CircuitTrait, PortInfo, PortKind, RunStop, Steps};
 
 use crate::backend_of;
 
@@ -29,6 +29,9 @@ pub struct Circuit {
 
 /// Steps `Circuit.run` takes between two looks for Ctrl-C.
 const RUN_BLOCK: usize = 1 << 16;
+/// Steps per `Circuit::run` call of `Circuit.run`: their trace (a row per step) stays in the
+/// L1/L2 cache while it is copied into the output columns.
+const RUN_CHUNK: usize = 4096;
 
 fn too_big(steps: usize, columns: usize) -> PyErr {
     pyo3::exceptions::PyMemoryError::new_err(format!(
@@ -371,29 +374,45 @@ impl Circuit {
                 .map_err(|_| too_big(steps, n_out))?;
             columns.push(col);
         }
-        // Without the GIL (other Python threads go on), in blocks of steps; between blocks the
-        // GIL is taken back briefly to look for Ctrl-C, which ends the run after a whole step
-        // with KeyboardInterrupt (the circuit stays at that step).
+        // Without the GIL (other Python threads go on), in blocks of steps, each one
+        // `Circuit::run` call (compiled code steps the block in one call and checks every
+        // step); between blocks the GIL is taken back briefly to look for Ctrl-C, which ends
+        // the run after a whole block of steps with KeyboardInterrupt (the circuit stays at that step).
+        let mut block = vec![0.0; RUN_CHUNK.min(steps) * n_out];
         let (failed, interrupted) = py.detach(|| {
-            let mut t = 0;
+            let (mut t, mut unchecked) = (0, 0);
             while t < steps {
-                let end = (t + RUN_BLOCK).min(steps);
-                while t < end {
-                    inner.step(&m[t * n_in..(t + 1) * n_in], outputs);
-                    let mut finite = true;
-                    for (col, &v) in columns.iter_mut().zip(outputs.iter()) {
-                        col.push(v);
-                        finite &= v.is_finite();
+                let n = (steps - t).min(RUN_CHUNK);
+                let r = inner.run(Steps {
+                    steps: n,
+                    inputs: &m[t * n_in..],
+                    in_stride: n_in,
+                    trace: &mut block[..n * n_out],
+                });
+                let (good, stop) = match r {
+                    Ok(()) => (n, None),
+                    // The failing step's row is kept, as `step` returns it.
+                    Err(RunStop::NonFinite { step, error }) => {
+                        (step + 1, Some((t + step + 1, error)))
                     }
-                    t += 1;
-                    if !finite || inner.check_finite().is_err() {
-                        return (Some(t), None);
-                    }
+                    Err(RunStop::Buffers(why)) => unreachable!("the run's own buffers: {why}"),
+                };
+                for (k, col) in columns.iter_mut().enumerate() {
+                    col.extend(block.iter().skip(k).step_by(n_out).take(good));
                 }
-                if t < steps
-                    && let Err(e) = Python::attach(|py| py.check_signals())
-                {
-                    return (None, Some(e));
+                if good > 0 {
+                    outputs.copy_from_slice(&block[(good - 1) * n_out..good * n_out]);
+                }
+                if stop.is_some() {
+                    return (stop, None);
+                }
+                t += n;
+                unchecked += n;
+                if t < steps && unchecked >= RUN_BLOCK {
+                    unchecked = 0;
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        return (None, Some(e));
+                    }
                 }
             }
             (None, None)
@@ -401,24 +420,10 @@ impl Circuit {
         if let Some(e) = interrupted {
             return Err(e);
         }
-        if let Some(step) = failed {
-            let why = match self.inner.check_finite() {
-                Err(e) => format!("`{}` became {}", e.variable, e.value),
-                Ok(()) => {
-                    let k = self
-                        .outputs
-                        .iter()
-                        .position(|v| !v.is_finite())
-                        .unwrap_or(0);
-                    format!(
-                        "output `{}` became {}",
-                        self.inner.outputs()[k].name,
-                        self.outputs[k]
-                    )
-                }
-            };
+        if let Some((step, e)) = failed {
             return Err(PyValueError::new_err(format!(
-                "{why} at step {step}: the circuit produced a non-finite value"
+                "`{}` became {} at step {step}: the circuit produced a non-finite value",
+                e.variable, e.value
             )));
         }
         let out = PyDict::new(py);
