@@ -124,6 +124,10 @@ fn mujoco_only_in_the_simulator_crate() {
 /// Files outside `compiler/src/codegen` that may hold `unsafe`, and why.
 const UNSAFE_ALLOWED: &[(&str, &str)] = &[
     (
+        "runtime/src/columns.rs",
+        "madvise(MADV_HUGEPAGE) on long trace columns (std has no API for it)",
+    ),
+    (
         "runtime/src/udp.rs",
         "ppoll/poll for a microsecond reply deadline (std has no readiness API)",
     ),

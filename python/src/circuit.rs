@@ -369,11 +369,11 @@ impl Circuit {
         // checks them.
         let mut columns: Vec<Vec<f64>> = Vec::new();
         for _ in 0..n_out {
-            let mut col = Vec::new();
-            col.try_reserve_exact(steps)
-                .map_err(|_| too_big(steps, n_out))?;
-            columns.push(col);
+            columns
+                .push(spinal_runtime::columns::column(steps).map_err(|_| too_big(steps, n_out))?);
         }
+        let mut times =
+            spinal_runtime::columns::column(steps).map_err(|_| too_big(steps, n_out))?;
         // Without the GIL (other Python threads go on), in blocks of steps, each one
         // `Circuit::run` call (compiled code steps the block in one call and checks every
         // step); between blocks the GIL is taken back briefly to look for Ctrl-C, which ends
@@ -397,8 +397,9 @@ impl Circuit {
                     }
                     Err(RunStop::Buffers(why)) => unreachable!("the run's own buffers: {why}"),
                 };
+                // Rows to columns (no output: no columns).
                 for (k, col) in columns.iter_mut().enumerate() {
-                    col.extend(block.iter().skip(k).step_by(n_out).take(good));
+                    col.extend(block[..good * n_out].chunks_exact(n_out).map(|r| r[k]));
                 }
                 if good > 0 {
                     outputs.copy_from_slice(&block[(good - 1) * n_out..good * n_out]);
@@ -427,7 +428,7 @@ impl Circuit {
             )));
         }
         let out = PyDict::new(py);
-        let times: Vec<f64> = (1..=steps).map(|k| k as f64 * dt).collect();
+        times.extend((1..=steps).map(|k| k as f64 * dt));
         out.set_item("t", times.into_pyarray(py))?;
         for (p, col) in self.inner.outputs().iter().zip(columns) {
             out.set_item(&p.name, col.into_pyarray(py))?;

@@ -11,6 +11,7 @@
 
 pub mod bind;
 pub mod circuit;
+pub mod columns;
 pub mod csv;
 pub mod dynamixel;
 pub mod hal;

@@ -1,6 +1,6 @@
 //! The `run` entry point: many steps per call. It calls the module's own `step` once per
 //! step over a row of the caller's input matrix and a row of its trace, and checks every step's
-//! states and outputs for a non-finite value as it goes, two slots per `f64x2` operation.
+//! states and outputs for a non-finite value as it goes.
 //!
 //! The check sees every step, not a sample: each checked slot is added to one of a few
 //! accumulators, one addition per two slots. A non-finite addend makes its accumulator
@@ -31,7 +31,8 @@ pub(super) fn run_signature(
 
 /// Independent accumulators, so that the additions of one step do not wait on each other.
 const ACCS: usize = 8;
-/// Up to this many slot pairs the check is written out; more go through a loop.
+/// Up to this many slot pairs the check is written out, one load per slot; more go through a
+/// loop of `f64x2` loads.
 const UNROLLED_PAIRS: u32 = 16;
 
 /// The body of `run`. `params` are the function's six parameters; `step` calls the module's
@@ -49,69 +50,55 @@ pub(super) fn emit_run(
     );
     let zs = b.ins().f64const(0.0);
     let zv = b.ins().splat(types::F64X2, zs);
-    let zero = b.ins().iconst(ptr, 0);
 
-    // head(k, inputs row, trace row, accumulators..., scalar accumulator)
+    // head(steps left, inputs row, trace row, carried sum). Counting down keeps the values
+    // live across the call to six, the callee-saved registers of the System V ABI, and the
+    // sums of a step are folded into one vector before the next call (the call clobbers
+    // every vector register).
     let head = b.create_block();
     let body = b.create_block();
     let exit = b.create_block();
-    for _ in 0..ACCS {
-        b.append_block_param(exit, types::F64X2);
-    }
-    b.append_block_param(exit, types::F64);
-    let k = b.append_block_param(head, ptr);
+    b.append_block_param(exit, types::F64X2);
+    let left = b.append_block_param(head, ptr);
     let inp = b.append_block_param(head, ptr);
     let row = b.append_block_param(head, ptr);
-    let accs: Vec<Value> = (0..ACCS)
-        .map(|_| b.append_block_param(head, types::F64X2))
-        .collect();
-    let acc_s = b.append_block_param(head, types::F64);
-    let mut args: Vec<ir::BlockArg> = vec![zero.into(), inputs.into(), trace.into()];
-    args.extend((0..ACCS).map(|_| ir::BlockArg::from(zv)));
-    args.push(zs.into());
-    b.ins().jump(head, &args);
+    let carry = b.append_block_param(head, types::F64X2);
+    b.ins().jump(
+        head,
+        &[steps.into(), inputs.into(), trace.into(), zv.into()],
+    );
 
     b.switch_to_block(head);
-    let more = b
-        .ins()
-        .icmp(ir::condcodes::IntCC::UnsignedLessThan, k, steps);
-    let exit_args: Vec<ir::BlockArg> = accs
-        .iter()
-        .chain(std::iter::once(&acc_s))
-        .map(|&v| v.into())
-        .collect();
-    b.ins().brif(more, body, &[], exit, &exit_args);
+    b.ins().brif(left, body, &[], exit, &[carry.into()]);
 
     b.switch_to_block(body);
     b.seal_block(body);
     b.ins().call(step, &[state, inp, row, pbuf]);
     let mut acc = Accumulators {
-        v: accs.clone(),
-        s: acc_s,
+        v: vec![None; ACCS],
+        s: vec![None; ACCS],
         next: 0,
+        next_s: 0,
     };
     acc.add_slots(b, state, n_state, ptr);
     acc.add_slots(b, row, n_out, ptr);
-    let k1 = b.ins().iadd_imm_s(k, 1);
+    let sum = acc.total(b);
+    let carry1 = b.ins().fadd(carry, sum);
+    let left1 = b.ins().iadd_imm_s(left, -1);
     let inp1 = b.ins().iadd(inp, stride);
     let row1 = b.ins().iadd_imm_s(row, 8 * i64::from(n_out));
-    let mut args = vec![k1.into(), inp1.into(), row1.into()];
-    args.extend(acc.v.iter().map(|&v| ir::BlockArg::from(v)));
-    args.push(acc.s.into());
-    b.ins().jump(head, &args);
+    b.ins().jump(
+        head,
+        &[left1.into(), inp1.into(), row1.into(), carry1.into()],
+    );
     b.seal_block(head);
 
     b.switch_to_block(exit);
     b.seal_block(exit);
-    let ends = b.block_params(exit).to_vec();
-    let mut v = ends[0];
-    for &a in &ends[1..ACCS] {
-        v = b.ins().fadd(v, a);
-    }
+    let v = b.block_params(exit)[0];
     let lo = b.ins().extractlane(v, 0);
     let hi = b.ins().extractlane(v, 1);
     let s = b.ins().fadd(lo, hi);
-    let s = b.ins().fadd(s, ends[ACCS]);
     // `s - s` is NaN exactly when `s` is infinite or NaN.
     let d = b.ins().fsub(s, s);
     let bad = b.ins().fcmp(ir::condcodes::FloatCC::Unordered, d, d);
@@ -121,15 +108,70 @@ pub(super) fn emit_run(
 
 /// The running sums of the checked slots.
 struct Accumulators {
-    v: Vec<Value>,
-    s: Value,
+    /// `None` until a slot is added (then the slot itself: no addition of a zero).
+    v: Vec<Option<Value>>,
+    /// Scalar accumulators, as many.
+    s: Vec<Option<Value>>,
     next: usize,
+    next_s: usize,
 }
 
 impl Accumulators {
+    /// One vector: the accumulators summed pairwise, the scalar in lane 0.
+    fn total(&self, b: &mut FunctionBuilder<'_>) -> Value {
+        let mut v: Vec<Value> = self.v.iter().flatten().copied().collect();
+        if v.is_empty() {
+            let z = b.ins().f64const(0.0);
+            v.push(b.ins().splat(types::F64X2, z));
+        }
+        while v.len() > 1 {
+            let half: Vec<Value> = v
+                .chunks(2)
+                .map(|p| match p {
+                    [a, c] => b.ins().fadd(*a, *c),
+                    [a] => *a,
+                    _ => unreachable!(),
+                })
+                .collect();
+            v = half;
+        }
+        let mut sc: Vec<Value> = self.s.iter().flatten().copied().collect();
+        while sc.len() > 1 {
+            let half: Vec<Value> = sc
+                .chunks(2)
+                .map(|p| match p {
+                    [a, c] => b.ins().fadd(*a, *c),
+                    [a] => *a,
+                    _ => unreachable!(),
+                })
+                .collect();
+            sc = half;
+        }
+        match sc.first() {
+            // `scalar_to_vector` zeroes the other lane.
+            Some(&s) => {
+                let s = b.ins().scalar_to_vector(types::F64X2, s);
+                b.ins().fadd(v[0], s)
+            }
+            None => v[0],
+        }
+    }
+
+    fn add_scalar(&mut self, b: &mut FunctionBuilder<'_>, x: Value) {
+        let i = self.next_s % ACCS;
+        self.s[i] = Some(match self.s[i] {
+            Some(a) => b.ins().fadd(a, x),
+            None => x,
+        });
+        self.next_s += 1;
+    }
+
     fn add_vec(&mut self, b: &mut FunctionBuilder<'_>, x: Value) {
         let i = self.next % ACCS;
-        self.v[i] = b.ins().fadd(self.v[i], x);
+        self.v[i] = Some(match self.v[i] {
+            Some(a) => b.ins().fadd(a, x),
+            None => x,
+        });
         self.next += 1;
     }
 
@@ -153,7 +195,14 @@ impl Accumulators {
                 .ins()
                 .iadd_imm_s(base, 16 * ACCS as i64 * i64::from(groups));
             let mut args = vec![base.into()];
-            args.extend(self.v.iter().map(|&v| ir::BlockArg::from(v)));
+            for a in &mut self.v {
+                let v = a.unwrap_or_else(|| {
+                    let z = b.ins().f64const(0.0);
+                    b.ins().splat(types::F64X2, z)
+                });
+                *a = Some(v);
+                args.push(ir::BlockArg::from(v));
+            }
             b.ins().jump(lhead, &args);
             b.switch_to_block(lhead);
             let more = b.ins().icmp(ir::condcodes::IntCC::UnsignedLessThan, p, end);
@@ -176,11 +225,21 @@ impl Accumulators {
             b.seal_block(lhead);
             b.switch_to_block(lexit);
             b.seal_block(lexit);
-            self.v = out;
+            self.v = out.into_iter().map(Some).collect();
             done = groups * ACCS as u32;
             base = end;
         }
-        // Offsets from `base`: fewer than UNROLLED_PAIRS + ACCS pairs, so they fit an i32.
+        if done == 0 {
+            // A small buffer the step has just written one slot at a time: one 8-byte load
+            // per slot, each forwarded from its store (a 16-byte load spanning two stores
+            // waits for both to reach the cache).
+            for j in 0..n {
+                let x = b.ins().load(types::F64, flags, base, 8 * j as i32);
+                self.add_scalar(b, x);
+            }
+            return;
+        }
+        // Offsets from `base`: fewer than ACCS pairs, so they fit an i32.
         for j in 0..pairs - done {
             let x = b.ins().load(types::F64X2, flags, base, 16 * j as i32);
             self.add_vec(b, x);
@@ -189,7 +248,7 @@ impl Accumulators {
             let x = b
                 .ins()
                 .load(types::F64, flags, base, 16 * (pairs - done) as i32);
-            self.s = b.ins().fadd(self.s, x);
+            self.add_scalar(b, x);
         }
     }
 }
