@@ -5,7 +5,9 @@
  *   as raw little-endian doubles: the parameters after prepare, the initial state, then for
  *   every step the outputs and, every EVERY steps, the whole state. Reads the inputs of every
  *   step from stdin (CIRCUIT_N_INPUTS doubles per step). Exit 3 if `circuit_outputs` disagrees
- *   with the outputs of the step. */
+ *   with the outputs of the step. Then runs the same steps again from the initial state with
+ *   one `circuit_run` call: exit 6 if its trace or final state differ from the single steps,
+ *   7 if it reports a non-finite value where every step was finite. */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,7 +16,7 @@
 #include "circuit.h"
 
 static circuit_params p;
-static circuit_state s;
+static circuit_state s, s0;
 
 static void put(const double *x, size_t n) {
     if (n > 0 && fwrite(x, sizeof(double), n, stdout) != n) {
@@ -41,7 +43,16 @@ int main(int argc, char **argv) {
         circuit_set_param(&p, index, v);
     }
     circuit_init(&s, &p);
+    s0 = s;
     double in[CIRCUIT_N_INPUTS + 1], out[CIRCUIT_N_OUTPUTS + 1], again[CIRCUIT_N_OUTPUTS + 1];
+    /* Every step's inputs and outputs, for circuit_run. */
+    size_t n_steps = steps > 0 ? (size_t)steps : 0;
+    double *all_in = (double *)calloc(n_steps * CIRCUIT_N_INPUTS + 1, sizeof(double));
+    double *all_out = (double *)calloc(n_steps * CIRCUIT_N_OUTPUTS + 1, sizeof(double));
+    double *trace = (double *)calloc(n_steps * CIRCUIT_N_OUTPUTS + 1, sizeof(double));
+    if (!all_in || !all_out || !trace) {
+        return 4;
+    }
     for (int k = 0; k < CIRCUIT_N_INPUTS; k++) {
         in[k] = circuit_input_ports[k].default_value;
     }
@@ -62,6 +73,22 @@ int main(int argc, char **argv) {
         if (t % every == 0) {
             put(s.slot, CIRCUIT_N_STATE);
         }
+        if (CIRCUIT_N_INPUTS > 0) {
+            memcpy(all_in + (t - 1) * CIRCUIT_N_INPUTS, in, sizeof(double) * CIRCUIT_N_INPUTS);
+        }
+        if (CIRCUIT_N_OUTPUTS > 0) {
+            memcpy(all_out + (t - 1) * CIRCUIT_N_OUTPUTS, out, sizeof(double) * CIRCUIT_N_OUTPUTS);
+        }
+    }
+    uint32_t bad = circuit_run(&s0, all_in, CIRCUIT_N_INPUTS, trace, &p, n_steps);
+    if (memcmp(trace, all_out, sizeof(double) * n_steps * CIRCUIT_N_OUTPUTS) != 0 ||
+        memcmp(s0.slot, s.slot, sizeof s.slot) != 0) {
+        fprintf(stderr, "circuit_run differs from %zu single steps\n", n_steps);
+        return 6;
+    }
+    if (bad != 0) {
+        fprintf(stderr, "circuit_run reports a non-finite value; no step had one\n");
+        return 7;
     }
     return 0;
 }

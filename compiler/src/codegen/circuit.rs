@@ -241,7 +241,7 @@ impl CircuitTrait for JitCircuit {
                 (self.code.run)(
                     self.state.as_mut_ptr(),
                     inputs.as_ptr(),
-                    in_stride * std::mem::size_of::<f64>(),
+                    in_stride,
                     trace.as_mut_ptr(),
                     self.params.as_ptr(),
                     n,

@@ -93,7 +93,7 @@ pub struct CodegenTimes {
 pub struct JitCode {
     module: Option<JITModule>,
     step: StepFn,
-    /// Many steps per call: `(state, inputs, in_stride_bytes, trace, params, steps) -> 1` when
+    /// Many steps per call: `(state, inputs, in_stride, trace, params, steps) -> 1` when
     /// a step held a non-finite state or output (`run::emit_run`).
     run: RunFn,
     prepare: PrepareFn,

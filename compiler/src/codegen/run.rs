@@ -15,7 +15,8 @@
 use cranelift_codegen::ir::{self, AbiParam, InstBuilder, MemFlagsData, Value, types};
 use cranelift_frontend::FunctionBuilder;
 
-/// `extern "C" fn(state, inputs, in_stride_bytes, trace, params, steps) -> u32`: 1 when a step
+/// `extern "C" fn(state, inputs, in_stride, trace, params, steps) -> u32` (the stride in
+/// doubles): 1 when a step
 /// may have held a non-finite state or output (see the module's doc), else 0.
 pub(super) fn run_signature(
     ptr: ir::Type,
@@ -48,6 +49,7 @@ pub(super) fn emit_run(
     let (state, inputs, stride, trace, pbuf, steps) = (
         params[0], params[1], params[2], params[3], params[4], params[5],
     );
+    let stride = b.ins().ishl_imm_u(stride, 3);
     let zs = b.ins().f64const(0.0);
     let zv = b.ins().splat(types::F64X2, zs);
 

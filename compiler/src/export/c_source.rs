@@ -72,7 +72,50 @@ pub fn c_source(checked: &Checked, layout: &Layout, prefix: &str, source: &str) 
     w.init(layout, p);
     w.step(&code, layout, p);
     w.outputs_only(&code, p);
+    run_many(&mut w.s, p, layout.n_state, layout.outputs.len());
     w.s
+}
+
+/// `{p}_run`: the object's many-steps entry (`codegen::run`) in C: `{p}_step` per row, every
+/// step's states and outputs added up, and 1 when the sum is not finite.
+fn run_many(s: &mut String, p: &str, n_state: usize, n_out: usize) {
+    // No loop over zero slots (`j < 0u` is a warning under -Wextra).
+    let states = if n_state > 0 {
+        format!(
+            "        for (j = 0; j < {n_state}u; j++) {{\n            acc += s->slot[j];\n        }}\n"
+        )
+    } else {
+        String::new()
+    };
+    let (row, outputs) = if n_out > 0 {
+        (
+            format!("double *row = trace + k * {n_out}u;"),
+            format!(
+                "        for (j = 0; j < {n_out}u; j++) {{\n            acc += row[j];\n        }}\n"
+            ),
+        )
+    } else {
+        ("double *row = trace;".to_string(), String::new())
+    };
+    let _ = write!(
+        s,
+        "
+/* `steps` steps (see {p}.h); the sum of every step's states and outputs is finite exactly when
+ * they all were, unless finite values overflow it. */
+uint32_t {p}_run({p}_state *s, const double *in, size_t in_stride, double *trace, const {p}_params *p, size_t steps) {{
+    double acc = 0.0;
+    size_t k, j;
+    (void)j;
+    for (k = 0; k < steps; k++) {{
+        {row}
+        /* No arithmetic on a null `in` (a circuit without inputs may be given none). */
+        const double *ik = in_stride != 0 ? in + k * in_stride : in;
+        {p}_step(s, ik, row, p);
+{states}{outputs}    }}
+    return (acc - acc == 0.0) ? 0u : 1u;
+}}
+"
+    );
 }
 
 const HELPERS: &str = "/* The math functions of spinal_math.c. */

@@ -8,6 +8,10 @@
 //! * `NAME_step(NAME_state *s, const double *inputs, double *outputs, const NAME_params *p)`:
 //!   one step of `dt = p->value[0]` seconds.
 //! * `NAME_outputs(...)`, same arguments: the outputs of the current state, without a step.
+//! * `NAME_run(NAME_state *s, const double *inputs, size_t in_stride, double *trace,
+//!   const NAME_params *p, size_t steps)`: `steps` steps in one call (`codegen::run`), step `k`
+//!   reading `inputs + k * in_stride` and writing `trace + k * NAME_N_OUTPUTS`; 1 when a step
+//!   may have held a non-finite state or output, else 0.
 
 use std::fmt::Write as _;
 
@@ -100,6 +104,7 @@ pub fn header(h: &HeaderInput<'_>) -> String {
 
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <string.h>
 
 #ifdef __cplusplus
@@ -143,6 +148,13 @@ void {p}_init({p}_state *s, const {p}_params *p);
 void {p}_step({p}_state *s, const double *inputs, double *outputs, const {p}_params *p);
 /* The outputs of the current state and inputs, without stepping (as after the last step). */
 void {p}_outputs(const {p}_state *s, const double *inputs, double *outputs, const {p}_params *p);
+/* `steps` steps in one call: step k reads its inputs at inputs + k * in_stride (in doubles; 0:
+ * the same inputs every step) and writes its outputs to trace + k * {up}_N_OUTPUTS. Returns 0
+ * when every step's states and outputs were finite. 1 means some step may not have been (a sum
+ * of finite values near the top of the double range also gives 1): to find the step, copy the
+ * state before the call and step again from the copy with {p}_step, checking each step. */
+uint32_t {p}_run({p}_state *s, const double *inputs, size_t in_stride, double *trace,
+    const {p}_params *p, size_t steps);
 
 /* Every parameter at its default. */
 static inline void {p}_defaults({p}_params *p) {{
