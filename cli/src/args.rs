@@ -597,6 +597,10 @@ pub struct BenchArgs {
     /// Cranelift optimisation level
     #[arg(long, value_enum, default_value_t = OptArg::Speed)]
     pub opt_level: OptArg,
+    /// Also run the peers (gcc, numba, JAX: scripts/peers/peers.py, or this path) for quad4 and
+    /// the ring, with $SPINAL_PYTHON or python3, beside the JIT's many-steps figure
+    #[arg(long, value_name = "SCRIPT", num_args = 0..=1, default_missing_value = "scripts/peers/peers.py")]
+    pub peers: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -108,6 +108,53 @@ fn bench_on_a_terminal_shows_its_processes_and_their_median_and_worst() {
     );
 }
 
+/// `spinal bench --peers`: the peer harness (scripts/peers) builds the hand-written C with gcc,
+/// checks its outputs against this binary's interpreter, and prints it beside the JIT's
+/// many-steps figure; numba and JAX are optional (reported as not installed when missing).
+#[test]
+fn bench_peers_check_the_gcc_peer_against_the_interpreter() {
+    for (file, what) in [
+        ("circuits/bench/quad4.circuit", "quad4"),
+        ("circuits/bench/ring1000.circuit", "ring"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
+            .args([
+                "bench",
+                file,
+                "--processes",
+                "1",
+                "--runs",
+                "1",
+                "--steps",
+                "2000",
+            ])
+            .arg("--peers")
+            .env("SPINAL_PYTHON", "python3")
+            .current_dir(root())
+            .output()
+            .expect("spinal runs");
+        let text = String::from_utf8_lossy(&o.stdout);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{what}: {text}{err}");
+        assert!(text.contains("spinal jit run"), "{what}: {text}");
+        let gcc = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("gcc "))
+            .unwrap_or_else(|| panic!("{what}: no gcc row: {text}{err}"));
+        assert!(gcc.contains("output: bit for bit"), "{what}: {gcc}");
+        for peer in ["numba", "jax"] {
+            let row = text
+                .lines()
+                .find(|l| l.trim_start().starts_with(peer))
+                .unwrap_or_else(|| panic!("{what}: no {peer} row: {text}"));
+            assert!(
+                row.contains("not installed") || row.contains("output: "),
+                "{what}: {row}"
+            );
+        }
+    }
+}
+
 #[test]
 fn trials_on_a_terminal_show_progress_and_end() {
     let (text, code) = on_terminal(

@@ -16,10 +16,31 @@ pub fn bench_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    use crate::bench::{Baseline, time_circuit};
-    if a.processes > 1 {
-        return super::bench_processes::bench_processes(&a, stdout, stderr);
+    let code = if a.processes > 1 {
+        super::bench_processes::bench_processes(&a, stdout, stderr)
+    } else {
+        bench_one(&a, loader, stdout, stderr)
+    };
+    match &a.peers {
+        Some(script) if code == 0 => {
+            let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr)
+            else {
+                return 1;
+            };
+            super::bench_peers::print_peers(script, &compiled.checked, a.json, stdout, stderr)
+        }
+        _ => code,
     }
+}
+
+/// The benchmark in this process.
+fn bench_one(
+    a: &BenchArgs,
+    loader: &mut dyn Loader,
+    stdout: &mut dyn Write,
+    stderr: &mut dyn Write,
+) -> i32 {
+    use crate::bench::{Baseline, time_circuit};
     let t0 = std::time::Instant::now();
     let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else {
         return 1;

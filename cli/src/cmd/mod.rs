@@ -2,6 +2,7 @@
 //! and returns the exit code.
 
 pub mod bench;
+pub mod bench_peers;
 pub mod bench_processes;
 pub mod build;
 pub mod check;
