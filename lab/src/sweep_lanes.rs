@@ -445,9 +445,9 @@ impl LaneRun {
                 }
             }
         }
-        for k in 0..live {
-            if stopped[k].is_none() {
-                self.recorded[k] = step as usize;
+        for (rec_k, stop) in self.recorded.iter_mut().zip(stopped.iter()).take(live) {
+            if stop.is_none() {
+                *rec_k = step as usize;
             }
         }
         rec.extend_from_slice(probes_out);
