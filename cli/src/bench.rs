@@ -288,7 +288,8 @@ pub fn time_run(c: &mut dyn Circuit, steps: u64) -> f64 {
             trace: &mut trace,
         });
         if r.is_err() {
-            break;
+            // A circuit that stops is no benchmark: no figure rather than a flattering one.
+            return f64::NAN;
         }
         left -= n;
     }

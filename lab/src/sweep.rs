@@ -270,6 +270,79 @@ pub fn signals(
 /// One instance's row: its metrics (`Err`: why it could not be measured, or why the run stopped).
 pub type Row = Vec<Result<f64, String>>;
 
+/// What a sweep does with each step of [`run_steps`].
+pub(crate) trait StepSink {
+    /// A step of the fast path: every state and output finite.
+    fn good(&mut self, step: u64, outputs: &[f64]);
+    /// A step from the first one with a non-finite value on; `false` ends the run.
+    fn after(&mut self, c: &mut dyn Circuit, step: u64, outputs: &[f64]) -> bool;
+}
+
+/// Steps `c` `steps` times (steps 1 to `steps`) with constant `inputs`: blocks of
+/// [`RUN_BLOCK`] steps per `Circuit::run` call while every step is finite, each handed to
+/// `sink.good`; from the first step that is not (which `run` names), one step at a time, each
+/// handed to `sink.after`. `block` holds `RUN_BLOCK` rows of outputs, `outputs` one.
+pub(crate) fn run_steps(
+    c: &mut dyn Circuit,
+    inputs: &[f64],
+    steps: u64,
+    block: &mut [f64],
+    outputs: &mut [f64],
+    sink: &mut dyn StepSink,
+) {
+    let n_out = outputs.len();
+    let mut step = 1;
+    while step <= steps {
+        let n = (steps - step + 1).min(RUN_BLOCK as u64) as usize;
+        let r = c.run(Steps {
+            steps: n,
+            inputs,
+            in_stride: 0,
+            trace: &mut block[..n * n_out],
+        });
+        let good = match r {
+            Ok(()) => n,
+            Err(RunStop::NonFinite { step: s, .. }) => s,
+            Err(RunStop::Buffers(why)) => unreachable!("the sweep's buffers: {why}"),
+        };
+        for k in 0..good {
+            sink.good(step + k as u64, &block[k * n_out..(k + 1) * n_out]);
+        }
+        step += good as u64;
+        if good == n {
+            continue;
+        }
+        // The step `run` stopped after, then the rest: checked as single steps are.
+        outputs.copy_from_slice(&block[good * n_out..(good + 1) * n_out]);
+        let mut go_on = sink.after(c, step, outputs);
+        step += 1;
+        while go_on && step <= steps {
+            c.step(inputs, outputs);
+            go_on = sink.after(c, step, outputs);
+            step += 1;
+        }
+        return;
+    }
+}
+
+/// The steps of one instance: its measured outputs recorded until it stops.
+struct Single<'a> {
+    used: &'a [usize],
+    rec: &'a mut [Vec<f64>],
+    stopped: &'a mut Option<String>,
+}
+
+impl StepSink for Single<'_> {
+    fn good(&mut self, _step: u64, outputs: &[f64]) {
+        for &u in self.used {
+            self.rec[u].push(outputs[u]);
+        }
+    }
+    fn after(&mut self, c: &mut dyn Circuit, step: u64, outputs: &[f64]) -> bool {
+        after_step(c, step, outputs, self.used, self.rec, self.stopped)
+    }
+}
+
 /// After one step of a sweep's instance: the first non-finite state or measured output stops
 /// it (`false`, the reason in `stopped`); outputs no metric reads do not. Else the measured
 /// outputs are recorded.
@@ -353,42 +426,12 @@ pub fn run(
                     rec[u].clear();
                 }
                 let mut stopped = None;
-                // Blocks of steps per `Circuit::run` call while every step is finite; from
-                // the first step that is not (which `run` names), one step at a time.
-                let mut step = 1;
-                while step <= steps {
-                    let n = (steps - step + 1).min(RUN_BLOCK as u64) as usize;
-                    let r = c.run(Steps {
-                        steps: n,
-                        inputs: &inputs,
-                        in_stride: 0,
-                        trace: &mut block[..n * n_out],
-                    });
-                    let good = match r {
-                        Ok(()) => n,
-                        Err(RunStop::NonFinite { step: s, .. }) => s,
-                        Err(RunStop::Buffers(why)) => unreachable!("the sweep's buffers: {why}"),
-                    };
-                    for row in block[..good * n_out].chunks_exact(n_out.max(1)).take(good) {
-                        for &u in &used {
-                            rec[u].push(row[u]);
-                        }
-                    }
-                    step += good as u64;
-                    if good == n {
-                        continue;
-                    }
-                    // The step `run` stopped after: checked as single steps are.
-                    let row = block[good * n_out..(good + 1) * n_out].to_vec();
-                    let mut go_on = after_step(&*c, step, &row, &used, &mut rec, &mut stopped);
-                    step += 1;
-                    while go_on && step <= steps {
-                        c.step(&inputs, &mut outputs);
-                        go_on = after_step(&*c, step, &outputs, &used, &mut rec, &mut stopped);
-                        step += 1;
-                    }
-                    break;
-                }
+                let mut sink = Single {
+                    used: &used,
+                    rec: &mut rec,
+                    stopped: &mut stopped,
+                };
+                run_steps(&mut *c, &inputs, steps, &mut block, &mut outputs, &mut sink);
                 let row: Row = metrics
                     .iter()
                     .zip(signals)

@@ -15,7 +15,7 @@ use spinal_compiler::ir::{DelayId, EntityRef, StateId};
 use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::pipeline::{self, Compiled, Options};
 use spinal_compiler::sources::Loader;
-use spinal_runtime::{Circuit, RunStop, Steps};
+use spinal_runtime::Circuit;
 
 use crate::sweep::{Axis, Metric, Row, count, point};
 
@@ -294,49 +294,20 @@ pub fn run(
                     running: live,
                     live,
                 };
-                // Blocks of steps per `Circuit::run` call while every step is finite; from the
-                // first step that is not (which `run` names), one step at a time, stopping
-                // lanes and scrubbing their states as they go.
-                let mut step = 1;
-                while step <= steps {
-                    let n = (steps - step + 1).min(crate::sweep::RUN_BLOCK as u64) as usize;
-                    let r = c.run(Steps {
-                        steps: n,
-                        inputs: &inputs,
-                        in_stride: 0,
-                        trace: &mut block[..n * n_out],
-                    });
-                    let good = match r {
-                        Ok(()) => n,
-                        Err(RunStop::NonFinite { step: s, .. }) => s,
-                        Err(RunStop::Buffers(why)) => unreachable!("the sweep's buffers: {why}"),
-                    };
-                    for row in block[..good * n_out].chunks_exact(n_out.max(1)).take(good) {
-                        rec.extend_from_slice(&row[first_probe..]);
-                    }
-                    step += good as u64;
-                    lanes_run.recorded[..live].fill(step as usize - 1);
-                    if good == n {
-                        continue;
-                    }
-                    outputs.copy_from_slice(&block[good * n_out..(good + 1) * n_out]);
-                    let mut go_on =
-                        lanes_run.after_step(&mut *c, batch, step, &outputs, first_probe, &mut rec);
-                    step += 1;
-                    while go_on && step <= steps {
-                        c.step(&inputs, &mut outputs);
-                        go_on = lanes_run.after_step(
-                            &mut *c,
-                            batch,
-                            step,
-                            &outputs,
-                            first_probe,
-                            &mut rec,
-                        );
-                        step += 1;
-                    }
-                    break;
-                }
+                let mut sink = LaneSink {
+                    run: &mut lanes_run,
+                    batch,
+                    first_probe,
+                    rec: &mut rec,
+                };
+                crate::sweep::run_steps(
+                    &mut *c,
+                    &inputs,
+                    steps,
+                    &mut block,
+                    &mut outputs,
+                    &mut sink,
+                );
                 let LaneRun {
                     stopped, recorded, ..
                 } = lanes_run;
@@ -452,6 +423,27 @@ impl LaneRun {
         }
         rec.extend_from_slice(probes_out);
         self.running > 0
+    }
+}
+
+/// The steps of one kernel's lanes (`crate::sweep::run_steps`): on the fast path every lane
+/// runs; after a non-finite step, [`LaneRun::after_step`] stops and scrubs lanes.
+struct LaneSink<'a> {
+    run: &'a mut LaneRun,
+    batch: &'a Batch,
+    first_probe: usize,
+    rec: &'a mut Vec<f64>,
+}
+
+impl crate::sweep::StepSink for LaneSink<'_> {
+    fn good(&mut self, step: u64, outputs: &[f64]) {
+        self.rec.extend_from_slice(&outputs[self.first_probe..]);
+        let live = self.run.live;
+        self.run.recorded[..live].fill(step as usize);
+    }
+    fn after(&mut self, c: &mut dyn Circuit, step: u64, outputs: &[f64]) -> bool {
+        self.run
+            .after_step(c, self.batch, step, outputs, self.first_probe, self.rec)
     }
 }
 

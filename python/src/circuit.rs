@@ -422,8 +422,14 @@ impl Circuit {
             return Err(e);
         }
         if let Some((step, e)) = failed {
+            // As `step` says it: an output is named as one.
+            let what = if self.inner.outputs().iter().any(|o| o.name == e.variable) {
+                "output "
+            } else {
+                ""
+            };
             return Err(PyValueError::new_err(format!(
-                "`{}` became {} at step {step}: the circuit produced a non-finite value",
+                "{what}`{}` became {} at step {step}: the circuit produced a non-finite value",
                 e.variable, e.value
             )));
         }

@@ -62,8 +62,8 @@ pub trait Circuit {
     /// outputs to `trace[t * n_out..(t + 1) * n_out]`. Every step's states and outputs are
     /// checked as a runner checks them after [`Circuit::step`]: the run stops after the first
     /// step that holds a non-finite value and says which step ([`RunStop`]), its row written,
-    /// the circuit left after that step. The default steps one by one; compiled code runs a
-    /// block of steps per call.
+    /// the circuit left after that step (the trace's later rows are unspecified). The default
+    /// steps one by one; compiled code runs a block of steps per call.
     fn run(&mut self, s: Steps<'_>) -> Result<(), RunStop> {
         run_step_by_step(self, s)
     }

@@ -19,6 +19,20 @@
 /* max(0, u) as Spinal defines it: if 0 > u then 0 else u. */
 static inline double max0(double u) { return 0.0 > u ? 0.0 : u; }
 
+/* One Matsuoka oscillator with neighbours l and r (their outputs ye are this step's). The
+ * ring's interior loop writes the same body out, so that gcc sees `restrict` and vectorises. */
+static inline void osc(size_t i, size_t l, size_t r, double *restrict ue, double *restrict uf,
+                       double *restrict ve, double *restrict vf, const double *restrict ye,
+                       const double *restrict yf, double k1, double k2) {
+    double se = W_C * ye[l] + W_C * ye[r];
+    double due = (((-ue[i] + W_FE * yf[i]) - BETA * ve[i]) + U0) + se;
+    double duf = ((-uf[i] + W_FE * ye[i]) - BETA * vf[i]) + U0;
+    ue[i] += k1 * due;
+    uf[i] += k1 * duf;
+    ve[i] += k2 * (-ve[i] + ye[i]);
+    vf[i] += k2 * (-vf[i] + yf[i]);
+}
+
 /* `steps` steps of quad4 from its initial state; trace[t * 4 + i] gets leg i's torque after
  * step t (when trace is not NULL); last[i] the torques after the last step. */
 void quad4_run(size_t steps, double *trace, double *last) {
@@ -31,14 +45,8 @@ void quad4_run(size_t steps, double *trace, double *last) {
             ye[i] = max0(ue[i]);
             yf[i] = max0(uf[i]);
         }
-        for (int i = 0; i < 4; i++) {
-            double se = W_C * ye[(i + 3) & 3] + W_C * ye[(i + 1) & 3];
-            double due = (((-ue[i] + W_FE * yf[i]) - BETA * ve[i]) + U0) + se;
-            double duf = ((-uf[i] + W_FE * ye[i]) - BETA * vf[i]) + U0;
-            ue[i] += k1 * due;
-            uf[i] += k1 * duf;
-            ve[i] += k2 * (-ve[i] + ye[i]);
-            vf[i] += k2 * (-vf[i] + yf[i]);
+        for (size_t i = 0; i < 4; i++) {
+            osc(i, (i + 3) & 3, (i + 1) & 3, ue, uf, ve, vf, ye, yf, k1, k2);
         }
         if (trace) {
             for (int i = 0; i < 4; i++) {
@@ -49,20 +57,6 @@ void quad4_run(size_t steps, double *trace, double *last) {
     for (int i = 0; i < 4; i++) {
         last[i] = -ue[i] + uf[i];
     }
-}
-
-/* One oscillator of the ring with neighbours l and r (the edges; the interior is the same
- * body, written out in the loop). */
-static inline void osc(size_t i, size_t l, size_t r, double *restrict ue, double *restrict uf,
-                       double *restrict ve, double *restrict vf, const double *restrict ye,
-                       const double *restrict yf, double k1, double k2) {
-    double se = W_C * ye[l] + W_C * ye[r];
-    double due = (((-ue[i] + W_FE * yf[i]) - BETA * ve[i]) + U0) + se;
-    double duf = ((-uf[i] + W_FE * ye[i]) - BETA * vf[i]) + U0;
-    ue[i] += k1 * due;
-    uf[i] += k1 * duf;
-    ve[i] += k2 * (-ve[i] + ye[i]);
-    vf[i] += k2 * (-vf[i] + yf[i]);
 }
 
 /* `steps` steps of the ring of `n` oscillators; trace[t] gets oscillator 0's torque after step

@@ -87,7 +87,8 @@ def timed(run, steps, runs):
         run(steps)
         times.append((time.perf_counter() - t) / steps * 1e9)
     times.sort()
-    return times[len(times) // 2]
+    m = len(times) // 2
+    return times[m] if len(times) % 2 else 0.5 * (times[m - 1] + times[m])
 
 
 # ---- gcc ----

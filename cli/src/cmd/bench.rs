@@ -16,20 +16,42 @@ pub fn bench_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    let code = if a.processes > 1 {
-        super::bench_processes::bench_processes(&a, stdout, stderr)
+    // With `--json --peers`, the benchmark's object gets a "peers" member: one object.
+    let mut own: Vec<u8> = Vec::new();
+    let out: &mut dyn Write = if a.json && a.peers.is_some() {
+        &mut own
     } else {
-        bench_one(&a, loader, stdout, stderr)
+        &mut *stdout
     };
-    match &a.peers {
-        Some(script) if code == 0 => {
-            let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr)
-            else {
-                return 1;
-            };
-            super::bench_peers::print_peers(script, &compiled.checked, a.json, stdout, stderr)
+    let code = if a.processes > 1 {
+        super::bench_processes::bench_processes(&a, out, stderr)
+    } else {
+        bench_one(&a, loader, out, stderr)
+    };
+    let Some(script) = a.peers.as_ref().filter(|_| code == 0) else {
+        let _ = stdout.write_all(&own);
+        return code;
+    };
+    let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else {
+        return 1;
+    };
+    let opts = jit_options(a.opt_level);
+    match super::bench_peers::peers(script, &compiled.checked, &opts, a.steps, stderr) {
+        Err(code) => code,
+        Ok(p) if a.json => {
+            let mut obj: serde_json::Value = String::from_utf8_lossy(&own)
+                .lines()
+                .rev()
+                .find_map(|l| serde_json::from_str(l).ok())
+                .unwrap_or_else(|| serde_json::json!({}));
+            obj["peers"] = p.json();
+            let _ = writeln!(stdout, "{obj}");
+            0
         }
-        _ => code,
+        Ok(p) => {
+            p.print(script, stdout);
+            0
+        }
     }
 }
 
@@ -116,10 +138,11 @@ fn bench_one(
             jit_run: crate::bench::time_run(&mut jit, steps),
             spec: time_circuit(&mut spec, steps),
             spec_raw: crate::bench::time_jit_in_place(&mut spec, steps),
-            interp: time_circuit(&mut interp, interp_steps),
             native: baseline.map(|b| b.time(steps)),
             host: baseline.map(|b| crate::bench_host::time(b, steps).0),
             sse2: baseline.map(|b| crate::bench_host::time_sse2(b, steps)),
+            // Last: its long run is not between two figures a ratio compares.
+            interp: time_circuit(&mut interp, interp_steps),
         })
         .collect();
     let med = |f: &dyn Fn(&Round) -> f64| median_of(rounds.iter().map(f).collect());

@@ -108,6 +108,22 @@ pub(super) fn emit_run(
     b.ins().return_(&[bad]);
 }
 
+/// The accumulators that were used, added pairwise (a tree, not a chain); `None` if none was.
+fn pairwise_sum(b: &mut FunctionBuilder<'_>, accs: &[Option<Value>]) -> Option<Value> {
+    let mut v: Vec<Value> = accs.iter().flatten().copied().collect();
+    while v.len() > 1 {
+        v = v
+            .chunks(2)
+            .map(|p| match p {
+                [a, c] => b.ins().fadd(*a, *c),
+                [a] => *a,
+                _ => unreachable!("chunks of two"),
+            })
+            .collect();
+    }
+    v.first().copied()
+}
+
 /// The running sums of the checked slots.
 struct Accumulators {
     /// `None` until a slot is added (then the slot itself: no addition of a zero).
@@ -121,41 +137,21 @@ struct Accumulators {
 impl Accumulators {
     /// One vector: the accumulators summed pairwise, the scalar in lane 0.
     fn total(&self, b: &mut FunctionBuilder<'_>) -> Value {
-        let mut v: Vec<Value> = self.v.iter().flatten().copied().collect();
-        if v.is_empty() {
-            let z = b.ins().f64const(0.0);
-            v.push(b.ins().splat(types::F64X2, z));
-        }
-        while v.len() > 1 {
-            let half: Vec<Value> = v
-                .chunks(2)
-                .map(|p| match p {
-                    [a, c] => b.ins().fadd(*a, *c),
-                    [a] => *a,
-                    _ => unreachable!(),
-                })
-                .collect();
-            v = half;
-        }
-        let mut sc: Vec<Value> = self.s.iter().flatten().copied().collect();
-        while sc.len() > 1 {
-            let half: Vec<Value> = sc
-                .chunks(2)
-                .map(|p| match p {
-                    [a, c] => b.ins().fadd(*a, *c),
-                    [a] => *a,
-                    _ => unreachable!(),
-                })
-                .collect();
-            sc = half;
-        }
-        match sc.first() {
-            // `scalar_to_vector` zeroes the other lane.
-            Some(&s) => {
-                let s = b.ins().scalar_to_vector(types::F64X2, s);
-                b.ins().fadd(v[0], s)
+        let v = match pairwise_sum(b, &self.v) {
+            Some(v) => v,
+            None => {
+                let z = b.ins().f64const(0.0);
+                b.ins().splat(types::F64X2, z)
             }
-            None => v[0],
+        };
+        let sc = pairwise_sum(b, &self.s);
+        match sc {
+            // `scalar_to_vector` zeroes the other lane.
+            Some(s) => {
+                let s = b.ins().scalar_to_vector(types::F64X2, s);
+                b.ins().fadd(v, s)
+            }
+            None => v,
         }
     }
 

@@ -152,7 +152,8 @@ void {p}_outputs(const {p}_state *s, const double *inputs, double *outputs, cons
  * the same inputs every step) and writes its outputs to trace + k * {up}_N_OUTPUTS. Returns 0
  * when every step's states and outputs were finite. 1 means some step may not have been (a sum
  * of finite values near the top of the double range also gives 1): to find the step, copy the
- * state before the call and step again from the copy with {p}_step, checking each step. */
+ * state before the call and step again from the copy with {p}_step, checking each step.
+ * `inputs` may be NULL only with in_stride 0 (a circuit without inputs). */
 uint32_t {p}_run({p}_state *s, const double *inputs, size_t in_stride, double *trace,
     const {p}_params *p, size_t steps);
 
