@@ -1,5 +1,5 @@
 //! `Circuit::run`: many steps per call. The JIT's compiled `run` (a block of steps per call,
-//! finiteness checked two slots per vector operation) against the same instance stepped one at
+//! every step checked through a running sum) against the same instance stepped one at
 //! a time, and against the interpreter: identical traces and states, and the same first
 //! non-finite value at the same step.
 
