@@ -8,7 +8,7 @@ use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::pipeline::{Compiled, Options, compile_str};
 use spinal_runtime::Circuit;
 
-use crate::support::{compile, rel};
+use crate::support::compile;
 
 /// A JIT instance with default options.
 fn jit_instance(c: &Compiled) -> Box<dyn Circuit> {
@@ -83,11 +83,7 @@ fn the_differential_stops_at_the_first_non_finite_value() {
 
 #[test]
 fn library_and_fixtures_are_bit_identical() {
-    let mut files = crate::support::library();
-    for fixture in ["tour", "array_ports"] {
-        let path = format!("tests/fixtures/ok/{fixture}.circuit");
-        files.push(rel(&crate::support::root().join(path)));
-    }
+    let files = crate::support::library_and_fixtures();
     for f in &files {
         let c = compile(f.to_str().expect("utf8"));
         let steps = if c.checked.ir().states.len() > 1000 {

@@ -8,7 +8,7 @@ use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::pipeline::{Compiled, Options, compile_str};
 use spinal_runtime::{Circuit, RunStop, StepError, Steps};
 
-use crate::support::{compile, rel};
+use crate::support::compile;
 
 fn instance(c: &Compiled, backend: Backend) -> Box<dyn Circuit> {
     instantiate(&c.sources, &c.checked, &[], backend).expect("instance")
@@ -102,11 +102,7 @@ fn bits(v: &[f64]) -> Vec<u64> {
 
 #[test]
 fn run_equals_single_steps_on_the_library_and_fixtures() {
-    let mut files = crate::support::library();
-    for fixture in ["tour", "array_ports"] {
-        let path = format!("tests/fixtures/ok/{fixture}.circuit");
-        files.push(rel(&crate::support::root().join(path)));
-    }
+    let files = crate::support::library_and_fixtures();
     let mut checked = 0;
     for f in &files {
         let c = compile(f.to_str().expect("utf8"));

@@ -114,6 +114,17 @@ pub fn library() -> Vec<PathBuf> {
     out
 }
 
+/// The library's circuits and the fixtures that exercise what the library does not (every
+/// language form, array ports), as the backend-agreement tests run them.
+pub fn library_and_fixtures() -> Vec<PathBuf> {
+    let mut files = library();
+    for fixture in ["tour", "array_ports"] {
+        let path = format!("tests/fixtures/ok/{fixture}.circuit");
+        files.push(rel(&root().join(path)));
+    }
+    files
+}
+
 /// Runs the CLI in-process with paths relative to the repository root.
 pub fn cli(args: &[&str]) -> (i32, String, String) {
     let mut argv: Vec<std::ffi::OsString> = vec!["spinal".into()];
