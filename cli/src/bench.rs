@@ -296,3 +296,14 @@ pub fn time_run(c: &mut dyn Circuit, steps: u64) -> f64 {
     black_box(&trace);
     t.elapsed().as_nanos() as f64 / steps as f64
 }
+
+/// The median (the mean of the middle two for an even count).
+pub fn median_of(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}

@@ -62,7 +62,7 @@ fn bench_one(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
-    use crate::bench::{Baseline, time_circuit};
+    use crate::bench::{Baseline, median_of, time_circuit};
     let t0 = std::time::Instant::now();
     let Some(compiled) = compile_or_report(&a.file, loader, &Options::default(), stderr) else {
         return 1;
@@ -334,15 +334,4 @@ struct Round {
     native: Option<f64>,
     host: Option<f64>,
     sse2: Option<f64>,
-}
-
-/// The median (the mean of the middle two for an even count).
-fn median_of(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => v[n / 2],
-        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
 }

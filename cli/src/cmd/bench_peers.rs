@@ -114,8 +114,7 @@ pub fn peers(
         }
     };
     times.extend((0..3).map(|_| crate::bench::time_run(&mut jit, jit_steps)));
-    times.sort_by(f64::total_cmp);
-    let jit_run = 0.5 * (times[2] + times[3]);
+    let jit_run = crate::bench::median_of(times);
     let text = String::from_utf8_lossy(&out.stdout);
     let Some(harness) = text
         .lines()

@@ -101,18 +101,12 @@ pub fn bench_processes(a: &BenchArgs, stdout: &mut dyn Write, stderr: &mut dyn W
         let _ = writeln!(stderr);
     }
     let stats = |key: &str| -> Option<(f64, f64)> {
-        let mut v: Vec<f64> = runs.iter().filter_map(|r| r[key].as_f64()).collect();
+        let v: Vec<f64> = runs.iter().filter_map(|r| r[key].as_f64()).collect();
         if v.len() != runs.len() || v.is_empty() {
             return None;
         }
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let median = if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
-        Some((median, v[n - 1]))
+        let worst = v.iter().copied().max_by(f64::total_cmp)?;
+        Some((crate::bench::median_of(v), worst))
     };
     let first = &runs[0];
     if a.json {
