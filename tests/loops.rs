@@ -87,6 +87,43 @@ proptest! {
     }
 }
 
+/// The loads of a CLIF function whose address is computed from its fourth argument (the
+/// step's parameter buffer): the argument itself, or an integer `iadd` of a value so computed.
+fn loads_from_the_fourth_argument(clif: &str) -> Vec<String> {
+    let mut lines = clif.lines().map(str::trim);
+    let entry = lines
+        .find(|l| l.starts_with("block0("))
+        .expect("an entry block");
+    let args: Vec<&str> = entry["block0(".len()..]
+        .split(',')
+        .map(|a| a.trim().split(':').next().unwrap_or(""))
+        .collect();
+    let mut derived = std::collections::HashSet::from([args[3].to_string()]);
+    let mut loads = Vec::new();
+    for l in clif.lines().map(str::trim) {
+        let Some((lhs, rhs)) = l.split_once(" = ") else {
+            continue;
+        };
+        let rhs = rhs.split(';').next().unwrap_or("");
+        let mut words = rhs.split_whitespace();
+        let op = words.next().unwrap_or("");
+        let operands: Vec<&str> = rhs
+            .split(|c: char| c == ' ' || c == ',' || c == '+' || c == '-')
+            .filter(|w| {
+                w.starts_with('v') && w[1..].chars().all(|c| c.is_ascii_digit()) && w.len() > 1
+            })
+            .collect();
+        if op.starts_with("load") {
+            if operands.iter().any(|v| derived.contains(*v)) {
+                loads.push(l.to_string());
+            }
+        } else if op.starts_with("iadd") && operands.iter().any(|v| derived.contains(*v)) {
+            derived.insert(lhs.trim().to_string());
+        }
+    }
+    loads
+}
+
 /// Specialised code reads no parameter: every parameter and hoisted value is a constant, and
 /// it steps exactly as the interpreter does — also after a parameter change, which compiles
 /// the instance's code again for the new value.
@@ -108,9 +145,11 @@ fn specialised_code_folds_parameters_in_and_recompiles_on_a_change() {
         let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
         let code = spinal_compiler::codegen::compile(&c.checked, &layout, &opts).unwrap();
         let step = code.clif.split("; spinal_step").nth(1).unwrap();
+        let step = step.split("; spinal_").next().unwrap();
+        let param_loads = loads_from_the_fourth_argument(step);
         assert!(
-            !step.contains("readonly"),
-            "{path}: the specialised step still loads a parameter:\n{step}"
+            param_loads.is_empty(),
+            "{path}: the specialised step still loads a parameter ({param_loads:?}):\n{step}"
         );
         differential::compare(&c.checked, 300, &opts, &[]).unwrap();
     }

@@ -37,7 +37,13 @@ pub(super) struct Emitter<'a, 'b> {
     pub outputs: Value,
     pub params: Value,
     pub mem: MemFlagsData,
+    /// Flags of a read-only load. In `step` and `outputs`, where nothing writes the parameter
+    /// buffer, they also carry `can_move`: such a load is a pure value that Cranelift places
+    /// at its first use instead of where it was emitted.
     pub mem_ro: MemFlagsData,
+    /// In `step` and `outputs`: read-only loads (and a loop body's loads of states it does not
+    /// store) may move (see `mem_ro`).
+    pub movable: bool,
     /// Current time value.
     pub time: Value,
     /// Values of ODE states during Runge–Kutta stages 2..4 (by state slot).
@@ -80,8 +86,10 @@ pub(super) struct Lane {
     /// Absolute slot in the parameter buffer of the strided copy (`prepare` makes it) of each
     /// local parameter `j`, as `(j, slot)`. Empty inside `prepare`, which reads the parameters.
     pub param_copies: Vec<(u32, u32)>,
-    /// Index of instance `(k + d) mod n` for each instance offset `d` used so far.
-    pub kd: HashMap<u32, Value>,
+    /// Local states the body stores in place (`LoopUpdate::direct`): their loads must stay
+    /// before the body's stores. Every other state the body reads is written only after the
+    /// loop (its commit), so those loads may move.
+    pub stored_in_place: Vec<u32>,
     pub loads: HashMap<(Buf, u32, u32), Value>,
     /// Base address of instance `(k + d) mod n` in each buffer region (by element stride).
     pub bases: HashMap<(Buf, u32, u32), Value>,
@@ -93,23 +101,29 @@ impl Lane {
         array: &crate::ir::NodeArray,
         vector: bool,
         param_copies: Vec<(u32, u32)>,
+        stored_in_place: Vec<u32>,
     ) -> Lane {
         Lane {
             k,
             array: array.clone(),
             vector,
             param_copies,
-            kd: HashMap::new(),
+            stored_in_place,
             loads: HashMap::new(),
             bases: HashMap::new(),
         }
     }
 }
 
-/// Memory flags of a vector access: not trapping, but only 8-byte aligned.
-pub(super) fn vector_flags(readonly: bool) -> MemFlagsData {
+/// Memory flags of a vector access: not trapping, but only 8-byte aligned; a read-only one
+/// may also be `movable` (see `Emitter::mem_ro`).
+pub(super) fn vector_flags(readonly: bool, movable: bool) -> MemFlagsData {
     let f = MemFlagsData::new().with_notrap();
-    if readonly { f.with_readonly() } else { f }
+    match (readonly, movable) {
+        (false, _) => f,
+        (true, false) => f.with_readonly(),
+        (true, true) => f.with_readonly().with_can_move(),
+    }
 }
 
 impl Emitter<'_, '_> {
@@ -195,14 +209,23 @@ impl Emitter<'_, '_> {
             (Buf::Params, None) => (a.params_per, a.param_first + j),
             (Buf::Inputs, _) => unreachable!("inputs are never instance-relative"),
         };
-        let idx = match lane.kd.get(&d) {
-            Some(v) => *v,
+        // Inside the interior (and for `d = 0`) instance `k + signed(d)` is addressed from
+        // instance `k`'s base with an immediate offset; a wrapping read (outside the interior,
+        // one instance at a time) computes its index.
+        let (base_d, shift) = if d == 0 || vector {
+            (0, super::reroll::signed_offset(d, n) * stride as i64)
+        } else {
+            (d, 0)
+        };
+        let addr = match self
+            .lane
+            .as_ref()
+            .and_then(|l| l.bases.get(&(buf, base_d, stride)))
+        {
+            Some(a) => *a,
             None => {
-                let v = if d == 0 {
+                let idx = if base_d == 0 {
                     k
-                } else if vector {
-                    let s = super::reroll::signed_offset(d, n);
-                    self.b.ins().iadd_imm_s(k, s)
                 } else {
                     let t = self.b.ins().iadd_imm_u(k, d as i64);
                     let wrap = self.b.ins().icmp_imm_u(
@@ -213,19 +236,6 @@ impl Emitter<'_, '_> {
                     let tm = self.b.ins().iadd_imm_s(t, -(n as i64));
                     self.b.ins().select(wrap, tm, t)
                 };
-                if let Some(l) = self.lane.as_mut() {
-                    l.kd.insert(d, v);
-                }
-                v
-            }
-        };
-        let addr = match self
-            .lane
-            .as_ref()
-            .and_then(|l| l.bases.get(&(buf, d, stride)))
-        {
-            Some(a) => *a,
-            None => {
                 let base = if buf == Buf::State {
                     self.state
                 } else {
@@ -234,12 +244,22 @@ impl Emitter<'_, '_> {
                 let off = self.b.ins().imul_imm_u(idx, (stride as i64) * 8);
                 let a = self.b.ins().iadd(base, off);
                 if let Some(l) = self.lane.as_mut() {
-                    l.bases.insert((buf, d, stride), a);
+                    l.bases.insert((buf, base_d, stride), a);
                 }
                 a
             }
         };
+        let slot_bytes = (slot as i64 + shift) * 8;
+        let offset = i32::try_from(slot_bytes)
+            .unwrap_or_else(|_| panic!("slot {slot} lies beyond the buffer limit"));
         let ro = buf != Buf::State;
+        // A state the body does not store is not written before the loop ends.
+        let movable = self.movable
+            && (ro
+                || !self
+                    .lane
+                    .as_ref()
+                    .is_some_and(|l| l.stored_in_place.contains(&j)));
         if ro && let Some(x) = self.uniform_spec(slot, stride, n) {
             let c = self.f(x);
             let v = self.widen(c);
@@ -248,20 +268,26 @@ impl Emitter<'_, '_> {
             }
             return v;
         }
-        let scalar_flags = if ro { self.mem_ro } else { self.mem };
-        let offset = byte_offset(slot);
+        let scalar_flags = match (ro, movable) {
+            (true, _) => self.mem_ro,
+            (false, true) => self.mem.with_readonly().with_can_move(),
+            (false, false) => self.mem,
+        };
         let v = if !vector {
             self.b.ins().load(types::F64, scalar_flags, addr, offset)
         } else if stride == 1 {
-            self.b
-                .ins()
-                .load(types::F64X2, vector_flags(ro), addr, offset)
+            self.b.ins().load(
+                types::F64X2,
+                vector_flags(ro || movable, movable),
+                addr,
+                offset,
+            )
         } else {
             let lo = self.b.ins().load(types::F64, scalar_flags, addr, offset);
             let hi = self
                 .b
                 .ins()
-                .load(types::F64, scalar_flags, addr, byte_offset(slot + stride));
+                .load(types::F64, scalar_flags, addr, offset + stride as i32 * 8);
             let v = self.b.ins().scalar_to_vector(types::F64X2, lo);
             self.b.ins().insertlane(v, hi, 1)
         };

@@ -18,8 +18,9 @@ pub(super) fn emit_counted_loop(
     emit_range_loop(em, 0, n, 1, body_fn);
 }
 
-/// Emits `k = start; while k + step <= end { body(k); k += step }`; the body runs in its own
-/// block. Nothing is emitted for an empty range.
+/// Emits `k = start; while k + step <= end { body(k); k += step }` as a loop tested at its
+/// bottom (the range is known here, so the first test is made at compile time): one branch
+/// per iteration. Nothing is emitted for an empty range.
 pub(super) fn emit_range_loop(
     em: &mut Emitter<'_, '_>,
     start: i64,
@@ -31,25 +32,21 @@ pub(super) fn emit_range_loop(
     if start + step > end {
         return;
     }
-    let header = em.b.create_block();
-    let k = em.b.append_block_param(header, types::I64);
     let body = em.b.create_block();
+    let k = em.b.append_block_param(body, types::I64);
     let exit = em.b.create_block();
     let first = em.b.ins().iconst(types::I64, start);
-    em.b.ins().jump(header, &[first.into()]);
-    em.b.switch_to_block(header);
-    let more =
-        em.b.ins()
-            .icmp_imm_s(IntCC::SignedLessThanOrEqual, k, end - step);
-    em.b.ins().brif(more, body, &[], exit, &[]);
+    em.b.ins().jump(body, &[first.into()]);
     em.b.switch_to_block(body);
-    em.b.seal_block(body);
     let saved = em.loads.clone();
     body_fn(em, k);
     em.loads = saved;
     let k1 = em.b.ins().iadd_imm_u(k, step);
-    em.b.ins().jump(header, &[k1.into()]);
-    em.b.seal_block(header);
+    let more =
+        em.b.ins()
+            .icmp_imm_s(IntCC::SignedLessThanOrEqual, k1, end - step);
+    em.b.ins().brif(more, body, &[k1.into()], exit, &[]);
+    em.b.seal_block(body);
     em.b.switch_to_block(exit);
     em.b.seal_block(exit);
 }
@@ -98,8 +95,15 @@ pub(super) fn emit_group_loop(
         emit_group_body(em, gi, g, k, vector, &copies, scratch_base, dt)
     };
     if pairs_end > lo {
+        // Two independent vectors per iteration, then the last pair alone.
+        let quads_end = lo + (pairs_end - lo) / 4 * 4;
         emit_range_loop(em, 0, lo, 1, |em, k| body(em, k, false));
-        emit_range_loop(em, lo, pairs_end, 2, |em, k| body(em, k, true));
+        emit_range_loop(em, lo, quads_end, 4, |em, k| {
+            body(em, k, true);
+            let k2 = em.b.ins().iadd_imm_s(k, 2);
+            body(em, k2, true);
+        });
+        emit_range_loop(em, quads_end, pairs_end, 2, |em, k| body(em, k, true));
         emit_range_loop(em, pairs_end, n, 1, |em, k| body(em, k, false));
     } else {
         emit_range_loop(em, 0, n, 1, |em, k| body(em, k, false));
@@ -120,7 +124,14 @@ fn emit_group_body(
     dt: Value,
 ) {
     em.cache.clear();
-    em.lane = Some(Lane::new(k, &g.array, vector, copies.to_vec()));
+    let stored_in_place = g.updates.iter().filter(|u| u.direct).map(|u| u.local);
+    em.lane = Some(Lane::new(
+        k,
+        &g.array,
+        vector,
+        copies.to_vec(),
+        stored_in_place.collect(),
+    ));
     let n = g.array.n;
     // Instance `k`'s entry of every strided region: state, scratch, hoisted factors.
     let off = em.b.ins().imul_imm_u(k, 8);
@@ -132,7 +143,7 @@ fn emit_group_body(
     let factor_of: Vec<Option<u32>> = gf.of_update.clone();
     let ty = if vector { types::F64X2 } else { types::F64 };
     let (flags, ro) = if vector {
-        (vector_flags(false), vector_flags(true))
+        (vector_flags(false, false), vector_flags(true, em.movable))
     } else {
         (em.mem, em.mem_ro)
     };
@@ -197,7 +208,7 @@ pub(super) fn emit_group_commit(em: &mut Emitter<'_, '_>, g: &LoopGroup, scratch
         let flags = if ty == types::F64 {
             em.mem
         } else {
-            vector_flags(false)
+            vector_flags(false, false)
         };
         for (i, &local) in through_scratch.iter().enumerate() {
             let src = scratch_base + g.scratch + i as u32 * n;

@@ -457,6 +457,10 @@ pub(crate) fn define<M: Module>(
                     // The AOT `prepare` writes parameters before it reads them again.
                     mem_ro = mem;
                 }
+                let movable = matches!(which, "step" | "outputs");
+                if movable {
+                    mem_ro = mem_ro.with_can_move();
+                }
                 let (state, inputs, outputs, pbuf) = match which {
                     "step" | "outputs" => (params[0], params[1], params[2], params[3]),
                     "init" => (params[0], params[1], params[1], params[1]),
@@ -475,6 +479,7 @@ pub(crate) fn define<M: Module>(
                     params: pbuf,
                     mem,
                     mem_ro,
+                    movable,
                     time: zero,
                     overrides: HashMap::new(),
                     cache: HashMap::new(),
