@@ -182,35 +182,55 @@ fn ir_memory_is_linear_in_the_node_count() {
     );
 }
 
-/// Long node arrays are stored strided (local state `j` of instance `q` at
-/// `1 + state_first + j*n + q`), so the JIT's vector loops load two instances with one load;
-/// short ones keep `StateId` order. Both are permutations the layout verifier accepts.
+/// Long node arrays, and short ones with an even count, are stored strided (local state `j` of
+/// instance `q` at `1 + state_first + j*n + q`), so the JIT's vector code loads two instances
+/// with one load; short odd ones keep `StateId` order. Both are permutations the layout
+/// verifier accepts.
 #[test]
 fn long_node_arrays_are_stored_strided() {
     use spinal_compiler::ir::verify::verify_layout;
     use spinal_compiler::layout::Layout;
     let ring = crate::support::compile("circuits/bench/ring1000.circuit");
-    let ir = ring.checked.ir();
-    let layout = Layout::new(&ring.checked, &[]);
-    assert_eq!(layout.strided.len(), 1);
-    let a = &layout.strided[0];
-    assert_eq!((a.n, a.states_per), (1000, 4));
-    for (s, st) in ir.states.iter() {
-        let i = s.index() as u32 - a.state_first;
-        let (q, j) = (i / a.states_per, i % a.states_per);
-        assert_eq!(layout.state_slot[s], 1 + a.state_first + j * a.n + q);
-        assert_eq!(
-            layout.slot_names.name(layout.state_slot[s] as usize),
-            st.path
-        );
-    }
-    assert_eq!(verify_layout(ir, &layout), Ok(()));
     let quad = crate::support::compile("circuits/bench/quad4.circuit");
-    let ql = Layout::new(&quad.checked, &[]);
-    assert!(ql.strided.is_empty());
-    for (s, _) in quad.checked.ir().states.iter() {
-        assert_eq!(ql.state_slot[s], 1 + s.index() as u32);
+    for (c, n) in [(&ring, 1000), (&quad, 4)] {
+        let ir = c.checked.ir();
+        let layout = Layout::new(&c.checked, &[]);
+        assert_eq!(layout.strided.len(), 1);
+        let a = &layout.strided[0];
+        assert_eq!((a.n, a.states_per), (n, 4));
+        for (s, st) in ir.states.iter() {
+            let i = s.index() as u32 - a.state_first;
+            let (q, j) = (i / a.states_per, i % a.states_per);
+            assert_eq!(layout.state_slot[s], 1 + a.state_first + j * a.n + q);
+            assert_eq!(
+                layout.slot_names.name(layout.state_slot[s] as usize),
+                st.path
+            );
+        }
+        assert_eq!(verify_layout(ir, &layout), Ok(()));
     }
+    let src = "circuit Sub { param g = 0.9  input u = 0  state s = 0.1  state c = 0.2
+                 s(t+1) = tanh(g * s + u)  c(t+1) = c * g  output y = s * g + c }
+               circuit R { node cells[i in 0..3] = Sub(g = 0.5)
+                 for i in 0..3 { cells[i].u = cells[(i + 1) % 3].y }
+                 output o = cells[0].y }";
+    let odd = spinal_compiler::pipeline::compile_str(
+        "odd.circuit",
+        src,
+        &spinal_compiler::pipeline::Options::default(),
+    )
+    .unwrap_or_else(|f| {
+        panic!(
+            "{}",
+            spinal_compiler::render::render_all(&f.diags, &f.sources)
+        )
+    });
+    let ol = Layout::new(&odd.checked, &[]);
+    assert!(ol.strided.is_empty());
+    for (s, _) in odd.checked.ir().states.iter() {
+        assert_eq!(ol.state_slot[s], 1 + s.index() as u32);
+    }
+    assert_eq!(verify_layout(odd.checked.ir(), &ol), Ok(()));
 }
 
 /// A node array is lowered once: instances after the first are copies of it (ids shifted,

@@ -584,15 +584,16 @@ fn node_arrays_compile_to_loops() {
         "{} CLIF instructions: the array was unrolled",
         code.times.n_clif_insts
     );
-    // quad4's four legs stay unrolled (short, latency-bound).
+    // quad4's four legs are one group too, compiled straight-line as two `f64x2` pairs: no
+    // loop, and no neighbour read through memory (a shuffle of the pairs).
     let q = compile("circuits/bench/quad4.circuit");
     let ql = spinal_compiler::layout::Layout::new(&q.checked, &[]);
-    assert!(
-        spinal_compiler::codegen::compile(&q.checked, &ql, &JitOptions::default())
-            .unwrap()
-            .loops
-            .is_empty()
-    );
+    let qc = spinal_compiler::codegen::compile(&q.checked, &ql, &JitOptions::default()).unwrap();
+    assert_eq!(qc.loops, vec![("legs".to_string(), 4)]);
+    let step = qc.clif.split("; spinal_step").nth(1).unwrap();
+    let step = step.split("; spinal_").next().unwrap();
+    assert!(!step.contains("block1"), "quad4's step has a loop:\n{step}");
+    assert_eq!(step.matches("shuffle").count(), 4, "{step}");
     // The random generator's rings take the loop path too.
     let src = "circuit Sub { param g = 0.9  input u = 0  state s = 0.1  s(t+1) = tanh(g * s + u)  output y = s * g }
                circuit R { param p0 = 0.3  node ring[i in 0..9] = Sub(g = 0.5 + 0.01 * p0)

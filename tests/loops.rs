@@ -108,7 +108,7 @@ fn loads_from_the_fourth_argument(clif: &str) -> Vec<String> {
         let mut words = rhs.split_whitespace();
         let op = words.next().unwrap_or("");
         let operands: Vec<&str> = rhs
-            .split(|c: char| c == ' ' || c == ',' || c == '+' || c == '-')
+            .split([' ', ',', '+', '-'])
             .filter(|w| {
                 w.starts_with('v') && w[1..].chars().all(|c| c.is_ascii_digit()) && w.len() > 1
             })

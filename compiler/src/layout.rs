@@ -47,8 +47,14 @@ pub fn byte_offset(slot: impl Into<u64>) -> i32 {
 }
 
 /// Node arrays shorter than this keep `StateId` order and are never compiled as loops (short,
-/// latency-bound steps are faster unrolled).
+/// latency-bound steps are faster unrolled), except the even counts from 2, which the JIT
+/// compiles straight-line as `f64x2` pairs (`codegen::reroll::MAX_SMALL_LEN`).
 pub const MIN_STRIDED_LEN: u32 = 8;
+
+/// Whether a node array of `n` instances is long enough to be stored strided.
+pub fn strided_len(n: u32) -> bool {
+    n >= MIN_STRIDED_LEN || (n >= 2 && n.is_multiple_of(2))
+}
 
 /// The node arrays whose states the layout stores strided (local-state-major): those with at
 /// least [`MIN_STRIDED_LEN`] instances and states, outside every sub-stepped block, and not
@@ -58,7 +64,7 @@ pub fn strided_arrays(ir: &FlatCircuit) -> Vec<NodeArray> {
     let mut cand: Vec<&NodeArray> = ir
         .arrays
         .iter()
-        .filter(|a| a.n >= MIN_STRIDED_LEN && a.states_per > 0)
+        .filter(|a| strided_len(a.n) && a.states_per > 0)
         .filter(|a| {
             let end = a.state_first + a.n * a.states_per;
             !ir.rates

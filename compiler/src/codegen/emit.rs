@@ -77,6 +77,8 @@ pub(super) struct Emitter<'a, 'b> {
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
 /// to the counter.
+pub(super) use super::small::SmallPairs;
+
 pub(super) struct Lane {
     pub k: Value,
     pub array: crate::ir::NodeArray,
@@ -86,6 +88,9 @@ pub(super) struct Lane {
     /// Absolute slot in the parameter buffer of the strided copy (`prepare` makes it) of each
     /// local parameter `j`, as `(j, slot)`. Empty inside `prepare`, which reads the parameters.
     pub param_copies: Vec<(u32, u32)>,
+    /// A short array compiled straight-line, pair by pair (`loops::emit_small_group`): the
+    /// current pair `k = 2p` and every pair vector loaded so far, shared by all the pairs.
+    pub small: Option<SmallPairs>,
     /// Local states the body stores in place (`LoopUpdate::direct`): their loads must stay
     /// before the body's stores. Every other state the body reads is written only after the
     /// loop (its commit), so those loads may move.
@@ -109,6 +114,7 @@ impl Lane {
             vector,
             param_copies,
             stored_in_place,
+            small: None,
             loads: HashMap::new(),
             bases: HashMap::new(),
         }
@@ -209,6 +215,13 @@ impl Emitter<'_, '_> {
             (Buf::Params, None) => (a.params_per, a.param_first + j),
             (Buf::Inputs, _) => unreachable!("inputs are never instance-relative"),
         };
+        if let Some(k0) = lane.small.as_ref().map(|p| p.k) {
+            let v = self.small_pair_load(buf, slot, stride, (k0 + d) % n, n);
+            if let Some(l) = self.lane.as_mut() {
+                l.loads.insert((buf, d, j), v);
+            }
+            return v;
+        }
         // Inside the interior (and for `d = 0`) instance `k + signed(d)` is addressed from
         // instance `k`'s base with an immediate offset; a wrapping read (outside the interior,
         // one instance at a time) computes its index.
@@ -301,7 +314,8 @@ impl Emitter<'_, '_> {
     /// slot `slot + q*stride`, if they all have the same bits (stored once, broadcast as a
     /// constant); `None` when they differ or the code is not specialised.
     pub(super) fn uniform_spec(&self, slot: u32, stride: u32, n: u32) -> Option<f64> {
-        if self.lane.is_some() && !self.fold_in_loops {
+        // A short array's straight-line pairs are not a loop: their constants need no hoisting.
+        if self.lane.as_ref().is_some_and(|l| l.small.is_none()) && !self.fold_in_loops {
             return None;
         }
         let (s, fixed) = self.spec?;

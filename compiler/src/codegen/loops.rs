@@ -6,7 +6,7 @@ use cranelift_codegen::ir::{InstBuilder, Value, types};
 
 use crate::ir::{ExprId, UpdateKind};
 
-use super::emit::{Buf, Emitter, Lane, vector_flags};
+use super::emit::{Buf, Emitter, Lane, SmallPairs, vector_flags};
 use super::reroll::LoopGroup;
 
 /// Emits `for k in 0..n { body(k) }`; the body runs in its own block.
@@ -91,6 +91,11 @@ pub(super) fn emit_group_loop(
         lo
     };
     let copies = param_copies(em, gi, g);
+    if g.small {
+        emit_small_group(em, gi, g, &copies, scratch_base, dt);
+        em.use_hoisted = saved_hoist;
+        return;
+    }
     let body = |em: &mut Emitter<'_, '_>, k: Value, vector: bool| {
         emit_group_body(em, gi, g, k, vector, &copies, scratch_base, dt)
     };
@@ -123,31 +128,49 @@ fn emit_group_body(
     scratch_base: u32,
     dt: Value,
 ) {
+    // Every new value of the iteration is computed before anything is stored.
+    let (news, _) = group_news(em, gi, g, k, vector, copies, dt, None);
+    store_group_news(em, g, k, vector, &news, scratch_base);
+}
+
+/// The new values of instance `k` (and `k + 1` when `vector`), in `g.updates` order. With
+/// `small`, the reads go through a short array's pair vectors, which are handed back.
+#[allow(clippy::too_many_arguments)]
+fn group_news(
+    em: &mut Emitter<'_, '_>,
+    gi: usize,
+    g: &LoopGroup,
+    k: Value,
+    vector: bool,
+    copies: &[(u32, u32)],
+    dt: Value,
+    small: Option<SmallPairs>,
+) -> (Vec<Value>, Option<SmallPairs>) {
     em.cache.clear();
     let stored_in_place = g.updates.iter().filter(|u| u.direct).map(|u| u.local);
-    em.lane = Some(Lane::new(
+    let mut lane = Lane::new(
         k,
         &g.array,
         vector,
         copies.to_vec(),
         stored_in_place.collect(),
-    ));
+    );
+    lane.small = small;
+    em.lane = Some(lane);
     let n = g.array.n;
-    // Instance `k`'s entry of every strided region: state, scratch, hoisted factors.
+    // Instance `k`'s entry of the hoisted factors' strided region.
     let off = em.b.ins().imul_imm_u(k, 8);
-    let own = em.b.ins().iadd(em.state, off);
     let fptr = em.b.ins().iadd(em.params, off);
     // Per-instance factors `dt / coef`, computed by `prepare` (same instructions, done once).
     let gf = &em.hoisted.group_factors[gi];
     let factor_base = em.ir.params.len() as u32 + gf.base;
     let factor_of: Vec<Option<u32>> = gf.of_update.clone();
     let ty = if vector { types::F64X2 } else { types::F64 };
-    let (flags, ro) = if vector {
-        (vector_flags(false, false), vector_flags(true, em.movable))
+    let ro = if vector {
+        vector_flags(true, em.movable)
     } else {
-        (em.mem, em.mem_ro)
+        em.mem_ro
     };
-    // Every new value of the iteration is computed before anything is stored.
     let mut news = Vec::with_capacity(g.updates.len());
     for (ui, u) in g.updates.iter().enumerate() {
         let r = em.value(u.rhs);
@@ -171,8 +194,31 @@ fn emit_group_body(
         };
         news.push(new);
     }
+    let small = em.lane.take().and_then(|l| l.small);
+    em.cache.clear();
+    (news, small)
+}
+
+/// Stores the new values of instance `k` (and `k + 1` when `vector`): in place, or into the
+/// group's scratch region.
+fn store_group_news(
+    em: &mut Emitter<'_, '_>,
+    g: &LoopGroup,
+    k: Value,
+    vector: bool,
+    news: &[Value],
+    scratch_base: u32,
+) {
+    let n = g.array.n;
+    let off = em.b.ins().imul_imm_u(k, 8);
+    let own = em.b.ins().iadd(em.state, off);
+    let flags = if vector {
+        vector_flags(false, false)
+    } else {
+        em.mem
+    };
     let mut s_idx = 0u32;
-    for (u, new) in g.updates.iter().zip(news) {
+    for (u, &new) in g.updates.iter().zip(news) {
         let slot = if u.direct {
             1 + g.array.state_first + u.local * n
         } else {
@@ -181,8 +227,33 @@ fn emit_group_body(
         };
         em.b.ins().store(flags, new, own, byte_offset(slot));
     }
-    em.lane = None;
-    em.cache.clear();
+}
+
+/// A short array with an even count (`LoopGroup::small`), straight-line: every pair's new
+/// values are computed (reading each state's pair vectors once, and neighbours as shuffles of
+/// them) before the first store, so the states stay in registers across the pairs.
+fn emit_small_group(
+    em: &mut Emitter<'_, '_>,
+    gi: usize,
+    g: &LoopGroup,
+    copies: &[(u32, u32)],
+    scratch_base: u32,
+    dt: Value,
+) {
+    let mut small = Some(SmallPairs::default());
+    let mut all = Vec::new();
+    for k in (0..g.array.n).step_by(2) {
+        if let Some(p) = small.as_mut() {
+            p.k = k;
+        }
+        let kv = em.b.ins().iconst(types::I64, k as i64);
+        let (news, back) = group_news(em, gi, g, kv, true, copies, dt, small);
+        small = back;
+        all.push((kv, news));
+    }
+    for (kv, news) in all {
+        store_group_news(em, g, kv, true, &news, scratch_base);
+    }
 }
 
 /// Copies a node array's new values from its scratch region into the state (both strided, so

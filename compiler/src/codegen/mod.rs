@@ -17,6 +17,7 @@ pub(crate) mod math;
 pub mod object;
 mod reroll;
 mod run;
+mod small;
 mod step;
 
 use std::collections::HashMap;

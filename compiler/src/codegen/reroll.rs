@@ -11,6 +11,9 @@ use cranelift_entity::EntityRef;
 
 use crate::ir::{ExprId, ExprKind, FlatCircuit, Integrator, NodeArray, UpdateKind};
 use crate::layout::Layout;
+/// Arrays up to this count with an even count are compiled straight-line, pair by pair
+/// ([`LoopGroup::small`]); longer ones as loops.
+pub const MAX_SMALL_LEN: u32 = 8;
 /// Larger trees are not compared (the unrolled path handles them).
 const MAX_TOKENS: usize = 20_000;
 
@@ -38,6 +41,10 @@ pub struct LoopGroup {
     pub offsets: Vec<u32>,
     /// Local parameters the body reads, ascending (`prepare` copies them strided).
     pub param_locals: Vec<u32>,
+    /// A short array with an even count: compiled straight-line, pair by pair, with every
+    /// read before the first store (`loops::emit_small_group`), so a state read across
+    /// instances may still be stored in place.
+    pub small: bool,
 }
 
 impl LoopGroup {
@@ -260,8 +267,9 @@ pub fn plan(ir: &FlatCircuit, layout: &Layout) -> Vec<LoopGroup> {
             }
         }
         let outside_reads = reads_array_outside(ir, a, phase);
+        let small = a.n <= MAX_SMALL_LEN && a.n.is_multiple_of(2);
         for u in &mut updates {
-            u.direct = !outside_reads && !cross[u.local as usize];
+            u.direct = !outside_reads && (small || !cross[u.local as usize]);
         }
         let n_scratch = updates.iter().filter(|u| !u.direct).count() as u32;
         let mut offsets = vec![0u32];
@@ -289,6 +297,7 @@ pub fn plan(ir: &FlatCircuit, layout: &Layout) -> Vec<LoopGroup> {
             scratch,
             offsets,
             param_locals,
+            small,
         });
         scratch += a.n * n_scratch;
     }
