@@ -41,7 +41,12 @@ impl Gen {
             src.push_str(&format!("  output {o} = tanh({e})\n"));
         }
         src.push_str("}\n");
-        let n = 8 + self.below(17);
+        // Short even arrays (straight-line pairs) one time in four, else loops of 8..=24.
+        let n = if self.below(4) == 0 {
+            2 + 2 * self.below(3)
+        } else {
+            8 + self.below(17)
+        };
         let (d1, d2) = (self.below(n), self.below(n));
         let g = self.pick(&["0.9", "0.5 + 0.01 * i", "p0"]);
         let c = self.num();
