@@ -128,13 +128,17 @@ fn emit_group_body(
     scratch_base: u32,
     dt: Value,
 ) {
-    // Every new value of the iteration is computed before anything is stored.
-    let (news, _) = group_news(em, gi, g, k, vector, copies, dt, None);
-    store_group_news(em, g, k, vector, &news, scratch_base);
+    // Each new value is stored as soon as it is computed (short live ranges, fewer spills).
+    // Sound because a state stored in place is read by its own instance only, and its old
+    // value is loaded (and cached for the rest of the iteration) before it is computed.
+    let (news, _) = group_news(em, gi, g, k, vector, copies, dt, None, Some(scratch_base));
+    debug_assert!(news.is_empty());
 }
 
 /// The new values of instance `k` (and `k + 1` when `vector`), in `g.updates` order. With
-/// `small`, the reads go through a short array's pair vectors, which are handed back.
+/// `small`, the reads go through a short array's pair vectors, which are handed back. With
+/// `store_at` (a loop body), each value is stored as soon as it is computed instead, and
+/// none is returned.
 #[allow(clippy::too_many_arguments)]
 fn group_news(
     em: &mut Emitter<'_, '_>,
@@ -145,6 +149,7 @@ fn group_news(
     copies: &[(u32, u32)],
     dt: Value,
     small: Option<SmallPairs>,
+    store_at: Option<u32>,
 ) -> (Vec<Value>, Option<SmallPairs>) {
     em.cache.clear();
     let stored_in_place = g.updates.iter().filter(|u| u.direct).map(|u| u.local);
@@ -173,6 +178,10 @@ fn group_news(
     };
     let mut news = Vec::with_capacity(g.updates.len());
     for (ui, u) in g.updates.iter().enumerate() {
+        if u.direct && store_at.is_some() {
+            // The old value, before the store below.
+            em.lane_load(Buf::State, 0, u.local);
+        }
         let r = em.value(u.rhs);
         let new = match u.kind {
             UpdateKind::Next => r,
@@ -192,7 +201,10 @@ fn group_news(
                 em.fadd(x, inc)
             }
         };
-        news.push(new);
+        match store_at {
+            Some(scratch_base) => store_group_new(em, g, k, vector, ui, new, scratch_base),
+            None => news.push(new),
+        }
     }
     let small = em.lane.take().and_then(|l| l.small);
     em.cache.clear();
@@ -209,7 +221,29 @@ fn store_group_news(
     news: &[Value],
     scratch_base: u32,
 ) {
+    for (ui, &new) in news.iter().enumerate() {
+        store_group_new(em, g, k, vector, ui, new, scratch_base);
+    }
+}
+
+/// Stores the new value of update `ui` of instance `k` (and `k + 1` when `vector`).
+fn store_group_new(
+    em: &mut Emitter<'_, '_>,
+    g: &LoopGroup,
+    k: Value,
+    vector: bool,
+    ui: usize,
+    new: Value,
+    scratch_base: u32,
+) {
     let n = g.array.n;
+    let u = &g.updates[ui];
+    let slot = if u.direct {
+        1 + g.array.state_first + u.local * n
+    } else {
+        let s_idx = g.updates[..ui].iter().filter(|u| !u.direct).count() as u32;
+        scratch_base + g.scratch + s_idx * n
+    };
     let off = em.b.ins().imul_imm_u(k, 8);
     let own = em.b.ins().iadd(em.state, off);
     let flags = if vector {
@@ -217,16 +251,7 @@ fn store_group_news(
     } else {
         em.mem
     };
-    let mut s_idx = 0u32;
-    for (u, &new) in g.updates.iter().zip(news) {
-        let slot = if u.direct {
-            1 + g.array.state_first + u.local * n
-        } else {
-            s_idx += 1;
-            scratch_base + g.scratch + (s_idx - 1) * n
-        };
-        em.b.ins().store(flags, new, own, byte_offset(slot));
-    }
+    em.b.ins().store(flags, new, own, byte_offset(slot));
 }
 
 /// A short array with an even count (`LoopGroup::small`), straight-line: every pair's new
@@ -247,7 +272,7 @@ fn emit_small_group(
             p.k = k;
         }
         let kv = em.b.ins().iconst(types::I64, k as i64);
-        let (news, back) = group_news(em, gi, g, kv, true, copies, dt, small);
+        let (news, back) = group_news(em, gi, g, kv, true, copies, dt, small, None);
         small = back;
         all.push((kv, news));
     }
