@@ -108,6 +108,25 @@ fn bench_on_a_terminal_shows_its_processes_and_their_median_and_worst() {
     );
 }
 
+/// A wrong `--peers` path is refused before the benchmark runs: one line, exit 2, no figures.
+#[test]
+fn bench_refuses_a_missing_peer_harness_before_it_runs() {
+    let o = Command::new(env!("CARGO_BIN_EXE_spinal"))
+        .args(["bench", "circuits/bench/quad4.circuit", "--processes", "1"])
+        .args(["--peers", "no/such/peers.py"])
+        .current_dir(root())
+        .output()
+        .expect("spinal runs");
+    let text = String::from_utf8_lossy(&o.stdout);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{text}{err}");
+    assert!(text.is_empty(), "the benchmark ran: {text}");
+    assert!(
+        err.contains("no peer harness at `no/such/peers.py`"),
+        "{err}"
+    );
+}
+
 /// `spinal bench --peers`: the peer harness (scripts/peers) builds the hand-written C with gcc,
 /// checks its outputs against this binary's interpreter, and prints it beside the JIT's
 /// many-steps figure; numba and JAX are optional (reported as not installed when missing).

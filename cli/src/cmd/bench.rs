@@ -16,6 +16,11 @@ pub fn bench_cmd(
     stdout: &mut dyn Write,
     stderr: &mut dyn Write,
 ) -> i32 {
+    if let Some(script) = &a.peers
+        && let Err(code) = super::bench_peers::missing_harness(script, stderr)
+    {
+        return code;
+    }
     // With `--json --peers`, the benchmark's object gets a "peers" member: one object.
     let mut own: Vec<u8> = Vec::new();
     let out: &mut dyn Write = if a.json && a.peers.is_some() {

@@ -27,6 +27,20 @@ fn spinal_for_reference() -> std::ffi::OsString {
         .unwrap_or_else(|| "spinal".into())
 }
 
+/// `Err(2)` after saying so when there is no peer harness at `script`: checked before the
+/// benchmark runs, and again before the peers.
+pub fn missing_harness(script: &Path, stderr: &mut dyn Write) -> Result<(), i32> {
+    if !script.is_file() {
+        let _ = writeln!(
+            stderr,
+            "error: no peer harness at `{}`: run from the repository's root, or give its path: `--peers PATH/scripts/peers/peers.py`",
+            script.display()
+        );
+        return Err(2);
+    }
+    Ok(())
+}
+
 /// Runs the peers for `checked`'s circuit (`steps` per timed run, else the harness's default)
 /// and times the JIT's `run` around them; `Err(exit code)` after saying why.
 pub fn peers(
@@ -56,14 +70,7 @@ pub fn peers(
             return Err(2);
         }
     };
-    if !script.is_file() {
-        let _ = writeln!(
-            stderr,
-            "error: no peer harness at `{}`: run from the repository's root, or give its path: `--peers PATH/scripts/peers/peers.py`",
-            script.display()
-        );
-        return Err(2);
-    }
+    missing_harness(script, stderr)?;
     let layout = Layout::new(checked, &[]);
     let mut jit = match spinal_compiler::codegen::compile(checked, &layout, opts)
         .map_err(|e| e.to_string())
