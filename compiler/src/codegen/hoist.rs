@@ -93,7 +93,15 @@ impl Hoisted {
                 roots.push(e);
             }
         }
+        let n_params = ir.params.len() as u32;
         for g in groups {
+            // With an even count, instance `k`'s factor and parameter copies get the parity of
+            // its state slots (`1 + state_first + j*n + k`), so the loop's vector loads of both
+            // are 16-byte aligned together (the buffers start on a cache line). One pad slot.
+            if g.array.n.is_multiple_of(2) && (n_params + h.n) % 2 != (1 + g.array.state_first) % 2
+            {
+                h.n += 1;
+            }
             let mut gf = GroupFactors {
                 base: h.n,
                 ..GroupFactors::default()
