@@ -41,7 +41,7 @@ impl Gen {
             src.push_str(&format!("  output {o} = tanh({e})\n"));
         }
         src.push_str("}\n");
-        // Short even arrays (straight-line pairs) one time in four, else loops of 8..=24.
+        // Short even arrays (straight-line pairs) one time in four, else 8..=24 (8 is pairs too).
         let n = if self.below(4) == 0 {
             2 + 2 * self.below(3)
         } else {
@@ -185,4 +185,106 @@ fn specialised_code_folds_parameters_in_and_recompiles_on_a_change() {
             assert_eq!(a, b);
         }
     }
+}
+
+fn compile_src(name: &str, src: &str) -> spinal_compiler::pipeline::Compiled {
+    compile_str(name, src, &Options::default()).unwrap_or_else(|f| {
+        panic!(
+            "{name}:\n{}",
+            spinal_compiler::render::render_all(&f.diags, &f.sources)
+        )
+    })
+}
+
+/// Short even arrays compiled as straight-line pairs, in the cases the random rings do not
+/// reach: a state of the array read outside it in the same phase (by a root state and by a
+/// delay line's source: those go through scratch and the commit), discrete updates under
+/// Runge–Kutta, per-instance parameters (folded as vector constants when specialised), and a
+/// short outer array around long inner rings (the inner rings keep their loops). Each is
+/// bit-identical to the interpreter, plain and specialised, at both optimisation levels.
+#[test]
+fn short_even_arrays_as_pairs_agree_with_the_interpreter() {
+    let cell = "circuit Cell { param g = 0.9  input u = 0  state s = 0.1  state c = 0.2
+                  s(t+1) = tanh(g * s + u)  d(c)/dt = s - c  output y = s * g + c
+                  output w = s }";
+    let cases = [
+        (
+            "read_outside",
+            format!(
+                "{cell}
+                 circuit R {{ node x[i in 0..4] = Cell(g = 0.5 + 0.1 * i)
+                   for i in 0..4 {{ x[i].u = x[(i + 1) % 4].y - x[(i + 3) % 4].y }}
+                   state m = 0
+                   m(t+1) = m * 0.5 + x[1].w
+                   delay h[3] = x[2].w
+                   output o = x[0].y + m + h[2] }}"
+            ),
+            Some(("x", 4)),
+        ),
+        (
+            "rk4_discrete",
+            "circuit Cell { param g = 0.9  input u = 0  state s = 0.1
+                   s(t+1) = tanh(g * s + u)  output y = s * g }
+                 circuit R { integrator = rk4  state z = 1  d(z)/dt = -z
+                   node x[i in 0..6] = Cell(g = 0.3 + 0.1 * i)
+                   for i in 0..6 { x[i].u = x[(i + 5) % 6].y + 0.1 * z }
+                   output o = x[0].y + x[5].y }"
+                .to_string(),
+            Some(("x", 6)),
+        ),
+        (
+            "two_rings",
+            format!(
+                "{cell}
+                 circuit Ring {{ node r[i in 0..10] = Cell(g = 0.7)
+                   for i in 0..10 {{ r[i].u = r[(i + 1) % 10].y }}
+                   output y = r[0].y }}
+                 circuit R {{ node legs[i in 0..2] = Ring()
+                   output o = legs[0].y - legs[1].y }}"
+            ),
+            None,
+        ),
+    ];
+    for (name, src, group) in &cases {
+        let c = compile_src(name, src);
+        let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
+        let code =
+            spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default()).unwrap();
+        match group {
+            Some((path, n)) => {
+                assert_eq!(code.loops, vec![(path.to_string(), *n)], "{name}")
+            }
+            // The inner rings, not the outer pair of them.
+            None => assert_eq!(
+                code.loops,
+                vec![("legs[0].r".to_string(), 10), ("legs[1].r".to_string(), 10)],
+                "{name}"
+            ),
+        }
+        for opt_level in [OptLevel::None, OptLevel::Speed] {
+            for specialize in [false, true] {
+                let opts = JitOptions {
+                    opt_level,
+                    specialize,
+                    ..JitOptions::default()
+                };
+                if let Err(e) = differential::compare(&c.checked, 300, &opts, &[]) {
+                    panic!("{name}, {opt_level:?}, specialised {specialize}: {e}");
+                }
+            }
+        }
+    }
+    // Specialised, the per-instance `g` of `read_outside` is a vector constant, not a load.
+    let c = compile_src("read_outside", &cases[0].1);
+    let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
+    let opts = JitOptions {
+        specialize: true,
+        ..JitOptions::default()
+    };
+    let code = spinal_compiler::codegen::compile(&c.checked, &layout, &opts).unwrap();
+    let step = code.clif.split("; spinal_step").nth(1).unwrap();
+    let step = step.split("; spinal_").next().unwrap();
+    let loads = loads_from_the_fourth_argument(step);
+    assert!(loads.is_empty(), "{loads:?}\n{step}");
+    assert!(step.contains("vconst.f64x2"), "{step}");
 }

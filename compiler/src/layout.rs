@@ -56,10 +56,11 @@ pub fn strided_len(n: u32) -> bool {
     n >= MIN_STRIDED_LEN || (n >= 2 && n.is_multiple_of(2))
 }
 
-/// The node arrays whose states the layout stores strided (local-state-major): those with at
-/// least [`MIN_STRIDED_LEN`] instances and states, outside every sub-stepped block, and not
-/// inside another strided array (an outer array's stride already covers its inner arrays).
-/// Only these can become loops in the JIT.
+/// The node arrays whose states the layout stores strided (local-state-major): those of a
+/// [`strided_len`] count with states, outside every sub-stepped block, and not inside another
+/// strided array (an outer array's stride already covers its inner arrays). Long arrays are
+/// chosen before short ones, so a short outer array (two legs, say) never takes the place of
+/// the long arrays inside it. Only these can become loops (or pairs) in the JIT.
 pub fn strided_arrays(ir: &FlatCircuit) -> Vec<NodeArray> {
     let mut cand: Vec<&NodeArray> = ir
         .arrays
@@ -72,8 +73,8 @@ pub fn strided_arrays(ir: &FlatCircuit) -> Vec<NodeArray> {
                 .any(|r| r.states.start < end && a.state_first < r.states.end)
         })
         .collect();
-    // Outermost first: the widest state ranges.
-    cand.sort_by_key(|a| std::cmp::Reverse(a.n * a.states_per));
+    // Long arrays first, then outermost first: the widest state ranges.
+    cand.sort_by_key(|a| (a.n < MIN_STRIDED_LEN, std::cmp::Reverse(a.n * a.states_per)));
     let mut out: Vec<NodeArray> = Vec::new();
     for a in cand {
         let end = a.state_first + a.n * a.states_per;

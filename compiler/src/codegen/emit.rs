@@ -41,8 +41,9 @@ pub(super) struct Emitter<'a, 'b> {
     /// buffer, they also carry `can_move`: such a load is a pure value that Cranelift places
     /// at its first use instead of where it was emitted.
     pub mem_ro: MemFlagsData,
-    /// In `step` and `outputs`: read-only loads (and a loop body's loads of states it does not
-    /// store) may move (see `mem_ro`).
+    /// In `step` and `outputs`: read-only loads may move (see `mem_ro`). State loads never
+    /// carry `readonly`: Cranelift's contract for it is that the memory is not written at all
+    /// while the function runs, and `step` writes every state it updates.
     pub movable: bool,
     /// Current time value.
     pub time: Value,
@@ -75,10 +76,10 @@ pub(super) struct Emitter<'a, 'b> {
     pub twins_one_back: bool,
 }
 
-/// The loop counter and array of a loop body; leaves inside the array are addressed relative
-/// to the counter.
 pub(super) use super::small::SmallPairs;
 
+/// The loop counter and array of a loop body; leaves inside the array are addressed relative
+/// to the counter.
 pub(super) struct Lane {
     pub k: Value,
     pub array: crate::ir::NodeArray,
@@ -91,10 +92,6 @@ pub(super) struct Lane {
     /// A short array compiled straight-line, pair by pair (`loops::emit_small_group`): the
     /// current pair `k = 2p` and every pair vector loaded so far, shared by all the pairs.
     pub small: Option<SmallPairs>,
-    /// Local states the body stores in place (`LoopUpdate::direct`): their loads must stay
-    /// before the body's stores. Every other state the body reads is written only after the
-    /// loop (its commit), so those loads may move.
-    pub stored_in_place: Vec<u32>,
     pub loads: HashMap<(Buf, u32, u32), Value>,
     /// Base address of instance `(k + d) mod n` in each buffer region (by element stride).
     pub bases: HashMap<(Buf, u32, u32), Value>,
@@ -106,14 +103,12 @@ impl Lane {
         array: &crate::ir::NodeArray,
         vector: bool,
         param_copies: Vec<(u32, u32)>,
-        stored_in_place: Vec<u32>,
     ) -> Lane {
         Lane {
             k,
             array: array.clone(),
             vector,
             param_copies,
-            stored_in_place,
             small: None,
             loads: HashMap::new(),
             bases: HashMap::new(),
@@ -266,13 +261,6 @@ impl Emitter<'_, '_> {
         let offset = i32::try_from(slot_bytes)
             .unwrap_or_else(|_| panic!("slot {slot} lies beyond the buffer limit"));
         let ro = buf != Buf::State;
-        // A state the body does not store is not written before the loop ends.
-        let movable = self.movable
-            && (ro
-                || !self
-                    .lane
-                    .as_ref()
-                    .is_some_and(|l| l.stored_in_place.contains(&j)));
         if ro && let Some(x) = self.uniform_spec(slot, stride, n) {
             let c = self.f(x);
             let v = self.widen(c);
@@ -281,17 +269,13 @@ impl Emitter<'_, '_> {
             }
             return v;
         }
-        let scalar_flags = match (ro, movable) {
-            (true, _) => self.mem_ro,
-            (false, true) => self.mem.with_readonly().with_can_move(),
-            (false, false) => self.mem,
-        };
+        let scalar_flags = if ro { self.mem_ro } else { self.mem };
         let v = if !vector {
             self.b.ins().load(types::F64, scalar_flags, addr, offset)
         } else if stride == 1 {
             self.b.ins().load(
                 types::F64X2,
-                vector_flags(ro || movable, movable),
+                vector_flags(ro, ro && self.movable),
                 addr,
                 offset,
             )

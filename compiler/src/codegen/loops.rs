@@ -96,8 +96,12 @@ pub(super) fn emit_group_loop(
         em.use_hoisted = saved_hoist;
         return;
     }
+    // One iteration: instance `k` (and `k + 1` when `vector`). Each new value is stored as
+    // soon as it is computed (short live ranges, fewer spills). Sound because a state stored
+    // in place is read by its own instance only, and its old value is loaded (and cached for
+    // the rest of the iteration) before it is computed.
     let body = |em: &mut Emitter<'_, '_>, k: Value, vector: bool| {
-        emit_group_body(em, gi, g, k, vector, &copies, scratch_base, dt)
+        group_news(em, gi, g, k, vector, &copies, dt, None, Some(scratch_base));
     };
     if pairs_end > lo {
         // Two independent vectors per iteration, then the last pair alone.
@@ -114,25 +118,6 @@ pub(super) fn emit_group_loop(
         emit_range_loop(em, 0, n, 1, |em, k| body(em, k, false));
     }
     em.use_hoisted = saved_hoist;
-}
-
-/// One iteration of a group's loop: instance `k` (and `k + 1` when `vector`).
-#[allow(clippy::too_many_arguments)]
-fn emit_group_body(
-    em: &mut Emitter<'_, '_>,
-    gi: usize,
-    g: &LoopGroup,
-    k: Value,
-    vector: bool,
-    copies: &[(u32, u32)],
-    scratch_base: u32,
-    dt: Value,
-) {
-    // Each new value is stored as soon as it is computed (short live ranges, fewer spills).
-    // Sound because a state stored in place is read by its own instance only, and its old
-    // value is loaded (and cached for the rest of the iteration) before it is computed.
-    let (news, _) = group_news(em, gi, g, k, vector, copies, dt, None, Some(scratch_base));
-    debug_assert!(news.is_empty());
 }
 
 /// The new values of instance `k` (and `k + 1` when `vector`), in `g.updates` order. With
@@ -152,14 +137,7 @@ fn group_news(
     store_at: Option<u32>,
 ) -> (Vec<Value>, Option<SmallPairs>) {
     em.cache.clear();
-    let stored_in_place = g.updates.iter().filter(|u| u.direct).map(|u| u.local);
-    let mut lane = Lane::new(
-        k,
-        &g.array,
-        vector,
-        copies.to_vec(),
-        stored_in_place.collect(),
-    );
+    let mut lane = Lane::new(k, &g.array, vector, copies.to_vec());
     lane.small = small;
     em.lane = Some(lane);
     let n = g.array.n;

@@ -23,8 +23,9 @@ pub struct LoopUpdate {
     pub local: u32,
     pub kind: UpdateKind,
     pub rhs: ExprId,
-    /// Written in place inside the loop: no other instance reads this state in the phase, and
-    /// nothing outside the loop reads the array before the commit.
+    /// Written in place inside the loop: nothing outside the loop reads the array before the
+    /// commit, and no other instance reads this state in the phase (in a `small` group, which
+    /// reads everything before its first store, other instances may).
     pub direct: bool,
 }
 

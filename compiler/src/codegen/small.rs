@@ -36,6 +36,22 @@ impl Emitter<'_, '_> {
         if ro && let Some(x) = self.uniform_spec(slot, stride, n) {
             return self.fw(x);
         }
+        // Specialised values that differ between the two instances: one vector constant.
+        let b = (a + 1) % n;
+        if ro
+            && let Some((values, fixed)) = self.spec
+            && let [lo, hi] = [slot + a * stride, slot + b * stride].map(|s| s as usize)
+            && fixed.get(lo) == Some(&true)
+            && fixed.get(hi) == Some(&true)
+        {
+            let bytes: Vec<u8> = values[lo]
+                .to_le_bytes()
+                .into_iter()
+                .chain(values[hi].to_le_bytes())
+                .collect();
+            let c = self.b.func.dfg.constants.insert(bytes.into());
+            return self.b.ins().vconst(types::F64X2, c);
+        }
         let base = if buf == Buf::State {
             self.state
         } else {
@@ -43,7 +59,6 @@ impl Emitter<'_, '_> {
         };
         let scalar_flags = if ro { self.mem_ro } else { self.mem };
         if stride != 1 {
-            let b = (a + 1) % n;
             let lo = self.b.ins().load(
                 types::F64,
                 scalar_flags,

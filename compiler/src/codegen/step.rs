@@ -86,7 +86,7 @@ pub(super) fn emit_prepare(em: &mut Emitter<'_, '_>, groups: &[LoopGroup]) {
         let an = g.array.n;
         emit_counted_loop(em, an as i64, |em, k| {
             // Reads the parameters themselves (no copies in the lane), instance-major.
-            em.lane = Some(Lane::new(k, &g.array, false, Vec::new(), Vec::new()));
+            em.lane = Some(Lane::new(k, &g.array, false, Vec::new()));
             em.cache.clear();
             let off = em.b.ins().imul_imm_u(k, 8);
             let dst = em.b.ins().iadd(params, off);
