@@ -46,6 +46,15 @@ pub fn byte_offset(slot: impl Into<u64>) -> i32 {
         .unwrap_or_else(|| panic!("slot {slot} lies beyond the {MAX_SLOTS}-slot buffer limit"))
 }
 
+/// `byte_offset(slot)` plus `shift` slots (a neighbour's displacement from instance `k`'s
+/// address; `slot + shift` may be below 0 for an address `k` slots further on). The same limit.
+pub fn shifted_byte_offset(slot: u32, shift: i64) -> i32 {
+    (slot as i64 + shift)
+        .checked_mul(8)
+        .and_then(|b| i32::try_from(b).ok())
+        .unwrap_or_else(|| panic!("slot {slot} lies beyond the {MAX_SLOTS}-slot buffer limit"))
+}
+
 /// Node arrays shorter than this keep `StateId` order and are never compiled as loops (short,
 /// latency-bound steps are faster unrolled), except the even counts from 2, which the JIT
 /// compiles straight-line as `f64x2` pairs (`codegen::reroll::MAX_SMALL_LEN`).

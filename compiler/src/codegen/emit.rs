@@ -39,12 +39,10 @@ pub(super) struct Emitter<'a, 'b> {
     pub mem: MemFlagsData,
     /// Flags of a read-only load. In `step` and `outputs`, where nothing writes the parameter
     /// buffer, they also carry `can_move`: such a load is a pure value that Cranelift places
-    /// at its first use instead of where it was emitted.
+    /// at its first use instead of where it was emitted. State loads never carry `readonly`:
+    /// Cranelift's contract for it is that the memory is not written at all while the function
+    /// runs, and `step` writes every state it updates.
     pub mem_ro: MemFlagsData,
-    /// In `step` and `outputs`: read-only loads may move (see `mem_ro`). State loads never
-    /// carry `readonly`: Cranelift's contract for it is that the memory is not written at all
-    /// while the function runs, and `step` writes every state it updates.
-    pub movable: bool,
     /// Current time value.
     pub time: Value,
     /// Values of ODE states during Runge–Kutta stages 2..4 (by state slot).
@@ -117,7 +115,7 @@ impl Lane {
 }
 
 /// Memory flags of a vector access: not trapping, but only 8-byte aligned; a read-only one
-/// may also be `movable` (see `Emitter::mem_ro`).
+/// may also be `movable` (as `Emitter::mem_ro` is in `step` and `outputs`).
 pub(super) fn vector_flags(readonly: bool, movable: bool) -> MemFlagsData {
     let f = MemFlagsData::new().with_notrap();
     match (readonly, movable) {
@@ -257,9 +255,7 @@ impl Emitter<'_, '_> {
                 a
             }
         };
-        let slot_bytes = (slot as i64 + shift) * 8;
-        let offset = i32::try_from(slot_bytes)
-            .unwrap_or_else(|_| panic!("slot {slot} lies beyond the buffer limit"));
+        let offset = crate::layout::shifted_byte_offset(slot, shift);
         let ro = buf != Buf::State;
         if ro && let Some(x) = self.uniform_spec(slot, stride, n) {
             let c = self.f(x);
@@ -275,7 +271,7 @@ impl Emitter<'_, '_> {
         } else if stride == 1 {
             self.b.ins().load(
                 types::F64X2,
-                vector_flags(ro, ro && self.movable),
+                vector_flags(ro, self.mem_ro.can_move()),
                 addr,
                 offset,
             )

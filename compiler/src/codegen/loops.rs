@@ -82,6 +82,12 @@ pub(super) fn emit_group_loop(
 ) {
     let saved_hoist = em.use_hoisted;
     em.use_hoisted = false;
+    let copies = param_copies(em, gi, g);
+    if g.small {
+        emit_small_group(em, gi, g, &copies, scratch_base, dt);
+        em.use_hoisted = saved_hoist;
+        return;
+    }
     let n = g.array.n as i64;
     let (lo, hi) = g.interior();
     let (lo, hi) = (lo as i64, hi as i64);
@@ -90,12 +96,6 @@ pub(super) fn emit_group_loop(
     } else {
         lo
     };
-    let copies = param_copies(em, gi, g);
-    if g.small {
-        emit_small_group(em, gi, g, &copies, scratch_base, dt);
-        em.use_hoisted = saved_hoist;
-        return;
-    }
     // One iteration: instance `k` (and `k + 1` when `vector`). Each new value is stored as
     // soon as it is computed (short live ranges, fewer spills). Sound because a state stored
     // in place is read by its own instance only, and its old value is loaded (and cached for
@@ -150,7 +150,7 @@ fn group_news(
     let factor_of: Vec<Option<u32>> = gf.of_update.clone();
     let ty = if vector { types::F64X2 } else { types::F64 };
     let ro = if vector {
-        vector_flags(true, em.movable)
+        vector_flags(true, em.mem_ro.can_move())
     } else {
         em.mem_ro
     };

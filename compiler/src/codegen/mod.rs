@@ -458,8 +458,7 @@ pub(crate) fn define<M: Module>(
                     // The AOT `prepare` writes parameters before it reads them again.
                     mem_ro = mem;
                 }
-                let movable = matches!(which, "step" | "outputs");
-                if movable {
+                if matches!(which, "step" | "outputs") {
                     mem_ro = mem_ro.with_can_move();
                 }
                 let (state, inputs, outputs, pbuf) = match which {
@@ -480,7 +479,6 @@ pub(crate) fn define<M: Module>(
                     params: pbuf,
                     mem,
                     mem_ro,
-                    movable,
                     time: zero,
                     overrides: HashMap::new(),
                     cache: HashMap::new(),

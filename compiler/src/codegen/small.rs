@@ -83,7 +83,7 @@ impl Emitter<'_, '_> {
             {
                 return *v;
             }
-            let flags = vector_flags(ro, ro && em.movable);
+            let flags = vector_flags(ro, em.mem_ro.can_move());
             let v =
                 em.b.ins()
                     .load(types::F64X2, flags, base, byte_offset(slot + 2 * q));
