@@ -194,6 +194,69 @@ fn run_stops_at_the_exact_step_of_a_non_finite_value_even_inside_a_block() {
     }
 }
 
+/// A short array (its four instances compiled as two `f64x2` pairs, whose stored values the
+/// compiled `run` checks without reloading them): only instance `spike`'s `x` becomes infinite,
+/// at one step, and finite again at the next, and no output reads it. With `delayed`, `o` reads instance 0 through a
+/// delay line, so a store through a computed address sits between the pairs' stores and the
+/// check (which then loads them).
+fn short_array_spike(spike: usize, delayed: bool) -> String {
+    let o = if delayed {
+        "delay h[3] = c[0].m init 0\n output o = h[2]"
+    } else {
+        "output o = c[0].m"
+    };
+    format!(
+        "circuit Cell {{
+            input at = 0
+            param k = 0
+            state n = 0
+            n(t+1) = n + 1
+            state x = 0
+            x(t+1) = if n == at + 10000 * ({spike} - k) * ({spike} - k) then 1e308 * 10 else 0.5 * x + 0.1
+            output y = x
+            output m = n
+        }}
+        circuit Arr {{
+            input at = 1500
+            node c[i in 0..4] = Cell(k = i)
+            for i in 0..4 {{ c[i].at = at + 0 * c[(i + 1) % 4].y }}
+            {o}
+        }}"
+    )
+}
+
+#[test]
+fn run_stops_at_the_exact_step_of_a_non_finite_value_in_a_short_arrays_pairs() {
+    for (spike, delayed) in (0..4).flat_map(|k| [(k, false), (k, true)]) {
+        let src = short_array_spike(spike, delayed);
+        let c = compile_str("pairs.circuit", &src, &Options::default()).expect("compiles");
+        let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
+        let code = spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default())
+            .expect("compiles");
+        assert_eq!(code.loops, vec![("c".to_string(), 4)], "one short group");
+        for backend in [jit(OptLevel::Speed), jit(OptLevel::None), Backend::Interp] {
+            for at in [1500.0, 1.0, 1023.0, 1024.0] {
+                let mut one = instance(&c, backend);
+                let mut many = instance(&c, backend);
+                let inputs = [at];
+                let (a, ea) = step_by_step(&mut *one, &inputs, 0, 3000);
+                let (b, eb) = run_all(&mut *many, &inputs, 0, 3000);
+                let what = format!("instance {spike} (delayed {delayed}) at {at} on {backend:?}");
+                let (step, e) = eb.clone().unwrap_or_else(|| panic!("{what}: not stopped"));
+                assert_eq!(stop_key(&ea), stop_key(&eb), "{what}");
+                assert!(!e.value.is_finite(), "{what}");
+                assert!(
+                    e.variable.contains(&format!("c[{spike}]")),
+                    "{what}: {}",
+                    e.variable
+                );
+                assert_eq!(step, at as usize, "{what}");
+                assert_eq!(bits(&a), bits(&b), "{what}: traces differ");
+            }
+        }
+    }
+}
+
 #[test]
 fn run_refuses_buffers_shorter_than_it_asks() {
     let c = compile_str("spike.circuit", SPIKE, &Options::default()).expect("compiles");

@@ -72,9 +72,65 @@ pub(super) struct Emitter<'a, 'b> {
     /// In the AOT `outputs` entry (after a step's shift): output twins are read one cell
     /// further back, where the step read them (`check::output_events`: twins keep 2 cells).
     pub twins_one_back: bool,
+    /// In `run`, which emits the step inline: the values stored at fixed slots, which its
+    /// check adds without loading them again (`run::StoreLog`).
+    pub log: Option<super::run::StoreLog>,
 }
 
 pub(super) use super::small::SmallPairs;
+
+/// What the emitters of one module's entry points share.
+pub(super) struct Shared<'a> {
+    pub ir: &'a FlatCircuit,
+    pub layout: &'a Layout,
+    pub hoisted: &'a Hoisted,
+    pub math: &'a MathRefs,
+    pub value_names: &'a HashMap<ExprId, String>,
+    pub spec: Option<(&'a [f64], &'a [bool])>,
+    pub fold_in_loops: bool,
+}
+
+impl<'a, 'b> Emitter<'a, 'b> {
+    /// An emitter over the buffers `[state, inputs, outputs, params]`, with the memory flags
+    /// `(mem, mem_ro)`.
+    pub fn new(
+        sh: &Shared<'a>,
+        b: &'a mut FunctionBuilder<'b>,
+        names: &'a mut Vec<(Value, String)>,
+        [state, inputs, outputs, params]: [Value; 4],
+        (mem, mem_ro): (MemFlagsData, MemFlagsData),
+        which: &str,
+    ) -> Self {
+        let zero = b.ins().f64const(0.0);
+        Emitter {
+            b,
+            ir: sh.ir,
+            layout: sh.layout,
+            hoisted: sh.hoisted,
+            math: sh.math,
+            state,
+            inputs,
+            outputs,
+            params,
+            mem,
+            mem_ro,
+            time: zero,
+            overrides: HashMap::new(),
+            cache: HashMap::new(),
+            loads: HashMap::new(),
+            use_hoisted: matches!(which, "step" | "run"),
+            names,
+            value_names: sh.value_names,
+            lane: None,
+            held: HashMap::new(),
+            held_ids: Vec::new(),
+            spec: sh.spec,
+            fold_in_loops: sh.fold_in_loops,
+            twins_one_back: which == "outputs",
+            log: (which == "run").then(super::run::StoreLog::default),
+        }
+    }
+}
 
 /// The loop counter and array of a loop body; leaves inside the array are addressed relative
 /// to the counter.
@@ -148,6 +204,23 @@ impl Emitter<'_, '_> {
     pub fn store(&mut self, base: Value, slot: u32, v: Value) {
         let flags = self.mem;
         self.b.ins().store(flags, v, base, byte_offset(slot));
+        self.log_store(base, slot, v);
+    }
+
+    /// Records, for `run`'s check, that `v` (a scalar or a pair) is now at `slot` of `base`.
+    pub fn log_store(&mut self, base: Value, slot: u32, v: Value) {
+        if let Some(log) = self.log.as_mut() {
+            let block = self.b.current_block();
+            let pair = self.b.func.dfg.value_type(v) == types::F64X2;
+            log.record(block, base, slot, v, pair);
+        }
+    }
+
+    /// A store through a computed address: `run`'s check forgets every recorded value.
+    pub fn log_unknown_store(&mut self) {
+        if let Some(log) = self.log.as_mut() {
+            log.forget();
+        }
     }
 
     /// A load from one of the step's buffers, made once per evaluation context.

@@ -180,7 +180,7 @@ fn group_news(
             }
         };
         match store_at {
-            Some(scratch_base) => store_group_new(em, g, k, vector, ui, new, scratch_base),
+            Some(scratch_base) => store_group_new(em, g, (k, None), vector, ui, new, scratch_base),
             None => news.push(new),
         }
     }
@@ -194,21 +194,22 @@ fn group_news(
 fn store_group_news(
     em: &mut Emitter<'_, '_>,
     g: &LoopGroup,
-    k: Value,
+    (k, known_k): (Value, Option<u32>),
     vector: bool,
     news: &[Value],
     scratch_base: u32,
 ) {
     for (ui, &new) in news.iter().enumerate() {
-        store_group_new(em, g, k, vector, ui, new, scratch_base);
+        store_group_new(em, g, (k, known_k), vector, ui, new, scratch_base);
     }
 }
 
-/// Stores the new value of update `ui` of instance `k` (and `k + 1` when `vector`).
+/// Stores the new value of update `ui` of instance `k` (and `k + 1` when `vector`);
+/// `known_k` is `k` when it is a constant.
 fn store_group_new(
     em: &mut Emitter<'_, '_>,
     g: &LoopGroup,
-    k: Value,
+    (k, known_k): (Value, Option<u32>),
     vector: bool,
     ui: usize,
     new: Value,
@@ -230,6 +231,14 @@ fn store_group_new(
         em.mem
     };
     em.b.ins().store(flags, new, own, byte_offset(slot));
+    // A short array's instance is a constant, so the stored slot is known.
+    match known_k {
+        Some(k) => {
+            let state = em.state;
+            em.log_store(state, slot + k, new);
+        }
+        None => em.log_unknown_store(),
+    }
 }
 
 /// A short array with an even count (`LoopGroup::small`), straight-line: every pair's new
@@ -254,8 +263,8 @@ fn emit_small_group(
         small = back;
         all.push((kv, news));
     }
-    for (kv, news) in all {
-        store_group_news(em, g, kv, true, &news, scratch_base);
+    for (k, (kv, news)) in (0..g.array.n).step_by(2).zip(all) {
+        store_group_news(em, g, (kv, Some(k)), true, &news, scratch_base);
     }
 }
 
@@ -289,6 +298,7 @@ pub(super) fn emit_group_commit(em: &mut Emitter<'_, '_>, g: &LoopGroup, scratch
             let dst = 1 + g.array.state_first + local * n;
             let v = em.b.ins().load(ty, flags, at, byte_offset(src));
             em.b.ins().store(flags, v, at, byte_offset(dst));
+            em.log_unknown_store();
         }
     };
     emit_range_loop(em, 0, pairs_end, 2, |em, k| copy(em, k, types::F64X2));

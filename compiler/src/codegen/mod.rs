@@ -37,7 +37,7 @@ pub use circuit::JitCircuit;
 
 use crate::check::Checked;
 use crate::layout::Layout;
-use emit::Emitter;
+use emit::{Emitter, Shared};
 use hoist::Hoisted;
 use math::{MATH_IMPORTS, MathRefs};
 
@@ -441,58 +441,45 @@ pub(crate) fn define<M: Module>(
             b.switch_to_block(block);
             b.seal_block(block);
             let params: Vec<ir::Value> = b.block_params(block).to_vec();
+            let mut refs = HashMap::new();
+            for (name, id) in &math_ids {
+                refs.insert(*name, module.declare_func_in_func(*id, b.func));
+            }
+            let math = MathRefs { refs };
+            let shared = Shared {
+                ir,
+                layout,
+                hoisted: &hoisted,
+                math: &math,
+                value_names: &value_names,
+                spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
+                fold_in_loops: opts.opt_level != OptLevel::None,
+            };
+            let (mem, mut mem_ro) = step::mem_flags();
+            if aot && which == "prepare" {
+                // The AOT `prepare` writes parameters before it reads them again.
+                mem_ro = mem;
+            }
+            if matches!(which, "step" | "outputs" | "run") {
+                mem_ro = mem_ro.with_can_move();
+            }
             if which == "run" {
-                // Calls the step defined just before it (`ids[1]`), then checks.
-                let step_ref = module.declare_func_in_func(ids[1], b.func);
+                // The step, emitted inline in the loop, and the check of what it stored.
                 let n_out = layout.outputs.len() as u32;
-                run::emit_run(&mut b, &params, step_ref, ptr, layout.n_state as u32, n_out);
+                let n_state = layout.n_state as u32;
+                run::emit_run(&mut b, &params, ptr, (n_state, n_out), |b, bufs| {
+                    let mut em = Emitter::new(&shared, b, &mut names, bufs, (mem, mem_ro), which);
+                    step::emit_step(&mut em, &groups, n_state);
+                    em.log.take().unwrap_or_default()
+                });
                 b.finalize(module.target_config());
             } else {
-                let mut refs = HashMap::new();
-                for (name, id) in &math_ids {
-                    refs.insert(*name, module.declare_func_in_func(*id, b.func));
-                }
-                let math = MathRefs { refs };
-                let (mem, mut mem_ro) = step::mem_flags();
-                if aot && which == "prepare" {
-                    // The AOT `prepare` writes parameters before it reads them again.
-                    mem_ro = mem;
-                }
-                if matches!(which, "step" | "outputs") {
-                    mem_ro = mem_ro.with_can_move();
-                }
-                let (state, inputs, outputs, pbuf) = match which {
-                    "step" | "outputs" => (params[0], params[1], params[2], params[3]),
-                    "init" => (params[0], params[1], params[1], params[1]),
-                    _ => (params[0], params[0], params[0], params[0]),
+                let bufs = match which {
+                    "step" | "outputs" => [params[0], params[1], params[2], params[3]],
+                    "init" => [params[0], params[1], params[1], params[1]],
+                    _ => [params[0]; 4],
                 };
-                let zero = b.ins().f64const(0.0);
-                let mut em = Emitter {
-                    b: &mut b,
-                    ir,
-                    layout,
-                    hoisted: &hoisted,
-                    math: &math,
-                    state,
-                    inputs,
-                    outputs,
-                    params: pbuf,
-                    mem,
-                    mem_ro,
-                    time: zero,
-                    overrides: HashMap::new(),
-                    cache: HashMap::new(),
-                    loads: HashMap::new(),
-                    use_hoisted: which == "step",
-                    names: &mut names,
-                    value_names: &value_names,
-                    lane: None,
-                    held: HashMap::new(),
-                    held_ids: Vec::new(),
-                    spec: folded.as_ref().map(|(v, f)| (&v[..], &f[..])),
-                    fold_in_loops: opts.opt_level != OptLevel::None,
-                    twins_one_back: which == "outputs",
-                };
+                let mut em = Emitter::new(&shared, &mut b, &mut names, bufs, (mem, mem_ro), which);
                 match which {
                     "step" => step::emit_step(&mut em, &groups, layout.n_state as u32),
                     "init" => init::emit_init(&mut em, n_state_total as i64),

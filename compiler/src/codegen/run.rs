@@ -1,5 +1,5 @@
-//! The `run` entry point: many steps per call. It calls the module's own `step` once per
-//! step over a row of the caller's input matrix and a row of its trace, and checks every step's
+//! The `run` entry point: many steps per call. It runs the step, emitted inline, once per step
+//! over a row of the caller's input matrix and a row of its trace, and checks every step's
 //! states and outputs for a non-finite value as it goes.
 //!
 //! The check sees every step, not a sample: each checked slot is added to one of a few
@@ -36,15 +36,66 @@ const ACCS: usize = 8;
 /// loop of `f64x2` loads.
 const UNROLLED_PAIRS: u32 = 16;
 
-/// The body of `run`. `params` are the function's six parameters; `step` calls the module's
-/// step function; `n_state` and `n_out` are the slots checked per step.
-pub(super) fn emit_run(
-    b: &mut FunctionBuilder<'_>,
+/// What a stored slot holds: a scalar, or one lane of a stored pair.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Stored {
+    Scalar(Value),
+    Lane(Value, u8),
+}
+
+/// The values the step, emitted inline in `run`, stored at fixed slots of its state and
+/// trace buffers (`Emitter::store`, a short array's pairs), with the block that stored them.
+/// The check adds a slot's last stored value instead of loading it again: no load, and for a
+/// pair one vector addition for two slots. A store through a computed address (a loop, a delay
+/// line's head) forgets everything, since it may have overwritten any slot.
+#[derive(Default)]
+pub(super) struct StoreLog {
+    slots: std::collections::HashMap<(Value, u32), (ir::Block, Stored)>,
+}
+
+impl StoreLog {
+    pub(super) fn record(
+        &mut self,
+        block: Option<ir::Block>,
+        base: Value,
+        slot: u32,
+        v: Value,
+        pair: bool,
+    ) {
+        let Some(block) = block else {
+            return;
+        };
+        if pair {
+            self.slots.insert((base, slot), (block, Stored::Lane(v, 0)));
+            self.slots
+                .insert((base, slot + 1), (block, Stored::Lane(v, 1)));
+        } else {
+            self.slots.insert((base, slot), (block, Stored::Scalar(v)));
+        }
+    }
+
+    pub(super) fn forget(&mut self) {
+        self.slots.clear();
+    }
+
+    /// What `slot` of `base` holds at the end of `block`, if a value stored in it says.
+    fn get(&self, block: ir::Block, base: Value, slot: u32) -> Option<Stored> {
+        match self.slots.get(&(base, slot)) {
+            Some(&(b, v)) if b == block => Some(v),
+            _ => None,
+        }
+    }
+}
+
+/// The body of `run`. `params` are the function's six parameters; `step` emits one step
+/// inline over `[state, inputs row, trace row, params]` and returns what it stored;
+/// `n_state` and `n_out` are the slots checked per step.
+pub(super) fn emit_run<'f>(
+    b: &mut FunctionBuilder<'f>,
     params: &[Value],
-    step: ir::FuncRef,
     ptr: ir::Type,
-    n_state: u32,
-    n_out: u32,
+    (n_state, n_out): (u32, u32),
+    step: impl FnOnce(&mut FunctionBuilder<'f>, [Value; 4]) -> StoreLog,
 ) {
     let (state, inputs, stride, trace, pbuf, steps) = (
         params[0], params[1], params[2], params[3], params[4], params[5],
@@ -53,10 +104,7 @@ pub(super) fn emit_run(
     let zs = b.ins().f64const(0.0);
     let zv = b.ins().splat(types::F64X2, zs);
 
-    // head(steps left, inputs row, trace row, carried sum). Counting down keeps the values
-    // live across the call to six, the callee-saved registers of the System V ABI, and the
-    // sums of a step are folded into one vector before the next call (the call clobbers
-    // every vector register).
+    // head(steps left, inputs row, trace row, carried sum).
     let head = b.create_block();
     let body = b.create_block();
     let exit = b.create_block();
@@ -75,15 +123,15 @@ pub(super) fn emit_run(
 
     b.switch_to_block(body);
     b.seal_block(body);
-    b.ins().call(step, &[state, inp, row, pbuf]);
+    let log = step(b, [state, inp, row, pbuf]);
     let mut acc = Accumulators {
         v: vec![None; ACCS],
         s: vec![None; ACCS],
         next: 0,
         next_s: 0,
     };
-    acc.add_slots(b, state, n_state, ptr);
-    acc.add_slots(b, row, n_out, ptr);
+    acc.add_checked(b, &log, state, n_state, ptr);
+    acc.add_checked(b, &log, row, n_out, ptr);
     let sum = acc.total(b);
     let carry1 = b.ins().fadd(carry, sum);
     let left1 = b.ins().iadd_imm_s(left, -1);
@@ -171,6 +219,69 @@ impl Accumulators {
             None => x,
         });
         self.next += 1;
+    }
+
+    /// Adds slots `0..n` of `base`: the values the log holds for them as they are, the others
+    /// loaded (runs of them through [`Self::add_slots`]).
+    fn add_checked(
+        &mut self,
+        b: &mut FunctionBuilder<'_>,
+        log: &StoreLog,
+        base: Value,
+        n: u32,
+        ptr: ir::Type,
+    ) {
+        let Some(here) = b.current_block() else {
+            return;
+        };
+        let mut s = 0;
+        let mut unlogged_from = 0;
+        while s < n {
+            let Some(v) = log.get(here, base, s) else {
+                s += 1;
+                continue;
+            };
+            if unlogged_from < s {
+                self.add_slots_from(b, base, unlogged_from, s, ptr);
+            }
+            let next = (s + 1 < n).then(|| log.get(here, base, s + 1)).flatten();
+            s += match (v, next) {
+                (Stored::Lane(p, 0), Some(Stored::Lane(q, 1))) if p == q => {
+                    self.add_vec(b, p);
+                    2
+                }
+                (Stored::Lane(p, lane), _) => {
+                    let x = b.ins().extractlane(p, lane);
+                    self.add_scalar(b, x);
+                    1
+                }
+                (Stored::Scalar(x), _) => {
+                    self.add_scalar(b, x);
+                    1
+                }
+            };
+            unlogged_from = s;
+        }
+        if unlogged_from < n {
+            self.add_slots_from(b, base, unlogged_from, n, ptr);
+        }
+    }
+
+    /// Adds slots `from..to` of `base`, loaded.
+    fn add_slots_from(
+        &mut self,
+        b: &mut FunctionBuilder<'_>,
+        base: Value,
+        from: u32,
+        to: u32,
+        ptr: ir::Type,
+    ) {
+        let at = if from == 0 {
+            base
+        } else {
+            b.ins().iadd_imm_s(base, 8 * i64::from(from))
+        };
+        self.add_slots(b, at, to - from, ptr);
     }
 
     /// Adds `n` slots starting at `base`: pairs as `f64x2`, a last odd slot to the scalar.

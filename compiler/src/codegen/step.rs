@@ -510,6 +510,7 @@ fn emit_shift(em: &mut Emitter<'_, '_>, delays: &[DelayId], samples: Vec<Value>)
         let flags = em.mem;
         em.b.ins()
             .store(flags, sample, base, byte_offset(head_slot + 1));
+        em.log_unknown_store();
         let next = em.b.ins().iadd_imm_u(head, 1);
         let leni = em.b.ins().iconst(types::I64, len);
         let wrapped = em.b.ins().urem(next, leni);
