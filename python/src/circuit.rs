@@ -29,8 +29,7 @@ pub struct Circuit {
 
 /// Steps `Circuit.run` takes between two looks for Ctrl-C.
 const RUN_BLOCK: usize = 1 << 16;
-/// Steps per `Circuit::run` call of `Circuit.run`: their trace (a row per step) stays in the
-/// L1/L2 cache while it is copied into the output columns.
+/// Steps per `Circuit::run` call of `Circuit.run`, each writing its rows of the trace.
 const RUN_CHUNK: usize = 4096;
 
 fn too_big(steps: usize, columns: usize) -> PyErr {
@@ -148,24 +147,34 @@ impl Circuit {
         Ok(e)
     }
 
-    /// The input matrix (steps × inputs) of `run`: defaults, then every entry of `inputs`.
-    fn input_matrix(&self, steps: usize, inputs: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<f64>> {
+    /// The inputs of `run` and their stride: defaults, then every entry of `inputs`. When
+    /// every input is held (a number, or one value per element of an array port), one row
+    /// with stride 0; else the steps × inputs matrix.
+    fn input_matrix(
+        &self,
+        steps: usize,
+        inputs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<(Vec<f64>, usize)> {
         let ports = self.inner.inputs();
         let n = ports.len();
-        let mut m: Vec<f64> = Vec::new();
-        m.try_reserve_exact(steps.saturating_mul(n))
-            .map_err(|_| too_big(steps, n))?;
-        for _ in 0..steps {
-            m.extend(ports.iter().map(|p| p.default));
-        }
-        let Some(inputs) = inputs else { return Ok(m) };
-        for (k, v) in inputs.iter() {
+        let mut held: Vec<f64> = ports.iter().map(|p| p.default).collect();
+        let mut per_step: Vec<(usize, Vec<f64>)> = Vec::new();
+        for (k, v) in inputs.into_iter().flatten() {
             let name: String = k.extract()?;
             let elements = self.input_elements(&name)?;
             let w = elements.len();
-            let cols: Vec<Vec<f64>> = if let Ok(x) = v.extract::<f64>() {
-                vec![vec![x; steps]; w]
-            } else if let Ok(a) = v.extract::<PyReadonlyArray2<'_, f64>>() {
+            // A held value replaces what an earlier entry gave the same element.
+            let mut hold = |per_step: &mut Vec<(usize, Vec<f64>)>, i: usize, x: f64| {
+                held[i] = x;
+                per_step.retain(|(j, _)| *j != i);
+            };
+            if let Ok(x) = v.extract::<f64>() {
+                for &i in &elements {
+                    hold(&mut per_step, i, x);
+                }
+                continue;
+            }
+            let cols: Vec<Vec<f64>> = if let Ok(a) = v.extract::<PyReadonlyArray2<'_, f64>>() {
                 let a = a.as_array();
                 if a.shape() != [steps, w] {
                     return Err(PyValueError::new_err(format!(
@@ -193,7 +202,12 @@ impl Circuit {
                         )));
                     }
                     // An array port: a 1-D sequence is one value per element, held.
-                    (w, n) if n == w => a.iter().map(|&x| vec![x; steps]).collect(),
+                    (w, n) if n == w => {
+                        for (&i, &x) in elements.iter().zip(&a) {
+                            hold(&mut per_step, i, x);
+                        }
+                        continue;
+                    }
                     (w, n) => {
                         return Err(PyValueError::new_err(format!(
                             "input `{name}` is an array port of {w} elements: {n} values given; \
@@ -202,13 +216,24 @@ impl Circuit {
                     }
                 }
             };
-            for (col, &i) in cols.iter().zip(&elements) {
-                for t in 0..steps {
-                    m[t * n + i] = col[t];
-                }
+            per_step.extend(elements.iter().copied().zip(cols));
+        }
+        if per_step.is_empty() {
+            return Ok((held, 0));
+        }
+        let mut m: Vec<f64> = Vec::new();
+        m.try_reserve_exact(steps.saturating_mul(n))
+            .map_err(|_| too_big(steps, n))?;
+        for _ in 0..steps {
+            m.extend_from_slice(&held);
+        }
+        // Later entries win, as they did when each one was written into the matrix in turn.
+        for (i, col) in &per_step {
+            for (t, &x) in col.iter().enumerate() {
+                m[t * n + i] = x;
             }
         }
-        Ok(m)
+        Ok((m, n))
     }
 }
 
@@ -358,36 +383,32 @@ impl Circuit {
         }
         self.set_params(set)?;
         self.reset();
-        let m = self.input_matrix(steps, inputs)?;
-        let n_in = self.inner.inputs().len();
+        let (m, in_stride) = self.input_matrix(steps, inputs)?;
         let n_out = self.inner.outputs().len();
         let dt = self.dt();
         let inner = &mut self.inner;
         let outputs = &mut self.outputs;
-        // The whole run in Rust: no per-step Python work, one column per output, handed to
-        // NumPy without a copy. Every step's outputs and states are checked, as `spinal run`
-        // checks them.
-        let mut columns: Vec<Vec<f64>> = Vec::new();
-        for _ in 0..n_out {
-            columns
-                .push(spinal_runtime::columns::column(steps).map_err(|_| too_big(steps, n_out))?);
-        }
+        // The whole run in Rust: no per-step Python work. The compiled `run` writes every
+        // step's outputs straight into one steps x outputs trace, whose columns NumPy gets as
+        // views (no copy). Every step's outputs and states are checked, as `spinal run` checks
+        // them.
+        let mut trace = spinal_runtime::columns::zeroed(steps.saturating_mul(n_out))
+            .map_err(|_| too_big(steps, n_out))?;
         let mut times =
             spinal_runtime::columns::column(steps).map_err(|_| too_big(steps, n_out))?;
         // Without the GIL (other Python threads go on), in blocks of steps, each one
         // `Circuit::run` call (compiled code steps the block in one call and checks every
         // step); between blocks the GIL is taken back briefly to look for Ctrl-C, which ends
         // the run after a whole block of steps with KeyboardInterrupt (the circuit stays at that step).
-        let mut block = vec![0.0; RUN_CHUNK.min(steps) * n_out];
         let (failed, interrupted) = py.detach(|| {
             let (mut t, mut unchecked) = (0, 0);
             while t < steps {
                 let n = (steps - t).min(RUN_CHUNK);
                 let r = inner.run(Steps {
                     steps: n,
-                    inputs: &m[t * n_in..],
-                    in_stride: n_in,
-                    trace: &mut block[..n * n_out],
+                    inputs: &m[t * in_stride..],
+                    in_stride,
+                    trace: &mut trace[t * n_out..(t + n) * n_out],
                 });
                 let (good, stop) = match r {
                     Ok(()) => (n, None),
@@ -397,12 +418,9 @@ impl Circuit {
                     }
                     Err(RunStop::Buffers(why)) => unreachable!("the run's own buffers: {why}"),
                 };
-                // Rows to columns (no output: no columns).
-                for (k, col) in columns.iter_mut().enumerate() {
-                    col.extend(block[..good * n_out].chunks_exact(n_out).map(|r| r[k]));
-                }
                 if good > 0 {
-                    outputs.copy_from_slice(&block[(good - 1) * n_out..good * n_out]);
+                    let last = (t + good - 1) * n_out;
+                    outputs.copy_from_slice(&trace[last..last + n_out]);
                 }
                 if stop.is_some() {
                     return (stop, None);
@@ -436,8 +454,14 @@ impl Circuit {
         let out = PyDict::new(py);
         times.extend((1..=steps).map(|k| k as f64 * dt));
         out.set_item("t", times.into_pyarray(py))?;
-        for (p, col) in self.inner.outputs().iter().zip(columns) {
-            out.set_item(&p.name, col.into_pyarray(py))?;
+        if n_out > 0 {
+            let rows = numpy::ndarray::Array2::from_shape_vec((steps, n_out), trace)
+                .map_err(|e| PyValueError::new_err(format!("the run's trace: {e}")))?
+                .into_pyarray(py);
+            let all = pyo3::types::PySlice::full(py);
+            for (k, p) in self.inner.outputs().iter().enumerate() {
+                out.set_item(&p.name, rows.get_item((&all, k))?)?;
+            }
         }
         Ok(out)
     }

@@ -63,6 +63,27 @@ def test_inputs_held_per_element_and_per_step(tmp_path):
     assert not np.array_equal(plain["torque[0]"], trace["torque[0]"])
 
 
+def test_held_inputs_alone_and_a_later_entry_for_the_same_element(tmp_path):
+    path = "circuits/robots/kimura_quadruped.circuit"
+    c = spinal.compile(path)
+    steps = 500
+    # Every input held: the run reads one row of inputs for all its steps.
+    held = c.run(steps, inputs={"hip": [0.1, 0.0, -0.1, 0.05], "gyro": 0.02, "fz[2]": 30.0})
+    csv = tmp_path / "held.csv"
+    csv.write_text("hip[0],hip[1],hip[2],hip[3],gyro,fz[2]\n" + "0.1,0.0,-0.1,0.05,0.02,30.0\n" * steps)
+    ref = spinal_run(path, "--steps", str(steps), "--inputs", str(csv))
+    for name in ref:
+        if name != "step":
+            assert held[name].shape == (steps,)
+            np.testing.assert_array_equal(held[name], ref[name], err_msg=name)
+    # A per-step array for `hip`, then `hip[2]` held: the later entry wins for that element.
+    per_step = np.tile([0.1, 0.0, 0.7, 0.05], (steps, 1))
+    mixed = c.run(steps, inputs={"hip": per_step, "gyro": 0.02, "fz[2]": 30.0, "hip[2]": -0.1})
+    for name in ref:
+        if name != "step":
+            np.testing.assert_array_equal(mixed[name], ref[name], err_msg=name)
+
+
 def test_source_text_with_a_standard_library_import():
     src = """import "std/neurons/matsuoka"
 circuit Two {
