@@ -579,14 +579,10 @@ fn node_arrays_compile_to_loops() {
     let code =
         spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default()).unwrap();
     assert_eq!(code.loops, vec![("osc".to_string(), 1000)]);
-    // The step function's own values (`run` emits the step again, inline): a loop keeps them
-    // at a few hundred, where 1,000 unrolled oscillators would be over 100,000.
-    let ring_step = code.clif.split("; spinal_step").nth(1).unwrap();
-    let ring_step = ring_step.split("; spinal_").next().unwrap();
-    let defined = ring_step.lines().filter(|l| l.contains(" = ")).count();
     assert!(
-        defined < 1000,
-        "{defined} CLIF values in the step: the array was unrolled"
+        code.times.n_clif_insts < 1000,
+        "{} CLIF instructions: the array was unrolled",
+        code.times.n_clif_insts
     );
     // quad4's four legs are one group too, compiled straight-line as two `f64x2` pairs: no
     // loop, and no neighbour read through memory (a shuffle of the pairs).

@@ -464,10 +464,19 @@ pub(crate) fn define<M: Module>(
                 mem_ro = mem_ro.with_can_move();
             }
             if which == "run" {
-                // The step, emitted inline in the loop, and the check of what it stored.
+                // The step emitted inline in the loop, and the check of what it stored. A step
+                // with node-array loops is called instead: the check loads their states anyway,
+                // a call is nothing beside such a step, and emitting the loops twice would
+                // double Cranelift's share of the compile time.
                 let n_out = layout.outputs.len() as u32;
                 let n_state = layout.n_state as u32;
+                let call = (!groups.iter().all(|g| g.small))
+                    .then(|| module.declare_func_in_func(ids[1], b.func));
                 run::emit_run(&mut b, &params, ptr, (n_state, n_out), |b, bufs| {
+                    if let Some(step_ref) = call {
+                        b.ins().call(step_ref, &bufs);
+                        return run::StoreLog::default();
+                    }
                     let mut em = Emitter::new(&shared, b, &mut names, bufs, (mem, mem_ro), which);
                     step::emit_step(&mut em, &groups, n_state);
                     em.log.take().unwrap_or_default()

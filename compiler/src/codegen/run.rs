@@ -1,6 +1,7 @@
-//! The `run` entry point: many steps per call. It runs the step, emitted inline, once per step
-//! over a row of the caller's input matrix and a row of its trace, and checks every step's
-//! states and outputs for a non-finite value as it goes.
+//! The `run` entry point: many steps per call. It runs the step once per step over a row of
+//! the caller's input matrix and a row of its trace (emitted inline, or a call of the module's
+//! `step` when that has node-array loops), and checks every step's states and outputs for a
+//! non-finite value as it goes.
 //!
 //! The check sees every step, not a sample: each checked slot is added to one of a few
 //! accumulators, one addition per two slots. A non-finite addend makes its accumulator
@@ -88,7 +89,8 @@ impl StoreLog {
 }
 
 /// The body of `run`. `params` are the function's six parameters; `step` emits one step
-/// inline over `[state, inputs row, trace row, params]` and returns what it stored;
+/// over `[state, inputs row, trace row, params]` (inline, or a call) and returns what it
+/// stored (nothing, for a call);
 /// `n_state` and `n_out` are the slots checked per step.
 pub(super) fn emit_run<'f>(
     b: &mut FunctionBuilder<'f>,
