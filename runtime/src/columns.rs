@@ -21,7 +21,7 @@ pub struct NoRoom;
 
 /// `len` zeros. The allocator takes a block of this size from the system already zeroed
 /// (`alloc_zeroed`), so its pages are first touched by the writes that fill them, with no pass
-/// of zeroing before; the kernel may back it with huge pages, as [`column`]s.
+/// of zeroing before; the kernel may back it with huge pages, as a [`column`](fn@column).
 pub fn zeroed(len: usize) -> Result<Vec<f64>, NoRoom> {
     let layout = std::alloc::Layout::array::<f64>(len).map_err(|_| NoRoom)?;
     if layout.size() == 0 {
