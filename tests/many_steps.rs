@@ -34,6 +34,9 @@ fn input_matrix(c: &dyn Circuit, steps: usize) -> Vec<f64> {
     m
 }
 
+/// A trace, and its first non-finite value's (step, error).
+type Traced = (Vec<f64>, Option<(usize, StepError)>);
+
 /// The trace of `steps` single steps, and the first non-finite value's (step, error).
 fn step_by_step(
     c: &mut dyn Circuit,
@@ -160,17 +163,29 @@ const OUTPUT_NAN: &str = "circuit OutNan {
     output o = if n == at then 0 / (n - at) else n
 }";
 
+/// Two fresh instances of `c` on `backend` over 3,000 steps with the held input `at`: one
+/// stepped one step at a time, one through `Circuit::run`; each trace with its first
+/// non-finite value.
+fn spike_runs(
+    c: &Compiled,
+    backend: Backend,
+    at: f64,
+) -> (Traced, Traced, Box<dyn Circuit>, Box<dyn Circuit>) {
+    let mut one = instance(c, backend);
+    let mut many = instance(c, backend);
+    let inputs = [at];
+    let a = step_by_step(&mut *one, &inputs, 0, 3000);
+    let b = run_all(&mut *many, &inputs, 0, 3000);
+    (a, b, one, many)
+}
+
 #[test]
 fn run_stops_at_the_exact_step_of_a_non_finite_value_even_inside_a_block() {
     for (src, at, variable) in [(SPIKE, 1500.0, "x"), (OUTPUT_NAN, 700.0, "o")] {
         let c = compile_str("spike.circuit", src, &Options::default()).expect("compiles");
         for backend in [jit(OptLevel::Speed), jit(OptLevel::None), Backend::Interp] {
             for at in [at, 1.0, 1023.0, 1024.0, 2047.0] {
-                let mut one = instance(&c, backend);
-                let mut many = instance(&c, backend);
-                let inputs = [at];
-                let (a, ea) = step_by_step(&mut *one, &inputs, 0, 3000);
-                let (b, eb) = run_all(&mut *many, &inputs, 0, 3000);
+                let ((a, ea), (b, eb), one, many) = spike_runs(&c, backend, at);
                 let what = format!("{variable} at {at} on {backend:?}");
                 let (step, e) = eb.clone().unwrap_or_else(|| panic!("{what}: not stopped"));
                 assert_eq!(stop_key(&ea), stop_key(&eb), "{what}");
@@ -194,16 +209,26 @@ fn run_stops_at_the_exact_step_of_a_non_finite_value_even_inside_a_block() {
     }
 }
 
-/// A short array (its four instances compiled as two `f64x2` pairs, whose stored values the
-/// compiled `run` checks without reloading them): only instance `spike`'s `x` becomes infinite,
-/// at one step, and finite again at the next, and no output reads it. With `delayed`, `o` reads instance 0 through a
-/// delay line, so a store through a computed address sits between the pairs' stores and the
-/// check (which then loads them).
-fn short_array_spike(spike: usize, delayed: bool) -> String {
-    let o = if delayed {
-        "delay h[3] = c[0].m init 0\n output o = h[2]"
-    } else {
-        "output o = c[0].m"
+/// How a short array's stored pairs reach `run`'s check.
+#[derive(Clone, Copy, Debug)]
+enum PairsReach {
+    /// As the values stored (nothing stored through a computed address after them).
+    Logged,
+    /// Loaded again: a root delay line's shift stores through a computed address after them.
+    AfterADelay,
+    /// A delay line reads the array, so its updates go through scratch and a commit loop.
+    ThroughScratch,
+}
+
+/// A short array (its four instances compiled as two `f64x2` pairs): only instance `spike`'s
+/// `x` becomes infinite, at one step, and finite again at the next, and no output reads it.
+fn short_array_spike(spike: usize, reach: PairsReach) -> String {
+    let o = match reach {
+        PairsReach::Logged => "output o = c[0].m",
+        PairsReach::AfterADelay => {
+            "state r = 0\n r(t+1) = r + 1\n delay h[3] = r init 0\n output o = h[2] + c[0].m"
+        }
+        PairsReach::ThroughScratch => "delay h[3] = c[0].m init 0\n output o = h[2]",
     };
     format!(
         "circuit Cell {{
@@ -212,7 +237,7 @@ fn short_array_spike(spike: usize, delayed: bool) -> String {
             state n = 0
             n(t+1) = n + 1
             state x = 0
-            x(t+1) = if n == at + 10000 * ({spike} - k) * ({spike} - k) then 1e308 * 10 else 0.5 * x + 0.1
+            x(t+1) = if n == at + 10000 * ({spike} - k) * ({spike} - k) then 1e308 * 10 else if x > 1 then 0.1 else 0.5 * x + 0.1
             output y = x
             output m = n
         }}
@@ -227,8 +252,13 @@ fn short_array_spike(spike: usize, delayed: bool) -> String {
 
 #[test]
 fn run_stops_at_the_exact_step_of_a_non_finite_value_in_a_short_arrays_pairs() {
-    for (spike, delayed) in (0..4).flat_map(|k| [(k, false), (k, true)]) {
-        let src = short_array_spike(spike, delayed);
+    let reaches = [
+        PairsReach::Logged,
+        PairsReach::AfterADelay,
+        PairsReach::ThroughScratch,
+    ];
+    for (spike, reach) in (0..4).flat_map(|k| reaches.map(|r| (k, r))) {
+        let src = short_array_spike(spike, reach);
         let c = compile_str("pairs.circuit", &src, &Options::default()).expect("compiles");
         let layout = spinal_compiler::layout::Layout::new(&c.checked, &[]);
         let code = spinal_compiler::codegen::compile(&c.checked, &layout, &JitOptions::default())
@@ -236,12 +266,8 @@ fn run_stops_at_the_exact_step_of_a_non_finite_value_in_a_short_arrays_pairs() {
         assert_eq!(code.loops, vec![("c".to_string(), 4)], "one short group");
         for backend in [jit(OptLevel::Speed), jit(OptLevel::None), Backend::Interp] {
             for at in [1500.0, 1.0, 1023.0, 1024.0] {
-                let mut one = instance(&c, backend);
-                let mut many = instance(&c, backend);
-                let inputs = [at];
-                let (a, ea) = step_by_step(&mut *one, &inputs, 0, 3000);
-                let (b, eb) = run_all(&mut *many, &inputs, 0, 3000);
-                let what = format!("instance {spike} (delayed {delayed}) at {at} on {backend:?}");
+                let ((a, ea), (b, eb), _, _) = spike_runs(&c, backend, at);
+                let what = format!("instance {spike} ({reach:?}) at {at} on {backend:?}");
                 let (step, e) = eb.clone().unwrap_or_else(|| panic!("{what}: not stopped"));
                 assert_eq!(stop_key(&ea), stop_key(&eb), "{what}");
                 assert!(!e.value.is_finite(), "{what}");

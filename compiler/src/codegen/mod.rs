@@ -17,6 +17,7 @@ pub(crate) mod math;
 pub mod object;
 mod reroll;
 mod run;
+mod shared;
 mod small;
 mod step;
 
@@ -37,9 +38,10 @@ pub use circuit::JitCircuit;
 
 use crate::check::Checked;
 use crate::layout::Layout;
-use emit::{Emitter, Shared};
+use emit::Emitter;
 use hoist::Hoisted;
 use math::{MATH_IMPORTS, MathRefs};
+use shared::Shared;
 
 /// Cranelift's optimisation level.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -465,13 +467,15 @@ pub(crate) fn define<M: Module>(
             }
             if which == "run" {
                 // The step emitted inline in the loop, and the check of what it stored. A step
-                // with node-array loops is called instead: the check loads their states anyway,
-                // a call is nothing beside such a step, and emitting the loops twice would
-                // double Cranelift's share of the compile time.
+                // with node-array loops, or with many states, is called instead: the check
+                // loads a loop's states anyway, a call is nothing beside such a step, emitting
+                // it twice would double Cranelift's share of the compile time, and a stored
+                // value the check reads stays live to the end of the step (spills).
                 let n_out = layout.outputs.len() as u32;
                 let n_state = layout.n_state as u32;
-                let call = (!groups.iter().all(|g| g.small))
-                    .then(|| module.declare_func_in_func(ids[1], b.func));
+                let inline =
+                    groups.iter().all(|g| g.small) && layout.n_state <= run::MAX_INLINE_STATES;
+                let call = (!inline).then(|| module.declare_func_in_func(ids[1], b.func));
                 run::emit_run(&mut b, &params, ptr, (n_state, n_out), |b, bufs| {
                     if let Some(step_ref) = call {
                         b.ins().call(step_ref, &bufs);

@@ -31,6 +31,10 @@ pub(super) fn run_signature(
     sig
 }
 
+/// `run` emits the step inline (and checks its stored values without loads) only up to this
+/// many state slots, and only without node-array loops; a larger step is called.
+pub(super) const MAX_INLINE_STATES: usize = 64;
+
 /// Independent accumulators, so that the additions of one step do not wait on each other.
 const ACCS: usize = 8;
 /// Up to this many slot pairs the check is written out, one load per slot; more go through a
@@ -47,8 +51,9 @@ enum Stored {
 /// The values the step, emitted inline in `run`, stored at fixed slots of its state and
 /// trace buffers (`Emitter::store`, a short array's pairs), with the block that stored them.
 /// The check adds a slot's last stored value instead of loading it again: no load, and for a
-/// pair one vector addition for two slots. A store through a computed address (a loop, a delay
-/// line's head) forgets everything, since it may have overwritten any slot.
+/// pair one vector addition for two slots. A store through a computed address (a loop body, a
+/// commit, the cell at a delay line's head) forgets everything, since it may have overwritten
+/// any slot.
 #[derive(Default)]
 pub(super) struct StoreLog {
     slots: std::collections::HashMap<(Value, u32), (ir::Block, Stored)>,
@@ -233,9 +238,9 @@ impl Accumulators {
         n: u32,
         ptr: ir::Type,
     ) {
-        let Some(here) = b.current_block() else {
-            return;
-        };
+        let here = b
+            .current_block()
+            .expect("the check is emitted inside run's loop body");
         let mut s = 0;
         let mut unlogged_from = 0;
         while s < n {
