@@ -261,9 +261,9 @@ fn emit_small_group(
         let kv = em.b.ins().iconst(types::I64, k as i64);
         let (news, back) = group_news(em, gi, g, kv, true, copies, dt, small, None);
         small = back;
-        all.push((kv, news));
+        all.push((k, kv, news));
     }
-    for (k, (kv, news)) in (0..g.array.n).step_by(2).zip(all) {
+    for (k, kv, news) in all {
         store_group_news(em, g, (kv, Some(k)), true, &news, scratch_base);
     }
 }

@@ -111,7 +111,10 @@ pub(super) fn emit_run<'f>(
     let zs = b.ins().f64const(0.0);
     let zv = b.ins().splat(types::F64X2, zs);
 
-    // head(steps left, inputs row, trace row, carried sum).
+    // head(steps left, inputs row, trace row, carried sum). Counting down keeps the values
+    // live across a call of the step in six callee-saved registers of the System V ABI, and
+    // a step's sums are folded into one vector before the next step (a call clobbers every
+    // vector register).
     let head = b.create_block();
     let body = b.create_block();
     let exit = b.create_block();
