@@ -6,6 +6,7 @@
 //!   (`--model` perturbations), [`record`] (the per-tick record);
 //! * [`sweep_engine`]: parameter sweeps of a circuit ([`sweep`], [`sweep_lanes`]);
 //! * [`trials`]: campaigns over families of perturbed robots, with [`stats`] and [`success`];
+//! * [`work_queue`]: the threads sweeps and trials run on, and how a progress callback stops them;
 //! * [`FsLoader`] and [`std_lib`]: the file-system loader and the built-in standard library.
 
 pub mod bind_lines;
@@ -23,6 +24,7 @@ pub mod sweep_engine;
 pub mod sweep_lanes;
 pub mod trials;
 pub mod tune;
+pub mod work_queue;
 
 pub use fs_loader::FsLoader;
 

@@ -6,11 +6,11 @@
 //! A value list is `p=v`, `p=a:b:n` (n values from a to b inclusive, evenly spaced) or
 //! `p=v1,v2,...`; several `--set`s span their Cartesian product, the first varying slowest.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use spinal_compiler::layout::{self, Probe};
 use spinal_compiler::measure;
 use spinal_runtime::{Circuit, RunStop, Steps};
+
+use crate::work_queue::{Keep, Queue, Stopped, on_threads};
 
 /// Steps per `Circuit::run` call of a sweep's instance.
 pub(crate) const RUN_BLOCK: usize = 1024;
@@ -196,36 +196,6 @@ impl Metric {
     }
 }
 
-/// Runs `work` on `threads` scoped threads while the calling thread calls `progress(done)`
-/// about ten times a second and once at the end (`done`: what the workers count). Workers never
-/// touch the terminal, so a caller holding its lock (the `spinal` binary holds stderr's for the
-/// whole command) cannot deadlock them.
-pub(crate) fn on_threads(
-    threads: usize,
-    done: &AtomicUsize,
-    work: &(dyn Fn() + Sync),
-    progress: &mut dyn FnMut(usize),
-) {
-    std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(work)).collect();
-        let mut shown = None;
-        let mut last = std::time::Instant::now();
-        loop {
-            let finished = handles.iter().all(|h| h.is_finished());
-            let d = done.load(Ordering::Relaxed);
-            if shown != Some(d) && (finished || last.elapsed().as_millis() >= 100) {
-                progress(d);
-                shown = Some(d);
-                last = std::time::Instant::now();
-            }
-            if finished {
-                break;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
-    });
-}
-
 /// The signals the metrics read: for each metric, the output index of each of its signals.
 /// Outputs are found by name; any other path becomes a probe recorded after the outputs
 /// (returned, to instantiate the circuit with). `Err`: a signal that names nothing.
@@ -371,7 +341,8 @@ fn after_step(
 
 /// Runs every parameter set of `axes` on `threads` threads. `make` builds an instance (called
 /// once per thread); `params[k]` is the index of axis `k`'s parameter; `signals[j]` the output
-/// index metric `j` reads (per signal). `progress(done)` is called on the calling thread.
+/// index metric `j` reads (per signal). `progress(done)` is called on the calling thread;
+/// `Err(Stopped)` when it answered `Break` before every set was run.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     make: &(dyn Fn() -> Option<Box<dyn Circuit>> + Sync),
@@ -381,16 +352,15 @@ pub fn run(
     signals: &[Vec<usize>],
     steps: u64,
     threads: usize,
-    progress: &mut dyn FnMut(usize),
-) -> Vec<Row> {
+    progress: &mut dyn FnMut(usize) -> Keep,
+) -> Result<Vec<Row>, Stopped> {
     let total = count(axes);
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
+    let queue = Queue::new(total);
     let mut rows: Vec<Option<Row>> = vec![None; total];
     let chunks = std::sync::Mutex::new(&mut rows);
     on_threads(
         threads,
-        &done,
+        &queue,
         &|| {
             let Some(mut c) = make() else { return };
             let mut inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
@@ -407,11 +377,7 @@ pub fn run(
             for &u in &used {
                 rec[u].reserve(steps as usize);
             }
-            loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                if k >= total {
-                    break;
-                }
+            while let Some(k) = queue.take() {
                 // Only the swept parameters are set (the same ones for every instance):
                 // the others keep following their defaults, derived ones included.
                 for (&p, v) in params.iter().zip(point(axes, k)) {
@@ -444,12 +410,13 @@ pub fn run(
                     })
                     .collect();
                 chunks.lock().expect("no thread panics while holding it")[k] = Some(row);
-                done.fetch_add(1, Ordering::Relaxed);
+                queue.finished(1);
             }
         },
         progress,
-    );
-    rows.into_iter()
+    )?;
+    Ok(rows
+        .into_iter()
         .map(|r| r.unwrap_or_else(|| vec![Err("not run".into()); metrics.len()]))
-        .collect()
+        .collect())
 }

@@ -45,12 +45,15 @@ pub enum Refused {
     Memory(String),
     /// The circuit could not be instantiated.
     Instance(String),
+    /// The progress callback stopped the sweep.
+    Stopped(crate::work_queue::Stopped),
 }
 
 impl std::fmt::Display for Refused {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Refused::Request(m) | Refused::Memory(m) | Refused::Instance(m) => f.write_str(m),
+            Refused::Stopped(s) => s.fmt(f),
         }
     }
 }
@@ -176,14 +179,15 @@ fn check_rates(
     Ok(())
 }
 
-/// Runs the plan; `progress(done)` is called on this thread, about ten times a second.
+/// Runs the plan; `progress(done)` is called on this thread, about ten times a second, and
+/// stops the sweep by answering `Break` ([`Refused::Stopped`]).
 pub fn run(
     req: &Request<'_>,
     plan: &Plan,
-    progress: &mut dyn FnMut(usize),
+    progress: &mut dyn FnMut(usize) -> crate::work_queue::Keep,
 ) -> Result<Vec<Row>, Refused> {
     let checked = &req.compiled.checked;
-    Ok(match &plan.batch {
+    let rows = match &plan.batch {
         Some((b, lane_signals)) => {
             let make = sweep_lanes::maker(b, req.backend).map_err(Refused::Instance)?;
             sweep_lanes::run(
@@ -214,5 +218,6 @@ pub fn run(
                 progress,
             )
         }
-    })
+    };
+    rows.map_err(Refused::Stopped)
 }

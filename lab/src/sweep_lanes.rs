@@ -6,7 +6,6 @@
 //! the rows bit for bit), and stops alone: a non-finite value ends its row, not the others'.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use spinal_compiler::check::Checked;
 use spinal_compiler::codegen::{self, JitCircuit, JitOptions, OptLevel};
@@ -18,6 +17,7 @@ use spinal_compiler::sources::Loader;
 use spinal_runtime::Circuit;
 
 use crate::sweep::{Axis, Metric, Row, count, point};
+use crate::work_queue::{Keep, Queue, Stopped};
 
 /// Lanes per kernel unless `--lanes` says otherwise.
 pub const DEFAULT_LANES: usize = 16;
@@ -249,19 +249,17 @@ pub fn run(
     signals: &[Vec<usize>],
     steps: u64,
     threads: usize,
-    progress: &mut dyn FnMut(usize),
-) -> Vec<Row> {
+    progress: &mut dyn FnMut(usize) -> Keep,
+) -> Result<Vec<Row>, Stopped> {
     let total = count(axes);
     let lanes = batch.lanes;
-    let chunks = total.div_ceil(lanes);
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
+    let queue = Queue::new(total.div_ceil(lanes));
     let mut rows: Vec<Option<Row>> = vec![None; total];
     let out_rows = std::sync::Mutex::new(&mut rows);
     let ns = batch.n_signals;
-    crate::sweep::on_threads(
+    crate::work_queue::on_threads(
         threads,
-        &done,
+        &queue,
         &|| {
             let Some(mut c) = make() else { return };
             let inputs: Vec<f64> = c.inputs().iter().map(|i| i.default).collect();
@@ -272,11 +270,7 @@ pub fn run(
             // Every step's probes of every lane, as the kernel wrote them (lane-major).
             let mut rec: Vec<f64> = Vec::with_capacity(steps as usize * lanes * ns);
             let mut column: Vec<Vec<f64>> = vec![Vec::with_capacity(steps as usize); ns];
-            loop {
-                let chunk = next.fetch_add(1, Ordering::Relaxed);
-                if chunk >= chunks {
-                    break;
-                }
+            while let Some(chunk) = queue.take() {
                 let first = chunk * lanes;
                 let live = lanes.min(total - first);
                 // Lanes past the last set repeat it (their rows are dropped).
@@ -340,14 +334,15 @@ pub fn run(
                     guard[first + k] = Some(row);
                 }
                 drop(guard);
-                done.fetch_add(live, Ordering::Relaxed);
+                queue.finished(live);
             }
         },
         progress,
-    );
-    rows.into_iter()
+    )?;
+    Ok(rows
+        .into_iter()
         .map(|r| r.unwrap_or_else(|| vec![Err("not run".into()); metrics.len()]))
-        .collect()
+        .collect())
 }
 
 /// The lanes of one kernel while it runs: which stopped (and why), the steps recorded for each.

@@ -12,7 +12,6 @@
 //! in a fault fails whatever the success condition says.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use spinal_compiler::instance::{Backend, instantiate};
 use spinal_compiler::pipeline::Compiled;
@@ -20,6 +19,7 @@ use spinal_compiler::pipeline::Compiled;
 use crate::robot_file::RobotFile;
 use crate::sim::{SimReport, SimRun, simulate};
 use crate::success::Condition;
+use crate::work_queue::{Keep, Queue, Stopped};
 
 /// A key drawn per trial, uniformly from `lo..hi`: a model key (`mass`) or a circuit parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -220,8 +220,12 @@ pub fn preflight(c: &Campaign<'_>) -> Result<(), String> {
     .map(|_| ())
 }
 
-/// Runs every trial; `progress(done)` is called on this thread.
-pub fn run(c: &Campaign<'_>, progress: &mut dyn FnMut(usize)) -> Vec<Trial> {
+/// Runs every trial; `progress(done)` is called on this thread. `Err(Stopped)` when it answered
+/// `Break` before every trial ran (the trials under way finish first).
+pub fn run(
+    c: &Campaign<'_>,
+    progress: &mut dyn FnMut(usize) -> Keep,
+) -> Result<Vec<Trial>, Stopped> {
     let all: Vec<usize> = (0..c.trials).collect();
     run_indices(c, &all, progress)
 }
@@ -231,32 +235,28 @@ pub fn run(c: &Campaign<'_>, progress: &mut dyn FnMut(usize)) -> Vec<Trial> {
 pub fn run_indices(
     c: &Campaign<'_>,
     indices: &[usize],
-    progress: &mut dyn FnMut(usize),
-) -> Vec<Trial> {
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
+    progress: &mut dyn FnMut(usize) -> Keep,
+) -> Result<Vec<Trial>, Stopped> {
+    let queue = Queue::new(indices.len());
     let out: Mutex<Vec<Option<Trial>>> = Mutex::new(vec![None; indices.len()]);
-    crate::sweep::on_threads(
+    crate::work_queue::on_threads(
         c.threads.min(indices.len()).max(1),
-        &done,
+        &queue,
         &|| {
-            loop {
-                let j = next.fetch_add(1, Ordering::Relaxed);
-                if j >= indices.len() {
-                    break;
-                }
+            while let Some(j) = queue.take() {
                 let t = one(c, indices[j]);
                 out.lock().expect("no trial panics holding it")[j] = Some(t);
-                done.fetch_add(1, Ordering::Relaxed);
+                queue.finished(1);
             }
         },
         progress,
-    );
-    out.into_inner()
+    )?;
+    Ok(out
+        .into_inner()
         .expect("no trial panicked")
         .into_iter()
         .map(|t| t.expect("every trial ran"))
-        .collect()
+        .collect())
 }
 
 /// The keys of a trial's drawn values: the varied keys, then the grid's.

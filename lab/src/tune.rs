@@ -118,7 +118,13 @@ pub fn score(t: &Tuning<'_>, x: &[f64], progress: &mut dyn FnMut(usize)) -> (f64
         compare: None,
         ..t.campaign.clone()
     };
-    let results = trials::run(&c, progress);
+    let keep_going = &mut |done| {
+        progress(done);
+        crate::work_queue::Keep::Continue(())
+    };
+    let Ok(results) = trials::run(&c, keep_going) else {
+        unreachable!("a progress that always continues never stops the trials")
+    };
     let summary = trials::summarise(&results, |r| &r.base);
     (t.objective.value(&summary_fields(&summary)), summary)
 }

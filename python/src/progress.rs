@@ -1,7 +1,9 @@
 //! Progress callbacks from Python (`progress=` of `sweep`, `trials`, `simulate`): the engine
 //! reports progress on the calling thread while Python is detached, and each report takes the
 //! GIL back briefly to call `progress(done, total)`. The first exception the callback raises is
-//! kept, no further calls are made, and the call raises it when the run is over.
+//! kept (as is a `KeyboardInterrupt` from Ctrl-C, checked at every report), no further calls are
+//! made, the run stops (a sweep's or a campaign's workers take no
+//! further item; a simulation ends at its next report), and the call raises it.
 
 use pyo3::prelude::*;
 
@@ -20,14 +22,26 @@ impl Progress {
         }
     }
 
-    /// Calls `progress(done, total)` (with the GIL), unless an earlier call failed.
-    pub(crate) fn report(&mut self, done: f64) {
-        let (Some(cb), None) = (&self.callback, &self.failed) else {
-            return;
-        };
-        let total = self.total;
-        if let Err(e) = Python::attach(|py| cb.call1(py, (done, total)).map(|_| ())) {
-            self.failed = Some(e);
+    /// Calls `progress(done, total)` (with the GIL), unless an earlier call failed, then
+    /// checks for a signal (Ctrl-C: `KeyboardInterrupt`); `Break` once either has raised.
+    pub(crate) fn report(&mut self, done: f64) -> std::ops::ControlFlow<()> {
+        if self.failed.is_none() {
+            let total = self.total;
+            let callback = &self.callback;
+            let outcome = Python::attach(|py| {
+                if let Some(cb) = callback {
+                    cb.call1(py, (done, total))?;
+                }
+                py.check_signals()
+            });
+            if let Err(e) = outcome {
+                self.failed = Some(e);
+            }
+        }
+        if self.failed() {
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
         }
     }
 

@@ -143,33 +143,19 @@ pub fn simulate(
     // `progress(simulated seconds, duration)` is called at the same moments.
     let tick_s = 1.0 / robot_file.control_hz;
     let mut progress = crate::progress::Progress::new(progress, duration);
-    let (report, interrupted) = py.detach(|| {
+    let report = py.detach(|| {
         let progress_cell = std::cell::RefCell::new(&mut progress);
-        let interrupted: std::cell::RefCell<Option<PyErr>> = std::cell::RefCell::new(None);
         let ticks = Cell::new(0u32);
         let stop = || {
-            if interrupted.borrow().is_some() {
-                return true;
-            }
             ticks.set(ticks.get().wrapping_add(1));
             if !ticks.get().is_multiple_of(SIGNAL_EVERY_TICKS) {
                 return false;
             }
-            let mut progress = progress_cell.borrow_mut();
-            progress.report((f64::from(ticks.get()) * tick_s).min(duration));
-            if progress.failed() {
-                return true; // the callback raised: the run ends here, the call raises it
-            }
-            drop(progress);
-            match Python::attach(|py| py.check_signals()) {
-                Ok(()) => false,
-                Err(e) => {
-                    *interrupted.borrow_mut() = Some(e);
-                    true
-                }
-            }
+            // The callback raised, or Ctrl-C: the run ends here, and the call raises it.
+            let at = (f64::from(ticks.get()) * tick_s).min(duration);
+            progress_cell.borrow_mut().report(at).is_break()
         };
-        let report = instance(&compiled, backend, &sets).and_then(|mut c| {
+        instance(&compiled, backend, &sets).and_then(|mut c| {
             let run = SimRun {
                 robot: &robot_file,
                 robot_name: robot.to_string(),
@@ -204,14 +190,16 @@ pub fn simulate(
                 None => {}
             }
             Ok(j.to_string())
-        });
-        (report, interrupted.into_inner())
+        })
     });
-    if let Some(e) = interrupted {
-        return Err(e);
-    }
-    let text = report.map_err(|e| PyRuntimeError::new_err(format!("{robot}: {e}")))?;
-    progress.report(duration);
+    let text = match report {
+        Ok(text) => text,
+        Err(e) => {
+            progress.finish()?;
+            return Err(PyRuntimeError::new_err(format!("{robot}: {e}")));
+        }
+    };
+    let _ = progress.report(duration);
     progress.finish()?;
     let json = py.import("json")?;
     Ok(json.call_method1("loads", (text,))?.unbind())

@@ -112,10 +112,10 @@ pub fn sweep<'py>(
     }
     let total = plan.total;
     let mut report = crate::progress::Progress::new(progress, total as f64);
-    let rows = py
-        .detach(|| sweep_engine::run(&req, &plan, &mut |done| report.report(done as f64)))
-        .map_err(refused)?;
+    let rows = py.detach(|| sweep_engine::run(&req, &plan, &mut |done| report.report(done as f64)));
+    // A callback's exception (or Ctrl-C) first: it is why a stopped sweep stopped.
     report.finish()?;
+    let rows = rows.map_err(refused)?;
     let out = PyDict::new(py);
     for (a, ax) in axes.iter().enumerate() {
         let col: Vec<f64> = (0..total).map(|k| cli_sweep::point(&axes, k)[a]).collect();

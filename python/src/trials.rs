@@ -131,7 +131,11 @@ pub fn trials<'py>(
     let results = py.detach(|| {
         engine::run_indices(&campaign, &indices, &mut |done| report.report(done as f64))
     });
+    // The callback's exception (or Ctrl-C) is why a stopped campaign stopped.
     report.finish()?;
+    let Ok(results) = results else {
+        unreachable!("only a failed report stops the trials")
+    };
     let rows = engine::table(&results, &campaign.columns);
     let t = PyDict::new(py);
     let ints = |f: &dyn Fn(&TableRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();

@@ -51,3 +51,53 @@ def test_a_bar_and_a_failing_callback(capsys):
         spinal.simulate(CIRCUIT, ROBOT, duration=1.0, progress=boom)
     with pytest.raises(TypeError, match="progress"):
         spinal.simulate(CIRCUIT, ROBOT, duration=1.0, progress="yes")
+
+
+def test_a_raising_callback_stops_a_sweep_and_trials_early():
+    """The workers take no further item once the callback has raised: a sweep that would run
+    for minutes, and a campaign of a thousand trials, end within seconds of the first report."""
+    import time
+
+    def boom(done, total):
+        raise RuntimeError("enough")
+
+    c = spinal.compile("circuits/neurons/matsuoka.circuit", circuit="Matsuoka")
+    start = time.monotonic()
+    with pytest.raises(RuntimeError, match="enough"):
+        # 10^6 sets of 20,000 steps: minutes of work on two cores.
+        spinal.sweep(c, params={"w_fe": np.linspace(-0.5, -5, 1_000_000)}, steps=20000,
+                     metrics=["amplitude(torque) from 10000"], progress=boom)
+    assert time.monotonic() - start < 20
+
+    start = time.monotonic()
+    with pytest.raises(RuntimeError, match="enough"):
+        spinal.trials(CIRCUIT, ROBOT, trials=1000, duration=2.0, progress=boom)
+    assert time.monotonic() - start < 30
+
+
+def test_ctrl_c_stops_a_sweep_without_a_callback():
+    """SIGINT during a long sweep (no `progress=`) ends it with KeyboardInterrupt in seconds."""
+    import signal
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np, spinal\n"
+        "c = spinal.compile('circuits/neurons/matsuoka.circuit', circuit='Matsuoka')\n"
+        "print('running', flush=True)\n"
+        "spinal.sweep(c, params={'w_fe': np.linspace(-0.5, -5, 1_000_000)}, steps=20000,\n"
+        "             metrics=['amplitude(torque) from 10000'])\n"
+        "print('finished', flush=True)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "running"
+        import time
+        time.sleep(1.0)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+    finally:
+        p.kill()
+    assert "KeyboardInterrupt" in err, err
+    assert "finished" not in out

@@ -67,6 +67,7 @@ pub fn sweep_cmd(
             let _ = write!(stderr, "\rsweep {done}/{total} instances");
             let _ = stderr.flush();
         }
+        std::ops::ControlFlow::Continue(())
     };
     let start = Instant::now();
     let rows = match sweep_engine::run(&req, &plan, &mut progress) {

@@ -151,9 +151,12 @@ pub fn trials_cmd(
             let _ = write!(stderr, "\rtrials {done}/{n}");
             let _ = stderr.flush();
         }
+        std::ops::ControlFlow::Continue(())
     };
     let start = std::time::Instant::now();
-    let results = trials::run(&campaign, &mut progress);
+    let Ok(results) = trials::run(&campaign, &mut progress) else {
+        unreachable!("the progress line always continues")
+    };
     let wall = start.elapsed().as_secs_f64();
     if terminal {
         let _ = writeln!(stderr);
