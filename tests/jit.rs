@@ -748,3 +748,23 @@ fn examples_are_bit_identical_and_their_scenarios_pass() {
     let (code, out, err) = crate::support::cli(&["test", dir.to_str().unwrap()]);
     assert_eq!(code, 0, "{out}\n{err}");
 }
+
+#[test]
+fn a_pulse_length_is_computed_once_per_parameter_change_not_every_step() {
+    // `N = max(1, round(T / dt))` reads only parameters: `prepare` computes it, and the step
+    // loads it. The step calls no math function (`round` is one), and still matches the
+    // interpreter while `c` toggles.
+    let src = "circuit P { dt = 0.001  param T = 0.05 { unit \"s\" }  input c: bool = false
+                 output y = if pulse(c, T) then 1 else 0 }";
+    let p = compile_str("pulse.circuit", src, &Options::default()).unwrap();
+    let layout = spinal_compiler::layout::Layout::new(&p.checked, &[]);
+    let code = spinal_compiler::codegen::compile(&p.checked, &layout, &JitOptions::default())
+        .unwrap();
+    let prepare = code.clif.split("; spinal_prepare").nth(1).unwrap();
+    let prepare = prepare.split("; spinal_").next().unwrap();
+    let step = code.clif.split("; spinal_step").nth(1).unwrap();
+    let step = step.split("; spinal_").next().unwrap();
+    assert!(prepare.contains("fdiv") && prepare.contains("call"), "{prepare}");
+    assert!(!step.contains("call") && !step.contains("fdiv"), "{step}");
+    compare_varying(&p, 400, OptLevel::Speed).unwrap();
+}

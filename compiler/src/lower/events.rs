@@ -154,8 +154,10 @@ impl<'a> Lowerer<'a> {
                     );
                     return Some(self.poison(span));
                 }
-                // N = max(1, round(T / dt)) steps; T is a duration (checked in seconds).
-                let len = self.in_seconds(fr, "pulse length", len, args[1].span);
+                // N = max(1, round(T / dt)) steps; T is a duration (checked in seconds: the
+                // hidden value). N reads T itself, not the value, so that it stays static
+                // (a value's read is not) and is computed once per parameter change.
+                self.in_seconds(fr, "pulse length", len, args[1].span);
                 let dt = self.dt(span);
                 let ratio = self.op(BinaryOp::Div, len, dt, Ty::Num, span).id;
                 let rounded = self.call1(Func::Round, ratio, span);
