@@ -758,13 +758,16 @@ fn a_pulse_length_is_computed_once_per_parameter_change_not_every_step() {
                  output y = if pulse(c, T) then 1 else 0 }";
     let p = compile_str("pulse.circuit", src, &Options::default()).unwrap();
     let layout = spinal_compiler::layout::Layout::new(&p.checked, &[]);
-    let code = spinal_compiler::codegen::compile(&p.checked, &layout, &JitOptions::default())
-        .unwrap();
+    let code =
+        spinal_compiler::codegen::compile(&p.checked, &layout, &JitOptions::default()).unwrap();
     let prepare = code.clif.split("; spinal_prepare").nth(1).unwrap();
     let prepare = prepare.split("; spinal_").next().unwrap();
     let step = code.clif.split("; spinal_step").nth(1).unwrap();
     let step = step.split("; spinal_").next().unwrap();
-    assert!(prepare.contains("fdiv") && prepare.contains("call"), "{prepare}");
+    assert!(
+        prepare.contains("fdiv") && prepare.contains("call"),
+        "{prepare}"
+    );
     assert!(!step.contains("call") && !step.contains("fdiv"), "{step}");
     compare_varying(&p, 400, OptLevel::Speed).unwrap();
 }

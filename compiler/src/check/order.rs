@@ -1,15 +1,51 @@
 //! Topological orders of values and parameters; cycles are algebraic loops.
 
-use cranelift_entity::{EntityRef, SecondaryMap};
+use cranelift_entity::EntityRef;
 use spinal_grammar::{Code, Diagnostic};
 
 use crate::ir::{ExprId, ExprKind, FlatCircuit, ParamId, ValueId, ValueKind};
 
-/// Values read by the expression tree at `root`, without following values (iterative).
-/// Delay reads at a constant index of at least 1 read the buffer, not the source.
-fn value_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ValueId>) {
-    let mut stack = vec![root];
-    let mut seen_delay = Vec::new();
+/// What each node reads, as one flat list: node `n`'s dependencies are
+/// `edges[starts[n]..starts[n + 1]]`, in the order they were found (which fixes the order
+/// [`toposort`] returns).
+struct Deps<N> {
+    starts: Vec<u32>,
+    edges: Vec<N>,
+}
+
+impl<N: Copy> Deps<N> {
+    fn with_capacity(nodes: usize) -> Deps<N> {
+        let mut starts = Vec::with_capacity(nodes + 1);
+        starts.push(0);
+        Deps {
+            starts,
+            edges: Vec::new(),
+        }
+    }
+
+    /// Ends the current node's list (the next node's begins).
+    fn close(&mut self) {
+        self.starts.push(self.edges.len() as u32);
+    }
+
+    fn of(&self, n: usize) -> &[N] {
+        &self.edges[self.starts[n] as usize..self.starts[n + 1] as usize]
+    }
+}
+
+/// Values read by the expression tree at `root`, without following values (iterative), pushed
+/// onto `out`. Delay reads at a constant index of at least 1 read the buffer, not the source.
+/// `stack` and `seen_delay` are scratch, reused between calls.
+fn value_deps(
+    ir: &FlatCircuit,
+    root: ExprId,
+    out: &mut Vec<ValueId>,
+    stack: &mut Vec<ExprId>,
+    seen_delay: &mut Vec<crate::ir::DelayId>,
+) {
+    stack.clear();
+    seen_delay.clear();
+    stack.push(root);
     while let Some(e) = stack.pop() {
         match ir.exprs[e].kind {
             ExprKind::Value(v) => out.push(v),
@@ -25,8 +61,9 @@ fn value_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ValueId>) {
     }
 }
 
-fn param_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ParamId>) {
-    let mut stack = vec![root];
+fn param_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ParamId>, stack: &mut Vec<ExprId>) {
+    stack.clear();
+    stack.push(root);
     while let Some(e) = stack.pop() {
         match ir.exprs[e].kind {
             ExprKind::Param(p) => out.push(p),
@@ -35,9 +72,9 @@ fn param_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ParamId>) {
     }
 }
 
-/// Iterative depth-first topological sort. `deps(n)` lists what `n` reads. On a cycle, returns
-/// the nodes on it in reading order (`a` reads `b` reads ... reads `a`).
-fn toposort<N: EntityRef>(n: usize, deps: &[Vec<N>]) -> Result<Vec<N>, Vec<N>> {
+/// Iterative depth-first topological sort. `deps.of(n)` lists what `n` reads. On a cycle,
+/// returns the nodes on it in reading order (`a` reads `b` reads ... reads `a`).
+fn toposort<N: EntityRef>(n: usize, deps: &Deps<N>) -> Result<Vec<N>, Vec<N>> {
     #[derive(Clone, Copy, PartialEq)]
     enum Mark {
         New,
@@ -46,15 +83,17 @@ fn toposort<N: EntityRef>(n: usize, deps: &[Vec<N>]) -> Result<Vec<N>, Vec<N>> {
     }
     let mut mark = vec![Mark::New; n];
     let mut order = Vec::with_capacity(n);
+    // (node, next dependency to visit)
+    let mut stack: Vec<(usize, usize)> = Vec::new();
     for start in 0..n {
         if mark[start] != Mark::New {
             continue;
         }
-        // (node, next dependency to visit)
-        let mut stack: Vec<(usize, usize)> = vec![(start, 0)];
+        stack.clear();
+        stack.push((start, 0));
         mark[start] = Mark::Active;
         while let Some(&mut (node, ref mut next)) = stack.last_mut() {
-            if let Some(dep) = deps[node].get(*next) {
+            if let Some(dep) = deps.of(node).get(*next) {
                 *next += 1;
                 let d = dep.index();
                 match mark[d] {
@@ -122,11 +161,13 @@ pub(super) fn delays(ir: &FlatCircuit, diags: &mut Vec<Diagnostic>) {
 }
 
 pub(super) fn values(ir: &FlatCircuit, diags: &mut Vec<Diagnostic>) -> Vec<ValueId> {
-    let mut deps: Vec<Vec<ValueId>> = vec![Vec::new(); ir.values.len()];
-    for (v, val) in ir.values.iter() {
+    let mut deps = Deps::with_capacity(ir.values.len());
+    let (mut stack, mut seen_delay) = (Vec::new(), Vec::new());
+    for val in ir.values.values() {
         if let Some(e) = val.expr {
-            value_deps(ir, e, &mut deps[v.index()]);
+            value_deps(ir, e, &mut deps.edges, &mut stack, &mut seen_delay);
         }
+        deps.close();
     }
     match toposort(ir.values.len(), &deps) {
         Ok(order) => order,
@@ -182,14 +223,13 @@ fn loop_report(ir: &FlatCircuit, mut cycle: Vec<ValueId>) -> Diagnostic {
 }
 
 pub(super) fn params(ir: &FlatCircuit, diags: &mut Vec<Diagnostic>) -> Vec<ParamId> {
-    let mut deps: SecondaryMap<ParamId, Vec<ParamId>> = SecondaryMap::new();
-    for (p, par) in ir.params.iter() {
-        let mut d = Vec::new();
-        param_deps(ir, par.default, &mut d);
-        deps[p] = d;
+    let mut deps = Deps::with_capacity(ir.params.len());
+    let mut stack = Vec::new();
+    for par in ir.params.values() {
+        param_deps(ir, par.default, &mut deps.edges, &mut stack);
+        deps.close();
     }
-    let flat: Vec<Vec<ParamId>> = ir.params.keys().map(|p| deps[p].clone()).collect();
-    match toposort(ir.params.len(), &flat) {
+    match toposort(ir.params.len(), &deps) {
         Ok(order) => order,
         Err(cycle) => {
             let names: Vec<&str> = cycle.iter().map(|p| ir.params[*p].path.as_str()).collect();

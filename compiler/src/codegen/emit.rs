@@ -56,7 +56,9 @@ pub(super) struct Emitter<'a, 'b> {
     /// Source names of values, for `--emit clif`.
     pub names: &'a mut Vec<(Value, String)>,
     /// Path of the value each defining expression computes.
-    pub value_names: &'a HashMap<ExprId, String>,
+    /// The value each expression defines (the last one, when several resolve to it): its
+    /// path names the expression in CLIF.
+    pub value_names: &'a rustc_hash::FxHashMap<ExprId, crate::ir::ValueId>,
     /// Set while emitting a loop body over a node array.
     pub lane: Option<Lane>,
     /// Inside a sub-stepped block: its held inputs (evaluated in phase 0 of the outer step).
@@ -478,8 +480,8 @@ impl Emitter<'_, '_> {
     /// A source name for the value of `e`, if it has one worth printing.
     pub(super) fn name_of(&self, e: ExprId) -> Option<String> {
         let ir = self.ir;
-        if let Some(v) = self.value_names.get(&e) {
-            return Some(v.clone());
+        if let Some(&v) = self.value_names.get(&e) {
+            return Some(ir.values[v].path.clone());
         }
         match ir.exprs[e].kind {
             ExprKind::State(s) => Some(ir.states[s].path.clone()),

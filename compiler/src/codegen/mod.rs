@@ -391,10 +391,10 @@ pub(crate) fn define<M: Module>(
             "buffers of {n_state_total} state and {n_params_total} parameter slots are too large to address"
         )));
     }
-    let value_names: HashMap<crate::ir::ExprId, String> = ir
+    let value_names: rustc_hash::FxHashMap<crate::ir::ExprId, crate::ir::ValueId> = ir
         .values
-        .values()
-        .filter_map(|v| v.expr.map(|e| (ir.resolve(e), v.path.clone())))
+        .iter()
+        .filter_map(|(id, v)| v.expr.map(|e| (ir.resolve(e), id)))
         .collect();
     let folded: Option<(Vec<f64>, Vec<bool>)> = match entries {
         EntryPoints::JitSpecialized { spec } => {

@@ -19,7 +19,7 @@ pub(super) struct Shared<'a> {
     pub layout: &'a Layout,
     pub hoisted: &'a Hoisted,
     pub math: &'a MathRefs,
-    pub value_names: &'a HashMap<ExprId, String>,
+    pub value_names: &'a rustc_hash::FxHashMap<ExprId, crate::ir::ValueId>,
     pub spec: Option<(&'a [f64], &'a [bool])>,
     pub fold_in_loops: bool,
 }
