@@ -21,43 +21,128 @@
 //! { unit "rad" }` does not.
 
 use spinal_grammar::{Code, Diagnostic, Span};
-use std::rc::Rc;
 
 use crate::ir::{
     BinaryOp, EntityRef, ExprId, ExprKind, FlatCircuit, Func, UnaryOp, UpdateKind, ValueId,
 };
 use crate::units::Unit;
 
+/// An interned unit: its index in [`Table::units`]. Equal ids are equal units.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Id(u32);
+
 /// What is known of an expression's unit.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 enum U {
     /// No unit declared anywhere below: never an error.
     Unknown,
     /// A number literal: a pure number in products, the other side's unit in sums.
     Literal,
-    Known(Rc<Unit>),
+    Known(Id),
     /// Known dimensions times a literal factor (`hip_deg * pi / 180`): the scale is not known,
     /// so only the dimensions are checked, and a declaration may fix the scale.
-    Scaled(Rc<Unit>),
+    Scaled(Id),
 }
 
 impl U {
     /// The unit and whether its scale is known.
-    fn unit(&self) -> Option<(&Unit, bool)> {
+    fn unit(self) -> Option<(Id, bool)> {
         match self {
-            U::Known(u) => Some((&**u, true)),
-            U::Scaled(u) => Some((&**u, false)),
+            U::Known(u) => Some((u, true)),
+            U::Scaled(u) => Some((u, false)),
             _ => None,
+        }
+    }
+
+    /// The same kind of unit (known or scaled) of another id.
+    fn with(self, id: Id) -> U {
+        match self {
+            U::Scaled(_) => U::Scaled(id),
+            _ => U::Known(id),
         }
     }
 }
 
-/// Whether two units may meet in a sum: same dimensions, and the same scale when both are known.
-fn compatible(a: (&Unit, bool), b: (&Unit, bool)) -> bool {
-    if a.1 && b.1 {
-        a.0.same(b.0)
-    } else {
-        a.0.same_dimension(b.0)
+/// An operation on units, memoised by its operands' ids.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Op {
+    Mul,
+    Div,
+    Pow(i32),
+    Sqrt,
+}
+
+/// Every unit the check meets, once each: a large circuit repeats a few units many times, so
+/// the check computes with ids and each product or quotient of two ids is computed once.
+struct Table {
+    units: Vec<Unit>,
+    ids: rustc_hash::FxHashMap<(Vec<(String, i32)>, u64), Id>,
+    ops: rustc_hash::FxHashMap<(Id, Id, Op), Option<Id>>,
+    one: Id,
+    seconds: Id,
+}
+
+impl Table {
+    fn new() -> Table {
+        let mut t = Table {
+            units: Vec::new(),
+            ids: Default::default(),
+            ops: Default::default(),
+            one: Id(0),
+            seconds: Id(0),
+        };
+        t.one = t.intern(Unit::one());
+        t.seconds = t.intern(Unit::seconds());
+        t
+    }
+
+    fn intern(&mut self, u: Unit) -> Id {
+        let key = (
+            u.dims.iter().map(|(d, e)| (d.clone(), *e)).collect(),
+            u.scale.to_bits(),
+        );
+        if let Some(&id) = self.ids.get(&key) {
+            return id;
+        }
+        let id = Id(self.units.len() as u32);
+        self.units.push(u);
+        self.ids.insert(key, id);
+        id
+    }
+
+    fn get(&self, id: Id) -> &Unit {
+        &self.units[id.0 as usize]
+    }
+
+    /// `a op b` (`b` unused by `Pow` and `Sqrt`); `None`: a square root of odd exponents.
+    fn op(&mut self, a: Id, b: Id, op: Op) -> Option<Id> {
+        if let Some(&r) = self.ops.get(&(a, b, op)) {
+            return r;
+        }
+        let (x, y) = (self.get(a), self.get(b));
+        let r = match op {
+            Op::Mul => Some(x.mul(y)),
+            Op::Div => Some(x.div(y)),
+            Op::Pow(n) => Some(x.powi(n)),
+            Op::Sqrt => x.sqrt(),
+        };
+        let r = r.map(|u| self.intern(u));
+        self.ops.insert((a, b, op), r);
+        r
+    }
+
+    /// Whether two units may meet in a sum: same dimensions, and the same scale when both are
+    /// known.
+    fn compatible(&self, a: (Id, bool), b: (Id, bool)) -> bool {
+        if a.0 == b.0 {
+            return true;
+        }
+        let (x, y) = (self.get(a.0), self.get(b.0));
+        if a.1 && b.1 {
+            x.same(y)
+        } else {
+            x.same_dimension(y)
+        }
     }
 }
 
@@ -70,30 +155,28 @@ struct Units<'c> {
     /// Report mismatches (only in the final round).
     report: bool,
     diags: Vec<Diagnostic>,
+    table: Table,
     /// Declared units by their text, parsed once (a node array repeats the same few).
     parsed: rustc_hash::FxHashMap<String, U>,
     /// The stack of [`Self::expr`], kept between calls.
     stack: Vec<(ExprId, bool)>,
 }
 
-fn declared(text: &Option<String>) -> U {
-    match text.as_deref().map(Unit::parse) {
-        Some(Ok(u)) => U::Known(Rc::new(u)),
-        _ => U::Unknown,
-    }
-}
-
 impl Units<'_> {
-    /// [`declared`], parsing each distinct text once.
+    /// The unit a declaration's text gives, parsing each distinct text once (unknown when
+    /// absent or not a unit: the parser reported that).
     fn declared(&mut self, text: &Option<String>) -> U {
         let Some(t) = text else {
             return U::Unknown;
         };
         if let Some(u) = self.parsed.get(t) {
-            return u.clone();
+            return *u;
         }
-        let u = declared(text);
-        self.parsed.insert(t.clone(), u.clone());
+        let u = match Unit::parse(t) {
+            Ok(u) => U::Known(self.table.intern(u)),
+            Err(_) => U::Unknown,
+        };
+        self.parsed.insert(t.clone(), u);
         u
     }
 
@@ -133,12 +216,11 @@ impl Units<'_> {
             Some(e) => self.expr(e),
             None => U::Unknown,
         };
-        let result = match (&decl, inferred.unit()) {
+        let result = match (decl, inferred.unit()) {
             (U::Known(d), Some((i, scale_known))) => {
-                if !compatible((d, true), (i, scale_known)) {
+                if !self.table.compatible((d, true), (i, scale_known)) {
                     let e = val.expr.map_or(val.span, |e| self.ir.exprs[e].span);
-                    let (d, i) = (d.clone(), i.clone());
-                    let _ = scale_known;
+                    let (d, i) = (self.table.get(d).clone(), self.table.get(i).clone());
                     // A hidden value of lowering (`pulse length@…`, `since@…`) says what it is.
                     let what = match val.path.split_once('@') {
                         Some((head, _)) => {
@@ -149,18 +231,18 @@ impl Units<'_> {
                     };
                     self.mismatch(e, &what, &[(e, &i)]);
                 }
-                decl.clone()
+                decl
             }
-            (U::Known(_), _) => decl.clone(),
+            (U::Known(_), _) => decl,
             _ => inferred,
         };
-        self.value_memo[v.index()] = Some(result.clone());
+        self.value_memo[v.index()] = Some(result);
         result
     }
 
     /// The unit of an already evaluated expression.
     fn get(&self, e: ExprId) -> U {
-        self.memo[e.index()].clone().unwrap_or(U::Unknown)
+        self.memo[e.index()].unwrap_or(U::Unknown)
     }
 
     /// Evaluates the tree at `root` bottom-up with an explicit stack (trees are deep; values and
@@ -182,7 +264,15 @@ impl Units<'_> {
             } else {
                 stack.push((e, true));
                 for op in self.ir.operands(e) {
-                    if self.memo[op.index()].is_none() {
+                    if self.memo[op.index()].is_some() {
+                        continue;
+                    }
+                    // A leaf is computed at once (half of a tree's nodes): no round trip
+                    // through the stack.
+                    if self.ir.operands(op).next().is_none() {
+                        let u = self.compute(op);
+                        self.memo[op.index()] = Some(u);
+                    } else {
                         stack.push((op, false));
                     }
                 }
@@ -200,16 +290,11 @@ impl Units<'_> {
             *slot = self.get(o);
         }
         let units = &units[..ops.len().min(3)];
-        let known = |u: &U| match u {
-            U::Known(r) => Some((Rc::clone(r), true)),
-            U::Scaled(r) => Some((Rc::clone(r), false)),
-            _ => None,
-        };
         let mut clash = false;
         for i in 0..units.len() {
             for j in i + 1..units.len() {
-                if let (Some(a), Some(b)) = (known(&units[i]), known(&units[j]))
-                    && !compatible((&a.0, a.1), (&b.0, b.1))
+                if let (Some(a), Some(b)) = (units[i].unit(), units[j].unit())
+                    && !self.table.compatible(a, b)
                 {
                     clash = true;
                 }
@@ -217,12 +302,15 @@ impl Units<'_> {
         }
         if clash {
             let span = self.ir.exprs[e].span;
-            let owned: Vec<(Span, Rc<Unit>)> = ops
+            let owned: Vec<(Span, Unit)> = ops
                 .iter()
                 .zip(units)
-                .filter_map(|(&o, u)| known(u).map(|(r, _)| (self.ir.exprs[o].span, r)))
+                .filter_map(|(&o, u)| {
+                    u.unit()
+                        .map(|(id, _)| (self.ir.exprs[o].span, self.table.get(id).clone()))
+                })
                 .collect();
-            let parts: Vec<(Span, &Unit)> = owned.iter().map(|(s, u)| (*s, &**u)).collect();
+            let parts: Vec<(Span, &Unit)> = owned.iter().map(|(s, u)| (*s, u)).collect();
             self.mismatch(span, what, &parts);
             return U::Unknown;
         }
@@ -240,7 +328,7 @@ impl Units<'_> {
             .iter()
             .find(|u| matches!(u, U::Known(_) | U::Scaled(_)));
         match first_known.or(first_any) {
-            Some(u) => u.clone(),
+            Some(u) => *u,
             None => U::Literal,
         }
     }
@@ -254,25 +342,31 @@ impl Units<'_> {
             return U::Literal;
         }
         // A literal factor keeps the dimensions but hides the scale (no new unit to build).
-        match (&x, &y, divide) {
+        match (x, y, divide) {
             (U::Literal, U::Known(u) | U::Scaled(u), false)
-            | (U::Known(u) | U::Scaled(u), U::Literal, _) => return U::Scaled(Rc::clone(u)),
+            | (U::Known(u) | U::Scaled(u), U::Literal, _) => return U::Scaled(u),
             _ => {}
         }
         let literal = matches!(x, U::Literal) || matches!(y, U::Literal);
         let scale_known = !literal && x.unit().is_none_or(|u| u.1) && y.unit().is_none_or(|u| u.1);
-        let xu = x.unit().map_or_else(Unit::one, |u| u.0.clone());
-        let yu = y.unit().map_or_else(Unit::one, |u| u.0.clone());
-        let u = if divide { xu.div(&yu) } else { xu.mul(&yu) };
+        let one = self.table.one;
+        let xu = x.unit().map_or(one, |u| u.0);
+        let yu = y.unit().map_or(one, |u| u.0);
+        let op = if divide { Op::Div } else { Op::Mul };
+        let u = self
+            .table
+            .op(xu, yu, op)
+            .expect("a product always has a unit");
         if scale_known {
-            U::Known(Rc::new(u))
+            U::Known(u)
         } else {
-            U::Scaled(Rc::new(u))
+            U::Scaled(u)
         }
     }
 
     fn number_arg(&mut self, e: ExprId, arg: ExprId, func: &str) -> U {
-        if let Some((u, _)) = self.get(arg).unit()
+        if let Some((id, _)) = self.get(arg).unit()
+            && let u = self.table.get(id)
             && !u.is_number()
             // A pure number times a literal (`knee_deg * pi / 180`) has an unknown scale: accepted.
             && (!u.same_dimension(&Unit::one()) || matches!(self.get(arg), U::Known(_)))
@@ -301,10 +395,10 @@ impl Units<'_> {
             ExprKind::Param(p) => self.declared(&ir.params[p].unit),
             ExprKind::Input(i) => self.declared(&ir.inputs[i].meta.unit),
             ExprKind::State(s) => self.declared(&ir.states[s].unit),
-            ExprKind::Value(v) => self.value_memo[v.index()].clone().unwrap_or(U::Unknown),
+            ExprKind::Value(v) => self.value_memo[v.index()].unwrap_or(U::Unknown),
             ExprKind::Time => U::Unknown,
             ExprKind::DelayRead { delay, .. } => {
-                self.delay_memo[delay.index()].clone().unwrap_or(U::Unknown)
+                self.delay_memo[delay.index()].unwrap_or(U::Unknown)
             }
             ExprKind::Unary {
                 op: UnaryOp::Neg,
@@ -323,8 +417,10 @@ impl Units<'_> {
                         if p == ir.dt_param() || ir.rates.iter().any(|r| r.dt == p)) =>
                 {
                     match self.get(lhs) {
-                        U::Known(u) => U::Known(Rc::new(u.div(&Unit::seconds()))),
-                        U::Scaled(u) => U::Scaled(Rc::new(u.div(&Unit::seconds()))),
+                        x @ (U::Known(u) | U::Scaled(u)) => {
+                            let s = self.table.seconds;
+                            x.with(self.table.op(u, s, Op::Div).expect("a quotient has a unit"))
+                        }
                         // `2 / dt` in a circuit without units stays unknown (gradual).
                         U::Literal | U::Unknown => U::Unknown,
                     }
@@ -344,11 +440,12 @@ impl Units<'_> {
             ExprKind::Call1 { func, arg } => match func {
                 Func::Abs | Func::Floor | Func::Ceil | Func::Round => self.get(arg),
                 Func::Sqrt => match self.get(arg) {
-                    U::Scaled(u) => u.sqrt().map_or(U::Unknown, |r| U::Scaled(Rc::new(r))),
-                    U::Known(u) => match u.sqrt() {
-                        Some(r) => U::Known(Rc::new(r)),
+                    U::Scaled(u) => self.table.op(u, u, Op::Sqrt).map_or(U::Unknown, U::Scaled),
+                    U::Known(u) => match self.table.op(u, u, Op::Sqrt) {
+                        Some(r) => U::Known(r),
                         None => {
                             let span = ir.exprs[e].span;
+                            let u = self.table.get(u).clone();
                             self.mismatch(
                                 span,
                                 "`sqrt` needs even exponents, not",
@@ -376,14 +473,17 @@ impl Units<'_> {
                     &format!("`{}` needs one unit, not", func.name()),
                     &[a, b],
                 ),
-                _ => match (self.get(a), &ir.exprs[b].kind) {
-                    (U::Known(u), ExprKind::Const(n)) if n.fract() == 0.0 && n.abs() <= 64.0 => {
-                        U::Known(Rc::new(u.powi(*n as i32)))
+                _ => match (self.get(a), ir.exprs[b].kind) {
+                    (x @ (U::Known(u) | U::Scaled(u)), ExprKind::Const(n))
+                        if n.fract() == 0.0 && n.abs() <= 64.0 =>
+                    {
+                        x.with(
+                            self.table
+                                .op(u, u, Op::Pow(n as i32))
+                                .expect("a power has a unit"),
+                        )
                     }
-                    (U::Scaled(u), ExprKind::Const(n)) if n.fract() == 0.0 && n.abs() <= 64.0 => {
-                        U::Scaled(Rc::new(u.powi(*n as i32)))
-                    }
-                    (U::Known(u) | U::Scaled(u), _) if !u.is_number() => U::Unknown,
+                    (U::Known(u) | U::Scaled(u), _) if !self.table.get(u).is_number() => U::Unknown,
                     (x, _) => x,
                 },
             },
@@ -405,30 +505,35 @@ impl Units<'_> {
                 continue;
             };
             let want = match up.kind {
-                UpdateKind::Next => (*x).clone(),
+                UpdateKind::Next => x,
                 UpdateKind::Ode { coef } => {
                     let c = match coef.map(|c| self.get(c)) {
-                        None | Some(U::Literal) => Unit::one(),
-                        Some(U::Known(c)) => (*c).clone(),
+                        None | Some(U::Literal) => self.table.one,
+                        Some(U::Known(c)) => c,
                         Some(U::Scaled(_) | U::Unknown) => continue,
                     };
-                    c.mul(&x).div(&Unit::seconds())
+                    let cx = self.table.op(c, x, Op::Mul).expect("a product has a unit");
+                    let s = self.table.seconds;
+                    self.table
+                        .op(cx, s, Op::Div)
+                        .expect("a quotient has a unit")
                 }
             };
             if let Some(r) = up.reset
                 && let Some((got, scale_known)) = self.get(r.value).unit()
-                && !compatible((&x, true), (got, scale_known))
+                && !self.table.compatible((x, true), (got, scale_known))
             {
-                let got = got.clone();
+                let (x, got) = (self.table.get(x).clone(), self.table.get(got).clone());
                 let span = ir.exprs[r.value].span;
                 let what = format!("`{}` is in `{x}`; its reset sets", st.path);
                 self.mismatch(span, &what, &[(span, &got)]);
             }
             let rhs = self.get(up.rhs);
             if let Some((got, scale_known)) = rhs.unit()
-                && !compatible((&want, true), (got, scale_known))
+                && !self.table.compatible((want, true), (got, scale_known))
             {
-                let got = got.clone();
+                let (x, want) = (self.table.get(x).clone(), self.table.get(want).clone());
+                let got = self.table.get(got).clone();
                 let span = ir.exprs[up.rhs].span;
                 let what = match up.kind {
                     UpdateKind::Next => format!("`{}` is in `{x}`; its update computes", st.path),
@@ -455,6 +560,7 @@ pub(super) fn check(ir: &FlatCircuit, value_order: &[ValueId], diags: &mut Vec<D
         delay_memo: vec![None; ir.delays.len()],
         report: false,
         diags: Vec::new(),
+        table: Table::new(),
         parsed: rustc_hash::FxHashMap::default(),
         stack: Vec::new(),
     };
