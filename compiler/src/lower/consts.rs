@@ -92,6 +92,12 @@ impl<'a> Lowerer<'a> {
         what: &str,
         hint: &str,
     ) -> Option<i64> {
+        if let Some(v) = quick_number(fr, e)
+            && v.fract() == 0.0
+            && v.abs() <= 1e15
+        {
+            return Some(v as i64);
+        }
         let t = self.expr(fr, e);
         t.ty?;
         match self.ir.exprs[t.id].kind {
@@ -340,6 +346,51 @@ pub(crate) enum PortUse {
     Read(&'static str),
     /// The target of a wiring.
     Wire,
+}
+
+/// The value of `e` when it is built only from numbers, loop variables, constants already
+/// evaluated and `+ - * / %` or `-` of them (an index such as `(i + N - 1) % N`): computed by the
+/// [`crate::ops`] functions folding uses, so it is the value lowering would fold to, without
+/// lowering anything into the IR. `None` for anything else, which is lowered as usual (and
+/// reports what is wrong).
+fn quick_number(fr: &Frame<'_>, e: &ast::Expr) -> Option<f64> {
+    use ast::ExprKind as A;
+    match &e.kind {
+        A::Number(v) => Some(*v),
+        A::Path(p) if p.segments.len() == 1 && p.segments[0].indices.is_empty() => {
+            let name = p.segments[0].name.name.as_str();
+            if let Some(v) = fr.loop_var(name) {
+                return Some(v);
+            }
+            match fr.syms.get(name).map(|s| &s.0) {
+                Some(Sym::Const(i)) => match fr.consts[*i].state {
+                    ConstState::Done(v, Ty::Num) => Some(v),
+                    _ => None,
+                },
+                _ => None,
+            }
+        }
+        A::Unary {
+            op: ast::UnaryOp::Neg,
+            operand,
+        } => Some(crate::ops::unary(
+            crate::ir::UnaryOp::Neg,
+            quick_number(fr, operand)?,
+        )),
+        A::Binary { op, lhs, rhs } => {
+            let op = match op {
+                ast::BinaryOp::Add => crate::ir::BinaryOp::Add,
+                ast::BinaryOp::Sub => crate::ir::BinaryOp::Sub,
+                ast::BinaryOp::Mul => crate::ir::BinaryOp::Mul,
+                ast::BinaryOp::Div => crate::ir::BinaryOp::Div,
+                ast::BinaryOp::Rem => crate::ir::BinaryOp::Rem,
+                _ => return None,
+            };
+            let (a, b) = (quick_number(fr, lhs)?, quick_number(fr, rhs)?);
+            Some(crate::ops::binary(op, a, b))
+        }
+        _ => None,
+    }
 }
 
 /// A path segment as written, for messages: `legs[i]`, `legs[2]`, `legs[..]` (other indices).

@@ -699,8 +699,11 @@ impl<'a> Lowerer<'a> {
             return;
         }
         let port = &target.segments[1].name;
-        let found = self.instances[inst].inputs.get(port.name.as_str()).cloned();
-        let Some(pr) = found else {
+        let found = self.instances[inst]
+            .inputs
+            .get(port.name.as_str())
+            .map(|pr| (pr.len, pr.ty));
+        let Some((len, ty)) = found else {
             let info = &self.instances[inst];
             let is_output = info.outputs.contains_key(port.name.as_str());
             let names: Vec<String> = info.inputs.keys().map(|k| k.to_string()).collect();
@@ -730,18 +733,19 @@ impl<'a> Lowerer<'a> {
             self.error(d);
             return;
         };
-        let shown = format!("{}.{}", written(seg0), port.name);
-        let Some(k) = self.element_of(
-            fr,
-            &shown,
-            port.span,
-            &target.segments[1].indices,
-            pr.len,
-            Some(PortUse::Wire),
-        ) else {
-            return;
+        let indices = &target.segments[1].indices;
+        // A scalar input wired without an index, the common case, needs no name for messages.
+        let k = if len.is_none() && indices.is_empty() {
+            0
+        } else {
+            let shown = format!("{}.{}", written(seg0), port.name);
+            let wire = Some(PortUse::Wire);
+            let Some(k) = self.element_of(fr, &shown, port.span, indices, len, wire) else {
+                return;
+            };
+            k
         };
-        let (vid, ty) = (pr.ids[k], pr.ty);
+        let vid = self.instances[inst].inputs[port.name.as_str()].ids[k];
         let t = self.expr(fr, value);
         self.expect_ty(t, ty, value.span, "the wired value");
         let key = (port.name.as_str(), k);

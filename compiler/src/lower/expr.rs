@@ -585,18 +585,30 @@ impl<'a> Lowerer<'a> {
                 let info = &self.instances[inst];
                 let pname = port.name.name.as_str();
                 let found = match info.outputs.get(pname) {
-                    Some(o) => Some((o.clone(), "outputs")),
-                    None => info.inputs.get(pname).map(|i| (i.clone(), "inputs")),
+                    Some(o) => Some((o.len, "outputs")),
+                    None => info.inputs.get(pname).map(|i| (i.len, "inputs")),
                 };
                 match found {
-                    Some((pr, what)) => {
-                        let shown = format!("{}.{pname}", written(seg));
-                        let read = Some(PortUse::Read(what));
-                        let pspan = port.name.span;
-                        let Some(k) =
-                            self.element_of(fr, &shown, pspan, &port.indices, pr.len, read)
-                        else {
-                            return self.poison(span);
+                    Some((len, what)) => {
+                        // A scalar port read without an index, the common case, needs no
+                        // name for messages.
+                        let k = if len.is_none() && port.indices.is_empty() {
+                            0
+                        } else {
+                            let shown = format!("{}.{pname}", written(seg));
+                            let read = Some(PortUse::Read(what));
+                            let pspan = port.name.span;
+                            let Some(k) =
+                                self.element_of(fr, &shown, pspan, &port.indices, len, read)
+                            else {
+                                return self.poison(span);
+                            };
+                            k
+                        };
+                        let info = &self.instances[inst];
+                        let pr = match what {
+                            "outputs" => &info.outputs[pname],
+                            _ => &info.inputs[pname],
                         };
                         let v = pr.ids[k];
                         let ty = self.ir.values[v].ty;
