@@ -237,3 +237,52 @@ fn deepest_accepted_inputs_compile_and_run_on_a_small_stack() {
     );
     assert!(compile_str("i.circuit", &ifs, &Options::default()).is_ok());
 }
+
+/// `f()` on its own thread, or a failure naming `what` if it has not finished within `secs`
+/// (these inputs used to take exponential time: a hang, not a panic).
+fn within<T: Send + 'static>(secs: u64, what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(move || {
+            let _ = tx.send(f());
+        })
+        .expect("a thread");
+    rx.recv_timeout(std::time::Duration::from_secs(secs))
+        .unwrap_or_else(|_| panic!("{what}: not finished after {secs} s"))
+}
+
+#[test]
+fn an_argument_read_twice_in_nested_calls_is_walked_once() {
+    // `sq(sq(...sq(u)...))`: the argument is one expression read twice by each body, so the
+    // IR is a DAG of 2 × 45 nodes whose tree would have 2^45 leaves. The value order walked
+    // the tree (review of the third speed pass).
+    let depth = spinal_grammar::MAX_BRACKET_DEPTH - 3;
+    let src = format!(
+        "fn sq(x) = x * x\ncircuit Deep {{ input u = 1.0  output o = {}u{} }}",
+        "sq(".repeat(depth),
+        ")".repeat(depth)
+    );
+    let rows = within(60, "45 nested calls", move || {
+        let c = compile_str("deep.circuit", &src, &Options::default()).expect("compiles");
+        assert!(
+            c.checked.ir().exprs.len() < 10 * depth,
+            "the IR stays linear"
+        );
+        let mut i = crate::support::interp(c, &[]);
+        crate::support::run_rows(&mut i, 1)
+    });
+    assert_eq!(rows[0], vec![1.0]);
+}
+
+#[test]
+fn calls_that_double_at_every_level_stop_at_the_size_limit() {
+    // f39 inlines f38 twice, ... : 2^40 bodies. Lowering stops inlining once the IR is full.
+    let mut src = String::from("fn f0(x) = x * 1.5\n");
+    for k in 1..40 {
+        src.push_str(&format!("fn f{k}(x) = f{}(x) + f{}(x)\n", k - 1, k - 1));
+    }
+    src.push_str("circuit Chain { input u = 0.5  output o = f39(u) }\n");
+    let codes = within(300, "a doubling call chain", move || must_fail(&src));
+    assert!(codes.contains(&"E0313".to_string()), "{codes:?}");
+}

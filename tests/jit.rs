@@ -150,7 +150,7 @@ fn compile_cache_reuses_code_for_an_identical_circuit_only() {
     let src = "circuit CacheMe { state x = 0.5  x(t+1) = tanh(1.1 * x + 0.01)  output o = x }";
     let opts = JitOptions::default();
     let c = compile_str("cache.circuit", src, &Options::default()).unwrap();
-    let layout = Layout::new(&c.checked, &[]);
+    let layout = std::sync::Arc::new(Layout::new(&c.checked, &[]));
     let (a, hit_a) = compile_cached(&c.checked, &layout, &opts).unwrap();
     // The same text compiled again is a different `Checked` with equal contents: a hit.
     let again = compile_str("cache.circuit", src, &Options::default()).unwrap();
@@ -164,15 +164,29 @@ fn compile_cache_reuses_code_for_an_identical_circuit_only() {
         &Options::default(),
     )
     .unwrap();
-    let (d, hit_d) =
-        compile_cached(&other.checked, &Layout::new(&other.checked, &[]), &opts).unwrap();
+    let (d, hit_d) = compile_cached(
+        &other.checked,
+        &std::sync::Arc::new(Layout::new(&other.checked, &[])),
+        &opts,
+    )
+    .unwrap();
     assert!(!hit_d && !std::sync::Arc::ptr_eq(&a, &d));
     // 0.0 and -0.0 compare equal as numbers but are different constants.
     let z = "circuit Zero { state x = 1  x(t+1) = x * 0.0  output o = 1 / x }";
     let pz = compile_str("z.circuit", z, &Options::default()).unwrap();
     let nz = compile_str("z.circuit", &z.replace("0.0", "-0.0"), &Options::default()).unwrap();
-    let (cp, _) = compile_cached(&pz.checked, &Layout::new(&pz.checked, &[]), &opts).unwrap();
-    let (cn, hit) = compile_cached(&nz.checked, &Layout::new(&nz.checked, &[]), &opts).unwrap();
+    let (cp, _) = compile_cached(
+        &pz.checked,
+        &std::sync::Arc::new(Layout::new(&pz.checked, &[])),
+        &opts,
+    )
+    .unwrap();
+    let (cn, hit) = compile_cached(
+        &nz.checked,
+        &std::sync::Arc::new(Layout::new(&nz.checked, &[])),
+        &opts,
+    )
+    .unwrap();
     assert!(!hit && !std::sync::Arc::ptr_eq(&cp, &cn));
 }
 
@@ -309,7 +323,7 @@ fn compile_cache_is_bounded() {
         let c = compile_str("evict.circuit", &src, &Options::default()).unwrap();
         compile_cached(
             &c.checked,
-            &Layout::new(&c.checked, &[]),
+            &std::sync::Arc::new(Layout::new(&c.checked, &[])),
             &JitOptions::default(),
         )
         .unwrap();
@@ -770,4 +784,37 @@ fn a_pulse_length_is_computed_once_per_parameter_change_not_every_step() {
     );
     assert!(!step.contains("call") && !step.contains("fdiv"), "{step}");
     compare_varying(&p, 400, OptLevel::Speed).unwrap();
+    // `T` changed between two pulses: the next pulse has the new length on both backends.
+    let mut j = jit_instance(&p);
+    let mut i = instantiate(&p.sources, &p.checked, &[], Backend::Interp).unwrap();
+    let t = j.params().iter().position(|q| q.name == "T").unwrap();
+    let (mut oj, mut oi) = ([0.0], [0.0]);
+    let mut lengths = Vec::new();
+    let mut high = 0;
+    for step in 0..400 {
+        if step == 200 {
+            j.set_param(t, 0.02);
+            i.set_param(t, 0.02);
+        }
+        let c = if step % 200 == 10 { 1.0 } else { 0.0 };
+        j.step(&[c], &mut oj);
+        i.step(&[c], &mut oi);
+        assert!(
+            same_value(oj[0], oi[0]),
+            "step {step}: JIT {} interpreter {}",
+            oj[0],
+            oi[0]
+        );
+        if oj[0] == 1.0 {
+            high += 1;
+        } else if high > 0 {
+            lengths.push(high);
+            high = 0;
+        }
+    }
+    assert_eq!(
+        lengths,
+        vec![50, 20],
+        "pulses of T = 50 ms, then 20 ms at dt = 1 ms"
+    );
 }

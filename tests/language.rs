@@ -552,3 +552,20 @@ fn delay_lengths_may_be_durations() {
     .unwrap();
     assert!(f.contains("delay h[20 ms] = x"), "{f}");
 }
+
+/// A unit whose scale underflows to 0 (mm^128 is 1e-384 m^128) matches itself however it was
+/// reached, with or without an angle (radians are a pure number): the unit table's shortcut
+/// for one unit and the full comparison of two agree.
+#[test]
+fn a_unit_whose_scale_underflows_still_matches_itself() {
+    let src = "circuit U {
+    input x = 1 { unit \"mm\" }
+    input b = 1 { unit \"rad\" }
+    let y = (x ^ 64) ^ 2
+    let z = (x ^ 2) ^ 64
+    let w = y * b
+    output o = y + z + y + w
+}
+";
+    compile_src(src).expect(src);
+}

@@ -205,8 +205,12 @@ pub(crate) enum ParamMiss {
 }
 
 /// The index of parameter `name` among `names` (index 0 is `dt`) for the value `v`.
-pub(crate) fn param_index(name: &str, v: f64, names: &[String]) -> Result<usize, ParamMiss> {
-    match names.iter().position(|p| p == name) {
+pub(crate) fn param_index<S: AsRef<str>>(
+    name: &str,
+    v: f64,
+    names: &[S],
+) -> Result<usize, ParamMiss> {
+    match names.iter().position(|p| p.as_ref() == name) {
         Some(0) if v <= 0.0 => Err(ParamMiss::NonPositiveDt),
         Some(i) => Ok(i),
         None => Err(ParamMiss::Unknown {
@@ -216,7 +220,10 @@ pub(crate) fn param_index(name: &str, v: f64, names: &[String]) -> Result<usize,
 }
 
 /// `--set NAME=VALUE` flags against the parameter names (index 0 is `dt`).
-pub(crate) fn param_sets(sets: &[String], names: &[String]) -> Result<Vec<(usize, f64)>, String> {
+pub(crate) fn param_sets<S: AsRef<str>>(
+    sets: &[String],
+    names: &[S],
+) -> Result<Vec<(usize, f64)>, String> {
     let mut out = Vec::new();
     for s in sets {
         let (name, v) = split_assignment(s, "--set")?;

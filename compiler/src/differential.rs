@@ -60,10 +60,13 @@ pub fn compare_driven(
     opts: &JitOptions,
     drive: &mut dyn FnMut(u64, &mut [f64]),
 ) -> Result<Agreed, String> {
-    let layout = Layout::new(checked, &[]);
-    let mut interp = Interp::new(Arc::new(Program::new(Arc::clone(checked), layout.clone())));
+    let layout = Arc::new(Layout::new(checked, &[]));
+    let mut interp = Interp::new(Arc::new(Program::new(
+        Arc::clone(checked),
+        Layout::clone(&layout),
+    )));
     let (code, _) = compile_cached(checked, &layout, opts).map_err(|e| e.to_string())?;
-    let mut jit = JitCircuit::new(code, Arc::clone(checked), Arc::new(layout.clone()))
+    let mut jit = JitCircuit::new(code, Arc::clone(checked), Arc::clone(&layout))
         .map_err(|e| e.to_string())?;
     let mut ins: Vec<f64> = interp.inputs().iter().map(|p| p.default).collect();
     let n = interp.outputs().len();

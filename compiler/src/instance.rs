@@ -33,11 +33,12 @@ pub fn instantiate(
             layout,
         ))))),
         Backend::Jit(opts) => {
+            let layout = Arc::new(layout);
             let (code, _) = codegen::compile_cached(checked, &layout, &opts)?;
             Ok(Box::new(JitCircuit::new(
                 code,
                 Arc::clone(checked),
-                Arc::new(layout),
+                layout,
             )?))
         }
     }

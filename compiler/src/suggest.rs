@@ -3,8 +3,8 @@
 pub use spinal_runtime::suggest::closest;
 
 /// A hint listing valid names, with a "did you mean" first when one is close.
-pub fn hint(name: &str, what: &str, candidates: &[String]) -> Option<String> {
-    let mut sorted: Vec<&str> = candidates.iter().map(String::as_str).collect();
+pub fn hint<S: AsRef<str>>(name: &str, what: &str, candidates: &[S]) -> Option<String> {
+    let mut sorted: Vec<&str> = candidates.iter().map(AsRef::as_ref).collect();
     sorted.sort_unstable();
     sorted.dedup();
     if sorted.is_empty() {

@@ -192,9 +192,12 @@ impl Unit {
         self.physical().eq(other.physical())
     }
 
-    /// Interchangeable in a sum: same dimensions and the same scale.
+    /// Interchangeable in a sum: same dimensions and the same scale (equal scales match even
+    /// where their ratio is not a number, e.g. one that underflowed to 0).
     pub fn same(&self, other: &Unit) -> bool {
-        self.same_dimension(other) && (self.scale / other.scale - 1.0).abs() < 1e-12
+        self.same_dimension(other)
+            && (self.scale.to_bits() == other.scale.to_bits()
+                || (self.scale / other.scale - 1.0).abs() < 1e-12)
     }
 
     /// A pure number (an angle in radians counts as one).

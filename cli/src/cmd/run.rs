@@ -69,7 +69,7 @@ fn run_once(
             }
         }
     }
-    let param_names: Vec<String> = ir.params.values().map(|p| p.path.clone()).collect();
+    let param_names: Vec<&str> = ir.params.values().map(|p| p.path.as_str()).collect();
     let input_names: Vec<String> = ir.inputs.values().map(|i| i.name.clone()).collect();
     let mut sets = match crate::param_sets(&a.sets, &param_names) {
         Ok(s) => s,

@@ -9,7 +9,7 @@ use crate::ir::{ExprId, ExprKind, FlatCircuit, ParamId, ValueId, ValueKind};
 /// `edges[starts[n]..starts[n + 1]]`, in the order they were found (which fixes the order
 /// [`toposort`] returns).
 struct Deps<N> {
-    starts: Vec<u32>,
+    starts: Vec<usize>,
     edges: Vec<N>,
 }
 
@@ -25,49 +25,78 @@ impl<N: Copy> Deps<N> {
 
     /// Ends the current node's list (the next node's begins).
     fn close(&mut self) {
-        self.starts.push(self.edges.len() as u32);
+        self.starts.push(self.edges.len());
     }
 
     fn of(&self, n: usize) -> &[N] {
-        &self.edges[self.starts[n] as usize..self.starts[n + 1] as usize]
+        &self.edges[self.starts[n]..self.starts[n + 1]]
+    }
+}
+
+/// Scratch of the dependency walks, reused between calls: the stack, and the walk each
+/// expression was last visited in, so that a subtree reached twice (a function's argument is
+/// one expression however often its body reads it) is walked once: linear, not exponential, in
+/// the depth of nested calls.
+struct Walk {
+    stack: Vec<ExprId>,
+    seen: Vec<u32>,
+    epoch: u32,
+}
+
+impl Walk {
+    fn new(ir: &FlatCircuit) -> Walk {
+        Walk {
+            stack: Vec::new(),
+            seen: vec![0; ir.exprs.len()],
+            epoch: 0,
+        }
+    }
+
+    /// Starts a walk from `root`.
+    fn start(&mut self, root: ExprId) {
+        self.epoch += 1;
+        self.stack.clear();
+        self.stack.push(root);
+    }
+
+    /// The next expression not yet visited in this walk.
+    fn next(&mut self) -> Option<ExprId> {
+        while let Some(e) = self.stack.pop() {
+            let mark = &mut self.seen[e.index()];
+            if *mark != self.epoch {
+                *mark = self.epoch;
+                return Some(e);
+            }
+        }
+        None
     }
 }
 
 /// Values read by the expression tree at `root`, without following values (iterative), pushed
-/// onto `out`. Delay reads at a constant index of at least 1 read the buffer, not the source.
-/// `stack` and `seen_delay` are scratch, reused between calls.
-fn value_deps(
-    ir: &FlatCircuit,
-    root: ExprId,
-    out: &mut Vec<ValueId>,
-    stack: &mut Vec<ExprId>,
-    seen_delay: &mut Vec<crate::ir::DelayId>,
-) {
-    stack.clear();
-    seen_delay.clear();
-    stack.push(root);
-    while let Some(e) = stack.pop() {
+/// onto `out`. Delay reads at a constant index of at least 1 read the buffer, not the
+/// source.
+fn value_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ValueId>, w: &mut Walk) {
+    w.start(root);
+    while let Some(e) = w.next() {
         match ir.exprs[e].kind {
             ExprKind::Value(v) => out.push(v),
             ExprKind::DelayRead { delay, index } => {
-                if reads_source(ir, index) && !seen_delay.contains(&delay) {
-                    seen_delay.push(delay);
-                    stack.push(ir.delays[delay].source);
+                if reads_source(ir, index) {
+                    w.stack.push(ir.delays[delay].source);
                 }
-                stack.push(index);
+                w.stack.push(index);
             }
-            _ => stack.extend(ir.operands(e)),
+            _ => w.stack.extend(ir.operands(e)),
         }
     }
 }
 
-fn param_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ParamId>, stack: &mut Vec<ExprId>) {
-    stack.clear();
-    stack.push(root);
-    while let Some(e) = stack.pop() {
+fn param_deps(ir: &FlatCircuit, root: ExprId, out: &mut Vec<ParamId>, w: &mut Walk) {
+    w.start(root);
+    while let Some(e) = w.next() {
         match ir.exprs[e].kind {
             ExprKind::Param(p) => out.push(p),
-            _ => stack.extend(ir.operands(e)),
+            _ => w.stack.extend(ir.operands(e)),
         }
     }
 }
@@ -162,10 +191,10 @@ pub(super) fn delays(ir: &FlatCircuit, diags: &mut Vec<Diagnostic>) {
 
 pub(super) fn values(ir: &FlatCircuit, diags: &mut Vec<Diagnostic>) -> Vec<ValueId> {
     let mut deps = Deps::with_capacity(ir.values.len());
-    let (mut stack, mut seen_delay) = (Vec::new(), Vec::new());
+    let mut walk = Walk::new(ir);
     for val in ir.values.values() {
         if let Some(e) = val.expr {
-            value_deps(ir, e, &mut deps.edges, &mut stack, &mut seen_delay);
+            value_deps(ir, e, &mut deps.edges, &mut walk);
         }
         deps.close();
     }
@@ -224,9 +253,9 @@ fn loop_report(ir: &FlatCircuit, mut cycle: Vec<ValueId>) -> Diagnostic {
 
 pub(super) fn params(ir: &FlatCircuit, diags: &mut Vec<Diagnostic>) -> Vec<ParamId> {
     let mut deps = Deps::with_capacity(ir.params.len());
-    let mut stack = Vec::new();
+    let mut walk = Walk::new(ir);
     for par in ir.params.values() {
-        param_deps(ir, par.default, &mut deps.edges, &mut stack);
+        param_deps(ir, par.default, &mut deps.edges, &mut walk);
         deps.close();
     }
     match toposort(ir.params.len(), &deps) {

@@ -652,7 +652,8 @@ pub const CACHE_CAPACITY: usize = 32;
 /// A cached compilation: the exact inputs of [`compile`] and its result.
 struct CacheEntry {
     checked: Arc<Checked>,
-    layout: Layout,
+    /// Shared with the instances that run the code (no copy of every slot's name).
+    layout: Arc<Layout>,
     opts: JitOptions,
     code: Arc<JitCode>,
     last_used: u64,
@@ -684,7 +685,7 @@ pub fn cache_len() -> usize {
 /// from the cache.
 pub fn compile_cached(
     checked: &Arc<Checked>,
-    layout: &Layout,
+    layout: &Arc<Layout>,
     opts: &JitOptions,
 ) -> Result<(Arc<JitCode>, bool), CodegenError> {
     {
@@ -694,7 +695,7 @@ pub fn compile_cached(
         if let Some(e) = c.entries.iter_mut().find(|e| {
             e.opts == *opts
                 && (Arc::ptr_eq(&e.checked, checked) || *e.checked == **checked)
-                && e.layout == *layout
+                && (Arc::ptr_eq(&e.layout, layout) || *e.layout == **layout)
         }) {
             e.last_used = now;
             return Ok((Arc::clone(&e.code), true));
@@ -711,7 +712,7 @@ pub fn compile_cached(
     let now = c.clock;
     c.entries.push(CacheEntry {
         checked: Arc::clone(checked),
-        layout: layout.clone(),
+        layout: Arc::clone(layout),
         opts: *opts,
         code: Arc::clone(&code),
         last_used: now,

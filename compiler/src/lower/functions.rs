@@ -55,6 +55,11 @@ impl<'a> Lowerer<'a> {
         args: &'a [ast::Expr],
         span: Span,
     ) -> Typed {
+        // Past the size limit nothing more is inlined: a call that calls another twice, nested,
+        // would otherwise go on lowering (into nothing) exponentially many bodies.
+        if self.too_big {
+            return self.poison(span);
+        }
         let name = f.name.name.as_str();
         let vals: Vec<Typed> = args.iter().map(|a| self.expr(fr, a)).collect();
         if args.len() != f.params.len() {
