@@ -256,7 +256,7 @@ fn within<T: Send + 'static>(secs: u64, what: &str, f: impl FnOnce() -> T + Send
 fn an_argument_read_twice_in_nested_calls_is_walked_once() {
     // `sq(sq(...sq(u)...))`: the argument is one expression read twice by each body, so the
     // IR is a DAG of 2 × 45 nodes whose tree would have 2^45 leaves. The value order walked
-    // the tree (review of the third speed pass).
+    // the tree (review of the third speed pass), and `--emit ir` printed it.
     let depth = spinal_grammar::MAX_BRACKET_DEPTH - 3;
     let src = format!(
         "fn sq(x) = x * x\ncircuit Deep {{ input u = 1.0  output o = {}u{} }}",
@@ -268,6 +268,11 @@ fn an_argument_read_twice_in_nested_calls_is_walked_once() {
         assert!(
             c.checked.ir().exprs.len() < 10 * depth,
             "the IR stays linear"
+        );
+        let dump = spinal_compiler::ir::display::dump(&c.checked);
+        assert!(
+            dump.len() < 100_000 && dump.contains("<e"),
+            "the dump is bounded"
         );
         let mut i = crate::support::interp(c, &[]);
         crate::support::run_rows(&mut i, 1)

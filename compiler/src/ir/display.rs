@@ -10,6 +10,9 @@ use super::{ExprId, ExprKind, FlatCircuit, UnaryOp, UpdateKind};
 use crate::check::Checked;
 
 const MAX_PRINT_DEPTH: u32 = 64;
+/// Most operations printed of one expression: a subtree read twice (a function's argument) is
+/// printed twice, so a DAG of nested calls would otherwise print exponentially many.
+const MAX_PRINT_NODES: u32 = 4096;
 
 pub fn dump(checked: &Checked) -> String {
     let ir = checked.ir();
@@ -125,16 +128,20 @@ fn section(o: &mut String, name: &str, n: usize) {
 /// An expression in fully parenthesised infix form.
 pub fn expr(ir: &FlatCircuit, e: ExprId) -> String {
     let mut s = String::new();
-    write_expr(ir, e, &mut s, 0);
+    let mut budget = MAX_PRINT_NODES;
+    write_expr(ir, e, &mut s, 0, &mut budget);
     s
 }
 
-fn write_expr(ir: &FlatCircuit, e: ExprId, s: &mut String, depth: u32) {
-    if depth > MAX_PRINT_DEPTH {
+/// Past `MAX_PRINT_DEPTH` levels or `MAX_PRINT_NODES` operations a subexpression is printed as
+/// its id, `<e42>`.
+fn write_expr(ir: &FlatCircuit, e: ExprId, s: &mut String, depth: u32, budget: &mut u32) {
+    if depth > MAX_PRINT_DEPTH || *budget == 0 {
         let _ = write!(s, "<{e}>");
         return;
     }
-    let sub = |x: ExprId, s: &mut String| write_expr(ir, x, s, depth + 1);
+    *budget -= 1;
+    let mut sub = |x: ExprId, s: &mut String| write_expr(ir, x, s, depth + 1, budget);
     match ir.exprs[e].kind {
         ExprKind::Const(v) => {
             if ir.exprs[e].ty == super::Ty::Bool {
