@@ -2,6 +2,7 @@
 //! an output that reads `rising`, `pulse` or `deriv` of a root input compares what it sees now
 //! with what it saw one tick earlier, on both backends bit for bit.
 
+use spinal_compiler::codegen::JitOptions;
 use spinal_compiler::instance::{Backend, instantiate};
 use spinal_runtime::Circuit;
 
@@ -152,4 +153,73 @@ fn an_output_edge_of_states_alone_is_the_change_the_step_made() {
     );
     // Step 0 makes n = 1 from 0: a rise.
     assert_eq!(column(&r, 0), [1., 0., 0.]);
+}
+
+#[test]
+fn a_pulse_length_is_computed_once_per_parameter_change_not_every_step() {
+    // `N = max(1, round(T / dt))` reads only parameters: `prepare` computes it, and the step
+    // loads it. The step calls no math function (`round` is one), and still matches the
+    // interpreter while `c` toggles.
+    let src = "circuit P { dt = 0.001  param T = 0.05 { unit \"s\" }  input c: bool = false
+                 output y = if pulse(c, T) then 1 else 0 }";
+    let p =
+        spinal_compiler::pipeline::compile_str("pulse.circuit", src, &Default::default()).unwrap();
+    let layout = spinal_compiler::layout::Layout::new(&p.checked, &[]);
+    let code =
+        spinal_compiler::codegen::compile(&p.checked, &layout, &JitOptions::default()).unwrap();
+    let prepare = code.clif.split("; spinal_prepare").nth(1).unwrap();
+    let prepare = prepare.split("; spinal_").next().unwrap();
+    let step = code.clif.split("; spinal_step").nth(1).unwrap();
+    let step = step.split("; spinal_").next().unwrap();
+    assert!(
+        prepare.contains("fdiv") && prepare.contains("call"),
+        "{prepare}"
+    );
+    assert!(!step.contains("call") && !step.contains("fdiv"), "{step}");
+    spinal_compiler::differential::compare_driven(
+        &p.checked,
+        400,
+        &JitOptions::default(),
+        &mut |step, ins| ins[0] = ((step / 3) % 2) as f64,
+    )
+    .unwrap();
+    // `T` changed between two pulses: the next pulse has the new length on both backends.
+    let mut j = instantiate(
+        &p.sources,
+        &p.checked,
+        &[],
+        Backend::Jit(JitOptions::default()),
+    )
+    .unwrap();
+    let mut i = instantiate(&p.sources, &p.checked, &[], Backend::Interp).unwrap();
+    let t = j.params().iter().position(|q| q.name == "T").unwrap();
+    let (mut oj, mut oi) = ([0.0], [0.0]);
+    let mut lengths = Vec::new();
+    let mut high = 0;
+    for step in 0..400 {
+        if step == 200 {
+            j.set_param(t, 0.02);
+            i.set_param(t, 0.02);
+        }
+        let c = if step % 200 == 10 { 1.0 } else { 0.0 };
+        j.step(&[c], &mut oj);
+        i.step(&[c], &mut oi);
+        assert!(
+            oj[0].to_bits() == oi[0].to_bits(),
+            "step {step}: JIT {} interpreter {}",
+            oj[0],
+            oi[0]
+        );
+        if oj[0] == 1.0 {
+            high += 1;
+        } else if high > 0 {
+            lengths.push(high);
+            high = 0;
+        }
+    }
+    assert_eq!(
+        lengths,
+        vec![50, 20],
+        "pulses of T = 50 ms, then 20 ms at dt = 1 ms"
+    );
 }
