@@ -76,8 +76,9 @@ fn relative(idx: u32, first: u32, per: u32, n: u32, k: u32) -> Option<(u32, u32)
         return None;
     }
     let q = (idx - first) / per;
-    let j = (idx - first) % per;
-    Some(((q + n - k) % n, j))
+    let j = (idx - first) - q * per;
+    // `(q - k) mod n` for `q, k < n`, without a division.
+    Some((if q >= k { q - k } else { q + n - k }, j))
 }
 
 /// The tree of `root` (through values) as tokens relative to instance `k`; `None` if it holds
@@ -147,12 +148,20 @@ fn walk(
         if !visit(t) {
             return false;
         }
-        // Operands in reverse so that they pop in order (at most three; no allocation).
-        let mut ops = [None; 3];
-        for (slot, o) in ops.iter_mut().zip(ir.operands(e)) {
-            *slot = Some(o);
+        // Operands in reverse so that they pop in order.
+        match kind {
+            ExprKind::Unary { arg, .. } | ExprKind::Call1 { arg, .. } => stack.push(arg),
+            ExprKind::Binary { lhs: a, rhs: b, .. } | ExprKind::Call2 { a, b, .. } => {
+                stack.extend([b, a]);
+            }
+            ExprKind::Clamp { x: a, lo: b, hi: c }
+            | ExprKind::Select {
+                cond: a,
+                then: b,
+                else_: c,
+            } => stack.extend([c, b, a]),
+            _ => {}
         }
-        stack.extend(ops.into_iter().rev().flatten());
     }
     true
 }
