@@ -33,28 +33,32 @@ impl<N: Copy> Deps<N> {
     }
 }
 
-/// Scratch of the dependency walks, reused between calls: the stack, and the walk each
-/// expression was last visited in, so that a subtree reached twice (a function's argument is
-/// one expression however often its body reads it) is walked once: linear, not exponential, in
-/// the depth of nested calls.
+/// Scratch of the dependency walks, reused between calls: the stack, and a bit per expression
+/// visited in the current walk, so that a subtree reached twice (a function's argument is one
+/// expression however often its body reads it) is walked once: linear, not exponential, in the
+/// depth of nested calls. A bit set (an eighth of a byte per expression) and the list of the
+/// words a walk set, cleared by the next walk, keep the scratch small: on a guest whose page
+/// faults are slow, a word per expression cost more than the walk it guards.
 struct Walk {
     stack: Vec<ExprId>,
-    seen: Vec<u32>,
-    epoch: u32,
+    seen: Vec<u64>,
+    touched: Vec<usize>,
 }
 
 impl Walk {
     fn new(ir: &FlatCircuit) -> Walk {
         Walk {
             stack: Vec::new(),
-            seen: vec![0; ir.exprs.len()],
-            epoch: 0,
+            seen: vec![0; ir.exprs.len().div_ceil(64)],
+            touched: Vec::new(),
         }
     }
 
     /// Starts a walk from `root`.
     fn start(&mut self, root: ExprId) {
-        self.epoch += 1;
+        for w in self.touched.drain(..) {
+            self.seen[w] = 0;
+        }
         self.stack.clear();
         self.stack.push(root);
     }
@@ -62,9 +66,13 @@ impl Walk {
     /// The next expression not yet visited in this walk.
     fn next(&mut self) -> Option<ExprId> {
         while let Some(e) = self.stack.pop() {
-            let mark = &mut self.seen[e.index()];
-            if *mark != self.epoch {
-                *mark = self.epoch;
+            let (w, bit) = (e.index() / 64, 1u64 << (e.index() % 64));
+            let word = &mut self.seen[w];
+            if *word & bit == 0 {
+                if *word == 0 {
+                    self.touched.push(w);
+                }
+                *word |= bit;
                 return Some(e);
             }
         }
