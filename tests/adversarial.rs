@@ -291,3 +291,42 @@ fn calls_that_double_at_every_level_stop_at_the_size_limit() {
     let codes = within(300, "a doubling call chain", move || must_fail(&src));
     assert!(codes.contains(&"E0313".to_string()), "{codes:?}");
 }
+
+#[test]
+fn a_parameter_default_of_nested_calls_is_evaluated_in_linear_time() {
+    // The same DAG in a static expression: the static evaluator's order, the specialiser's
+    // "reads a free parameter" walk and the C generator each visited the tree.
+    use spinal_compiler::codegen::JitOptions;
+    use spinal_compiler::instance::{Backend, instantiate};
+    let depth = spinal_grammar::MAX_BRACKET_DEPTH - 3;
+    let src = format!(
+        "fn sq(x) = x * x\ncircuit PDeep {{ param q = 1.0  param p = {}q{}
+           state s = 0  s(t+1) = s + p  output o = s }}",
+        "sq(".repeat(depth),
+        ")".repeat(depth)
+    );
+    let outs = within(60, "a parameter default of 45 nested calls", move || {
+        let c = compile_str("pdeep.circuit", &src, &Options::default()).expect("compiles");
+        let specialised = JitOptions {
+            specialize: true,
+            ..JitOptions::default()
+        };
+        let c_text = spinal_compiler::export::portable_c(&c.checked, "pdeep", "pdeep.circuit")
+            .expect("portable C");
+        assert!(c_text.c.len() < 1_000_000, "the C source stays linear");
+        [
+            Backend::Interp,
+            Backend::Jit(JitOptions::default()),
+            Backend::Jit(specialised),
+        ]
+        .map(|b| {
+            let mut k = instantiate(&c.sources, &c.checked, &[], b).expect("instantiates");
+            let mut o = [0.0];
+            for _ in 0..2 {
+                k.step(&[], &mut o);
+            }
+            o[0]
+        })
+    });
+    assert_eq!(outs, [2.0, 2.0, 2.0]);
+}

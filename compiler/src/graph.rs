@@ -651,8 +651,12 @@ pub fn expanded(checked: &crate::check::Checked) -> Graph {
     // What an expression reads, not looking inside other values.
     let reads = |root: crate::ir::ExprId| {
         let mut out: Vec<String> = Vec::new();
+        let mut seen = rustc_hash::FxHashSet::default();
         let mut stack = vec![root];
         while let Some(e) = stack.pop() {
+            if !seen.insert(e) {
+                continue;
+            }
             let name = match ir.exprs[e].kind {
                 E::State(s) => Some(owner(&ir.states[s].path)),
                 E::Value(v) => Some(owner(&ir.values[v].path)),

@@ -43,16 +43,19 @@ pub fn eval_static(ir: &FlatCircuit, root: ExprId, params: &[f64], scratch: &mut
 }
 
 /// The expressions of `root`'s subtree in the order they are evaluated: by id, each once
-/// (operands have smaller ids than their users).
+/// (operands have smaller ids than their users). Each is visited once, so a subtree read twice
+/// (a function's argument) costs once: linear in the DAG, not exponential in its depth.
 pub(crate) fn static_order(ir: &FlatCircuit, root: ExprId) -> Vec<ExprId> {
+    let mut seen = rustc_hash::FxHashSet::default();
     let mut nodes = Vec::new();
     let mut stack = vec![root];
     while let Some(e) = stack.pop() {
-        nodes.push(e);
-        stack.extend(ir.operands(e));
+        if seen.insert(e) {
+            nodes.push(e);
+            stack.extend(ir.operands(e));
+        }
     }
     nodes.sort_unstable();
-    nodes.dedup();
     nodes
 }
 

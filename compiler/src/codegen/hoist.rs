@@ -151,10 +151,15 @@ impl Hoisted {
     }
 }
 
-/// Whether static expression `e` reads a parameter marked in `free`.
+/// Whether static expression `e` reads a parameter marked in `free` (each expression visited
+/// once: a subtree read twice is not walked twice).
 pub(super) fn reads_free(ir: &crate::ir::FlatCircuit, e: ExprId, free: &[bool]) -> bool {
+    let mut seen = rustc_hash::FxHashSet::default();
     let mut stack = vec![e];
     while let Some(e) = stack.pop() {
+        if !seen.insert(e) {
+            continue;
+        }
         match ir.exprs[e].kind {
             ExprKind::Param(p) if free.get(p.index()) == Some(&true) => return true,
             ExprKind::Value(v) => stack.extend(ir.values[v].expr),
