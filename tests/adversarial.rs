@@ -330,3 +330,27 @@ fn a_parameter_default_of_nested_calls_is_evaluated_in_linear_time() {
     });
     assert_eq!(outs, [2.0, 2.0, 2.0]);
 }
+
+#[test]
+fn sums_and_output_arrays_stay_linear_in_what_they_build() {
+    // Nested sums of a million terms each: 10^12 iterations, unless lowering stops at the size
+    // limit. An array of 200,000 outputs: each declaration scanned every output (4·10^10), and
+    // the output-event planner walked the shared value once per output.
+    let nested =
+        "circuit N { input u = 1  output o = sum(i in 0..1000000: sum(j in 0..1000000: u)) }";
+    let codes = within(120, "nested sums", move || must_fail(nested));
+    assert!(codes.contains(&"E0313".to_string()), "{codes:?}");
+    let wide = "circuit W { input u = 1  let big = sum(j in 0..20000: u * j)
+                 output o[i in 0..200000] = big + i { unit \"m\" } }";
+    let n = within(120, "200,000 outputs of one shared value", move || {
+        let c = compile_str("w.circuit", wide, &Options::default()).expect("compiles");
+        let ir = c.checked.ir();
+        assert!(
+            ir.outputs
+                .values()
+                .all(|o| o.meta.unit.as_deref() == Some("m"))
+        );
+        ir.outputs.len()
+    });
+    assert_eq!(n, 200_000);
+}

@@ -71,6 +71,15 @@ pub(super) fn plan(ir: &FlatCircuit) -> Plan {
     let mut twins: FxHashSet<DelayId> = FxHashSet::default();
     let mut outputs = Vec::new();
     let mut triggers = Vec::new();
+    // Without an event memory there is nothing to twin, and no walk per output through the
+    // values it shares with the others (each walk would cost the whole shared value).
+    if !ir.delays.values().any(|d| d.call.is_some()) {
+        return Plan {
+            twins: Vec::new(),
+            outputs,
+            triggers,
+        };
+    }
     for (o, out) in ir.outputs.iter() {
         let Some(root) = ir.values[out.value].expr else {
             continue;

@@ -124,11 +124,22 @@ impl<'a> Lowerer<'a> {
                     }
                     return;
                 };
-                if fr.is_root {
-                    for o in self.ir.outputs.values_mut() {
-                        if ids.contains(&o.value) {
-                            o.meta = pm.clone();
+                if fr.is_root
+                    && let Some(&first) = ids.first()
+                {
+                    // `declare` pushes the root's outputs in declaration order, so their values
+                    // increase: this declaration's outputs are the run that starts at its first
+                    // value (found by bisection, not by a scan of every output per declaration).
+                    let start = self
+                        .ir
+                        .outputs
+                        .as_values_slice()
+                        .partition_point(|o| o.value < first);
+                    for (o, &v) in self.ir.outputs.values_mut().skip(start).zip(ids.iter()) {
+                        if o.value != v {
+                            break;
                         }
+                        o.meta = pm.clone();
                     }
                 }
                 let mut ty = None;

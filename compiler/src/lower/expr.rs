@@ -156,6 +156,11 @@ impl<'a> Lowerer<'a> {
                 };
                 let mut acc: Option<Typed> = None;
                 for i in lo..hi {
+                    // Past the size limit (`E0313`, reported once) a sum stops: nested sums
+                    // would otherwise go on for the product of their lengths.
+                    if self.too_big {
+                        return self.poison(span);
+                    }
                     fr.loops.push((var.name.as_str(), i as f64));
                     let t = self.expr(fr, body);
                     fr.loops.pop();
