@@ -48,7 +48,8 @@ impl Queue {
         (k < self.len).then_some(k)
     }
 
-    /// Counts one item as done (what progress reports; a caller may count in other units).
+    /// Counts `n` more as done: what progress reports (items, or another unit such as a
+    /// kernel chunk's live lanes).
     pub(crate) fn finished(&self, n: usize) {
         self.done.fetch_add(n, Ordering::Relaxed);
     }
